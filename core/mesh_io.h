@@ -1,0 +1,31 @@
+// Triangle-mesh files: OBJ (`v` and `f` only), OFF, and PLY (ascii, binary
+// little and big endian; `x,y,z` and `vertex_indices`/`vertex_index`).
+// Polygons are split into fans (0,k,k+1). Positions are read in double so a
+// scene transform (e.g. a translation by 1e5) is applied before rounding.
+//
+// Limits: normals, texture coordinates, colours and other properties in the
+// file are ignored (the scene computes its own normals). Degenerate triangles
+// are kept here; the scene loader drops them after the transform and counts them.
+#pragma once
+#include <cstdint>
+#include <filesystem>
+#include <vector>
+
+#include <glm/vec3.hpp>
+
+namespace lmm {
+
+struct MeshData {
+  std::vector<glm::dvec3> positions;
+  std::vector<glm::u32vec3> triangles;  // indices into positions
+};
+
+// Reads a mesh, choosing the format from the extension (.obj, .off, .ply;
+// case-insensitive). Throws InputError whose message names the file, the line
+// (text formats) or the element and byte offset (binary PLY), and what is
+// wrong: unreadable file, unknown extension, truncated or garbled data, a face
+// with fewer than 3 vertices, an index out of range, a NaN or infinite
+// coordinate, or a file with no faces at all.
+MeshData load_mesh(const std::filesystem::path& file);
+
+}  // namespace lmm

@@ -1,0 +1,24 @@
+#!/usr/bin/env bash
+# Installs every build and test dependency of lmm from Debian bookworm's
+# repositories. Idempotent: packages already present are left alone, and
+# apt's lists are refreshed only when something is missing.
+set -euo pipefail
+PKGS=(
+  build-essential cmake ninja-build pkg-config git
+  libembree-dev libtbb-dev libglm-dev catch2
+  nlohmann-json3-dev libcli11-dev libfmt-dev
+  libstb-dev libtinyobjloader-dev libtinyexr-dev
+)
+missing=()
+for p in "${PKGS[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if ((${#missing[@]})); then
+  SUDO=""
+  [ "$(id -u)" -eq 0 ] || SUDO="sudo"
+  echo "install-deps: installing ${missing[*]}"
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+else
+  echo "install-deps: all ${#PKGS[@]} packages present"
+fi
