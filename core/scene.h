@@ -1,0 +1,83 @@
+// The scene model of `whitted-scene-1` (shared/scene-format.md): camera, point
+// lights, materials, triangle meshes already transformed to world space, and
+// the `render` block. Geometry is stored per object in float (what Embree and
+// the GPU back ends consume); transforms were applied in double first.
+#pragma once
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <glm/vec3.hpp>
+
+#include "core/image.h"
+
+namespace lmm {
+
+struct Material {
+  std::string name;  // "" for an inline material
+  glm::vec3 kd{0.8f};
+  float ka = 1.0f;
+  glm::vec3 ks{0.0f};
+  float kt = 0.0f;
+  float ior = 1.0f;
+};
+
+struct PointLight {
+  glm::vec3 position{0.0f};
+  glm::vec3 intensity{0.0f};
+  float radius = 0.0f;  // unused by rt and lmm; kept for other renderers
+};
+
+struct Camera {
+  glm::dvec3 eye{0.0}, look_at{0.0, 0.0, -1.0}, up{0.0, 1.0, 0.0};
+  double fov_y_deg = 45.0;
+  int width = 0, height = 0;
+};
+
+struct Object {
+  std::string name;
+  uint32_t material = 0;  // index into Scene::materials
+  bool smooth = false;
+  std::vector<glm::vec3> positions;      // world space
+  std::vector<glm::u32vec3> triangles;   // zero-area triangles removed
+  std::vector<glm::vec3> vertex_normals; // only when smooth; normalized
+};
+
+struct LightMeshSettings {
+  std::optional<double> h;             // required for method lmm
+  double r_over_h = 2.1;
+  std::optional<glm::dvec3> origin;    // chosen by the renderer when absent
+  bool secondary = true;
+};
+
+struct RenderSettings {
+  std::string method = "lmm";  // "rt" or "lmm"
+  LightMeshSettings lightmesh;
+  std::string visibility = "embree";
+  std::string camera_depth = "embree";
+};
+
+struct Scene {
+  std::filesystem::path file;
+  Camera camera;
+  glm::vec3 background{0.0f};
+  glm::vec3 ambient{0.0f};
+  int max_depth = 5;
+  Encoding encoding = Encoding::Linear;
+  std::vector<PointLight> lights;
+  std::vector<Material> materials;
+  std::vector<Object> objects;
+  RenderSettings render;
+
+  size_t dropped_degenerate = 0;  // zero-area triangles removed at load
+  size_t triangle_count() const;
+  bool has_transparency() const;  // any object whose material has kt > 0
+};
+
+// Loads and validates a scene file. Throws InputError naming the file and the
+// JSON path (or line and column for malformed JSON) of the first problem.
+Scene load_scene(const std::filesystem::path& file);
+
+}  // namespace lmm

@@ -1,0 +1,295 @@
+// Reads a `whitted-scene-1` file (shared/scene-format.md) strictly: unknown
+// keys, wrong types, out-of-range values, unreadable meshes and degenerate
+// cameras are errors naming the file and the JSON path. Mesh files are read
+// once even when several objects use them.
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include <fmt/format.h>
+#include <glm/geometric.hpp>
+
+#include "core/error.h"
+#include "core/json_reader.h"
+#include "core/mesh_io.h"
+#include "core/scene.h"
+#include "core/transform.h"
+
+namespace lmm {
+
+size_t Scene::triangle_count() const {
+  size_t n = 0;
+  for (const Object& o : objects) n += o.triangles.size();
+  return n;
+}
+
+bool Scene::has_transparency() const {
+  for (const Object& o : objects)
+    if (materials[o.material].kt > 0.0f) return true;
+  return false;
+}
+
+namespace {
+
+glm::vec3 to_f(glm::dvec3 v) { return glm::vec3(v); }
+
+double read_nonneg(const Json& v, const JsonAt& at) {
+  double d = read_number(v, at);
+  if (d < 0) at.fail(fmt::format("must be >= 0, got {}", d));
+  return d;
+}
+
+glm::dvec3 read_nonneg_rgb(const Json& v, const JsonAt& at) {
+  glm::dvec3 c = read_rgb(v, at);
+  for (int i = 0; i < 3; ++i)
+    if (c[i] < 0) at.fail(fmt::format("colour components must be >= 0, got {}", c[i]));
+  return c;
+}
+
+Camera read_camera(JsonObject o) {
+  Camera c;
+  c.eye = read_vec3(o.require("eye"), o.at("eye"));
+  c.look_at = read_vec3(o.require("look_at"), o.at("look_at"));
+  if (const Json* v = o.find("up")) c.up = read_vec3(*v, o.at("up"));
+  c.fov_y_deg = read_number(o.require("fov_y_deg"), o.at("fov_y_deg"));
+  c.width = read_int(o.require("width"), o.at("width"));
+  c.height = read_int(o.require("height"), o.at("height"));
+  o.finish();
+  if (!(c.fov_y_deg > 0 && c.fov_y_deg < 180))
+    o.at("fov_y_deg").fail(fmt::format("must be in (0, 180) degrees, got {}", c.fov_y_deg));
+  if (c.width <= 0 || c.width > 65536) o.at("width").fail("must be in 1..65536");
+  if (c.height <= 0 || c.height > 65536) o.at("height").fail("must be in 1..65536");
+  glm::dvec3 f = c.look_at - c.eye;
+  double fl = glm::length(f);
+  if (!(fl > 0) || fl <= 1e-12 * std::max(glm::length(c.eye), 1.0))
+    o.where().fail("eye and look_at are the same point; the view direction is undefined");
+  if (glm::length(c.up) == 0) o.at("up").fail("up is the zero vector");
+  double s = glm::length(glm::cross(f / fl, glm::normalize(c.up)));
+  if (s < 1e-9)
+    o.at("up").fail("up is parallel to the view direction (look_at - eye); choose another up");
+  return c;
+}
+
+PointLight read_light(JsonObject o) {
+  PointLight l;
+  std::string type = read_string(o.require("type"), o.at("type"));
+  if (type != "point") o.at("type").fail(fmt::format("unknown light type \"{}\"; only \"point\" exists", type));
+  l.position = to_f(read_vec3(o.require("position"), o.at("position")));
+  l.intensity = to_f(read_nonneg_rgb(o.require("intensity"), o.at("intensity")));
+  if (const Json* v = o.find("radius")) l.radius = float(read_nonneg(*v, o.at("radius")));
+  o.finish();
+  return l;
+}
+
+Material read_material(JsonObject o, std::string name) {
+  Material m;
+  m.name = std::move(name);
+  if (const Json* v = o.find("kd")) m.kd = to_f(read_nonneg_rgb(*v, o.at("kd")));
+  if (const Json* v = o.find("ka")) m.ka = float(read_nonneg(*v, o.at("ka")));
+  if (const Json* v = o.find("ks")) m.ks = to_f(read_nonneg_rgb(*v, o.at("ks")));
+  if (const Json* v = o.find("kt")) {
+    m.kt = float(read_number(*v, o.at("kt")));
+    if (m.kt < 0 || m.kt > 1) o.at("kt").fail(fmt::format("must be in [0, 1], got {}", m.kt));
+  }
+  if (const Json* v = o.find("ior")) {
+    m.ior = float(read_number(*v, o.at("ior")));
+    if (!(m.ior > 0)) o.at("ior").fail(fmt::format("must be > 0, got {}", m.ior));
+  }
+  o.finish();
+  return m;
+}
+
+void read_render(JsonObject o, RenderSettings& r) {
+  if (const Json* v = o.find("method")) {
+    r.method = read_string(*v, o.at("method"));
+    if (r.method != "rt" && r.method != "lmm")
+      o.at("method").fail(fmt::format("unknown method \"{}\"; use \"rt\" or \"lmm\"", r.method));
+  }
+  if (const Json* v = o.find("visibility")) r.visibility = read_string(*v, o.at("visibility"));
+  if (const Json* v = o.find("camera_depth")) r.camera_depth = read_string(*v, o.at("camera_depth"));
+  if (const Json* v = o.find("lightmesh")) {
+    JsonObject lm(*v, o.at("lightmesh"));
+    if (const Json* h = lm.find("h")) {
+      double hv = read_number(*h, lm.at("h"));
+      if (!(hv > 0)) lm.at("h").fail(fmt::format("the grid step must be > 0, got {}", hv));
+      r.lightmesh.h = hv;
+    }
+    if (const Json* q = lm.find("r_over_h")) {
+      r.lightmesh.r_over_h = read_number(*q, lm.at("r_over_h"));
+      if (!(r.lightmesh.r_over_h > 0)) lm.at("r_over_h").fail("must be > 0");
+    }
+    if (const Json* q = lm.find("origin")) r.lightmesh.origin = read_vec3(*q, lm.at("origin"));
+    if (const Json* q = lm.find("secondary")) r.lightmesh.secondary = read_bool(*q, lm.at("secondary"));
+    lm.finish();
+  }
+  o.finish();
+}
+
+// Drops zero-area triangles (in the float positions the renderer will use) and
+// returns how many were dropped.
+size_t drop_degenerate(Object& obj) {
+  size_t kept = 0;
+  for (const glm::u32vec3& t : obj.triangles) {
+    glm::vec3 n = glm::cross(obj.positions[t[1]] - obj.positions[t[0]],
+                             obj.positions[t[2]] - obj.positions[t[0]]);
+    if (glm::dot(n, n) > 0.0f && std::isfinite(glm::dot(n, n))) obj.triangles[kept++] = t;
+  }
+  size_t dropped = obj.triangles.size() - kept;
+  obj.triangles.resize(kept);
+  return dropped;
+}
+
+void compute_vertex_normals(Object& obj) {
+  std::vector<glm::dvec3> acc(obj.positions.size(), glm::dvec3(0.0));
+  for (const glm::u32vec3& t : obj.triangles) {
+    glm::dvec3 p0 = obj.positions[t[0]], p1 = obj.positions[t[1]], p2 = obj.positions[t[2]];
+    glm::dvec3 n = glm::cross(p1 - p0, p2 - p0);  // unnormalized: area-weighted
+    for (int k = 0; k < 3; ++k) acc[t[k]] += n;
+  }
+  obj.vertex_normals.resize(obj.positions.size());
+  for (size_t i = 0; i < acc.size(); ++i) {
+    double l = glm::length(acc[i]);
+    // A vertex whose face normals cancel has no defined normal; the shader
+    // falls back to the geometric normal there (zero marks it).
+    obj.vertex_normals[i] = l > 0 ? glm::vec3(acc[i] / l) : glm::vec3(0.0f);
+  }
+}
+
+}  // namespace
+
+Scene load_scene(const std::filesystem::path& file) {
+  const std::string fname = file.string();
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw InputError(fmt::format("{}: cannot open the scene file: {}", fname, std::strerror(errno)));
+  std::stringstream ss;
+  ss << in.rdbuf();
+  const std::string text = ss.str();
+
+  Json root;
+  try {
+    root = Json::parse(text);
+  } catch (const Json::parse_error& e) {
+    size_t byte = std::min(e.byte == 0 ? 0 : e.byte - 1, text.size());
+    size_t line = 1, col = 1;
+    for (size_t i = 0; i < byte; ++i) {
+      if (text[i] == '\n') ++line, col = 1;
+      else ++col;
+    }
+    std::string what = e.what();
+    if (auto p = what.find("parse error"); p != std::string::npos) what = what.substr(p);
+    throw InputError(fmt::format("{}:{}:{}: malformed JSON: {}", fname, line, col, what));
+  }
+
+  JsonAt at{&fname, ""};
+  expand_dotted_keys(root, at);
+  JsonObject top(root, at);
+
+  Scene scene;
+  scene.file = file;
+  std::string format = read_string(top.require("format"), top.at("format"));
+  if (format != "whitted-scene-1")
+    top.at("format").fail(fmt::format("unsupported format \"{}\"; expected \"whitted-scene-1\"", format));
+  scene.camera = read_camera(JsonObject(top.require("camera"), top.at("camera")));
+  if (const Json* v = top.find("background")) scene.background = to_f(read_nonneg_rgb(*v, top.at("background")));
+  if (const Json* v = top.find("ambient")) scene.ambient = to_f(read_nonneg_rgb(*v, top.at("ambient")));
+  if (const Json* v = top.find("max_depth")) {
+    scene.max_depth = read_int(*v, top.at("max_depth"));
+    if (scene.max_depth < 0 || scene.max_depth > 64)
+      top.at("max_depth").fail(fmt::format("must be in 0..64, got {}", scene.max_depth));
+  }
+  if (const Json* v = top.find("output")) {
+    JsonObject out(*v, top.at("output"));
+    if (const Json* e = out.find("encoding")) {
+      std::string enc = read_string(*e, out.at("encoding"));
+      if (enc == "linear") scene.encoding = Encoding::Linear;
+      else if (enc == "srgb") scene.encoding = Encoding::Srgb;
+      else out.at("encoding").fail(fmt::format("unknown encoding \"{}\"; use \"linear\" or \"srgb\"", enc));
+    }
+    out.finish();
+  }
+
+  const Json& lights = read_array(top.require("lights"), top.at("lights"));
+  for (size_t i = 0; i < lights.size(); ++i)
+    scene.lights.push_back(read_light(JsonObject(lights[i], top.at("lights").child(i))));
+  if (scene.lights.empty()) top.at("lights").fail("the scene has no lights; add at least one point light");
+
+  // Material 0 is the default material, used by objects that name none.
+  scene.materials.push_back(Material{});
+  std::map<std::string, uint32_t> by_name;
+  if (const Json* v = top.find("materials")) {
+    JsonObject mats(*v, top.at("materials"));
+    for (auto it = v->begin(); it != v->end(); ++it) {
+      mats.find(it.key());
+      by_name[it.key()] = uint32_t(scene.materials.size());
+      scene.materials.push_back(read_material(JsonObject(*it, mats.at(it.key())), it.key()));
+    }
+  }
+
+  const std::filesystem::path base = file.parent_path();
+  std::map<std::filesystem::path, MeshData> mesh_cache;
+  const Json& objects = read_array(top.require("objects"), top.at("objects"));
+  for (size_t i = 0; i < objects.size(); ++i) {
+    JsonObject o(objects[i], top.at("objects").child(i));
+    Object obj;
+    obj.name = fmt::format("objects[{}]", i);
+    if (const Json* v = o.find("name")) obj.name = read_string(*v, o.at("name"));
+    std::string mesh = read_string(o.require("mesh"), o.at("mesh"));
+    if (const Json* v = o.find("material")) {
+      if (v->is_string()) {
+        std::string m = v->get<std::string>();
+        auto it = by_name.find(m);
+        if (it == by_name.end())
+          o.at("material").fail(fmt::format("no material named \"{}\" in /materials", m));
+        obj.material = it->second;
+      } else if (v->is_object()) {
+        obj.material = uint32_t(scene.materials.size());
+        scene.materials.push_back(read_material(JsonObject(*v, o.at("material")), ""));
+      } else {
+        o.at("material").fail("expected a material name or an inline material object, got " +
+                              json_type_name(*v));
+      }
+    }
+    if (const Json* v = o.find("smooth")) obj.smooth = read_bool(*v, o.at("smooth"));
+    std::vector<TransformOp> ops;
+    if (const Json* v = o.find("transform")) ops = read_transform(*v, o.at("transform"));
+    o.finish();
+
+    std::filesystem::path mpath = std::filesystem::path(mesh);
+    if (mpath.is_relative()) mpath = base / mpath;
+    std::filesystem::path key = mpath.lexically_normal();
+    auto cached = mesh_cache.find(key);
+    if (cached == mesh_cache.end()) {
+      try {
+        cached = mesh_cache.emplace(key, load_mesh(mpath)).first;
+      } catch (const InputError& e) {
+        throw InputError(fmt::format("{}: {}: {}\n  (mesh of object \"{}\")", fname,
+                                     o.at("mesh").path, e.what(), obj.name));
+      }
+    }
+    std::vector<glm::dvec3> pos = cached->second.positions;
+    apply_transform(ops, pos, o.at("transform"));
+    obj.positions.reserve(pos.size());
+    for (size_t k = 0; k < pos.size(); ++k) {
+      glm::vec3 p = glm::vec3(pos[k]);
+      if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
+        o.at("transform").fail(fmt::format("vertex {} of {} is not finite after the transform",
+                                           k, mpath.string()));
+      obj.positions.push_back(p);
+    }
+    obj.triangles = cached->second.triangles;
+    scene.dropped_degenerate += drop_degenerate(obj);
+    if (obj.smooth) compute_vertex_normals(obj);
+    if (!obj.triangles.empty()) scene.objects.push_back(std::move(obj));
+  }
+
+  if (const Json* v = top.find("render")) read_render(JsonObject(*v, top.at("render")), scene.render);
+  top.finish();
+
+  if (scene.triangle_count() == 0)
+    top.at("objects").fail("the scene has no triangles to render (no objects, or only zero-area triangles)");
+  return scene;
+}
+
+}  // namespace lmm

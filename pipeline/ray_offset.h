@@ -1,0 +1,44 @@
+// Self-intersection avoidance that scales with the geometry, not one fixed
+// epsilon. A hit point is rebuilt from the triangle's vertices and Embree's
+// barycentrics in double, so it lies on the plane up to the final rounding to
+// float; Embree's float intersection test then errs by a few ulps of the
+// triangle's coordinates. We move the origin off the plane, along the
+// geometric normal, by kOffsetUlps ulps of the largest vertex coordinate and
+// round each component away from the surface. At 1e5 from the origin that is
+// ~0.06 units (float spacing there is 0.0078); at a 1e-3 scale ~1e-10.
+#pragma once
+#include <algorithm>
+#include <cmath>
+
+#include <glm/vec3.hpp>
+
+namespace lmm {
+
+inline constexpr float kOffsetUlps = 8.0f;
+
+inline float ulp_of(float m) { return std::nextafter(m, INFINITY) - m; }
+
+inline float max_abs(glm::vec3 v) {
+  return std::max({std::fabs(v.x), std::fabs(v.y), std::fabs(v.z)});
+}
+
+// `scale`: the largest |coordinate| of the hit triangle's vertices and of p.
+// `n`: unit geometric normal on the side the new ray leaves to.
+inline glm::vec3 offset_origin(glm::vec3 p, glm::vec3 n, float scale) {
+  float d = kOffsetUlps * ulp_of(std::max(scale, 1e-30f));
+  glm::vec3 q = p + d * n;
+  for (int i = 0; i < 3; ++i) {
+    if (n[i] > 0) q[i] = std::nextafter(q[i], INFINITY);
+    else if (n[i] < 0) q[i] = std::nextafter(q[i], -INFINITY);
+  }
+  return q;
+}
+
+// Length of a shadow segment from `o` to a light at `l`, shortened so that a
+// surface through the light itself does not count as an occluder.
+inline float shadow_tfar(glm::vec3 o, glm::vec3 l, float dist) {
+  float m = std::max(max_abs(o), max_abs(l));
+  return std::max(0.0f, dist - kOffsetUlps * ulp_of(std::max(m, 1e-30f)) - dist * 1e-6f);
+}
+
+}  // namespace lmm

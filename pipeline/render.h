@@ -1,0 +1,38 @@
+// The render driver: runs the stage graph for one image and reports each
+// stage's time. Stages (names shared by logs, statistics and errors):
+//   bvh.build     Embree BVH over the scene's triangles
+//   camera.depth  the closest hit of every pixel's primary ray (16-wide packets)
+//   shade         formula (1) (method rt), recursion for mirrors and glass
+// Work is split into 16x16 tiles run by TBB; each pixel depends on nothing but
+// its own rays, so the image is bit-identical for any thread count or tile order.
+#pragma once
+#include <atomic>
+#include <functional>
+
+#include "core/image.h"
+#include "core/scene.h"
+#include "pipeline/stats.h"
+
+namespace lmm {
+
+struct RenderOptions {
+  int threads = 0;                          // 0: all cores
+  const std::atomic<bool>* cancel = nullptr;  // set (e.g. by SIGINT) to stop early
+  // Called now and then with the fraction done (0..1) of the stage `stage`.
+  std::function<void(const char* stage, double fraction)> progress;
+  bool reverse_tile_order = false;          // tests: results must not depend on order
+};
+
+// Thrown when RenderOptions::cancel was set during a render.
+struct RenderCancelled : std::runtime_error {
+  RenderCancelled() : std::runtime_error("render cancelled") {}
+};
+
+struct RenderResult {
+  Image image;
+  RenderStats stats;
+};
+
+RenderResult render(const Scene& scene, const RenderOptions& opt);
+
+}  // namespace lmm

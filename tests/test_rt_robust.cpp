@@ -1,0 +1,116 @@
+// The same scene far from the origin (translated by 1e5) and tiny (scaled by
+// 1e-3) renders the same image: the ray offsets scale with the geometry. And
+// the image is bit-identical for any thread count and tile order.
+#include <cmath>
+#include <cstring>
+
+#include <catch2/catch.hpp>
+
+#include "core/scene.h"
+#include "pipeline/render.h"
+#include "tests/test_util.h"
+
+using namespace lmm;
+using namespace lmm::test;
+using Json = nlohmann::json;
+
+namespace {
+
+// A floor, an occluder close above it (contact shadow), a mirror and a glass
+// box, two lights. Everything is mapped by p -> p * s + t.
+Json robust_scene(double s, glm::dvec3 t, int size) {
+  auto P = [&](glm::dvec3 p) { glm::dvec3 q = p * s + t; return Json{q.x, q.y, q.z}; };
+  Json xf = Json::array({{{"scale", s}}, {{"translate", {t.x, t.y, t.z}}}});
+  auto obj = [&](const char* mesh, Json mat) {
+    return Json{{"mesh", mesh}, {"material", mat}, {"transform", xf}};
+  };
+  return Json{{"format", "whitted-scene-1"},
+              {"camera", {{"eye", P({3, 4, 6})}, {"look_at", P({0, 0.5, 0})}, {"fov_y_deg", 50},
+                          {"width", size}, {"height", size}}},
+              {"ambient", 0.1},
+              {"lights", {{{"type", "point"}, {"position", P({2, 6, 1})}, {"intensity", 0.7}},
+                          {{"type", "point"}, {"position", P({-3, 5, 2})}, {"intensity", 0.5}}}},
+              {"objects", {obj("floor.obj", {{"kd", 0.8}}),
+                           obj("block.obj", {{"kd", {0.8, 0.3, 0.2}}}),
+                           obj("plate.obj", {{"kd", 0.6}}),
+                           obj("mirror.obj", {{"kd", 0.05}, {"ks", 0.9}}),
+                           obj("glass.obj", {{"kd", 0.0}, {"kt", 0.85}, {"ior", 1.5}})}},
+              {"render", {{"method", "rt"}}}};
+}
+
+void write_meshes(const TempDir& d) {
+  write_quad_obj(d / "floor.obj", 10.0);
+  write_box_obj(d / "block.obj", {-0.5, 0.0, -0.5}, {0.5, 1.0, 0.5});
+  // A thin plate hovering 0.02 above the floor: its shadow must stay attached.
+  write_box_obj(d / "plate.obj", {1.0, 0.02, -1.5}, {2.0, 0.07, -0.5});
+  write_box_obj(d / "mirror.obj", {-2.5, 0.0, -2.0}, {-2.4, 2.0, 0.5});
+  write_box_obj(d / "glass.obj", {0.8, 0.0, 0.8}, {1.6, 0.8, 1.6});
+}
+
+Image render_scene(const TempDir& d, const Json& j, int threads, bool reverse = false) {
+  write_text(d / "scene.json", j.dump());
+  Scene s = load_scene(d / "scene.json");
+  RenderOptions opt;
+  opt.threads = threads;
+  opt.reverse_tile_order = reverse;
+  return render(s, opt).image;
+}
+
+struct Diff {
+  double mean_abs = 0;
+  double frac_over = 0;  // share of pixels off by more than 2/255
+};
+
+Diff compare(const Image& a, const Image& b) {
+  Diff d;
+  size_t over = 0, n = size_t(a.width) * a.height;
+  for (size_t i = 0; i < n; ++i) {
+    double m = 0;
+    for (int c = 0; c < 3; ++c) {
+      double e = std::fabs(double(a.rgb[3 * i + c]) - b.rgb[3 * i + c]);
+      d.mean_abs += e / (3.0 * n);
+      m = std::max(m, e);
+    }
+    if (m > 2.0 / 255) ++over;
+  }
+  d.frac_over = double(over) / n;
+  return d;
+}
+
+}  // namespace
+
+TEST_CASE("rt: scene translated by 1e5 renders the original image", "[rt][robust]") {
+  TempDir d("far");
+  write_meshes(d);
+  Image ref = render_scene(d, robust_scene(1.0, {0, 0, 0}, 96), 2);
+  Image far = render_scene(d, robust_scene(1.0, {1e5, -1e5, 1e5}, 96), 2);
+  Diff e = compare(ref, far);
+  INFO("mean abs " << e.mean_abs << ", share over 2/255 " << e.frac_over);
+  // Float spacing at 1e5 is 0.0078: vertices move by that much, so edge
+  // pixels may flip; acne or lost shadows would change far more pixels.
+  REQUIRE(e.frac_over < 0.02);
+  REQUIRE(e.mean_abs < 2e-3);
+}
+
+TEST_CASE("rt: scene scaled by 1e-3 renders the original image", "[rt][robust]") {
+  TempDir d("tiny");
+  write_meshes(d);
+  Image ref = render_scene(d, robust_scene(1.0, {0, 0, 0}, 96), 2);
+  Image tiny = render_scene(d, robust_scene(1e-3, {0, 0, 0}, 96), 2);
+  Diff e = compare(ref, tiny);
+  INFO("mean abs " << e.mean_abs << ", share over 2/255 " << e.frac_over);
+  REQUIRE(e.frac_over < 0.002);
+  REQUIRE(e.mean_abs < 2e-4);
+}
+
+TEST_CASE("rt: same image bit for bit for 1 and 2 threads and any tile order", "[rt][determinism]") {
+  TempDir d("det");
+  write_meshes(d);
+  Json j = robust_scene(1.0, {0, 0, 0}, 83);  // not a multiple of the tile or packet size
+  Image a = render_scene(d, j, 1);
+  Image b = render_scene(d, j, 2);
+  Image c = render_scene(d, j, 2, true);
+  REQUIRE(a.rgb.size() == b.rgb.size());
+  REQUIRE(std::memcmp(a.rgb.data(), b.rgb.data(), a.rgb.size() * sizeof(float)) == 0);
+  REQUIRE(std::memcmp(a.rgb.data(), c.rgb.data(), a.rgb.size() * sizeof(float)) == 0);
+}

@@ -1,0 +1,245 @@
+// Scene loading: defaults, transforms, smooth normals, and every kind of bad
+// input giving an error that names the file and the JSON path or line.
+#include <catch2/catch.hpp>
+#include <glm/geometric.hpp>
+
+#include "core/error.h"
+#include "core/scene.h"
+#include "core/transform.h"
+#include "tests/test_util.h"
+
+using namespace lmm;
+using namespace lmm::test;
+using Json = nlohmann::json;
+using Catch::Matchers::Contains;
+
+namespace {
+
+Json minimal() {
+  return Json{{"format", "whitted-scene-1"},
+              {"camera", {{"eye", {0, 2, 5}}, {"look_at", {0, 0, 0}}, {"fov_y_deg", 45},
+                          {"width", 8}, {"height", 6}}},
+              {"lights", {{{"type", "point"}, {"position", {0, 5, 0}}, {"intensity", 1}}}},
+              {"objects", {{{"mesh", "quad.obj"}}}}};
+}
+
+struct Fixture {
+  TempDir dir{"scene"};
+  Fixture() { write_quad_obj(dir / "quad.obj", 1.0); }
+  fs::path write(const Json& j) {
+    write_text(dir / "scene.json", j.dump(2));
+    return dir / "scene.json";
+  }
+  // Loads and returns the error message (fails the test if no error).
+  std::string error_of(const Json& j) { return error_of_file(write(j)); }
+  static std::string error_of_file(const fs::path& f) {
+    try {
+      load_scene(f);
+    } catch (const InputError& e) {
+      return e.what();
+    }
+    FAIL("expected an InputError");
+    return "";
+  }
+};
+
+}  // namespace
+
+TEST_CASE("scene: defaults of the format", "[scene]") {
+  Fixture fx;
+  Scene s = load_scene(fx.write(minimal()));
+  REQUIRE(s.max_depth == 5);
+  REQUIRE(s.background == glm::vec3(0.0f));
+  REQUIRE(s.ambient == glm::vec3(0.0f));
+  REQUIRE(s.encoding == Encoding::Linear);
+  REQUIRE(s.camera.up == glm::dvec3(0, 1, 0));
+  REQUIRE(s.lights[0].radius == 0.0f);
+  REQUIRE(s.lights[0].intensity == glm::vec3(1.0f));
+  const Material& m = s.materials[s.objects[0].material];
+  REQUIRE(m.kd == glm::vec3(0.8f));
+  REQUIRE(m.ka == 1.0f);
+  REQUIRE(m.ks == glm::vec3(0.0f));
+  REQUIRE(m.kt == 0.0f);
+  REQUIRE(m.ior == 1.0f);
+  REQUIRE(s.render.method == "lmm");
+  REQUIRE(s.render.lightmesh.r_over_h == Approx(2.1));
+  REQUIRE(s.render.lightmesh.secondary);
+  REQUIRE(s.render.visibility == "embree");
+  REQUIRE(s.render.camera_depth == "embree");
+  REQUIRE(s.triangle_count() == 2);
+}
+
+TEST_CASE("scene: nested and dotted keys mean the same", "[scene]") {
+  Fixture fx;
+  Json a = minimal(), b = minimal();
+  a["output"] = {{"encoding", "srgb"}};
+  a["render"] = {{"lightmesh", {{"h", 0.5}, {"r_over_h", 3.1}}}};
+  b["output.encoding"] = "srgb";
+  b["render"] = {{"lightmesh.h", 0.5}, {"lightmesh.r_over_h", 3.1}};
+  Scene sa = load_scene(fx.write(a));
+  Scene sb = load_scene(fx.write(b));
+  REQUIRE(sa.encoding == Encoding::Srgb);
+  REQUIRE(sb.encoding == Encoding::Srgb);
+  REQUIRE(*sa.render.lightmesh.h == 0.5);
+  REQUIRE(*sb.render.lightmesh.h == 0.5);
+  REQUIRE(sb.render.lightmesh.r_over_h == 3.1);
+  Json c = minimal();
+  c["output"] = {{"encoding", "srgb"}};
+  c["output.encoding"] = "linear";
+  REQUIRE_THAT(fx.error_of(c), Contains("given twice"));
+}
+
+TEST_CASE("scene: transforms apply in order", "[scene]") {
+  JsonAt at{nullptr, ""};
+  // rotate_deg about y by +90 (counter-clockwise, right-handed): x goes to -z.
+  glm::dvec3 r = rotate_xyz_deg({1, 0, 0}, {0, 90, 0});
+  REQUIRE(r == glm::dvec3(0, 0, -1));
+  r = rotate_xyz_deg({0, 1, 0}, {90, 0, 0});  // about x: y goes to z
+  REQUIRE(r == glm::dvec3(0, 0, 1));
+  r = rotate_xyz_deg({1, 0, 0}, {0, 0, 90});  // about z: x goes to y
+  REQUIRE(r == glm::dvec3(0, 1, 0));
+  // x first, then y: (0,1,0) -> (0,0,1) -> (1,0,0)
+  r = rotate_xyz_deg({0, 1, 0}, {90, 90, 0});
+  REQUIRE(glm::length(r - glm::dvec3(1, 0, 0)) < 1e-15);
+
+  std::string file = "t.json";
+  JsonAt t{&file, "/objects/0/transform"};
+  Json ops = Json::parse(R"([{"scale": 2}, {"translate": [1, 2, 3]},
+                             {"fit": {"height": 4, "base_center": [10, 0, 0]}}])");
+  std::vector<glm::dvec3> pos = {{0, 0, 0}, {1, 1, 1}};
+  apply_transform(read_transform(ops, t), pos, t);
+  // after scale+translate: (1,2,3),(3,4,5); box y 2..4 -> height 4 => s = 2;
+  // base centre (2,2,4) goes to (10,0,0).
+  REQUIRE(pos[0] == glm::dvec3(8, 0, -2));
+  REQUIRE(pos[1] == glm::dvec3(12, 4, 2));
+
+  Json size_fit = Json::parse(R"([{"fit": {"size": 1, "base_center": [0, 0, 0]}}])");
+  pos = {{0, 0, 0}, {4, 1, 2}};
+  apply_transform(read_transform(size_fit, t), pos, t);
+  REQUIRE(pos[0] == glm::dvec3(-0.5, 0, -0.25));
+  REQUIRE(pos[1] == glm::dvec3(0.5, 0.25, 0.25));
+}
+
+TEST_CASE("scene: smooth normals are the normalized sum of face normals", "[scene]") {
+  Fixture fx;
+  // Two triangles folded along the x axis at 90 degrees: one faces +y, one +z.
+  write_obj(fx.dir / "fold.obj", {{0, 0, 0}, {1, 0, 0}, {0, 0, -2}, {0, 1, 0}},
+            {{0, 1, 2}, {0, 1, 3}});
+  Json j = minimal();
+  j["objects"] = {{{"mesh", "fold.obj"}, {"smooth", true}}};
+  Scene s = load_scene(fx.write(j));
+  const Object& o = s.objects[0];
+  REQUIRE(o.vertex_normals.size() == 4);
+  // Face normals (unnormalized): (0,2,0) (area 1) and (0,0,1) (area 0.5):
+  // the shared vertices get normalize(0,2,1).
+  glm::vec3 e = glm::normalize(glm::vec3(0, 2, 1));
+  REQUIRE(glm::length(o.vertex_normals[0] - e) < 1e-6f);
+  REQUIRE(glm::length(o.vertex_normals[1] - e) < 1e-6f);
+  REQUIRE(glm::length(o.vertex_normals[2] - glm::vec3(0, 1, 0)) < 1e-6f);
+  REQUIRE(glm::length(o.vertex_normals[3] - glm::vec3(0, 0, 1)) < 1e-6f);
+}
+
+TEST_CASE("scene: zero-area triangles are dropped and counted", "[scene]") {
+  Fixture fx;
+  write_obj(fx.dir / "deg.obj", {{0, 0, 0}, {1, 0, 0}, {0, 0, 1}, {2, 0, 0}},
+            {{0, 2, 1}, {0, 1, 3}, {1, 1, 2}});
+  Json j = minimal();
+  j["objects"] = {{{"mesh", "deg.obj"}}};
+  Scene s = load_scene(fx.write(j));
+  REQUIRE(s.triangle_count() == 1);
+  REQUIRE(s.dropped_degenerate == 2);
+}
+
+TEST_CASE("scene: bad input names the file and the JSON path", "[scene][errors]") {
+  Fixture fx;
+  const std::string file = (fx.dir / "scene.json").string();
+
+  SECTION("malformed JSON gives line and column") {
+    write_text(fx.dir / "scene.json", "{\n  \"format\": \"whitted-scene-1\",\n  \"camera\": {,\n}");
+    std::string e = Fixture::error_of_file(fx.dir / "scene.json");
+    REQUIRE_THAT(e, Contains(file + ":3:") && Contains("malformed JSON"));
+  }
+  SECTION("unknown key") {
+    Json j = minimal();
+    j["camera"]["fovy"] = 40;
+    REQUIRE_THAT(fx.error_of(j), Contains(file) && Contains("/camera/fovy") && Contains("unknown key"));
+    j = minimal();
+    j["objects"][0]["transfrom"] = Json::array();
+    REQUIRE_THAT(fx.error_of(j), Contains("/objects/0/transfrom") && Contains("transform"));
+  }
+  SECTION("wrong types") {
+    Json j = minimal();
+    j["camera"]["width"] = "800";
+    REQUIRE_THAT(fx.error_of(j), Contains("/camera/width") && Contains("expected a number, got a string"));
+    j = minimal();
+    j["camera"]["width"] = 800.5;
+    REQUIRE_THAT(fx.error_of(j), Contains("/camera/width") && Contains("integer"));
+    j = minimal();
+    j["lights"][0]["position"] = {1, 2};
+    REQUIRE_THAT(fx.error_of(j), Contains("/lights/0/position") && Contains("3 numbers"));
+    j = minimal();
+    j["objects"][0]["smooth"] = 1;
+    REQUIRE_THAT(fx.error_of(j), Contains("/objects/0/smooth") && Contains("true or false"));
+  }
+  SECTION("missing keys and bad values") {
+    Json j = minimal();
+    j.erase("format");
+    REQUIRE_THAT(fx.error_of(j), Contains("missing required key \"format\""));
+    j = minimal();
+    j["objects"][0]["material"] = "nope";
+    REQUIRE_THAT(fx.error_of(j), Contains("/objects/0/material") && Contains("no material named"));
+    j = minimal();
+    j["materials"] = {{"glass", {{"kt", 1.5}}}};
+    REQUIRE_THAT(fx.error_of(j), Contains("/materials/glass/kt") && Contains("[0, 1]"));
+    j = minimal();
+    j["render"] = {{"method", "pathtrace"}};
+    REQUIRE_THAT(fx.error_of(j), Contains("/render/method"));
+    j = minimal();
+    j["render"] = {{"lightmesh", {{"h", -1}}}};
+    REQUIRE_THAT(fx.error_of(j), Contains("/render/lightmesh/h") && Contains("> 0"));
+  }
+  SECTION("missing and unreadable mesh files") {
+    Json j = minimal();
+    j["objects"][0]["mesh"] = "missing.obj";
+    REQUIRE_THAT(fx.error_of(j), Contains("/objects/0/mesh") && Contains("missing.obj"));
+    fs::create_directories(fx.dir / "adir.obj");
+    j["objects"][0]["mesh"] = "adir.obj";
+    REQUIRE_THAT(fx.error_of(j), Contains("/objects/0/mesh") && Contains("adir.obj"));
+  }
+  SECTION("garbled mesh, index out of range, NaN and inf") {
+    Json j = minimal();
+    write_text(fx.dir / "bad.obj", "v 0 0 0\nv 1 0 0\nv 0 0 1\nf 1 2 9\n");
+    j["objects"][0]["mesh"] = "bad.obj";
+    REQUIRE_THAT(fx.error_of(j), Contains("bad.obj") && Contains("/objects/0/mesh"));
+    write_text(fx.dir / "bad.obj", "v 0 0 0\nv 1 nan 0\nv 0 0 1\nf 1 2 3\n");
+    REQUIRE_THAT(fx.error_of(j), Contains("bad.obj"));
+    write_text(fx.dir / "bad.obj", "v 0 0 0\nv 1 inf 0\nv 0 0 1\nf 1 2 3\n");
+    REQUIRE_THAT(fx.error_of(j), Contains("bad.obj"));
+    write_text(fx.dir / "bad.off", "OFF\n4 2 0\n0 0 0\n1 0 0\n");
+    j["objects"][0]["mesh"] = "bad.off";
+    REQUIRE_THAT(fx.error_of(j), Contains("bad.off"));
+  }
+  SECTION("empty scenes") {
+    Json j = minimal();
+    j["objects"] = Json::array();
+    REQUIRE_THAT(fx.error_of(j), Contains("/objects") && Contains("no triangles"));
+    j = minimal();
+    j["lights"] = Json::array();
+    REQUIRE_THAT(fx.error_of(j), Contains("/lights") && Contains("no lights"));
+    write_obj(fx.dir / "flat.obj", {{0, 0, 0}, {1, 0, 0}, {2, 0, 0}}, {{0, 1, 2}});
+    j = minimal();
+    j["objects"][0]["mesh"] = "flat.obj";
+    REQUIRE_THAT(fx.error_of(j), Contains("no triangles"));
+  }
+  SECTION("degenerate cameras") {
+    Json j = minimal();
+    j["camera"]["look_at"] = j["camera"]["eye"];
+    REQUIRE_THAT(fx.error_of(j), Contains("/camera") && Contains("same point"));
+    j = minimal();
+    j["camera"]["up"] = {0, -4, -10};  // parallel to look_at - eye
+    REQUIRE_THAT(fx.error_of(j), Contains("/camera/up") && Contains("parallel"));
+    j = minimal();
+    j["camera"]["fov_y_deg"] = 180;
+    REQUIRE_THAT(fx.error_of(j), Contains("/camera/fov_y_deg"));
+  }
+}

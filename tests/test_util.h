@@ -1,0 +1,39 @@
+// Helpers shared by the tests: temporary directories, tiny scene and mesh
+// files written on the fly, and running the `lmm` program.
+#pragma once
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include <glm/vec3.hpp>
+#include <nlohmann/json.hpp>
+
+namespace lmm::test {
+
+namespace fs = std::filesystem;
+
+// A fresh directory under the system temp dir, removed at scope exit.
+struct TempDir {
+  fs::path path;
+  explicit TempDir(const std::string& tag);
+  ~TempDir();
+  fs::path operator/(const std::string& name) const { return path / name; }
+};
+
+void write_text(const fs::path& file, const std::string& text);
+std::string read_text(const fs::path& file);
+
+// Writes an OBJ with the given vertices and triangles (0-based indices).
+void write_obj(const fs::path& file, const std::vector<glm::dvec3>& v,
+               const std::vector<glm::u32vec3>& f);
+// An axis-aligned box (12 triangles, counter-clockwise seen from outside).
+void write_box_obj(const fs::path& file, glm::dvec3 lo, glm::dvec3 hi);
+// A square in the plane y = `y`, |x|,|z| <= half, wound to face +y.
+void write_quad_obj(const fs::path& file, double half, double y = 0.0);
+
+// Runs `lmm ARGS` and returns its exit code; its stderr is captured in `err`.
+int run_lmm(const std::string& args, std::string* err = nullptr);
+
+}  // namespace lmm::test
