@@ -43,8 +43,8 @@ void write_meshes(const TempDir& d) {
   write_box_obj(d / "block.obj", {-0.5, 0.0, -0.5}, {0.5, 1.0, 0.5});
   // A thin plate hovering 0.02 above the floor: its shadow must stay attached.
   write_box_obj(d / "plate.obj", {1.0, 0.02, -1.5}, {2.0, 0.07, -0.5});
-  write_box_obj(d / "mirror.obj", {-2.5, 0.0, -2.0}, {-2.4, 2.0, 0.5});
-  write_box_obj(d / "glass.obj", {0.8, 0.0, 0.8}, {1.6, 0.8, 1.6});
+  write_box_obj(d / "mirror.obj", {-2.5, 0.01, -2.0}, {-2.4, 2.0, 0.5});
+  write_box_obj(d / "glass.obj", {0.8, 0.01, 0.8}, {1.6, 0.8, 1.6});
 }
 
 Image render_scene(const TempDir& d, const Json& j, int threads, bool reverse = false) {
