@@ -10,7 +10,7 @@
 
 namespace lmm {
 
-HitBuffer camera_depth_embree(const Scene& scene, const EmbreeScene& es, bool reverse_tiles,
+HitBuffer camera_depth_embree(const Scene& scene, const EmbreeKernel& es, bool reverse_tiles,
                               const std::atomic<bool>* cancel, std::atomic<int>* tiles_done) {
   const int W = scene.camera.width, H = scene.camera.height;
   HitBuffer buf;

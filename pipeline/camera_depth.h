@@ -6,7 +6,7 @@
 #include <vector>
 
 #include "core/scene.h"
-#include "pipeline/embree_scene.h"
+#include "backends/embree/embree_kernel.h"
 #include "pipeline/tracer.h"
 
 namespace lmm {
@@ -17,7 +17,7 @@ struct HitBuffer {
   const RayHitRecord& at(int x, int y) const { return hits[size_t(y) * width + x]; }
 };
 
-HitBuffer camera_depth_embree(const Scene& scene, const EmbreeScene& es, bool reverse_tiles,
+HitBuffer camera_depth_embree(const Scene& scene, const EmbreeKernel& es, bool reverse_tiles,
                               const std::atomic<bool>* cancel, std::atomic<int>* tiles_done);
 
 }  // namespace lmm

@@ -10,7 +10,7 @@
 
 #include "pipeline/camera_depth.h"
 #include "pipeline/camera_rays.h"
-#include "pipeline/embree_scene.h"
+#include "backends/embree/embree_kernel.h"
 #include "pipeline/tiles.h"
 #include "pipeline/tracer.h"
 
@@ -69,7 +69,8 @@ RenderResult render(const Scene& scene, const RenderOptions& opt) {
   tbb::task_arena arena(threads);
   arena.execute([&] {
     auto t0 = Clock::now();
-    EmbreeScene es(scene, threads);
+    std::vector<KernelObject> kobjs = kernel_objects(scene);
+    EmbreeKernel es(kobjs, threads);
     st.add_stage("bvh.build", seconds_since(t0));
     check_cancel(opt);
 

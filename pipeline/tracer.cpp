@@ -2,116 +2,93 @@
 #include "pipeline/tracer.h"
 
 #include <cmath>
+#include <vector>
 
 #include <glm/geometric.hpp>
 
-#include "pipeline/ray_offset.h"
+#include "core/ray_offset.h"
 
 namespace lmm {
 
 namespace {
 
-RTCRayHit make_rayhit(glm::vec3 org, glm::vec3 dir, float tfar) {
-  RTCRayHit rh;
-  rh.ray.org_x = org.x, rh.ray.org_y = org.y, rh.ray.org_z = org.z;
-  rh.ray.dir_x = dir.x, rh.ray.dir_y = dir.y, rh.ray.dir_z = dir.z;
-  rh.ray.tnear = 0.0f;
-  rh.ray.tfar = tfar;
-  rh.ray.time = 0.0f;
-  rh.ray.mask = 0xFFFFFFFFu;
-  rh.ray.id = 0;
-  rh.ray.flags = 0;
-  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-  rh.hit.primID = RTC_INVALID_GEOMETRY_ID;
-  rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-  return rh;
-}
-
 glm::vec3 side(glm::vec3 ng, glm::vec3 dir) { return glm::dot(ng, dir) >= 0.0f ? ng : -ng; }
 
 class ShadowRayVisibility final : public LightVisibility {
  public:
-  float visibility(const Tracer& t, const SurfacePoint& sp, int light, int,
-                   RayCounters& rc) const override {
-    return t.shadow_ray(sp, light, rc);
+  void visibility(const Tracer& t, const SurfacePoint& sp, int, const uint8_t* need, float* S,
+                  RayCounters& rc) const override {
+    for (int l = 0; l < int(t.scene().lights.size()); ++l)
+      if (need[l]) S[l] = t.shadow_ray(sp, l, rc);
   }
 };
+
+// Lights per shaded point kept on the stack; more go to the heap.
+constexpr int kStackLights = 16;
 
 const ShadowRayVisibility kShadowRays;
 
 }  // namespace
 
-Tracer::Tracer(const Scene& scene, const EmbreeScene& es, const LightVisibility* vis)
-    : scene_(scene), es_(es), vis_(vis ? vis : &kShadowRays) {}
+std::vector<KernelObject> kernel_objects(const Scene& scene) {
+  std::vector<KernelObject> out;
+  for (const Object& o : scene.objects)
+    out.push_back({o.positions.data(), o.positions.size(), o.triangles.data(), o.triangles.size(),
+                   scene.materials[o.material].kt});
+  return out;
+}
+
+Tracer::Tracer(const Scene& scene, const EmbreeKernel& kernel, const LightVisibility* vis)
+    : scene_(scene), k_(kernel), vis_(vis ? vis : &kShadowRays) {}
 
 SurfacePoint Tracer::surface_point(const RayHitRecord& h, glm::vec3 dir) const {
   const Object& o = scene_.objects[h.object];
-  const glm::u32vec3 tri = o.triangles[h.prim];
-  const glm::vec3 a = o.positions[tri[0]], b = o.positions[tri[1]], c = o.positions[tri[2]];
+  const KernelHitPoint kh = k_.hit_point(h.object, h.prim, h.u, h.v);
   SurfacePoint sp;
   sp.object = h.object, sp.prim = h.prim;
-  double u = h.u, v = h.v, w = 1.0 - u - v;
-  sp.p = glm::vec3(w * glm::dvec3(a) + u * glm::dvec3(b) + v * glm::dvec3(c));
-  sp.ng = glm::normalize(glm::cross(b - a, c - a));
-  sp.scale = std::max({max_abs(a), max_abs(b), max_abs(c)});
+  sp.p = kh.p, sp.ng = kh.ng, sp.scale = kh.scale;
   glm::vec3 n = sp.ng;
   if (o.smooth) {
-    glm::vec3 na = o.vertex_normals[tri[0]], nb = o.vertex_normals[tri[1]],
-              nc = o.vertex_normals[tri[2]];
-    glm::vec3 ns = float(w) * na + float(u) * nb + float(v) * nc;
+    const glm::u32vec3 tri = o.triangles[h.prim];
+    float u = h.u, v = h.v, w = 1.0f - u - v;
+    glm::vec3 ns = w * o.vertex_normals[tri[0]] + u * o.vertex_normals[tri[1]] +
+                   v * o.vertex_normals[tri[2]];
     float l = glm::length(ns);
     if (l > 1e-12f && std::isfinite(l)) n = ns / l;
   }
   sp.n = glm::dot(n, dir) < 0.0f ? n : -n;
+  sp.ngf = glm::dot(sp.ng, dir) < 0.0f ? sp.ng : -sp.ng;
   return sp;
 }
 
-float Tracer::transmittance(glm::vec3 from, glm::vec3 to, RayCounters& rc) const {
-  glm::vec3 d = to - from;
-  float dist = glm::length(d);
-  if (!(dist > 0.0f)) return 1.0f;
-  d /= dist;
-  float tfar = shadow_tfar(from, to, dist);
-  RTCIntersectContext ctx;
-  rtcInitIntersectContext(&ctx);
-  RTCRayHit rh = make_rayhit(from, d, tfar);
-  ++rc.shadow;
-  rtcOccluded1(es_.all(), &ctx, &rh.ray);
-  if (rh.ray.tfar < 0.0f) return 0.0f;  // an opaque surface blocks the light
-  RTCScene glass = es_.transparent();
-  if (!glass) return 1.0f;
-  // Walk the transparent surfaces one hit at a time; each one crossed
-  // multiplies its kt. The walk restarts just past each hit, in the same
-  // scale-aware way as every other secondary ray.
-  float T = 1.0f;
-  glm::vec3 o = from;
-  for (int step = 0; step < 1024 && T > 0.0f; ++step) {
-    float remaining = shadow_tfar(o, to, glm::length(to - o));
-    RTCRayHit r = make_rayhit(o, d, remaining);
-    rtcInitIntersectContext(&ctx);
-    ++rc.shadow_transparent;
-    rtcIntersect1(glass, &ctx, &r);
-    if (r.hit.geomID == RTC_INVALID_GEOMETRY_ID) break;
-    unsigned obj = es_.transparent_object(r.hit.geomID);
-    T *= scene_.materials[scene_.objects[obj].material].kt;
-    RayHitRecord h{r.ray.tfar, obj, r.hit.primID, r.hit.u, r.hit.v};
-    SurfacePoint sp = surface_point(h, d);
-    o = offset_origin(sp.p, side(sp.ng, d), std::max(sp.scale, max_abs(sp.p)));
+int Tracer::lights_needed(const SurfacePoint& sp, uint8_t* need) const {
+  const Material& m = scene_.materials[scene_.objects[sp.object].material];
+  int count = 0;
+  for (size_t l = 0; l < scene_.lights.size(); ++l) {
+    need[l] = 0;
+    if (m.kd == glm::vec3(0.0f)) continue;
+    glm::vec3 L = scene_.lights[l].position - sp.p;
+    if (glm::dot(sp.n, L) > 0.0f) need[l] = 1, ++count;
   }
-  return T;
+  return count;
 }
 
 float Tracer::shadow_ray(const SurfacePoint& sp, int light, RayCounters& rc) const {
   glm::vec3 lp = scene_.lights[light].position;
-  glm::vec3 org = offset_origin(sp.p, side(sp.ng, lp - sp.p), std::max(sp.scale, max_abs(sp.p)));
-  return transmittance(org, lp, rc);
+  glm::vec3 org = offset_origin(sp.p, side(sp.ng, lp - sp.p), sp.scale);
+  return k_.transmittance(org, lp, rc.shadow, rc.shadow_transparent);
 }
 
 glm::vec3 Tracer::trace(glm::vec3 org, glm::vec3 dir, int depth, RayCounters& rc) const {
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
-  RTCRayHit rh = make_rayhit(org, dir, INFINITY);
-  rtcIntersect1(es_.all(), &ctx, &rh);
+  RTCRayHit rh;
+  rh.ray.org_x = org.x, rh.ray.org_y = org.y, rh.ray.org_z = org.z;
+  rh.ray.dir_x = dir.x, rh.ray.dir_y = dir.y, rh.ray.dir_z = dir.z;
+  rh.ray.tnear = 0.0f, rh.ray.tfar = INFINITY, rh.ray.time = 0.0f;
+  rh.ray.mask = 0xFFFFFFFFu, rh.ray.id = 0, rh.ray.flags = 0;
+  rh.hit.geomID = rh.hit.primID = rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+  rtcIntersect1(k_.all(), &ctx, &rh);
   RayHitRecord h;
   if (rh.hit.geomID != RTC_INVALID_GEOMETRY_ID)
     h = {rh.ray.tfar, rh.hit.geomID, rh.hit.primID, rh.hit.u, rh.hit.v};
@@ -119,23 +96,32 @@ glm::vec3 Tracer::trace(glm::vec3 org, glm::vec3 dir, int depth, RayCounters& rc
 }
 
 glm::vec3 Tracer::shade(glm::vec3, glm::vec3 dir, const RayHitRecord& h, int depth,
-                        RayCounters& rc) const {
+                        RayCounters& rc, int64_t pixel) const {
   if (!h.hit()) return scene_.background;
-  const SurfacePoint sp = surface_point(h, dir);
+  SurfacePoint sp = surface_point(h, dir);
+  sp.pixel = pixel;
   const Material& m = scene_.materials[scene_.objects[h.object].material];
-  const float scale = std::max(sp.scale, max_abs(sp.p));
+  const float scale = sp.scale;
 
   glm::vec3 color = m.ka * m.kd * scene_.ambient;
-  if (m.kd != glm::vec3(0.0f)) {
-    for (int l = 0; l < int(scene_.lights.size()); ++l) {
+  const size_t nl = scene_.lights.size();
+  uint8_t need_small[kStackLights];
+  float S_small[kStackLights];
+  std::vector<uint8_t> need_big;
+  std::vector<float> S_big;
+  uint8_t* need = need_small;
+  float* S = S_small;
+  if (nl > size_t(kStackLights)) {
+    need_big.resize(nl), S_big.resize(nl);
+    need = need_big.data(), S = S_big.data();
+  }
+  if (lights_needed(sp, need) > 0) {
+    vis_->visibility(*this, sp, depth, need, S, rc);
+    for (size_t l = 0; l < nl; ++l) {
+      if (!need[l] || !(S[l] > 0.0f)) continue;
       const PointLight& light = scene_.lights[l];
-      glm::vec3 L = light.position - sp.p;
-      float len = glm::length(L);
-      if (!(len > 0.0f)) continue;
-      float cosine = glm::dot(sp.n, L / len);
-      if (cosine <= 0.0f) continue;
-      float S = vis_->visibility(*this, sp, l, depth, rc);
-      if (S > 0.0f) color += m.kd * light.intensity * (cosine * S);
+      float cosine = glm::dot(sp.n, glm::normalize(light.position - sp.p));
+      color += m.kd * light.intensity * (cosine * S[l]);
     }
   }
   if (depth >= scene_.max_depth) return color;

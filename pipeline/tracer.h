@@ -5,11 +5,12 @@
 // interpolation for `lmm`.
 #pragma once
 #include <cstdint>
+#include <vector>
 
 #include <glm/vec3.hpp>
 
 #include "core/scene.h"
-#include "pipeline/embree_scene.h"
+#include "backends/embree/embree_kernel.h"
 
 namespace lmm {
 
@@ -37,44 +38,53 @@ struct RayHitRecord {
 struct SurfacePoint {
   glm::vec3 p;        // on the triangle, from barycentrics in double
   glm::vec3 ng;       // unit geometric normal from the winding, (v1-v0)x(v2-v0)
+  glm::vec3 ngf;      // ng turned to face the incoming ray (the side rays leave from)
   glm::vec3 n;        // unit shading normal, turned to face the incoming ray
   float scale;        // largest |coordinate| of the triangle: sets ray offsets
   uint32_t object, prim;
+  int64_t pixel = -1; // the camera pixel, for primary hits; -1 deeper down
 };
 
 class Tracer;
 
-// S_l at a shaded point: the fraction of light `light` that reaches `sp`.
+// S_l at a shaded point for every light l with need[l] != 0 (the lights in
+// front of the surface, θ = 1), written to S[l]. One call per shaded point, so
+// work shared by all lights (the light-mesh interpolation set) is done once.
 class LightVisibility {
  public:
   virtual ~LightVisibility() = default;
-  virtual float visibility(const Tracer& tracer, const SurfacePoint& sp, int light, int depth,
-                           RayCounters& rc) const = 0;
+  virtual void visibility(const Tracer& tracer, const SurfacePoint& sp, int depth,
+                          const uint8_t* need, float* S, RayCounters& rc) const = 0;
 };
+
+// The kernel's view of the scene's objects (pointers into `scene`).
+std::vector<KernelObject> kernel_objects(const Scene& scene);
 
 class Tracer {
  public:
-  Tracer(const Scene& scene, const EmbreeScene& es, const LightVisibility* vis = nullptr);
+  Tracer(const Scene& scene, const EmbreeKernel& kernel, const LightVisibility* vis = nullptr);
 
   // Radiance of a ray (org, dir) at recursion depth `depth` whose closest hit is `h`.
+  // `pixel` identifies a camera pixel's primary hit (-1 otherwise).
   glm::vec3 shade(glm::vec3 org, glm::vec3 dir, const RayHitRecord& h, int depth,
-                  RayCounters& rc) const;
+                  RayCounters& rc, int64_t pixel = -1) const;
   // Finds the closest hit, then shades it.
   glm::vec3 trace(glm::vec3 org, glm::vec3 dir, int depth, RayCounters& rc) const;
 
   SurfacePoint surface_point(const RayHitRecord& h, glm::vec3 dir) const;
-  // Transmittance from `from` to `to`: 0 if an opaque surface lies between,
-  // else the product of kt over the transparent surfaces crossed.
-  float transmittance(glm::vec3 from, glm::vec3 to, RayCounters& rc) const;
-  // The shadow ray of `rt` from a surface point to light `light`.
+  // Which lights need S_l at sp (kd != 0 and the light in front, θ = 1);
+  // need[l] = 1 for those. Returns how many.
+  int lights_needed(const SurfacePoint& sp, uint8_t* need) const;
+  // The shadow ray of `rt` from a surface point to light `light`: the
+  // transmittance S_l (0 behind an opaque surface, else the product of kt).
   float shadow_ray(const SurfacePoint& sp, int light, RayCounters& rc) const;
 
   const Scene& scene() const { return scene_; }
-  const EmbreeScene& embree() const { return es_; }
+  const EmbreeKernel& kernel() const { return k_; }
 
  private:
   const Scene& scene_;
-  const EmbreeScene& es_;
+  const EmbreeKernel& k_;
   const LightVisibility* vis_;
 };
 

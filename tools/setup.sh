@@ -11,7 +11,7 @@ cmake --build --preset release
 case "$mode" in
   render)
     mkdir -p out
-    ./build/release/tools/lmm render scenes/default.json -o out/default.png
+    ./build/release/bin/lmm render scenes/default.json -o out/default.png
     echo "wrote out/default.png"
     ;;
   test)
