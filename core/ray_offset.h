@@ -5,7 +5,12 @@
 // triangle's coordinates. We move the origin off the plane, along the
 // geometric normal, by kOffsetUlps ulps of the largest vertex coordinate and
 // round each component away from the surface. At 1e5 from the origin that is
-// ~0.06 units (float spacing there is 0.0078); at a 1e-3 scale ~1e-10.
+// ~0.03 units (float spacing there is 0.0078); at a 1e-3 scale ~5e-10.
+// Measured on tests/test_rt_robust.cpp: no offset at all gives acne
+// everywhere; 1 to 16 ulps pass the analytic tests; a larger offset moves
+// contact shadows and reflections more (pixels differing from the untranslated
+// image at 1e5: 0.35% at 1 ulp, 0.8% at 4, 1.3% at 8, 3.1% at 16). 4 keeps a
+// margin for grazing rays.
 #pragma once
 #include <algorithm>
 #include <cmath>
@@ -14,7 +19,7 @@
 
 namespace lmm {
 
-inline constexpr float kOffsetUlps = 8.0f;
+inline constexpr float kOffsetUlps = 4.0f;
 
 inline float ulp_of(float m) { return std::nextafter(m, INFINITY) - m; }
 

@@ -3,16 +3,23 @@
 #include "pipeline/render.h"
 
 #include <chrono>
+#include <memory>
+#include <optional>
 #include <thread>
 
+#include <fmt/format.h>
 #include <tbb/combinable.h>
 #include <tbb/task_arena.h>
 
+#include "backends/embree/embree_kernel.h"
+#include "core/error.h"
 #include "pipeline/camera_depth.h"
 #include "pipeline/camera_rays.h"
-#include "backends/embree/embree_kernel.h"
+#include "pipeline/lightmesh_method.h"
+#include "pipeline/module_registry.h"
 #include "pipeline/tiles.h"
 #include "pipeline/tracer.h"
+#include "pipeline/visibility_module.h"
 
 namespace lmm {
 
@@ -65,6 +72,24 @@ RenderResult render(const Scene& scene, const RenderOptions& opt) {
   st.threads = threads;
   const int W = scene.camera.width, H = scene.camera.height;
   const int ntiles = tile_count(W, H);
+  const bool lmm = scene.render.method == "lmm";
+
+  // Everything that can be refused is checked before any work is done.
+  std::optional<LightMeshGrid> grid;
+  std::optional<ModuleInfo> module_info;
+  if (lmm) {
+    if (!scene.render.lightmesh.h)
+      throw InputError(fmt::format("{}: method lmm needs the grid step: set render.lightmesh.h in the "
+                                   "scene or pass --h", scene.file.string()));
+    const double h = *scene.render.lightmesh.h;
+    grid = lightmesh_grid_for(scene, h, h * scene.render.lightmesh.r_over_h);
+    ModuleRegistry registry(opt.module_search.empty() ? ModuleRegistry::default_search_path()
+                                                      : opt.module_search);
+    module_info = registry.select(scene.render.visibility, "--visibility");
+  }
+  if (scene.render.camera_depth != "embree")
+    throw InputError(fmt::format("--camera-depth {}: no such camera-depth back end in this build; "
+                                 "available: embree", scene.render.camera_depth));
 
   tbb::task_arena arena(threads);
   arena.execute([&] {
@@ -74,6 +99,23 @@ RenderResult render(const Scene& scene, const RenderOptions& opt) {
     st.add_stage("bvh.build", seconds_since(t0));
     check_cancel(opt);
 
+    std::unique_ptr<VisibilityModule> module;
+    Tracer tracer(scene, es);
+    std::unique_ptr<LightMeshMethod> method;
+    if (lmm) {
+      auto ts = Clock::now();
+      std::string options = opt.module_options;
+      if (options.empty() && module_info->name == "embree") options = fmt::format("threads={}", threads);
+      module = std::make_unique<VisibilityModule>(*module_info, options);
+      module->set_scene(scene, float(grid->h * 1e-4));
+      method = std::make_unique<LightMeshMethod>(scene, tracer, *module, *grid,
+                                                 scene.render.lightmesh.r_over_h,
+                                                 scene.render.lightmesh.secondary);
+      st.add_stage("lightmesh.setup", seconds_since(ts));
+    }
+    Tracer shader(scene, es, method.get());
+    const CameraRays cam(scene.camera);
+
     auto render_start = Clock::now();
     std::atomic<int> done{0};
     HitBuffer hits;
@@ -81,12 +123,18 @@ RenderResult render(const Scene& scene, const RenderOptions& opt) {
       hits = camera_depth_embree(scene, es, opt.reverse_tile_order, opt.cancel, &done);
     });
     st.add_stage("camera.depth", seconds_since(render_start));
-    st.rays.primary = uint64_t(W) * H;
     check_cancel(opt);
 
+    if (method) {
+      auto tf = Clock::now();
+      done = 0;
+      with_progress(opt, "lightmesh.fill", ntiles, done,
+                    [&] { method->fill(hits, cam, opt.cancel, &done); });
+      st.add_stage("lightmesh.fill", seconds_since(tf));
+      check_cancel(opt);
+    }
+
     auto t_shade = Clock::now();
-    Tracer tracer(scene, es);
-    const CameraRays cam(scene.camera);
     res.image = Image(W, H);
     tbb::combinable<RayCounters> counters;
     done = 0;
@@ -95,7 +143,8 @@ RenderResult render(const Scene& scene, const RenderOptions& opt) {
         RayCounters& rc = counters.local();
         for (int y = t.y0; y < t.y1; ++y)
           for (int x = t.x0; x < t.x1; ++x)
-            res.image.set(x, y, tracer.shade(cam.origin(), cam.direction(x, y), hits.at(x, y), 0, rc));
+            res.image.set(x, y, shader.shade(cam.origin(), cam.direction(x, y), hits.at(x, y), 0, rc,
+                                             int64_t(y) * W + x));
       });
     });
     st.add_stage("shade", seconds_since(t_shade));
@@ -103,8 +152,13 @@ RenderResult render(const Scene& scene, const RenderOptions& opt) {
     check_cancel(opt);
     RayCounters sum;
     counters.combine_each([&](const RayCounters& c) { sum += c; });
-    sum.primary = st.rays.primary;
+    sum.primary = uint64_t(W) * H;
     st.rays = sum;
+    if (method) {
+      nlohmann::json lm = method->stats();
+      lm["module_stats"] = module->stats();
+      st.extra["lightmesh"] = lm;
+    }
   });
   return res;
 }

@@ -2,12 +2,17 @@
 // stage's time. Stages (names shared by logs, statistics and errors):
 //   bvh.build     Embree BVH over the scene's triangles
 //   camera.depth  the closest hit of every pixel's primary ray (16-wide packets)
-//   shade         formula (1) (method rt), recursion for mirrors and glass
+//   lightmesh.setup  method lmm: the visibility module gets the scene (its BVH)
+//   lightmesh.fill   method lmm: interpolation sets and node visibility
+//   shade         formula (1) (rt) or (3) (lmm), recursion for mirrors and glass
 // Work is split into 16x16 tiles run by TBB; each pixel depends on nothing but
 // its own rays, so the image is bit-identical for any thread count or tile order.
 #pragma once
 #include <atomic>
+#include <filesystem>
 #include <functional>
+#include <string>
+#include <vector>
 
 #include "core/image.h"
 #include "core/scene.h"
@@ -21,6 +26,9 @@ struct RenderOptions {
   // Called now and then with the fraction done (0..1) of the stage `stage`.
   std::function<void(const char* stage, double fraction)> progress;
   bool reverse_tile_order = false;          // tests: results must not depend on order
+  // Where visibility modules are looked for; empty: ModuleRegistry's default.
+  std::vector<std::filesystem::path> module_search;
+  std::string module_options;               // passed to the module's create()
 };
 
 // Thrown when RenderOptions::cancel was set during a render.

@@ -107,7 +107,7 @@ TEST_CASE("rt: glass slab refracts by Snell's law and attenuates by kt", "[rt]")
     glm::dvec3 d1 = refract(d, {0, 1, 0}, 1.0 / ior);
     glm::dvec3 p2 = p1 + ((0.5 - p1.y) / d1.y) * d1;  // bottom face, leaving
     glm::dvec3 d2 = refract(d1, {0, 1, 0}, ior);
-    REQUIRE(glm::length(d2 - d) < 1e-9);  // a slab only displaces the ray
+    REQUIRE(glm::length(d2 - d) < 1e-7);  // a slab only displaces the ray (d is float)
     glm::dvec3 p3 = p2 + ((0.0 - p2.y) / d2.y) * d2;  // floor
     double cosine = glm::normalize(glm::dvec3(1, 6, -2) - p3).y;
     double S = kt * kt;  // the floor's shadow ray crosses the slab twice

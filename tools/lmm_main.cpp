@@ -1,12 +1,15 @@
 // `lmm`: the command-line renderer. Subcommands:
 //   lmm render SCENE.json -o OUT [--size WxH] [--threads N] [--method rt|lmm]
-//              [--quiet] [--stats-json FILE]
+//              [--quiet] [--stats-json FILE] [--h H] [--r-over-h R]
+//              [--visibility NAME] [--camera-depth NAME]
+//   lmm modules
 // The spellings are a contract: other tools script them.
 #include <unistd.h>
 
 #include <csignal>
 #include <cstdio>
 #include <fstream>
+#include <optional>
 #include <regex>
 
 #include <CLI/CLI.hpp>
@@ -15,6 +18,7 @@
 #include "core/error.h"
 #include "core/image.h"
 #include "core/scene.h"
+#include "pipeline/module_registry.h"
 #include "pipeline/render.h"
 
 namespace {
@@ -35,10 +39,27 @@ extern "C" void on_signal(int sig) {
 }
 
 struct RenderArgs {
-  std::string scene, output, size, method, stats_json;
+  std::string scene, output, size, method, stats_json, visibility, camera_depth, module_options;
+  std::optional<double> h, r_over_h;
   int threads = 0;
   bool quiet = false;
 };
+
+// `lmm modules`: every module found, with its probe result.
+int run_modules() {
+  lmm::ModuleRegistry reg(lmm::ModuleRegistry::default_search_path());
+  fmt::print("Search path (LMM_MODULE_PATH first):\n");
+  for (const auto& p : lmm::ModuleRegistry::default_search_path()) fmt::print("  {}\n", p.string());
+  fmt::print("\n{:<18} {:<8} {:<9} {:<36} {}\n", "module", "version", "usable", "capabilities", "probe");
+  for (const lmm::ModuleInfo& m : reg.modules())
+    fmt::print("{:<18} {:<8} {:<9} {:<36} {}\n  {}\n  {}\n", m.name, m.version,
+               m.disabled ? "disabled" : (m.usable ? "yes" : "no"), lmm::capability_names(m.capabilities),
+               m.probe_message, m.description, m.file.string());
+  if (reg.modules().empty()) fmt::print("(no modules found)\n");
+  for (const lmm::ModuleLoadFailure& f : reg.failures())
+    fmt::print("\nnot loaded: {}\n  {}\n", f.file.string(), f.reason);
+  return 0;
+}
 
 void progress_bar(const char* stage, double f) {
   const int width = 30;
@@ -70,15 +91,16 @@ int run_render(const RenderArgs& a) {
     scene.camera.height = std::stoi(m[2]);
   }
   if (!a.method.empty()) scene.render.method = a.method;
-  if (scene.render.method == "lmm")
-    throw lmm::InputError(fmt::format(
-        "{}: method \"lmm\" is not available in this build yet; render with --method rt",
-        a.scene));
+  if (a.h) scene.render.lightmesh.h = *a.h;
+  if (a.r_over_h) scene.render.lightmesh.r_over_h = *a.r_over_h;
+  if (!a.visibility.empty()) scene.render.visibility = a.visibility;
+  if (!a.camera_depth.empty()) scene.render.camera_depth = a.camera_depth;
   if (!a.quiet && scene.dropped_degenerate)
     fmt::print(stderr, "load: dropped {} zero-area triangles\n", scene.dropped_degenerate);
 
   lmm::RenderOptions opt;
   opt.threads = a.threads;
+  opt.module_options = a.module_options;
   if (!a.quiet && ::isatty(2)) opt.progress = progress_bar;
   lmm::RenderResult r = lmm::render(scene, opt);
   r.stats.stages.insert(r.stats.stages.begin(), {"load", load_s});
@@ -124,6 +146,17 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"rt", "lmm"}));
   render->add_flag("-q,--quiet", ra.quiet, "No progress bar and no statistics on stderr");
   render->add_option("--stats-json", ra.stats_json, "Also write the statistics as JSON to this file");
+  render->add_option("--h", ra.h, "lmm: light-mesh grid step in scene units (render.lightmesh.h)")
+      ->check(CLI::PositiveNumber);
+  render->add_option("--r-over-h", ra.r_over_h, "lmm: interpolation radius over h (default 2.1)")
+      ->check(CLI::PositiveNumber);
+  render->add_option("--visibility", ra.visibility,
+                     "lmm: module that fills node visibility (name from `lmm modules`, or a .so path)");
+  render->add_option("--module-options", ra.module_options,
+                     "lmm: options for the visibility module, key=value,key=value");
+  render->add_option("--camera-depth", ra.camera_depth, "Back end of the camera.depth stage (embree)");
+
+  CLI::App* modules = app.add_subcommand("modules", "List the visibility modules found and whether they can run here");
 
   try {
     app.parse(argc, argv);
@@ -132,6 +165,7 @@ int main(int argc, char** argv) {
   }
   try {
     if (*render) return run_render(ra);
+    if (*modules) return run_modules();
   } catch (const lmm::InputError& e) {
     fmt::print(stderr, "lmm: error: {}\n", e.what());
     return 1;

@@ -1,0 +1,199 @@
+/* Module `embree`: node -> light visibility by Embree rays.
+ *
+ * Computes, for each query point x and light L, the transmittance along the
+ * segment x -> L: 0 when an opaque surface cuts it, else the product of kt of
+ * the transparent surfaces crossed (each crossing found by walking the
+ * transparent-only BVH hit by hit). Opaque occlusion runs in 16-wide ray
+ * packets (rtcOccluded16) over the batch in the order given; the host sends
+ * nodes brick by brick, so neighbouring rays are coherent.
+ *
+ * Options: "threads=N" (Embree's BVH build threads; default all cores).
+ * Limits: the segment starts exactly at x (a node is a free point, not a
+ * surface point); a node lying exactly on a surface is ambiguous, which is
+ * why the host places the grid off the scene's round coordinates.
+ */
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <glm/geometric.hpp>
+
+#include "backends/embree/embree_kernel.h"
+#include "backends/lmm_module.h"
+#include "core/ray_offset.h"
+
+namespace {
+
+struct Context {
+  std::string error;
+  int threads = 0;
+  std::vector<std::vector<glm::vec3>> positions;
+  std::vector<std::vector<glm::u32vec3>> triangles;
+  std::vector<glm::vec3> lights;
+  std::unique_ptr<lmm::EmbreeKernel> kernel;
+  std::atomic<uint64_t> rays{0}, walk_rays{0}, packets{0};
+  std::string stats;
+};
+
+thread_local std::string g_create_error;
+
+int fail(Context* c, std::string msg) {
+  c->error = std::move(msg);
+  return 1;
+}
+
+int probe(char* reason, size_t size) {
+  std::snprintf(reason, size, "Embree %d.%d.%d on the CPU", RTC_VERSION_MAJOR, RTC_VERSION_MINOR,
+                RTC_VERSION_PATCH);
+  return 1;
+}
+
+void* create(const char* options) {
+  auto c = std::make_unique<Context>();
+  std::string opts = options ? options : "";
+  size_t pos = 0;
+  while (pos < opts.size()) {
+    size_t end = opts.find(',', pos);
+    if (end == std::string::npos) end = opts.size();
+    std::string kv = opts.substr(pos, end - pos);
+    pos = end + 1;
+    if (kv.empty()) continue;
+    if (kv.rfind("threads=", 0) == 0) {
+      char* e = nullptr;
+      long n = std::strtol(kv.c_str() + 8, &e, 10);
+      if (*e || n < 0 || n > 4096) {
+        g_create_error = "embree: option threads=" + kv.substr(8) + " is not a thread count";
+        return nullptr;
+      }
+      c->threads = int(n);
+    } else {
+      g_create_error = "embree: unknown option \"" + kv + "\"; the only option is threads=N";
+      return nullptr;
+    }
+  }
+  return c.release();
+}
+
+void destroy(void* ctx) { delete static_cast<Context*>(ctx); }
+
+int set_scene(void* ctx, const lmm_scene_desc* s) {
+  auto* c = static_cast<Context*>(ctx);
+  if (!s || s->struct_size < sizeof(lmm_scene_desc))
+    return fail(c, "embree: set_scene: scene description missing or from an older host");
+  c->kernel.reset();
+  c->positions.assign(s->object_count, {});
+  c->triangles.assign(s->object_count, {});
+  std::vector<lmm::KernelObject> objs;
+  for (uint32_t i = 0; i < s->object_count; ++i) {
+    const lmm_object_desc& o = s->objects[i];
+    if ((o.vertex_count && !o.positions) || (o.triangle_count && !o.indices))
+      return fail(c, "embree: set_scene: object " + std::to_string(i) + " has a null array");
+    auto* p = reinterpret_cast<const glm::vec3*>(o.positions);
+    auto* t = reinterpret_cast<const glm::u32vec3*>(o.indices);
+    c->positions[i].assign(p, p + o.vertex_count);
+    c->triangles[i].assign(t, t + o.triangle_count);
+    for (uint32_t k = 0; k < o.triangle_count; ++k)
+      for (int j = 0; j < 3; ++j)
+        if (c->triangles[i][k][j] >= o.vertex_count)
+          return fail(c, "embree: set_scene: object " + std::to_string(i) + " triangle " +
+                             std::to_string(k) + " has a vertex index out of range");
+    objs.push_back({c->positions[i].data(), o.vertex_count, c->triangles[i].data(), o.triangle_count,
+                    o.kt});
+  }
+  c->lights.clear();
+  for (uint32_t l = 0; l < s->light_count; ++l)
+    c->lights.push_back({s->light_positions[3 * l], s->light_positions[3 * l + 1],
+                         s->light_positions[3 * l + 2]});
+  try {
+    c->kernel = std::make_unique<lmm::EmbreeKernel>(std::move(objs), c->threads);
+  } catch (const std::exception& e) {
+    return fail(c, std::string("embree: ") + e.what());
+  }
+  return 0;
+}
+
+int query(void* ctx, uint32_t light, const float* points, uint32_t count, float* out) {
+  auto* c = static_cast<Context*>(ctx);
+  if (!c->kernel) return fail(c, "embree: query before set_scene");
+  if (light >= c->lights.size())
+    return fail(c, "embree: light " + std::to_string(light) + " does not exist (the scene has " +
+                       std::to_string(c->lights.size()) + ")");
+  const glm::vec3 L = c->lights[light];
+  uint64_t rays = 0, walk = 0, packets = 0;
+  for (uint32_t base = 0; base < count; base += 16) {
+    const uint32_t n = std::min<uint32_t>(16, count - base);
+    alignas(64) int valid[16];
+    alignas(64) RTCRay16 r;
+    for (uint32_t k = 0; k < 16; ++k) {
+      // Masked-off lanes repeat lane 0: Debian's Embree asserts on garbage.
+      const uint32_t src = base + (k < n ? k : 0);
+      glm::vec3 x(points[3 * src], points[3 * src + 1], points[3 * src + 2]);
+      glm::vec3 d = L - x;
+      float dist = glm::length(d);
+      valid[k] = (k < n && dist > 0.0f) ? -1 : 0;
+      d = dist > 0.0f ? d / dist : glm::vec3(0, 0, 1);
+      r.org_x[k] = x.x, r.org_y[k] = x.y, r.org_z[k] = x.z;
+      r.dir_x[k] = d.x, r.dir_y[k] = d.y, r.dir_z[k] = d.z;
+      r.tnear[k] = 0.0f;
+      r.tfar[k] = dist > 0.0f ? lmm::shadow_tfar(x, L, dist) : 0.0f;
+      r.time[k] = 0.0f;
+      r.mask[k] = 0xFFFFFFFFu;
+      r.id[k] = k;
+      r.flags[k] = 0;
+    }
+    c->kernel->occluded16(valid, r, /*see_transparent=*/false, /*coherent=*/true);
+    ++packets;
+    rays += n;
+    for (uint32_t k = 0; k < n; ++k) {
+      float v;
+      if (!valid[k]) v = 1.0f;  // the point is the light itself
+      else if (r.tfar[k] < 0.0f) v = 0.0f;
+      else {
+        glm::vec3 x(points[3 * (base + k)], points[3 * (base + k) + 1], points[3 * (base + k) + 2]);
+        v = c->kernel->transparent_transmittance(x, L, walk);
+      }
+      out[base + k] = v;
+    }
+  }
+  c->rays += rays, c->walk_rays += walk, c->packets += packets;
+  return 0;
+}
+
+const char* last_error(void* ctx) {
+  return ctx ? static_cast<Context*>(ctx)->error.c_str() : g_create_error.c_str();
+}
+
+const char* stats_json(void* ctx) {
+  auto* c = static_cast<Context*>(ctx);
+  c->stats = "{\"occlusion_rays\": " + std::to_string(c->rays.load()) +
+             ", \"transparent_walk_rays\": " + std::to_string(c->walk_rays.load()) +
+             ", \"packets16\": " + std::to_string(c->packets.load()) + "}";
+  return c->stats.c_str();
+}
+
+const lmm_module_v1 kModule = {
+    LMM_MODULE_ABI_VERSION,
+    sizeof(lmm_module_v1),
+    "embree",
+    "1.0.0",
+    "Embree rays from each node to the light; transmittance through kt surfaces",
+    LMM_CAP_TRANSPARENT_OCCLUDERS | LMM_CAP_THREAD_SAFE_QUERY,
+    probe,
+    create,
+    destroy,
+    set_scene,
+    query,
+    last_error,
+    stats_json,
+};
+
+}  // namespace
+
+extern "C" __attribute__((visibility("default"))) const lmm_module_v1* lmm_module_entry_v1(void) {
+  return &kModule;
+}

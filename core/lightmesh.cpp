@@ -1,0 +1,113 @@
+// Light-mesh lattice and sparse node storage (see lightmesh.h).
+#include "core/lightmesh.h"
+
+#include <cmath>
+#include <cstring>
+
+#include <fmt/format.h>
+
+#include "core/error.h"
+
+namespace lmm {
+
+namespace {
+// The brick index alone may not exceed this (per light); beyond it the grid is
+// refused with a message instead of running out of memory.
+constexpr uint64_t kMaxIndexBytes = uint64_t(1) << 30;
+}  // namespace
+
+LightMeshGrid LightMeshGrid::make(glm::dvec3 lo, glm::dvec3 hi, double h, double r,
+                                  std::optional<glm::dvec3> lattice_point, const char* what) {
+  LightMeshGrid g;
+  g.h = h;
+  lo -= glm::dvec3(r), hi += glm::dvec3(r);
+  const glm::dvec3 phase = lattice_point ? *lattice_point : lo + h * glm::dvec3(kLatticePhase);
+  double nodes = 1.0;
+  for (int a = 0; a < 3; ++a) {
+    double first = std::floor((lo[a] - phase[a]) / h);
+    g.origin[a] = phase[a] + first * h;
+    double n = std::floor((hi[a] - g.origin[a]) / h) + 2.0;  // +1 inclusive, +1 for rounding
+    if (!(n >= 1.0) || n > 2e9) n = 2e9;
+    g.dims[a] = int(std::min(n, 2e9));
+    nodes *= n;
+  }
+  const double bricks = std::ceil(g.dims.x / 4.0) * std::ceil(g.dims.y / 4.0) * std::ceil(g.dims.z / 4.0);
+  const double index_bytes = bricks * 8.0;
+  if (!(index_bytes <= double(kMaxIndexBytes)) || !std::isfinite(nodes))
+    throw InputError(fmt::format(
+        "{} = {}: the light mesh over the shaded surfaces ({:.4g} x {:.4g} x {:.4g} units) would "
+        "have {:.3g} nodes; its brick index alone would need {:.3g} GiB per light (and {:.3g} GiB "
+        "if every node were used). Use a larger h (e.g. {:.3g}).",
+        what, h, hi.x - lo.x, hi.y - lo.y, hi.z - lo.z, nodes, index_bytes / (1 << 30),
+        nodes * 4.0 / (1 << 30), h * std::cbrt(index_bytes / double(kMaxIndexBytes)) * 1.01));
+  return g;
+}
+
+struct NodeStore::Brick {
+  std::atomic<uint32_t> v[64];
+  Brick() {
+    for (auto& x : v) x.store(kUnknown, std::memory_order_relaxed);
+  }
+};
+
+NodeStore::NodeStore(glm::ivec3 dims)
+    : bdims_((dims + 3) / 4),
+      bricks_(new std::atomic<Brick*>[size_t(bdims_.x) * bdims_.y * bdims_.z]) {
+  const size_t n = size_t(bdims_.x) * bdims_.y * bdims_.z;
+  for (size_t i = 0; i < n; ++i) bricks_[i].store(nullptr, std::memory_order_relaxed);
+}
+
+NodeStore::~NodeStore() {
+  const size_t n = size_t(bdims_.x) * bdims_.y * bdims_.z;
+  for (size_t i = 0; i < n; ++i) delete bricks_[i].load();
+}
+
+uint64_t NodeStore::bytes() const {
+  return brick_count_.load() * sizeof(Brick) +
+         uint64_t(bdims_.x) * bdims_.y * bdims_.z * sizeof(std::atomic<Brick*>);
+}
+
+static size_t brick_index(glm::ivec3 n, glm::ivec3 bd) {
+  return (size_t(n.z >> 2) * bd.y + size_t(n.y >> 2)) * bd.x + size_t(n.x >> 2);
+}
+static int local_index(glm::ivec3 n) { return (n.x & 3) | ((n.y & 3) << 2) | ((n.z & 3) << 4); }
+
+std::atomic<uint32_t>& NodeStore::slot(glm::ivec3 n) {
+  std::atomic<Brick*>& b = bricks_[brick_index(n, bdims_)];
+  Brick* p = b.load(std::memory_order_acquire);
+  if (!p) {
+    // First touch: whoever wins the CAS installs its brick; losers free theirs.
+    auto* fresh = new Brick();
+    if (b.compare_exchange_strong(p, fresh, std::memory_order_acq_rel)) {
+      p = fresh;
+      brick_count_.fetch_add(1, std::memory_order_relaxed);
+    } else {
+      delete fresh;
+    }
+  }
+  return p->v[local_index(n)];
+}
+
+const std::atomic<uint32_t>* NodeStore::find(glm::ivec3 n) const {
+  const Brick* p = bricks_[brick_index(n, bdims_)].load(std::memory_order_acquire);
+  return p ? &p->v[local_index(n)] : nullptr;
+}
+
+uint32_t NodeStore::state(glm::ivec3 n) const {
+  const std::atomic<uint32_t>* s = find(n);
+  return s ? s->load(std::memory_order_acquire) : kUnknown;
+}
+
+bool NodeStore::claim(glm::ivec3 n) {
+  uint32_t expected = kUnknown;
+  return slot(n).compare_exchange_strong(expected, kClaimed, std::memory_order_acq_rel);
+}
+
+void NodeStore::set(glm::ivec3 n, float v) {
+  uint32_t bits;
+  std::memcpy(&bits, &v, sizeof bits);
+  uint32_t old = slot(n).exchange(bits, std::memory_order_acq_rel);
+  if (old == kUnknown || old == kClaimed) touched_.fetch_add(1, std::memory_order_relaxed);
+}
+
+}  // namespace lmm

@@ -1,0 +1,285 @@
+// Method lmm: interpolation sets, the lightmesh.fill stage and the light-mesh
+// S_l (see lightmesh_method.h).
+#include "pipeline/lightmesh_method.h"
+
+#include <algorithm>
+#include <bit>
+#include <cmath>
+#include <cstring>
+#include <limits>
+
+#include <glm/geometric.hpp>
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
+
+#include "core/ray_offset.h"
+#include "pipeline/tiles.h"
+
+namespace lmm {
+
+namespace {
+
+bool has_value(uint32_t state) {
+  return state != NodeStore::kUnknown && state != NodeStore::kClaimed;
+}
+float value_of(uint32_t state) {
+  float v;
+  std::memcpy(&v, &state, sizeof v);
+  return v;
+}
+
+// Nodes sorted brick by brick, so that a batch's rays start close together.
+uint64_t brick_order(glm::ivec3 n) {
+  uint64_t b = (uint64_t(n.z >> 2) << 42) | (uint64_t(n.y >> 2) << 21) | uint64_t(n.x >> 2);
+  return (b << 6) | uint64_t((n.x & 3) | ((n.y & 3) << 2) | ((n.z & 3) << 4));
+}
+
+constexpr size_t kBatch = 4096;
+
+}  // namespace
+
+LightMeshGrid lightmesh_grid_for(const Scene& scene, double h, double r) {
+  glm::dvec3 lo(std::numeric_limits<double>::infinity()), hi(-lo);
+  for (const Object& o : scene.objects) {
+    if (scene.materials[o.material].kd == glm::vec3(0.0f)) continue;  // never needs S_l
+    for (const glm::vec3& p : o.positions) lo = glm::min(lo, glm::dvec3(p)), hi = glm::max(hi, glm::dvec3(p));
+  }
+  if (!(lo.x <= hi.x)) lo = hi = glm::dvec3(0.0);  // nothing is shaded with a light term
+  return LightMeshGrid::make(lo, hi, h, r, scene.render.lightmesh.origin, "render.lightmesh.h");
+}
+
+LightMeshMethod::LightMeshMethod(const Scene& scene, const Tracer& tracer, VisibilityModule& module,
+                                 const LightMeshGrid& grid, double r_over_h, bool secondary)
+    : scene_(scene),
+      tracer_(tracer),
+      module_(module),
+      grid_(grid),
+      r_(r_over_h * grid.h),
+      secondary_(secondary),
+      K_(int(std::floor(2.0 * r_over_h)) + 1),
+      words_((K_ * K_ * K_ + 63) / 64),
+      host_transparency_(!module.handles_transparency() && scene.has_transparency()) {
+  for (size_t l = 0; l < scene.lights.size(); ++l) stores_.push_back(std::make_unique<NodeStore>(grid.dims));
+}
+
+glm::ivec3 LightMeshMethod::base_of(glm::vec3 p) const {
+  glm::ivec3 b;
+  for (int a = 0; a < 3; ++a) b[a] = int(std::ceil((double(p[a]) - r_ - grid_.origin[a]) / grid_.h));
+  return b;
+}
+
+glm::ivec3 LightMeshMethod::node_of(glm::ivec3 base, int bit) const {
+  return base + glm::ivec3(bit % K_, (bit / K_) % K_, bit / (K_ * K_));
+}
+
+int LightMeshMethod::interpolation_set(const SurfacePoint& sp, glm::ivec3* base_out, uint64_t* bits,
+                                       RayCounters& rc) const {
+  std::fill(bits, bits + words_, 0);
+  const glm::ivec3 base = base_of(sp.p);
+  *base_out = base;
+  const glm::dvec3 P(sp.p), N(sp.n);
+  const double r2 = r_ * r_;
+  const glm::vec3 org = offset_origin(sp.p, sp.ngf, sp.scale);
+  const EmbreeKernel& kernel = tracer_.kernel();
+
+  int m = 0, lanes = 0;
+  uint64_t tests = 0;
+  int bit_of[16];
+  alignas(64) int valid[16];
+  alignas(64) RTCRay16 rays;
+  auto flush = [&] {
+    for (int k = lanes; k < 16; ++k) {  // masked lanes copy lane 0 (Embree asserts)
+      valid[k] = 0;
+      rays.org_x[k] = rays.org_x[0], rays.org_y[k] = rays.org_y[0], rays.org_z[k] = rays.org_z[0];
+      rays.dir_x[k] = rays.dir_x[0], rays.dir_y[k] = rays.dir_y[0], rays.dir_z[k] = rays.dir_z[0];
+      rays.tnear[k] = 0.0f, rays.tfar[k] = rays.tfar[0], rays.time[k] = 0.0f;
+      rays.mask[k] = 0xFFFFFFFFu, rays.id[k] = unsigned(k), rays.flags[k] = 0;
+    }
+    kernel.occluded16(valid, rays, /*see_transparent=*/true, /*coherent=*/true);
+    for (int k = 0; k < lanes; ++k)
+      if (rays.tfar[k] >= 0.0f) bits[bit_of[k] >> 6] |= uint64_t(1) << (bit_of[k] & 63), ++m;
+    tests += uint64_t(lanes);
+    lanes = 0;
+  };
+  for (int dz = 0; dz < K_; ++dz)
+    for (int dy = 0; dy < K_; ++dy)
+      for (int dx = 0; dx < K_; ++dx) {
+        const glm::ivec3 n = base + glm::ivec3(dx, dy, dz);
+        if (glm::any(glm::lessThan(n, glm::ivec3(0))) || glm::any(glm::greaterThanEqual(n, grid_.dims)))
+          continue;
+        const glm::dvec3 x = grid_.position(n);
+        const glm::dvec3 d = x - P;
+        if (glm::dot(d, d) >= r2 || glm::dot(N, d) <= 0.0) continue;
+        const glm::vec3 xf(x);
+        glm::vec3 dir = xf - org;
+        const float dist = glm::length(dir);
+        if (!(dist > 0.0f)) continue;
+        dir /= dist;
+        rays.org_x[lanes] = org.x, rays.org_y[lanes] = org.y, rays.org_z[lanes] = org.z;
+        rays.dir_x[lanes] = dir.x, rays.dir_y[lanes] = dir.y, rays.dir_z[lanes] = dir.z;
+        rays.tnear[lanes] = 0.0f, rays.tfar[lanes] = dist, rays.time[lanes] = 0.0f;
+        rays.mask[lanes] = 0xFFFFFFFFu, rays.id[lanes] = unsigned(lanes), rays.flags[lanes] = 0;
+        valid[lanes] = -1;
+        bit_of[lanes] = dx + K_ * (dy + K_ * dz);
+        if (++lanes == 16) flush();
+      }
+  if (lanes) flush();
+  rc.segment += tests;
+  sets_.fetch_add(1, std::memory_order_relaxed);
+  if (m == 0) empty_sets_.fetch_add(1, std::memory_order_relaxed);
+  return m;
+}
+
+void LightMeshMethod::compute_nodes(int l, const std::vector<glm::ivec3>& nodes) const {
+  if (nodes.empty()) return;
+  std::vector<glm::vec3> pts(nodes.size());
+  for (size_t i = 0; i < nodes.size(); ++i) pts[i] = node_position(nodes[i]);
+  std::vector<float> vis(nodes.size());
+  module_.query(uint32_t(l), pts.data(), pts.size(), vis.data());
+  const glm::vec3 L = scene_.lights[l].position;
+  uint64_t walk = 0;
+  for (size_t i = 0; i < nodes.size(); ++i) {
+    float v = std::clamp(vis[i], 0.0f, 1.0f);
+    if (!(vis[i] == vis[i])) v = 0.0f;  // a NaN from a module counts as blocked
+    if (host_transparency_ && v > 0.0f) v *= tracer_.kernel().transparent_transmittance(pts[i], L, walk);
+    stores_[l]->set(nodes[i], v);
+  }
+  node_queries_.fetch_add(nodes.size(), std::memory_order_relaxed);
+}
+
+void LightMeshMethod::average(glm::ivec3 base, const uint64_t* bits, int m, const uint8_t* need,
+                              float* S) const {
+  thread_local std::vector<glm::ivec3> missing;
+  for (size_t l = 0; l < scene_.lights.size(); ++l) {
+    if (!need[l]) continue;
+    const NodeStore& store = *stores_[l];
+    missing.clear();
+    for (int w = 0; w < words_; ++w)
+      for (uint64_t b = bits[w]; b; b &= b - 1) {
+        glm::ivec3 n = node_of(base, w * 64 + std::countr_zero(b));
+        if (!has_value(store.state(n))) missing.push_back(n);
+      }
+    if (!missing.empty()) {
+      // Lazy fill: nodes no earlier batch asked for (reflection and refraction
+      // hits). Another thread may compute the same node at the same moment;
+      // both store the same value.
+      lazy_nodes_.fetch_add(missing.size(), std::memory_order_relaxed);
+      for (const glm::ivec3& n : missing) stores_[l]->claim(n);
+      compute_nodes(int(l), missing);
+    }
+    float sum = 0.0f;  // in bit order: the same sum whatever the threads did
+    for (int w = 0; w < words_; ++w)
+      for (uint64_t b = bits[w]; b; b &= b - 1)
+        sum += value_of(store.state(node_of(base, w * 64 + std::countr_zero(b))));
+    S[l] = sum / float(m);
+  }
+}
+
+void LightMeshMethod::visibility(const Tracer& tracer, const SurfacePoint& sp, int depth,
+                                 const uint8_t* need, float* S, RayCounters& rc) const {
+  auto shadow_rays = [&] {
+    for (size_t l = 0; l < scene_.lights.size(); ++l)
+      if (need[l]) S[l] = tracer.shadow_ray(sp, int(l), rc);
+  };
+  if (depth > 0 && !secondary_) return shadow_rays();
+  thread_local std::vector<uint64_t> local;
+  glm::ivec3 base;
+  const uint64_t* bits;
+  int m = 0;
+  if (sp.pixel >= 0 && size_t(sp.pixel) < mask_valid_.size() && mask_valid_[size_t(sp.pixel)]) {
+    base = base_of(sp.p);
+    bits = &masks_[size_t(sp.pixel) * words_];
+    for (int w = 0; w < words_; ++w) m += std::popcount(bits[w]);
+  } else {
+    local.resize(size_t(words_));
+    const uint64_t before = rc.segment;
+    m = interpolation_set(sp, &base, local.data(), rc);
+    segment_tests_.fetch_add(rc.segment - before, std::memory_order_relaxed);
+    bits = local.data();
+  }
+  if (m == 0) return shadow_rays();  // formula (1) when the set is empty
+  average(base, bits, m, need, S);
+}
+
+void LightMeshMethod::fill(const HitBuffer& hits, const CameraRays& camera,
+                           const std::atomic<bool>* cancel, std::atomic<int>* tiles_done) {
+  const int W = hits.width, H = hits.height;
+  const size_t nl = scene_.lights.size();
+  width_ = W;
+  masks_.assign(size_t(W) * H * words_, 0);
+  mask_valid_.assign(size_t(W) * H, 0);
+  tbb::enumerable_thread_specific<std::vector<std::vector<glm::ivec3>>> requests(
+      [nl] { return std::vector<std::vector<glm::ivec3>>(nl); });
+  tbb::enumerable_thread_specific<RayCounters> counters;
+
+  for_each_tile(W, H, false, cancel, tiles_done, [&](const Tile& t) {
+    auto& req = requests.local();
+    RayCounters& rc = counters.local();
+    std::vector<uint8_t> need(nl);
+    for (int y = t.y0; y < t.y1; ++y)
+      for (int x = t.x0; x < t.x1; ++x) {
+        const RayHitRecord& h = hits.at(x, y);
+        if (!h.hit()) continue;
+        const SurfacePoint sp = tracer_.surface_point(h, camera.direction(x, y));
+        if (tracer_.lights_needed(sp, need.data()) == 0) continue;
+        const size_t px = size_t(y) * W + x;
+        glm::ivec3 base;
+        uint64_t* bits = &masks_[px * words_];
+        const int m = interpolation_set(sp, &base, bits, rc);
+        mask_valid_[px] = 1;
+        if (m == 0) continue;
+        for (size_t l = 0; l < nl; ++l) {
+          if (!need[l]) continue;
+          for (int w = 0; w < words_; ++w)
+            for (uint64_t b = bits[w]; b; b &= b - 1) {
+              glm::ivec3 n = node_of(base, w * 64 + std::countr_zero(b));
+              if (stores_[l]->claim(n)) req[l].push_back(n);
+            }
+        }
+      }
+  });
+  for (const RayCounters& rc : counters) segment_tests_ += rc.segment;
+
+  for (size_t l = 0; l < nl; ++l) {
+    std::vector<glm::ivec3> nodes;
+    for (auto& r : requests) nodes.insert(nodes.end(), r[l].begin(), r[l].end());
+    std::sort(nodes.begin(), nodes.end(),
+              [](glm::ivec3 a, glm::ivec3 b) { return brick_order(a) < brick_order(b); });
+    const size_t batches = (nodes.size() + kBatch - 1) / kBatch;
+    auto run = [&](size_t i) {
+      std::vector<glm::ivec3> chunk(nodes.begin() + i * kBatch,
+                                    nodes.begin() + std::min(nodes.size(), (i + 1) * kBatch));
+      compute_nodes(int(l), chunk);
+    };
+    if (module_.thread_safe())
+      tbb::parallel_for(size_t(0), batches, run);
+    else
+      for (size_t i = 0; i < batches; ++i) run(i);
+  }
+}
+
+nlohmann::json LightMeshMethod::stats() const {
+  nlohmann::json touched = nlohmann::json::array();
+  uint64_t bytes = 0, total_touched = 0;
+  for (const auto& s : stores_) {
+    touched.push_back(s->touched());
+    bytes += s->bytes();
+    total_touched += s->touched();
+  }
+  return {{"module", module_.info().name},
+          {"h", grid_.h},
+          {"r", r_},
+          {"origin", {grid_.origin.x, grid_.origin.y, grid_.origin.z}},
+          {"dims", {grid_.dims.x, grid_.dims.y, grid_.dims.z}},
+          {"nodes_touched", touched},
+          {"node_rays", node_queries_.load()},
+          {"lazy_nodes", lazy_nodes_.load()},
+          {"segment_tests", segment_tests_.load()},
+          {"sets", sets_.load()},
+          {"empty_sets", empty_sets_.load()},
+          {"bytes", bytes},
+          {"bytes_per_touched_node", total_touched ? double(bytes) / double(total_touched) : 0.0},
+          {"mask_bytes", uint64_t(masks_.size() * sizeof(uint64_t) + mask_valid_.size())}};
+}
+
+}  // namespace lmm

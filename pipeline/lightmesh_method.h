@@ -1,0 +1,85 @@
+// Method `lmm` (shared/paper.md §2, rule (2) and formula (3)): S_l at a shaded
+// point P is the mean of the stored visibilities of light l over the
+// interpolation set D(P, r) = { nodes x : |P - x| < r, (n(P), x - P) > 0, the
+// segment P -> x cuts no surface }. With an empty set (m = 0), S_l is the
+// shadow ray of `rt`. Node visibilities come from a visibility module:
+//   stage lightmesh.fill  D(P, r) of every primary hit, kept as a bit mask per
+//                         pixel; every node any set needs, queried from the
+//                         module in large batches, brick by brick, per light
+//   stage shade           the masks give D again at no cost; reflection and
+//                         refraction hits build D on the spot and fill the
+//                         few nodes not known yet (lazily, in small batches)
+// The segment test V(P, x) counts every surface, transparent ones included:
+// a node behind glass is on the other side of a surface, like one behind a wall.
+// A module without LMM_CAP_TRANSPARENT_OCCLUDERS ignores transparent objects;
+// its lit nodes are then multiplied by the transparent objects' transmittance
+// here (only in scenes that have any).
+#pragma once
+#include <atomic>
+#include <memory>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "core/lightmesh.h"
+#include "pipeline/camera_depth.h"
+#include "pipeline/camera_rays.h"
+#include "pipeline/tracer.h"
+#include "pipeline/visibility_module.h"
+
+namespace lmm {
+
+class LightMeshMethod final : public LightVisibility {
+ public:
+  // `r_over_h` sets r = r_over_h * h; `secondary`: use the mesh at reflection
+  // and refraction hits too (else those use shadow rays).
+  LightMeshMethod(const Scene& scene, const Tracer& tracer, VisibilityModule& module,
+                  const LightMeshGrid& grid, double r_over_h, bool secondary);
+
+  // Stage lightmesh.fill for the camera's primary hits.
+  void fill(const HitBuffer& hits, const CameraRays& camera, const std::atomic<bool>* cancel,
+            std::atomic<int>* tiles_done);
+
+  void visibility(const Tracer& tracer, const SurfacePoint& sp, int depth, const uint8_t* need,
+                  float* S, RayCounters& rc) const override;
+
+  nlohmann::json stats() const;
+  const LightMeshGrid& grid() const { return grid_; }
+
+  // Rule (2) at sp: writes the set as bits over the K^3 candidate cube whose
+  // corner is *base; returns m. Exposed for tests.
+  int interpolation_set(const SurfacePoint& sp, glm::ivec3* base, uint64_t* bits,
+                        RayCounters& rc) const;
+  int cube() const { return K_; }
+  int words() const { return words_; }
+
+ private:
+  glm::ivec3 base_of(glm::vec3 p) const;
+  glm::ivec3 node_of(glm::ivec3 base, int bit) const;
+  glm::vec3 node_position(glm::ivec3 n) const { return glm::vec3(grid_.position(n)); }
+  // Computes and stores the listed nodes of light l (a batch to the module).
+  void compute_nodes(int l, const std::vector<glm::ivec3>& nodes) const;
+  // Means over the set for the needed lights; fills unknown nodes lazily.
+  void average(glm::ivec3 base, const uint64_t* bits, int m, const uint8_t* need, float* S) const;
+
+  const Scene& scene_;
+  const Tracer& tracer_;
+  VisibilityModule& module_;
+  LightMeshGrid grid_;
+  double r_;
+  bool secondary_;
+  int K_;      // candidate cube edge: floor(2r/h) + 1
+  int words_;  // 64-bit words of one set's bit mask
+  bool host_transparency_;  // the module ignores kt: apply it here
+  std::vector<std::unique_ptr<NodeStore>> stores_;  // one per light
+  int width_ = 0;
+  std::vector<uint64_t> masks_;  // per pixel, words_ each (lightmesh.fill output)
+  std::vector<uint8_t> mask_valid_;
+  mutable std::atomic<uint64_t> node_queries_{0}, segment_tests_{0}, empty_sets_{0}, sets_{0};
+  mutable std::atomic<uint64_t> lazy_nodes_{0};
+};
+
+// The lattice for a scene: over the bounds of the objects with kd != 0.
+LightMeshGrid lightmesh_grid_for(const Scene& scene, double h, double r);
+
+}  // namespace lmm

@@ -1,0 +1,164 @@
+// Module discovery and loading (see module_registry.h).
+#include "pipeline/module_registry.h"
+
+#include <dlfcn.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <sstream>
+
+#include <fmt/format.h>
+
+#include "core/error.h"
+
+namespace lmm {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::vector<std::string> split(const std::string& s, char sep) {
+  std::vector<std::string> out;
+  std::stringstream ss(s);
+  std::string item;
+  while (std::getline(ss, item, sep))
+    if (!item.empty()) out.push_back(item);
+  return out;
+}
+
+bool is_disabled(const std::string& name) {
+  const char* env = std::getenv("LMM_DISABLE_MODULES");
+  if (!env) return false;
+  for (const std::string& n : split(env, ','))
+    if (n == name) return true;
+  return false;
+}
+
+}  // namespace
+
+std::string capability_names(uint32_t caps) {
+  std::vector<std::string> names;
+  if (caps & LMM_CAP_TRANSPARENT_OCCLUDERS) names.push_back("transparent-occluders");
+  if (caps & LMM_CAP_THREAD_SAFE_QUERY) names.push_back("thread-safe");
+  if (caps & LMM_CAP_CAMERA_DEPTH) names.push_back("camera-depth");
+  return names.empty() ? "none" : fmt::format("{}", fmt::join(names, ", "));
+}
+
+ModuleInfo open_module(const fs::path& file) {
+  const std::string f = file.string();
+  // Never closed: a module's code may be referenced by objects it created.
+  void* handle = ::dlopen(f.c_str(), RTLD_NOW | RTLD_LOCAL);
+  if (!handle) throw std::runtime_error(fmt::format("{}: cannot load: {}", f, ::dlerror()));
+  auto entry = reinterpret_cast<lmm_module_entry_v1_fn>(::dlsym(handle, LMM_MODULE_ENTRY_SYMBOL));
+  if (!entry)
+    throw std::runtime_error(fmt::format(
+        "{}: not an lmm module for this version: it has no symbol {} (built for another ABI "
+        "version, or not a module); rebuild it against this lmm's backends/lmm_module.h",
+        f, LMM_MODULE_ENTRY_SYMBOL));
+  const lmm_module_v1* t = entry();
+  if (!t) throw std::runtime_error(fmt::format("{}: {} returned no table", f, LMM_MODULE_ENTRY_SYMBOL));
+  if (t->abi_version != LMM_MODULE_ABI_VERSION)
+    throw std::runtime_error(fmt::format("{}: module ABI version {} but this lmm speaks version {}; "
+                                         "rebuild the module against this lmm's lmm_module.h",
+                                         f, t->abi_version, LMM_MODULE_ABI_VERSION));
+  if (t->struct_size < sizeof(lmm_module_v1))
+    throw std::runtime_error(fmt::format("{}: module table is {} bytes, expected at least {}; "
+                                         "rebuild the module against this lmm's lmm_module.h",
+                                         f, t->struct_size, sizeof(lmm_module_v1)));
+  if (!t->name || !*t->name || !t->probe || !t->create || !t->destroy || !t->set_scene ||
+      !t->query || !t->last_error || !t->stats_json)
+    throw std::runtime_error(fmt::format("{}: module table has a missing name or function", f));
+
+  ModuleInfo m;
+  m.file = file, m.table = t, m.name = t->name;
+  m.version = t->version ? t->version : "?";
+  m.description = t->description ? t->description : "";
+  m.capabilities = t->capabilities;
+  if (is_disabled(m.name)) {
+    m.disabled = true;
+    m.probe_message = "disabled by LMM_DISABLE_MODULES";
+    return m;
+  }
+  char reason[512] = {0};
+  m.usable = t->probe(reason, sizeof reason) != 0;
+  reason[sizeof reason - 1] = 0;
+  m.probe_message = reason;
+  if (!m.usable && m.probe_message.empty()) m.probe_message = "the module's probe failed without a reason";
+  return m;
+}
+
+std::vector<fs::path> ModuleRegistry::default_search_path() {
+  std::vector<fs::path> out;
+  if (const char* env = std::getenv("LMM_MODULE_PATH"))
+    for (const std::string& p : split(env, ':')) out.emplace_back(p);
+  std::error_code ec;
+  fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (!ec) out.push_back(exe.parent_path().parent_path() / "lib" / "lmm" / "modules");
+  return out;
+}
+
+ModuleRegistry::ModuleRegistry(const std::vector<fs::path>& search) {
+  std::vector<fs::path> files;
+  for (const fs::path& p : search) {
+    std::error_code ec;
+    if (fs::is_directory(p, ec)) {
+      std::vector<fs::path> in_dir;
+      for (const auto& e : fs::directory_iterator(p, ec))
+        if (e.path().extension() == ".so") in_dir.push_back(e.path());
+      std::sort(in_dir.begin(), in_dir.end());  // a stable listing order
+      files.insert(files.end(), in_dir.begin(), in_dir.end());
+    } else if (fs::exists(p, ec)) {
+      files.push_back(p);
+    }
+  }
+  for (const fs::path& f : files) {
+    try {
+      ModuleInfo m = open_module(f);
+      auto same = std::find_if(modules_.begin(), modules_.end(),
+                               [&](const ModuleInfo& o) { return o.name == m.name; });
+      if (same != modules_.end()) {
+        std::error_code eq;
+        if (fs::equivalent(same->file, f, eq)) continue;
+        failures_.push_back({f, fmt::format("module \"{}\" is already provided by {} (searched earlier)",
+                                            m.name, same->file.string())});
+        continue;
+      }
+      modules_.push_back(std::move(m));
+    } catch (const std::exception& e) {
+      failures_.push_back({f, e.what()});
+    }
+  }
+}
+
+ModuleInfo ModuleRegistry::select(const std::string& name_or_path, const std::string& what) const {
+  std::vector<std::string> usable;
+  for (const ModuleInfo& m : modules_)
+    if (m.usable) usable.push_back(m.name);
+  const std::string listing =
+      usable.empty() ? "no module is usable here (see `lmm modules`)"
+                     : fmt::format("usable modules: {}", fmt::join(usable, ", "));
+
+  if (name_or_path.find('/') != std::string::npos) {
+    ModuleInfo m;
+    try {
+      m = open_module(name_or_path);
+    } catch (const std::exception& e) {
+      throw InputError(fmt::format("{} {}: {}", what, name_or_path, e.what()));
+    }
+    if (!m.usable)
+      throw InputError(fmt::format("{} {}: module \"{}\" is unusable here: {}; {}", what, name_or_path,
+                                   m.name, m.probe_message, listing));
+    return m;
+  }
+  for (const ModuleInfo& m : modules_) {
+    if (m.name != name_or_path) continue;
+    if (!m.usable)
+      throw InputError(fmt::format("{} {}: the module is unusable here: {}; {}", what, name_or_path,
+                                   m.probe_message, listing));
+    return m;
+  }
+  throw InputError(fmt::format("{} {}: no such module; {}", what, name_or_path, listing));
+}
+
+}  // namespace lmm

@@ -1,0 +1,60 @@
+// Finding and loading visibility modules (backends/lmm_module.h). Modules are
+// shared libraries in the folder lib/lmm/modules beside the program's bin/
+// folder, and in LMM_MODULE_PATH (colon-separated folders or .so files, searched
+// first). LMM_DISABLE_MODULES=name,name switches modules off. Each file is
+// opened with dlopen(RTLD_NOW | RTLD_LOCAL) and never closed; its ABI version
+// and table size are checked before anything else in it is used.
+#pragma once
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "backends/lmm_module.h"
+
+namespace lmm {
+
+struct ModuleInfo {
+  std::filesystem::path file;
+  const lmm_module_v1* table = nullptr;
+  std::string name, version, description;
+  uint32_t capabilities = 0;
+  bool usable = false;
+  bool disabled = false;      // by LMM_DISABLE_MODULES
+  std::string probe_message;  // what the probe found, or why the module is unusable
+};
+
+struct ModuleLoadFailure {
+  std::filesystem::path file;
+  std::string reason;
+};
+
+// Opens one module file and probes it. Throws std::runtime_error naming the
+// file and what is wrong: not loadable, no entry symbol (not a module, or built
+// for another ABI version), wrong ABI version, table too small, missing calls.
+ModuleInfo open_module(const std::filesystem::path& file);
+
+// Comma-separated capability names, e.g. "transparent-occluders, thread-safe".
+std::string capability_names(uint32_t caps);
+
+class ModuleRegistry {
+ public:
+  // Each entry is a folder (every *.so in it) or a module file.
+  explicit ModuleRegistry(const std::vector<std::filesystem::path>& search);
+  // LMM_MODULE_PATH entries, then <dir of the running program>/../lib/lmm/modules.
+  static std::vector<std::filesystem::path> default_search_path();
+
+  const std::vector<ModuleInfo>& modules() const { return modules_; }
+  const std::vector<ModuleLoadFailure>& failures() const { return failures_; }
+
+  // A usable module by name, or a module file by path (a name with a '/').
+  // Throws InputError naming `what` (e.g. "--visibility") and listing the
+  // usable modules when it is missing or unusable.
+  ModuleInfo select(const std::string& name_or_path, const std::string& what) const;
+
+ private:
+  std::vector<ModuleInfo> modules_;
+  std::vector<ModuleLoadFailure> failures_;
+};
+
+}  // namespace lmm

@@ -1,0 +1,59 @@
+// Host side of a visibility module context (see visibility_module.h).
+#include "pipeline/visibility_module.h"
+
+#include <stdexcept>
+
+#include <fmt/format.h>
+
+namespace lmm {
+
+VisibilityModule::VisibilityModule(ModuleInfo info, const std::string& options)
+    : info_(std::move(info)) {
+  ctx_ = info_.table->create(options.c_str());
+  if (!ctx_)
+    throw std::runtime_error(fmt::format("lightmesh.fill: module {} ({}): create failed: {}", info_.name,
+                                         info_.file.string(), info_.table->last_error(nullptr)));
+}
+
+VisibilityModule::~VisibilityModule() {
+  if (ctx_) info_.table->destroy(ctx_);
+}
+
+void VisibilityModule::fail(const char* call) {
+  throw std::runtime_error(fmt::format("lightmesh.fill: module {}: {} failed: {}", info_.name, call,
+                                       info_.table->last_error(ctx_)));
+}
+
+void VisibilityModule::set_scene(const Scene& scene, float tolerance) {
+  std::vector<lmm_object_desc> objs;
+  for (const Object& o : scene.objects)
+    objs.push_back({&o.positions[0].x, uint32_t(o.positions.size()), &o.triangles[0].x,
+                    uint32_t(o.triangles.size()), scene.materials[o.material].kt});
+  std::vector<float> lights;
+  for (const PointLight& l : scene.lights) lights.insert(lights.end(), {l.position.x, l.position.y, l.position.z});
+  lmm_scene_desc d{sizeof(lmm_scene_desc), uint32_t(objs.size()), objs.data(),
+                   uint32_t(scene.lights.size()), lights.data(), tolerance};
+  if (info_.table->set_scene(ctx_, &d) != 0) fail("set_scene");
+}
+
+void VisibilityModule::query(uint32_t light, const glm::vec3* points, size_t n, float* out) {
+  std::unique_lock<std::mutex> lock(serial_, std::defer_lock);
+  if (!thread_safe()) lock.lock();
+  for (size_t done = 0; done < n;) {
+    uint32_t chunk = uint32_t(std::min<size_t>(n - done, 1u << 30));
+    if (info_.table->query(ctx_, light, &points[done].x, chunk, out + done) != 0) fail("query");
+    done += chunk;
+  }
+}
+
+nlohmann::json VisibilityModule::stats() {
+  std::lock_guard<std::mutex> lock(serial_);
+  const char* s = info_.table->stats_json(ctx_);
+  try {
+    return nlohmann::json::parse(s ? s : "{}");
+  } catch (const std::exception&) {
+    return nlohmann::json{{"unparsed", s ? s : ""}};
+  }
+}
+
+}  // namespace lmm

@@ -1,0 +1,41 @@
+// A created visibility module with the scene set: the host's handle on one
+// module context (see backends/lmm_module.h). Hides the C calling convention:
+// failures become exceptions naming the stage and the module.
+#pragma once
+#include <mutex>
+#include <string>
+
+#include <glm/vec3.hpp>
+#include <nlohmann/json.hpp>
+
+#include "core/scene.h"
+#include "pipeline/module_registry.h"
+
+namespace lmm {
+
+class VisibilityModule {
+ public:
+  VisibilityModule(ModuleInfo info, const std::string& options);
+  ~VisibilityModule();
+  VisibilityModule(const VisibilityModule&) = delete;
+  VisibilityModule& operator=(const VisibilityModule&) = delete;
+
+  // Hands the scene's triangles, kt and light positions to the module.
+  void set_scene(const Scene& scene, float tolerance);
+  // Visibility of light `light` from n points into out[n]. Serialised when
+  // the module does not declare LMM_CAP_THREAD_SAFE_QUERY.
+  void query(uint32_t light, const glm::vec3* points, size_t n, float* out);
+
+  const ModuleInfo& info() const { return info_; }
+  bool handles_transparency() const { return info_.capabilities & LMM_CAP_TRANSPARENT_OCCLUDERS; }
+  bool thread_safe() const { return info_.capabilities & LMM_CAP_THREAD_SAFE_QUERY; }
+  nlohmann::json stats();
+
+ private:
+  [[noreturn]] void fail(const char* call);
+  ModuleInfo info_;
+  void* ctx_ = nullptr;
+  std::mutex serial_;
+};
+
+}  // namespace lmm
