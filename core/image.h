@@ -10,13 +10,15 @@
 
 #include <glm/vec3.hpp>
 
+#include "core/huge_alloc.h"
+
 namespace lmm {
 
 enum class Encoding { Linear, Srgb };
 
 struct Image {
   int width = 0, height = 0;
-  std::vector<float> rgb;  // 3 floats per pixel, rows top to bottom
+  std::vector<float, HugePageAllocator<float>> rgb;  // 3 floats per pixel, rows top to bottom
 
   Image() = default;
   Image(int w, int h) : width(w), height(h), rgb(size_t(w) * size_t(h) * 3, 0.0f) {}

@@ -5,6 +5,7 @@
 #include <atomic>
 #include <vector>
 
+#include "core/huge_alloc.h"
 #include "core/scene.h"
 #include "backends/embree/embree_kernel.h"
 #include "pipeline/tracer.h"
@@ -13,7 +14,7 @@ namespace lmm {
 
 struct HitBuffer {
   int width = 0, height = 0;
-  std::vector<RayHitRecord> hits;  // row-major, rows top to bottom
+  std::vector<RayHitRecord, HugePageAllocator<RayHitRecord>> hits;  // row-major, top to bottom
   const RayHitRecord& at(int x, int y) const { return hits[size_t(y) * width + x]; }
 };
 

@@ -137,11 +137,10 @@ void LightMeshMethod::compute_nodes(int l, const std::vector<glm::ivec3>& nodes)
   std::vector<float> vis(nodes.size());
   module_.query(uint32_t(l), pts.data(), pts.size(), vis.data());
   const glm::vec3 L = scene_.lights[l].position;
-  uint64_t walk = 0;
   for (size_t i = 0; i < nodes.size(); ++i) {
     float v = std::clamp(vis[i], 0.0f, 1.0f);
     if (!(vis[i] == vis[i])) v = 0.0f;  // a NaN from a module counts as blocked
-    if (host_transparency_ && v > 0.0f) v *= tracer_.kernel().transparent_transmittance(pts[i], L, walk);
+    if (host_transparency_ && v > 0.0f) v *= tracer_.kernel().transparent_transmittance(pts[i], L);
     stores_[l]->set(nodes[i], v);
   }
   node_queries_.fetch_add(nodes.size(), std::memory_order_relaxed);

@@ -13,7 +13,6 @@ nlohmann::json RenderStats::to_json() const {
   j["stages"] = st;
   j["rays"] = {{"primary", rays.primary},
                {"shadow", rays.shadow},
-               {"shadow_transparent", rays.shadow_transparent},
                {"reflection", rays.reflection},
                {"refraction", rays.refraction}};
   j["triangles"] = triangles;
@@ -29,12 +28,11 @@ void RenderStats::print(std::FILE* out) const {
   fmt::print(out, "  Time per stage\n");
   for (const auto& [name, s] : stages) fmt::print(out, "    {:<16} {:9.4f} s\n", name, s);
   fmt::print(out, "    {:<16} {:9.4f} s  (first ray to last pixel)\n", "render", render_s);
-  uint64_t total = rays.primary + rays.shadow + rays.shadow_transparent + rays.reflection +
+  uint64_t total = rays.primary + rays.shadow + rays.reflection +
                    rays.refraction;
   fmt::print(out, "  Rays\n");
   fmt::print(out, "    {:<18} {:>12}\n", "primary", rays.primary);
   fmt::print(out, "    {:<18} {:>12}\n", "shadow", rays.shadow);
-  fmt::print(out, "    {:<18} {:>12}\n", "shadow_transparent", rays.shadow_transparent);
   fmt::print(out, "    {:<18} {:>12}\n", "reflection", rays.reflection);
   fmt::print(out, "    {:<18} {:>12}\n", "refraction", rays.refraction);
   fmt::print(out, "    {:<18} {:>12}  ({:.1f} Mrays/s over render)\n", "total", total,

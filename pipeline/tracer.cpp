@@ -76,7 +76,8 @@ int Tracer::lights_needed(const SurfacePoint& sp, uint8_t* need) const {
 float Tracer::shadow_ray(const SurfacePoint& sp, int light, RayCounters& rc) const {
   glm::vec3 lp = scene_.lights[light].position;
   glm::vec3 org = offset_origin(sp.p, side(sp.ng, lp - sp.p), sp.scale);
-  return k_.transmittance(org, lp, rc.shadow, rc.shadow_transparent);
+  ++rc.shadow;
+  return k_.transmittance(org, lp);
 }
 
 glm::vec3 Tracer::trace(glm::vec3 org, glm::vec3 dir, int depth, RayCounters& rc) const {

@@ -16,10 +16,10 @@ namespace lmm {
 
 // Rays by kind, counted per thread and summed at the end of a stage.
 struct RayCounters {
-  uint64_t primary = 0, shadow = 0, shadow_transparent = 0, reflection = 0, refraction = 0;
+  uint64_t primary = 0, shadow = 0, reflection = 0, refraction = 0;
   uint64_t segment = 0;  // light-mesh segment tests V(P, x)
   RayCounters& operator+=(const RayCounters& o) {
-    primary += o.primary, shadow += o.shadow, shadow_transparent += o.shadow_transparent;
+    primary += o.primary, shadow += o.shadow;
     reflection += o.reflection, refraction += o.refraction, segment += o.segment;
     return *this;
   }

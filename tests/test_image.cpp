@@ -79,6 +79,12 @@ std::string pfm_header_of(const std::vector<unsigned char>& b, size_t n) { retur
 
 }  // namespace
 
+namespace {
+// The pixel buffer uses its own allocator; compare its values as a plain vector.
+template <class V>
+std::vector<float> as_vector(const V& v) { return std::vector<float>(v.begin(), v.end()); }
+}  // namespace
+
 TEST_CASE("image: encode_8bit linear") {
   CHECK(lmm::encode_8bit(0.0f, Encoding::Linear) == 0);
   CHECK(lmm::encode_8bit(1.0f, Encoding::Linear) == 255);
@@ -146,7 +152,7 @@ TEST_CASE("image: PNG stores sRGB-encoded values, clamped") {
   REQUIRE(back.width == 2);
   REQUIRE(back.height == 1);
   const std::vector<float> expected = {188 / 255.0f, 7 / 255.0f, 1.0f, 0.0f, 0.0f, 118 / 255.0f};
-  CHECK(back.rgb == expected);
+  CHECK(std::vector<float>(back.rgb.begin(), back.rgb.end()) == expected);
 }
 
 TEST_CASE("image: PNG grey and RGBA files are read as RGB") {
@@ -156,14 +162,14 @@ TEST_CASE("image: PNG grey and RGBA files are read as RGB") {
   Image g = lmm::read_image(dir.path / "grey.png");
   REQUIRE(g.width == 3);
   REQUIRE(g.height == 1);
-  CHECK(g.rgb == std::vector<float>{0, 0, 0, 0.2f, 0.2f, 0.2f, 1, 1, 1});
+  CHECK(as_vector(g.rgb) == std::vector<float>{0, 0, 0, 0.2f, 0.2f, 0.2f, 1, 1, 1});
 
   const unsigned char rgba[8] = {255, 0, 51, 7, 0, 255, 0, 255};  // 1x2, alpha ignored
   REQUIRE(stbi_write_png((dir.path / "rgba.png").c_str(), 1, 2, 4, rgba, 4));
   Image c = lmm::read_image(dir.path / "rgba.png");
   REQUIRE(c.width == 1);
   REQUIRE(c.height == 2);
-  CHECK(c.rgb == std::vector<float>{1, 0, 0.2f, 0, 1, 0});
+  CHECK(as_vector(c.rgb) == std::vector<float>{1, 0, 0.2f, 0, 1, 0});
 }
 
 TEST_CASE("image: PFM round trip is exact") {
@@ -238,11 +244,11 @@ TEST_CASE("image: EXR half-float, RGBA and single-channel files are read as floa
   const Image h = lmm::read_image(dir.path / "half.exr");
   REQUIRE(h.width == 2);
   REQUIRE(h.height == 1);
-  CHECK(h.rgb == std::vector<float>(rgb, rgb + 6));
+  CHECK(as_vector(h.rgb) == std::vector<float>(rgb, rgb + 6));
 
   const float rgba[8] = {1.0f, 2.0f, 3.0f, 0.5f, 4.0f, 5.0f, 6.0f, 0.0f};  // 1x2, alpha dropped
   REQUIRE(SaveEXR(rgba, 1, 2, 4, 0, (dir.path / "rgba.exr").c_str(), &err) == TINYEXR_SUCCESS);
-  CHECK(lmm::read_image(dir.path / "rgba.exr").rgb == std::vector<float>{1, 2, 3, 4, 5, 6});
+  CHECK(as_vector(lmm::read_image(dir.path / "rgba.exr").rgb) == std::vector<float>{1, 2, 3, 4, 5, 6});
 
   const float grey[3] = {0.125f, 7.0f, -3.0f};  // 3x1, one channel
   REQUIRE(SaveEXR(grey, 3, 1, 1, 0, (dir.path / "grey.exr").c_str(), &err) == TINYEXR_SUCCESS);
@@ -277,7 +283,7 @@ TEST_CASE("image: PFM reads big-endian greyscale and little-endian colour") {
   const Image g = lmm::read_image(dir.path / "g.pfm");
   REQUIRE(g.width == 2);
   REQUIRE(g.height == 1);
-  CHECK(g.rgb == std::vector<float>{1, 1, 1, -2.5f, -2.5f, -2.5f});
+  CHECK(as_vector(g.rgb) == std::vector<float>{1, 1, 1, -2.5f, -2.5f, -2.5f});
 
   // Other writers use spaces and a larger scale magnitude; rows stay bottom-up.
   std::vector<unsigned char> colour = bytes_of("PF 1 2 -4.0\n");
@@ -290,7 +296,7 @@ TEST_CASE("image: PFM reads big-endian greyscale and little-endian colour") {
   const Image c = lmm::read_image(dir.path / "c.PFM");
   REQUIRE(c.width == 1);
   REQUIRE(c.height == 2);
-  CHECK(c.rgb == std::vector<float>{0, 2, 0, 1, 0, 0});
+  CHECK(as_vector(c.rgb) == std::vector<float>{0, 2, 0, 1, 0, 0});
 }
 
 TEST_CASE("image: unsupported output extension throws and leaves nothing") {

@@ -23,10 +23,17 @@ struct ErrorSink {
 
 namespace {
 
-// Our context: Embree hands it back to filter functions unchanged.
+// Our context: Embree hands it back to filter functions unchanged. Lanes are
+// found by ray id (the lane index in packets, 0 for single rays).
 struct KernelContext {
   RTCIntersectContext ctx;
-  bool see_transparent;
+  enum Mode { Accumulate, SeeAll } mode;
+  float T[16];            // transmittance so far, per lane
+  uint32_t last_prim[16]; // guards against one triangle reported twice in a row
+  uint32_t last_geom[16];
+  void reset() {
+    for (int i = 0; i < 16; ++i) T[i] = 1.0f, last_prim[i] = last_geom[i] = RTC_INVALID_GEOMETRY_ID;
+  }
 };
 
 void on_embree_error(void* user, RTCError code, const char* msg) {
@@ -40,12 +47,28 @@ void check(ErrorSink& sink, const char* step) {
   if (!sink.first.empty()) throw std::runtime_error(fmt::format("{} failed: {}", step, sink.first));
 }
 
-// Plain occlusion queries ignore transparent surfaces: their kt is applied by
-// walking the transparent-only scene afterwards.
+// On transparent geometry: in Accumulate mode a hit multiplies the lane's
+// transmittance by the object's kt and is rejected, so the traversal goes on
+// to every other surface on the segment; an opaque hit still ends it. Embree
+// visits each triangle once per ray (no spatial splits at medium build
+// quality); the last-hit guard only protects against a repeat report. The
+// product's order is the traversal's, fixed for a given ray and BVH, so the
+// result does not depend on threads.
 void transparent_occlusion_filter(const RTCFilterFunctionNArguments* args) {
-  const auto* kc = reinterpret_cast<const KernelContext*>(args->context);
-  if (kc->see_transparent) return;
-  for (unsigned i = 0; i < args->N; ++i) args->valid[i] = 0;
+  auto* kc = reinterpret_cast<KernelContext*>(args->context);
+  if (kc->mode == KernelContext::SeeAll) return;
+  const float kt = *static_cast<const float*>(args->geometryUserPtr);
+  for (unsigned i = 0; i < args->N; ++i) {
+    if (args->valid[i] == 0) continue;
+    const unsigned lane = RTCRayN_id(args->ray, args->N, i) & 15u;
+    const unsigned prim = RTCHitN_primID(args->hit, args->N, i);
+    const unsigned geom = RTCHitN_geomID(args->hit, args->N, i);
+    if (prim != kc->last_prim[lane] || geom != kc->last_geom[lane]) {
+      kc->T[lane] *= kt;
+      kc->last_prim[lane] = prim, kc->last_geom[lane] = geom;
+    }
+    args->valid[i] = 0;
+  }
 }
 
 RTCGeometry make_geometry(RTCDevice dev, const KernelObject& o) {
@@ -74,7 +97,6 @@ RTCRay make_ray(glm::vec3 org, glm::vec3 dir, float tfar) {
   return r;
 }
 
-glm::vec3 side(glm::vec3 ng, glm::vec3 dir) { return glm::dot(ng, dir) >= 0.0f ? ng : -ng; }
 
 }  // namespace
 
@@ -94,7 +116,10 @@ EmbreeKernel::EmbreeKernel(std::vector<KernelObject> objects, int threads)
     const KernelObject& o = objects_[i];
     const bool transparent = o.kt > 0.0f;
     RTCGeometry g = make_geometry(device_, o);
-    if (transparent) rtcSetGeometryOccludedFilterFunction(g, transparent_occlusion_filter);
+    if (transparent) {
+      rtcSetGeometryOccludedFilterFunction(g, transparent_occlusion_filter);
+      rtcSetGeometryUserData(g, const_cast<float*>(&objects_[i].kt));
+    }
     rtcCommitGeometry(g);
     rtcAttachGeometryByID(all_, g, unsigned(i));
     rtcReleaseGeometry(g);
@@ -105,6 +130,8 @@ EmbreeKernel::EmbreeKernel(std::vector<KernelObject> objects, int threads)
         rtcSetSceneFlags(transparent_, RTC_SCENE_FLAG_ROBUST);
       }
       RTCGeometry gt = make_geometry(device_, o);
+      rtcSetGeometryOccludedFilterFunction(gt, transparent_occlusion_filter);
+      rtcSetGeometryUserData(gt, const_cast<float*>(&objects_[i].kt));
       rtcCommitGeometry(gt);
       transparent_ids_.push_back(unsigned(i));
       rtcAttachGeometryByID(transparent_, gt, unsigned(transparent_ids_.size() - 1));
@@ -135,46 +162,25 @@ KernelHitPoint EmbreeKernel::hit_point(unsigned object, unsigned prim, float u, 
   return h;
 }
 
-float EmbreeKernel::transparent_transmittance(glm::vec3 from, glm::vec3 to, uint64_t& walk_rays) const {
-  if (!transparent_) return 1.0f;
-  glm::vec3 d = to - from;
-  float dist = glm::length(d);
-  if (!(dist > 0.0f)) return 1.0f;
-  d /= dist;
-  // One hit at a time; each crossing multiplies its kt, and the walk restarts
-  // just past the hit with the same scale-aware offset as any secondary ray.
-  float T = 1.0f;
-  glm::vec3 o = from;
-  for (int step = 0; step < 4096 && T > 0.0f; ++step) {
-    RTCRayHit rh;
-    rh.ray = make_ray(o, d, shadow_tfar(o, to, glm::length(to - o)));
-    rh.hit.geomID = rh.hit.primID = rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-    RTCIntersectContext ctx;
-    rtcInitIntersectContext(&ctx);
-    ++walk_rays;
-    rtcIntersect1(transparent_, &ctx, &rh);
-    if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) break;
-    unsigned obj = transparent_ids_[rh.hit.geomID];
-    T *= objects_[obj].kt;
-    KernelHitPoint h = hit_point(obj, rh.hit.primID, rh.hit.u, rh.hit.v);
-    o = offset_origin(h.p, side(h.ng, d), h.scale);
-  }
-  return T;
-}
-
-float EmbreeKernel::transmittance(glm::vec3 from, glm::vec3 to, uint64_t& occlusion_rays,
-                                  uint64_t& walk_rays) const {
+float EmbreeKernel::occlusion_transmittance(RTCScene scene, glm::vec3 from, glm::vec3 to) const {
   glm::vec3 d = to - from;
   float dist = glm::length(d);
   if (!(dist > 0.0f)) return 1.0f;
   KernelContext kc;
   rtcInitIntersectContext(&kc.ctx);
-  kc.see_transparent = false;
+  kc.mode = KernelContext::Accumulate;
+  kc.reset();
   RTCRay r = make_ray(from, d / dist, shadow_tfar(from, to, dist));
-  ++occlusion_rays;
-  rtcOccluded1(all_, &kc.ctx, &r);
-  if (r.tfar < 0.0f) return 0.0f;
-  return transparent_transmittance(from, to, walk_rays);
+  rtcOccluded1(scene, &kc.ctx, &r);
+  return r.tfar < 0.0f ? 0.0f : kc.T[0];
+}
+
+float EmbreeKernel::transparent_transmittance(glm::vec3 from, glm::vec3 to) const {
+  return transparent_ ? occlusion_transmittance(transparent_, from, to) : 1.0f;
+}
+
+float EmbreeKernel::transmittance(glm::vec3 from, glm::vec3 to) const {
+  return occlusion_transmittance(all_, from, to);
 }
 
 bool EmbreeKernel::segment_blocked(glm::vec3 from, glm::vec3 to) const {
@@ -183,7 +189,7 @@ bool EmbreeKernel::segment_blocked(glm::vec3 from, glm::vec3 to) const {
   if (!(dist > 0.0f)) return false;
   KernelContext kc;
   rtcInitIntersectContext(&kc.ctx);
-  kc.see_transparent = true;
+  kc.mode = KernelContext::SeeAll;
   RTCRay r = make_ray(from, d / dist, dist);
   rtcOccluded1(all_, &kc.ctx, &r);
   return r.tfar < 0.0f;
@@ -193,13 +199,17 @@ bool EmbreeKernel::segment_blocked(glm::vec3 from, glm::vec3 to) const {
 
 namespace lmm {
 
-void EmbreeKernel::occluded16(const int* valid, RTCRay16& rays, bool see_transparent,
-                              bool coherent) const {
+void EmbreeKernel::occluded16(const int* valid, RTCRay16& rays, bool see_transparent, bool coherent,
+                              float* T) const {
   KernelContext kc;
   rtcInitIntersectContext(&kc.ctx);
   if (coherent) kc.ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
-  kc.see_transparent = see_transparent;
+  kc.mode = see_transparent ? KernelContext::SeeAll : KernelContext::Accumulate;
+  kc.reset();
+  for (int k = 0; k < 16; ++k) rays.id[k] = unsigned(k);
   rtcOccluded16(valid, all_, &kc.ctx, &rays);
+  if (T)
+    for (int k = 0; k < 16; ++k) T[k] = rays.tfar[k] < 0.0f ? 0.0f : kc.T[k];
 }
 
 }  // namespace lmm

@@ -1,10 +1,11 @@
 // Embree ray kernels shared by the host renderer (camera.depth, shade) and the
 // `embree` visibility module: one BVH over every object (geomID = object
 // index), robust intersection, and an occlusion filter on transparent objects
-// so that an occlusion query sees opaque geometry only unless it asks for
-// all. Transparent objects also get a small scene of their own, walked hit by
-// hit to multiply their kt. The kernel keeps pointers to the caller's arrays:
-// they must outlive it.
+// that multiplies their kt into the ray's transmittance and lets the ray go
+// on: one occlusion query gives S_l, however many glass surfaces it crosses.
+// Transparent objects also get a small BVH of their own, for modules that
+// ignore them (only kt is applied then). The kernel keeps pointers to the
+// caller's arrays: they must outlive it.
 #pragma once
 #include <cstdint>
 #include <memory>
@@ -47,21 +48,27 @@ class EmbreeKernel {
   KernelHitPoint hit_point(unsigned object, unsigned prim, float u, float v) const;
 
   // Transmittance from `from` to `to`: 0 when an opaque surface lies between,
-  // else the product of kt over the transparent surfaces crossed. Counts its
-  // occlusion and transparent-walk rays into the two counters.
-  float transmittance(glm::vec3 from, glm::vec3 to, uint64_t& occlusion_rays,
-                      uint64_t& walk_rays) const;
+  // else the product of kt over the transparent surfaces crossed (one ray).
+  float transmittance(glm::vec3 from, glm::vec3 to) const;
   // Only the transparent part: the product of kt along the segment, ignoring
   // opaque surfaces (for modules that cannot handle transparency).
-  float transparent_transmittance(glm::vec3 from, glm::vec3 to, uint64_t& walk_rays) const;
+  float transparent_transmittance(glm::vec3 from, glm::vec3 to) const;
   // True when any surface, opaque or transparent, cuts the segment from
   // `from` to `to` (the light-mesh segment test V(P, x)).
   bool segment_blocked(glm::vec3 from, glm::vec3 to) const;
-  // 16 occlusion rays at once (tfar < 0 on return where blocked); transparent
-  // surfaces block only when `see_transparent`.
-  void occluded16(const int* valid, RTCRay16& rays, bool see_transparent, bool coherent) const;
+  // 16 occlusion rays at once (tfar < 0 on return where blocked; ray ids are
+  // set to the lane). With `see_transparent` every surface blocks; otherwise
+  // transparent ones multiply their kt into T[lane] (if T is given; 0 where
+  // an opaque surface blocks).
+  void occluded16(const int* valid, RTCRay16& rays, bool see_transparent, bool coherent,
+                  float* T = nullptr) const;
 
   size_t object_count() const { return objects_.size(); }
+
+ private:
+  float occlusion_transmittance(RTCScene scene, glm::vec3 from, glm::vec3 to) const;
+
+ public:
   float kt(unsigned object) const { return objects_[object].kt; }
 
  private:

@@ -2,10 +2,10 @@
  *
  * Computes, for each query point x and light L, the transmittance along the
  * segment x -> L: 0 when an opaque surface cuts it, else the product of kt of
- * the transparent surfaces crossed (each crossing found by walking the
- * transparent-only BVH hit by hit). Opaque occlusion runs in 16-wide ray
- * packets (rtcOccluded16) over the batch in the order given; the host sends
- * nodes brick by brick, so neighbouring rays are coherent.
+ * the transparent surfaces crossed (an occlusion filter multiplies them in as
+ * the ray passes). Rays go in 16-wide packets (rtcOccluded16) over the batch
+ * in the order given; the host sends nodes brick by brick, so neighbouring
+ * rays are coherent.
  *
  * Options: "threads=N" (Embree's BVH build threads; default all cores).
  * Limits: the segment starts exactly at x (a node is a free point, not a
@@ -36,7 +36,7 @@ struct Context {
   std::vector<std::vector<glm::u32vec3>> triangles;
   std::vector<glm::vec3> lights;
   std::unique_ptr<lmm::EmbreeKernel> kernel;
-  std::atomic<uint64_t> rays{0}, walk_rays{0}, packets{0};
+  std::atomic<uint64_t> rays{0}, packets{0};
   std::string stats;
 };
 
@@ -124,7 +124,7 @@ int query(void* ctx, uint32_t light, const float* points, uint32_t count, float*
     return fail(c, "embree: light " + std::to_string(light) + " does not exist (the scene has " +
                        std::to_string(c->lights.size()) + ")");
   const glm::vec3 L = c->lights[light];
-  uint64_t rays = 0, walk = 0, packets = 0;
+  uint64_t rays = 0, packets = 0;
   for (uint32_t base = 0; base < count; base += 16) {
     const uint32_t n = std::min<uint32_t>(16, count - base);
     alignas(64) int valid[16];
@@ -146,21 +146,13 @@ int query(void* ctx, uint32_t light, const float* points, uint32_t count, float*
       r.id[k] = k;
       r.flags[k] = 0;
     }
-    c->kernel->occluded16(valid, r, /*see_transparent=*/false, /*coherent=*/true);
+    alignas(64) float T[16];
+    c->kernel->occluded16(valid, r, /*see_transparent=*/false, /*coherent=*/true, T);
     ++packets;
     rays += n;
-    for (uint32_t k = 0; k < n; ++k) {
-      float v;
-      if (!valid[k]) v = 1.0f;  // the point is the light itself
-      else if (r.tfar[k] < 0.0f) v = 0.0f;
-      else {
-        glm::vec3 x(points[3 * (base + k)], points[3 * (base + k) + 1], points[3 * (base + k) + 2]);
-        v = c->kernel->transparent_transmittance(x, L, walk);
-      }
-      out[base + k] = v;
-    }
+    for (uint32_t k = 0; k < n; ++k) out[base + k] = valid[k] ? T[k] : 1.0f;  // invalid: x is the light
   }
-  c->rays += rays, c->walk_rays += walk, c->packets += packets;
+  c->rays += rays, c->packets += packets;
   return 0;
 }
 
@@ -171,7 +163,6 @@ const char* last_error(void* ctx) {
 const char* stats_json(void* ctx) {
   auto* c = static_cast<Context*>(ctx);
   c->stats = "{\"occlusion_rays\": " + std::to_string(c->rays.load()) +
-             ", \"transparent_walk_rays\": " + std::to_string(c->walk_rays.load()) +
              ", \"packets16\": " + std::to_string(c->packets.load()) + "}";
   return c->stats.c_str();
 }
