@@ -252,7 +252,7 @@ TEST_CASE("image: EXR half-float, RGBA and single-channel files are read as floa
 
   const float grey[3] = {0.125f, 7.0f, -3.0f};  // 3x1, one channel
   REQUIRE(SaveEXR(grey, 3, 1, 1, 0, (dir.path / "grey.exr").c_str(), &err) == TINYEXR_SUCCESS);
-  CHECK(lmm::read_image(dir.path / "grey.exr").rgb ==
+  CHECK(as_vector(lmm::read_image(dir.path / "grey.exr").rgb) ==
         std::vector<float>{0.125f, 0.125f, 0.125f, 7, 7, 7, -3, -3, -3});
 }
 
