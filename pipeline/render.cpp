@@ -57,6 +57,40 @@ void with_progress(const RenderOptions& opt, const char* stage, int total, std::
   opt.progress(stage, 1.0);
 }
 
+// Method rt on one tile: the primary hits' shadow rays go as 16-wide packets
+// over 4x4 pixel blocks (coherent: neighbouring points, one light), then each
+// pixel is shaded with its S_l; reflection and refraction rays are single.
+void shade_tile_rt(const Tracer& tracer, const Scene& scene, const CameraRays& cam,
+                   const HitBuffer& hits, const Tile& t, Image& image, RayCounters& rc) {
+  const size_t nl = scene.lights.size();
+  std::vector<uint8_t> need(16 * nl);
+  std::vector<float> S(16 * nl);
+  SurfacePoint sp[16];
+  glm::vec3 dir[16];
+  int px[16], py[16];
+  for (int by = t.y0; by < t.y1; by += 4)
+    for (int bx = t.x0; bx < t.x1; bx += 4) {
+      int n = 0;
+      for (int y = by; y < std::min(by + 4, t.y1); ++y)
+        for (int x = bx; x < std::min(bx + 4, t.x1); ++x) {
+          const RayHitRecord& h = hits.at(x, y);
+          if (!h.hit()) {
+            image.set(x, y, scene.background);
+            continue;
+          }
+          dir[n] = cam.direction(x, y);
+          sp[n] = tracer.surface_point(h, dir[n]);
+          tracer.lights_needed(sp[n], &need[n * nl]);
+          px[n] = x, py[n] = y;
+          ++n;
+        }
+      if (!n) continue;
+      tracer.shadow_rays16(sp, n, need.data(), S.data(), rc);
+      for (int k = 0; k < n; ++k)
+        image.set(px[k], py[k], tracer.shade_point(sp[k], dir[k], 0, &need[k * nl], &S[k * nl], rc));
+    }
+}
+
 void check_cancel(const RenderOptions& opt) {
   if (opt.cancel && opt.cancel->load()) throw RenderCancelled();
 }
@@ -141,10 +175,14 @@ RenderResult render(const Scene& scene, const RenderOptions& opt) {
     with_progress(opt, "shade", ntiles, done, [&] {
       for_each_tile(W, H, opt.reverse_tile_order, opt.cancel, &done, [&](const Tile& t) {
         RayCounters& rc = counters.local();
-        for (int y = t.y0; y < t.y1; ++y)
-          for (int x = t.x0; x < t.x1; ++x)
-            res.image.set(x, y, shader.shade(cam.origin(), cam.direction(x, y), hits.at(x, y), 0, rc,
-                                             int64_t(y) * W + x));
+        if (!shader.uses_shadow_rays()) {
+          for (int y = t.y0; y < t.y1; ++y)
+            for (int x = t.x0; x < t.x1; ++x)
+              res.image.set(x, y, shader.shade(cam.origin(), cam.direction(x, y), hits.at(x, y), 0,
+                                               rc, int64_t(y) * W + x));
+          return;
+        }
+        shade_tile_rt(shader, scene, cam, hits, t, res.image, rc);
       });
     });
     st.add_stage("shade", seconds_since(t_shade));

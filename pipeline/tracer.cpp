@@ -39,7 +39,7 @@ std::vector<KernelObject> kernel_objects(const Scene& scene) {
 }
 
 Tracer::Tracer(const Scene& scene, const EmbreeKernel& kernel, const LightVisibility* vis)
-    : scene_(scene), k_(kernel), vis_(vis ? vis : &kShadowRays) {}
+    : scene_(scene), k_(kernel), vis_(vis ? vis : &kShadowRays), vis_is_rays_(vis_ == &kShadowRays) {}
 
 SurfacePoint Tracer::surface_point(const RayHitRecord& h, glm::vec3 dir) const {
   const Object& o = scene_.objects[h.object];
@@ -101,10 +101,6 @@ glm::vec3 Tracer::shade(glm::vec3, glm::vec3 dir, const RayHitRecord& h, int dep
   if (!h.hit()) return scene_.background;
   SurfacePoint sp = surface_point(h, dir);
   sp.pixel = pixel;
-  const Material& m = scene_.materials[scene_.objects[h.object].material];
-  const float scale = sp.scale;
-
-  glm::vec3 color = m.ka * m.kd * scene_.ambient;
   const size_t nl = scene_.lights.size();
   uint8_t need_small[kStackLights];
   float S_small[kStackLights];
@@ -116,14 +112,20 @@ glm::vec3 Tracer::shade(glm::vec3, glm::vec3 dir, const RayHitRecord& h, int dep
     need_big.resize(nl), S_big.resize(nl);
     need = need_big.data(), S = S_big.data();
   }
-  if (lights_needed(sp, need) > 0) {
-    vis_->visibility(*this, sp, depth, need, S, rc);
-    for (size_t l = 0; l < nl; ++l) {
-      if (!need[l] || !(S[l] > 0.0f)) continue;
-      const PointLight& light = scene_.lights[l];
-      float cosine = glm::dot(sp.n, glm::normalize(light.position - sp.p));
-      color += m.kd * light.intensity * (cosine * S[l]);
-    }
+  if (lights_needed(sp, need) > 0) vis_->visibility(*this, sp, depth, need, S, rc);
+  return shade_point(sp, dir, depth, need, S, rc);
+}
+
+glm::vec3 Tracer::shade_point(const SurfacePoint& sp, glm::vec3 dir, int depth, const uint8_t* need,
+                              const float* S, RayCounters& rc) const {
+  const Material& m = scene_.materials[scene_.objects[sp.object].material];
+  const float scale = sp.scale;
+  glm::vec3 color = m.ka * m.kd * scene_.ambient;
+  for (size_t l = 0; l < scene_.lights.size(); ++l) {
+    if (!need[l] || !(S[l] > 0.0f)) continue;
+    const PointLight& light = scene_.lights[l];
+    float cosine = glm::dot(sp.n, glm::normalize(light.position - sp.p));
+    color += m.kd * light.intensity * (cosine * S[l]);
   }
   if (depth >= scene_.max_depth) return color;
 
@@ -147,6 +149,44 @@ glm::vec3 Tracer::shade(glm::vec3, glm::vec3 dir, const RayHitRecord& h, int dep
     color += m.kt * trace(o, t, depth + 1, rc);
   }
   return color;
+}
+
+void Tracer::shadow_rays16(const SurfacePoint* sp, int count, const uint8_t* need, float* S,
+                           RayCounters& rc) const {
+  const size_t nl = scene_.lights.size();
+  for (size_t l = 0; l < nl; ++l) {
+    const glm::vec3 lp = scene_.lights[l].position;
+    alignas(64) int valid[16];
+    alignas(64) RTCRay16 r;
+    alignas(64) float T[16];
+    int first = -1, active = 0;
+    for (int k = 0; k < 16; ++k) {
+      valid[k] = 0;
+      if (k < count && need[k * nl + l]) {
+        if (first < 0) first = k;
+        valid[k] = -1;
+        ++active;
+      }
+    }
+    if (!active) continue;
+    for (int k = 0; k < 16; ++k) {
+      // Masked lanes copy an active lane: Debian's Embree asserts on garbage.
+      const SurfacePoint& p = sp[valid[k] ? k : first];
+      glm::vec3 org = offset_origin(p.p, side(p.ng, lp - p.p), p.scale);
+      glm::vec3 d = lp - org;
+      float dist = glm::length(d);
+      if (!(dist > 0.0f)) dist = 1.0f, d = glm::vec3(0, 0, dist), valid[k] = 0;
+      d /= dist;
+      r.org_x[k] = org.x, r.org_y[k] = org.y, r.org_z[k] = org.z;
+      r.dir_x[k] = d.x, r.dir_y[k] = d.y, r.dir_z[k] = d.z;
+      r.tnear[k] = 0.0f, r.tfar[k] = shadow_tfar(org, lp, dist), r.time[k] = 0.0f;
+      r.mask[k] = 0xFFFFFFFFu, r.flags[k] = 0;
+    }
+    k_.occluded16(valid, r, /*see_transparent=*/false, /*coherent=*/true, T);
+    rc.shadow += uint64_t(active);
+    for (int k = 0; k < count; ++k)
+      if (need[k * nl + l]) S[k * nl + l] = valid[k] ? T[k] : 1.0f;
+  }
 }
 
 }  // namespace lmm

@@ -68,6 +68,15 @@ class Tracer {
   // `pixel` identifies a camera pixel's primary hit (-1 otherwise).
   glm::vec3 shade(glm::vec3 org, glm::vec3 dir, const RayHitRecord& h, int depth,
                   RayCounters& rc, int64_t pixel = -1) const;
+  // The local term with S_l given, then reflection and refraction.
+  glm::vec3 shade_point(const SurfacePoint& sp, glm::vec3 dir, int depth, const uint8_t* need,
+                        const float* S, RayCounters& rc) const;
+  // The shadow rays of `rt` for up to 16 coherent points (a 4x4 pixel block)
+  // as 16-wide packets, one per light: need and S are [point][light].
+  void shadow_rays16(const SurfacePoint* sp, int count, const uint8_t* need, float* S,
+                     RayCounters& rc) const;
+  bool uses_shadow_rays() const { return vis_is_rays_; }
+  const LightVisibility& light_visibility() const { return *vis_; }
   // Finds the closest hit, then shades it.
   glm::vec3 trace(glm::vec3 org, glm::vec3 dir, int depth, RayCounters& rc) const;
 
@@ -86,6 +95,7 @@ class Tracer {
   const Scene& scene_;
   const EmbreeKernel& k_;
   const LightVisibility* vis_;
+  bool vis_is_rays_;
 };
 
 }  // namespace lmm
