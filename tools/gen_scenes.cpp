@@ -1030,7 +1030,7 @@ Scene make_default() {
   s.fov = 45;
   s.width = 512;
   s.height = 384;
-  s.h = 0.5;
+  s.h = 0.25;  // r = 0.525: penumbrae narrower than the boxes, so shadows stay visible
   s.background = {0.6, 0.72, 0.88};
   s.lights = {{{-4, 10, 5}, {0.8, 0.77, 0.7}, 0.3}, {{6, 9, -3}, {0.5, 0.55, 0.65}, 0.3}};
   s.mat("floor", diffuse(0.75, 0.73, 0.68));
