@@ -9,3 +9,17 @@ target_compile_definitions(lmm_tests PRIVATE
   LMM_SCENES_DIR="${CMAKE_SOURCE_DIR}/scenes")
 add_dependencies(lmm_tests lmm scenes)
 catch_discover_tests(lmm_tests WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+
+# Module fixtures for the loader's error paths, kept out of the module folder.
+foreach(fixture bad_abi no_symbol unusable)
+  add_library(lmm_test_${fixture} MODULE modules/${fixture}_module.c)
+  target_include_directories(lmm_test_${fixture} PRIVATE ${CMAKE_SOURCE_DIR})
+  set_target_properties(lmm_test_${fixture} PROPERTIES PREFIX "" C_VISIBILITY_PRESET hidden
+    LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/fixtures)
+  add_dependencies(lmm_tests lmm_test_${fixture})
+endforeach()
+add_dependencies(lmm_tests lmm_module_embree lmm_module_reference)
+target_compile_definitions(lmm_tests PRIVATE
+  LMM_MODULE_DIR="${CMAKE_BINARY_DIR}/lib/lmm/modules"
+  LMM_FIXTURE_DIR="${CMAKE_CURRENT_BINARY_DIR}/fixtures"
+  LMM_CMAKE_COMMAND="${CMAKE_COMMAND}")

@@ -1,0 +1,164 @@
+// The module contract as the host enforces it: discovery, selection, clear
+// errors for bad files, and a module built out of tree against the header
+// alone giving exactly the embree module's node visibility.
+#include <cstdlib>
+
+#include <catch2/catch.hpp>
+#include <fmt/format.h>
+
+#include "core/error.h"
+#include "core/scene.h"
+#include "pipeline/module_registry.h"
+#include "pipeline/visibility_module.h"
+#include "tests/test_util.h"
+
+using namespace lmm;
+using namespace lmm::test;
+using Catch::Matchers::Contains;
+using Json = nlohmann::json;
+
+namespace {
+
+std::string open_error(const fs::path& f) {
+  try {
+    open_module(f);
+  } catch (const std::exception& e) {
+    return e.what();
+  }
+  FAIL("expected open_module to fail for " << f);
+  return "";
+}
+
+// A small opaque scene: a floor, two boxes and a tilted plate, two lights.
+Scene small_scene(const TempDir& d) {
+  write_quad_obj(d / "floor.obj", 6.0);
+  write_box_obj(d / "a.obj", {-1.3, 0.0, -0.7}, {0.4, 1.1, 0.9});
+  write_box_obj(d / "b.obj", {1.1, 0.3, -2.0}, {2.2, 2.4, -0.6});
+  Json j{{"format", "whitted-scene-1"},
+         {"camera", {{"eye", {0, 3, 8}}, {"look_at", {0, 0, 0}}, {"fov_y_deg", 45},
+                     {"width", 8}, {"height", 8}}},
+         {"lights", {{{"type", "point"}, {"position", {2.3, 5.1, 1.7}}, {"intensity", 1}},
+                     {{"type", "point"}, {"position", {-3.1, 3.9, -2.2}}, {"intensity", 1}}}},
+         {"objects", {{{"mesh", "floor.obj"}},
+                      {{"mesh", "a.obj"}},
+                      {{"mesh", "b.obj"}, {"transform", {{{"rotate_deg", {0, 23, 7}}}}}}}}};
+  write_text(d / "scene.json", j.dump());
+  return load_scene(d / "scene.json");
+}
+
+// Points on a lattice that is generic with respect to the scene's planes.
+std::vector<glm::vec3> probe_points() {
+  std::vector<glm::vec3> pts;
+  for (int k = 0; k < 14; ++k)
+    for (int j = 0; j < 9; ++j)
+      for (int i = 0; i < 14; ++i)
+        pts.push_back({-4.93f + 0.71f * i, 0.137f + 0.31f * j, -4.87f + 0.69f * k});
+  return pts;
+}
+
+}  // namespace
+
+TEST_CASE("modules: the build's folder holds embree and reference, both usable", "[modules]") {
+  ModuleRegistry reg({LMM_MODULE_DIR});
+  std::vector<std::string> names;
+  for (const ModuleInfo& m : reg.modules()) {
+    names.push_back(m.name);
+    REQUIRE(m.usable);
+    REQUIRE(m.capabilities & LMM_CAP_TRANSPARENT_OCCLUDERS);
+  }
+  REQUIRE(names == std::vector<std::string>{"embree", "reference"});
+  REQUIRE(reg.select("embree", "--visibility").name == "embree");
+}
+
+TEST_CASE("modules: missing or unusable modules give errors that list the usable ones", "[modules][errors]") {
+  ModuleRegistry reg({LMM_MODULE_DIR, fs::path(LMM_FIXTURE_DIR) / "lmm_test_unusable.so"});
+  std::string e;
+  try {
+    reg.select("nosuch", "--visibility");
+  } catch (const InputError& err) {
+    e = err.what();
+  }
+  REQUIRE_THAT(e, Contains("--visibility nosuch") && Contains("no such module") &&
+                      Contains("usable modules: embree, reference"));
+  e.clear();
+  try {
+    reg.select("unusable", "--visibility");
+  } catch (const InputError& err) {
+    e = err.what();
+  }
+  REQUIRE_THAT(e, Contains("unusable here") && Contains("no frobnicator found") && Contains("embree"));
+}
+
+TEST_CASE("modules: LMM_DISABLE_MODULES switches a module off", "[modules]") {
+  ::setenv("LMM_DISABLE_MODULES", "reference,other", 1);
+  ModuleRegistry reg({LMM_MODULE_DIR});
+  ::unsetenv("LMM_DISABLE_MODULES");
+  REQUIRE(reg.modules().size() == 2);
+  REQUIRE(reg.modules()[1].name == "reference");
+  REQUIRE(reg.modules()[1].disabled);
+  REQUIRE_FALSE(reg.modules()[1].usable);
+  REQUIRE_THROWS_WITH(reg.select("reference", "--visibility"), Contains("disabled by LMM_DISABLE_MODULES"));
+}
+
+TEST_CASE("modules: a bad file, a wrong ABI version and a missing symbol are clear errors", "[modules][errors]") {
+  TempDir d("badmod");
+  write_text(d / "garbage.so", "this is not an ELF file");
+  REQUIRE_THAT(open_error(d / "garbage.so"), Contains("garbage.so") && Contains("cannot load"));
+  REQUIRE_THAT(open_error(fs::path(LMM_FIXTURE_DIR) / "lmm_test_bad_abi.so"),
+               Contains("ABI version 999") && Contains("version 1") && Contains("rebuild"));
+  REQUIRE_THAT(open_error(fs::path(LMM_FIXTURE_DIR) / "lmm_test_no_symbol.so"),
+               Contains("no symbol lmm_module_entry_v1"));
+  // In a searched folder they are reported as not loaded, and the rest still load.
+  fs::copy_file(fs::path(LMM_FIXTURE_DIR) / "lmm_test_bad_abi.so", d / "bad_abi.so");
+  fs::copy_file(fs::path(LMM_MODULE_DIR) / "lmm_module_embree.so", d / "lmm_module_embree.so");
+  ModuleRegistry reg({d.path});
+  REQUIRE(reg.modules().size() == 1);
+  REQUIRE(reg.failures().size() == 2);
+}
+
+TEST_CASE("modules: out-of-tree reference module equals the embree module on an opaque scene", "[modules]") {
+  TempDir d("oot");
+  // Build backends/reference as a stranger would: its own project, the header only.
+  const std::string cmd = fmt::format(
+      "{0} -S {1}/backends/reference -B {2} -DCMAKE_BUILD_TYPE=Release >{2}.log 2>&1 && "
+      "{0} --build {2} >>{2}.log 2>&1",
+      LMM_CMAKE_COMMAND, LMM_SOURCE_DIR, (d / "build").string());
+  INFO(read_text(d.path / "build.log"));
+  REQUIRE(std::system(cmd.c_str()) == 0);
+  const fs::path so = d / "build/lmm_module_reference.so";
+  REQUIRE(fs::exists(so));
+
+  Scene scene = small_scene(d);
+  ModuleRegistry reg({LMM_MODULE_DIR});
+  VisibilityModule embree(reg.select("embree", "test"), "");
+  VisibilityModule reference(reg.select(so.string(), "test"), "");
+  REQUIRE(reference.info().file == so);
+  embree.set_scene(scene, 1e-5f);
+  reference.set_scene(scene, 1e-5f);
+  const std::vector<glm::vec3> pts = probe_points();
+  size_t lit = 0, shadowed = 0;
+  for (uint32_t l = 0; l < 2; ++l) {
+    std::vector<float> a(pts.size()), b(pts.size());
+    embree.query(l, pts.data(), pts.size(), a.data());
+    reference.query(l, pts.data(), pts.size(), b.data());
+    for (size_t i = 0; i < pts.size(); ++i) {
+      INFO("light " << l << " point " << pts[i].x << "," << pts[i].y << "," << pts[i].z);
+      REQUIRE(a[i] == b[i]);
+      (a[i] == 1.0f ? lit : shadowed) += 1;
+    }
+  }
+  // The scene must exercise both answers for the comparison to mean something.
+  REQUIRE(lit > 500);
+  REQUIRE(shadowed > 200);
+}
+
+TEST_CASE("modules: lmm modules lists every module and its probe", "[modules][cli]") {
+  std::string err;
+  TempDir d("list");
+  fs::path out = d / "list.txt";
+  int rc = std::system(fmt::format("{} modules > {} 2>&1", LMM_BINARY, out.string()).c_str());
+  REQUIRE(rc == 0);
+  std::string text = read_text(out);
+  REQUIRE_THAT(text, Contains("embree") && Contains("reference") && Contains("Embree 3.13") &&
+                         Contains("transparent-occluders"));
+}
