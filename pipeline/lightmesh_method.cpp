@@ -72,19 +72,31 @@ glm::ivec3 LightMeshMethod::node_of(glm::ivec3 base, int bit) const {
   return base + glm::ivec3(bit % K_, (bit / K_) % K_, bit / (K_ * K_));
 }
 
-int LightMeshMethod::interpolation_set(const SurfacePoint& sp, glm::ivec3* base_out, uint64_t* bits,
+int LightMeshMethod::interpolation_set(const SurfacePoint& sp, glm::ivec3* base, uint64_t* bits,
                                        RayCounters& rc) const {
-  std::fill(bits, bits + words_, 0);
-  const glm::ivec3 base = base_of(sp.p);
-  *base_out = base;
-  const glm::dvec3 P(sp.p), N(sp.n);
-  const double r2 = r_ * r_;
-  const glm::vec3 org = offset_origin(sp.p, sp.ngf, sp.scale);
-  const EmbreeKernel& kernel = tracer_.kernel();
+  int m = 0;
+  interpolation_sets(&sp, 1, base, bits, &m, rc);
+  return m;
+}
 
-  int m = 0, lanes = 0;
+void LightMeshMethod::interpolation_sets(const SurfacePoint* sp, int count, glm::ivec3* base,
+                                         uint64_t* bits, int* m, RayCounters& rc) const {
+  const double r2 = r_ * r_;
+  const EmbreeKernel& kernel = tracer_.kernel();
+  glm::vec3 org[16];
+  for (int i = 0; i < count; ++i) {
+    std::fill(bits + size_t(i) * words_, bits + size_t(i + 1) * words_, 0);
+    base[i] = base_of(sp[i].p);
+    org[i] = offset_origin(sp[i].p, sp[i].ngf, sp[i].scale);
+    m[i] = 0;
+  }
+
+  // The segment rays of all points, offset by offset: lanes of one packet
+  // go from neighbouring points to the same relative node, so they are
+  // nearly parallel and start close together (coherent packets).
+  int lanes = 0;
   uint64_t tests = 0;
-  int bit_of[16];
+  int lane_point[16], lane_bit[16];
   alignas(64) int valid[16];
   alignas(64) RTCRay16 rays;
   auto flush = [&] {
@@ -93,41 +105,47 @@ int LightMeshMethod::interpolation_set(const SurfacePoint& sp, glm::ivec3* base_
       rays.org_x[k] = rays.org_x[0], rays.org_y[k] = rays.org_y[0], rays.org_z[k] = rays.org_z[0];
       rays.dir_x[k] = rays.dir_x[0], rays.dir_y[k] = rays.dir_y[0], rays.dir_z[k] = rays.dir_z[0];
       rays.tnear[k] = 0.0f, rays.tfar[k] = rays.tfar[0], rays.time[k] = 0.0f;
-      rays.mask[k] = 0xFFFFFFFFu, rays.id[k] = unsigned(k), rays.flags[k] = 0;
+      rays.mask[k] = 0xFFFFFFFFu, rays.flags[k] = 0;
     }
     kernel.occluded16(valid, rays, /*see_transparent=*/true, /*coherent=*/true);
     for (int k = 0; k < lanes; ++k)
-      if (rays.tfar[k] >= 0.0f) bits[bit_of[k] >> 6] |= uint64_t(1) << (bit_of[k] & 63), ++m;
+      if (rays.tfar[k] >= 0.0f) {
+        const int i = lane_point[k], bit = lane_bit[k];
+        bits[size_t(i) * words_ + (bit >> 6)] |= uint64_t(1) << (bit & 63);
+        ++m[i];
+      }
     tests += uint64_t(lanes);
     lanes = 0;
   };
   for (int dz = 0; dz < K_; ++dz)
     for (int dy = 0; dy < K_; ++dy)
-      for (int dx = 0; dx < K_; ++dx) {
-        const glm::ivec3 n = base + glm::ivec3(dx, dy, dz);
-        if (glm::any(glm::lessThan(n, glm::ivec3(0))) || glm::any(glm::greaterThanEqual(n, grid_.dims)))
-          continue;
-        const glm::dvec3 x = grid_.position(n);
-        const glm::dvec3 d = x - P;
-        if (glm::dot(d, d) >= r2 || glm::dot(N, d) <= 0.0) continue;
-        const glm::vec3 xf(x);
-        glm::vec3 dir = xf - org;
-        const float dist = glm::length(dir);
-        if (!(dist > 0.0f)) continue;
-        dir /= dist;
-        rays.org_x[lanes] = org.x, rays.org_y[lanes] = org.y, rays.org_z[lanes] = org.z;
-        rays.dir_x[lanes] = dir.x, rays.dir_y[lanes] = dir.y, rays.dir_z[lanes] = dir.z;
-        rays.tnear[lanes] = 0.0f, rays.tfar[lanes] = dist, rays.time[lanes] = 0.0f;
-        rays.mask[lanes] = 0xFFFFFFFFu, rays.id[lanes] = unsigned(lanes), rays.flags[lanes] = 0;
-        valid[lanes] = -1;
-        bit_of[lanes] = dx + K_ * (dy + K_ * dz);
-        if (++lanes == 16) flush();
-      }
+      for (int dx = 0; dx < K_; ++dx)
+        for (int i = 0; i < count; ++i) {
+          const glm::ivec3 n = base[i] + glm::ivec3(dx, dy, dz);
+          if (glm::any(glm::lessThan(n, glm::ivec3(0))) ||
+              glm::any(glm::greaterThanEqual(n, grid_.dims)))
+            continue;
+          const glm::dvec3 x = grid_.position(n);
+          const glm::dvec3 d = x - glm::dvec3(sp[i].p);
+          if (glm::dot(d, d) >= r2 || glm::dot(glm::dvec3(sp[i].n), d) <= 0.0) continue;
+          glm::vec3 dir = glm::vec3(x) - org[i];
+          const float dist = glm::length(dir);
+          if (!(dist > 0.0f)) continue;
+          dir /= dist;
+          rays.org_x[lanes] = org[i].x, rays.org_y[lanes] = org[i].y, rays.org_z[lanes] = org[i].z;
+          rays.dir_x[lanes] = dir.x, rays.dir_y[lanes] = dir.y, rays.dir_z[lanes] = dir.z;
+          rays.tnear[lanes] = 0.0f, rays.tfar[lanes] = dist, rays.time[lanes] = 0.0f;
+          rays.mask[lanes] = 0xFFFFFFFFu, rays.flags[lanes] = 0;
+          valid[lanes] = -1;
+          lane_point[lanes] = i;
+          lane_bit[lanes] = dx + K_ * (dy + K_ * dz);
+          if (++lanes == 16) flush();
+        }
   if (lanes) flush();
   rc.segment += tests;
-  sets_.fetch_add(1, std::memory_order_relaxed);
-  if (m == 0) empty_sets_.fetch_add(1, std::memory_order_relaxed);
-  return m;
+  sets_.fetch_add(uint64_t(count), std::memory_order_relaxed);
+  for (int i = 0; i < count; ++i)
+    if (m[i] == 0) empty_sets_.fetch_add(1, std::memory_order_relaxed);
 }
 
 void LightMeshMethod::compute_nodes(int l, const std::vector<glm::ivec3>& nodes) const {
@@ -215,25 +233,39 @@ void LightMeshMethod::fill(const HitBuffer& hits, const CameraRays& camera,
     auto& req = requests.local();
     RayCounters& rc = counters.local();
     std::vector<uint8_t> need(nl);
-    for (int y = t.y0; y < t.y1; ++y)
-      for (int x = t.x0; x < t.x1; ++x) {
-        const RayHitRecord& h = hits.at(x, y);
-        if (!h.hit()) continue;
-        const SurfacePoint sp = tracer_.surface_point(h, camera.direction(x, y));
-        if (tracer_.lights_needed(sp, need.data()) == 0) continue;
-        const size_t px = size_t(y) * W + x;
-        glm::ivec3 base;
-        uint64_t* bits = &masks_[px * words_];
-        const int m = interpolation_set(sp, &base, bits, rc);
-        mask_valid_[px] = 1;
-        if (m == 0) continue;
-        for (size_t l = 0; l < nl; ++l) {
-          if (!need[l]) continue;
-          for (int w = 0; w < words_; ++w)
-            for (uint64_t b = bits[w]; b; b &= b - 1) {
-              glm::ivec3 n = node_of(base, w * 64 + std::countr_zero(b));
-              if (stores_[l]->claim(n)) req[l].push_back(n);
-            }
+    SurfacePoint sp[16];
+    size_t px[16];
+    glm::ivec3 base[16];
+    int m[16];
+    thread_local std::vector<uint64_t> bits;
+    bits.resize(size_t(16) * words_);
+    // 4x4 pixel blocks: their sets are built together (coherent packets).
+    for (int by = t.y0; by < t.y1; by += 4)
+      for (int bx = t.x0; bx < t.x1; bx += 4) {
+        int n = 0;
+        for (int y = by; y < std::min(by + 4, t.y1); ++y)
+          for (int x = bx; x < std::min(bx + 4, t.x1); ++x) {
+            const RayHitRecord& h = hits.at(x, y);
+            if (!h.hit()) continue;
+            sp[n] = tracer_.surface_point(h, camera.direction(x, y));
+            if (tracer_.lights_needed(sp[n], need.data()) == 0) continue;
+            px[n++] = size_t(y) * W + x;
+          }
+        if (!n) continue;
+        interpolation_sets(sp, n, base, bits.data(), m, rc);
+        for (int i = 0; i < n; ++i) {
+          std::copy(&bits[size_t(i) * words_], &bits[size_t(i + 1) * words_], &masks_[px[i] * words_]);
+          mask_valid_[px[i]] = 1;
+          if (m[i] == 0) continue;
+          tracer_.lights_needed(sp[i], need.data());
+          for (size_t l = 0; l < nl; ++l) {
+            if (!need[l]) continue;
+            for (int w = 0; w < words_; ++w)
+              for (uint64_t b = bits[size_t(i) * words_ + w]; b; b &= b - 1) {
+                glm::ivec3 node = node_of(base[i], w * 64 + std::countr_zero(b));
+                if (stores_[l]->claim(node)) req[l].push_back(node);
+              }
+          }
         }
       }
   });

@@ -50,6 +50,10 @@ class LightMeshMethod final : public LightVisibility {
   // corner is *base; returns m. Exposed for tests.
   int interpolation_set(const SurfacePoint& sp, glm::ivec3* base, uint64_t* bits,
                         RayCounters& rc) const;
+  // The same for up to 16 points at once (a 4x4 pixel block): bits and m
+  // hold count sets. Sharing packets across points makes them coherent.
+  void interpolation_sets(const SurfacePoint* sp, int count, glm::ivec3* base, uint64_t* bits,
+                          int* m, RayCounters& rc) const;
   int cube() const { return K_; }
   int words() const { return words_; }
 
