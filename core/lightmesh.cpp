@@ -99,8 +99,12 @@ uint32_t NodeStore::state(glm::ivec3 n) const {
 }
 
 bool NodeStore::claim(glm::ivec3 n) {
-  uint32_t expected = kUnknown;
-  return slot(n).compare_exchange_strong(expected, kClaimed, std::memory_order_acq_rel);
+  std::atomic<uint32_t>& s = slot(n);
+  // Most claims find the node already claimed or known: a plain load first
+  // keeps the cache line shared instead of bouncing it between cores.
+  uint32_t expected = s.load(std::memory_order_relaxed);
+  if (expected != kUnknown) return false;
+  return s.compare_exchange_strong(expected, kClaimed, std::memory_order_acq_rel);
 }
 
 void NodeStore::set(glm::ivec3 n, float v) {

@@ -60,6 +60,7 @@ LightMeshMethod::LightMeshMethod(const Scene& scene, const Tracer& tracer, Visib
       words_((K_ * K_ * K_ + 63) / 64),
       host_transparency_(!module.handles_transparency() && scene.has_transparency()) {
   for (size_t l = 0; l < scene.lights.size(); ++l) stores_.push_back(std::make_unique<NodeStore>(grid.dims));
+  for (int bit = 0; bit < K_ * K_ * K_; ++bit) offsets_.push_back({bit % K_, (bit / K_) % K_, bit / (K_ * K_)});
 }
 
 glm::ivec3 LightMeshMethod::base_of(glm::vec3 p) const {
@@ -68,9 +69,7 @@ glm::ivec3 LightMeshMethod::base_of(glm::vec3 p) const {
   return b;
 }
 
-glm::ivec3 LightMeshMethod::node_of(glm::ivec3 base, int bit) const {
-  return base + glm::ivec3(bit % K_, (bit / K_) % K_, bit / (K_ * K_));
-}
+glm::ivec3 LightMeshMethod::node_of(glm::ivec3 base, int bit) const { return base + offsets_[bit]; }
 
 int LightMeshMethod::interpolation_set(const SurfacePoint& sp, glm::ivec3* base, uint64_t* bits,
                                        RayCounters& rc) const {
@@ -84,7 +83,9 @@ void LightMeshMethod::interpolation_sets(const SurfacePoint* sp, int count, glm:
   const double r2 = r_ * r_;
   const EmbreeKernel& kernel = tracer_.kernel();
   glm::vec3 org[16];
+  glm::dvec3 P[16], N[16];
   for (int i = 0; i < count; ++i) {
+    P[i] = glm::dvec3(sp[i].p), N[i] = glm::dvec3(sp[i].n);
     std::fill(bits + size_t(i) * words_, bits + size_t(i + 1) * words_, 0);
     base[i] = base_of(sp[i].p);
     org[i] = offset_origin(sp[i].p, sp[i].ngf, sp[i].scale);
@@ -122,12 +123,12 @@ void LightMeshMethod::interpolation_sets(const SurfacePoint* sp, int count, glm:
       for (int dx = 0; dx < K_; ++dx)
         for (int i = 0; i < count; ++i) {
           const glm::ivec3 n = base[i] + glm::ivec3(dx, dy, dz);
+          const glm::dvec3 x = grid_.position(n);
+          const glm::dvec3 d = x - P[i];
+          if (glm::dot(d, d) >= r2 || glm::dot(N[i], d) <= 0.0) continue;
           if (glm::any(glm::lessThan(n, glm::ivec3(0))) ||
               glm::any(glm::greaterThanEqual(n, grid_.dims)))
             continue;
-          const glm::dvec3 x = grid_.position(n);
-          const glm::dvec3 d = x - glm::dvec3(sp[i].p);
-          if (glm::dot(d, d) >= r2 || glm::dot(glm::dvec3(sp[i].n), d) <= 0.0) continue;
           glm::vec3 dir = glm::vec3(x) - org[i];
           const float dist = glm::length(dir);
           if (!(dist > 0.0f)) continue;
@@ -170,12 +171,20 @@ void LightMeshMethod::average(glm::ivec3 base, const uint64_t* bits, int m, cons
   for (size_t l = 0; l < scene_.lights.size(); ++l) {
     if (!need[l]) continue;
     const NodeStore& store = *stores_[l];
+    // In bit order: the same sum whatever the threads did.
+    auto sum_known = [&](bool collect) {
+      float sum = 0.0f;
+      for (int w = 0; w < words_; ++w)
+        for (uint64_t b = bits[w]; b; b &= b - 1) {
+          const glm::ivec3 n = node_of(base, w * 64 + std::countr_zero(b));
+          const uint32_t st = store.state(n);
+          if (has_value(st)) sum += value_of(st);
+          else if (collect) missing.push_back(n);
+        }
+      return sum;
+    };
     missing.clear();
-    for (int w = 0; w < words_; ++w)
-      for (uint64_t b = bits[w]; b; b &= b - 1) {
-        glm::ivec3 n = node_of(base, w * 64 + std::countr_zero(b));
-        if (!has_value(store.state(n))) missing.push_back(n);
-      }
+    float sum = sum_known(true);
     if (!missing.empty()) {
       // Lazy fill: nodes no earlier batch asked for (reflection and refraction
       // hits). Another thread may compute the same node at the same moment;
@@ -183,11 +192,8 @@ void LightMeshMethod::average(glm::ivec3 base, const uint64_t* bits, int m, cons
       lazy_nodes_.fetch_add(missing.size(), std::memory_order_relaxed);
       for (const glm::ivec3& n : missing) stores_[l]->claim(n);
       compute_nodes(int(l), missing);
+      sum = sum_known(false);
     }
-    float sum = 0.0f;  // in bit order: the same sum whatever the threads did
-    for (int w = 0; w < words_; ++w)
-      for (uint64_t b = bits[w]; b; b &= b - 1)
-        sum += value_of(store.state(node_of(base, w * 64 + std::countr_zero(b))));
     S[l] = sum / float(m);
   }
 }
