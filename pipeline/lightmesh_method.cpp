@@ -118,18 +118,33 @@ void LightMeshMethod::interpolation_sets(const SurfacePoint* sp, int count, glm:
     tests += uint64_t(lanes);
     lanes = 0;
   };
-  for (int dz = 0; dz < K_; ++dz)
-    for (int dy = 0; dy < K_; ++dy)
+  // Candidates in units of h relative to each point's base node: the sphere
+  // and half-space tests are sums built up axis by axis, so the inner loop
+  // costs a few flops per candidate.
+  const double q2 = r2 / (grid_.h * grid_.h);
+  glm::dvec3 f[16];
+  double tz[16], nz[16], tyz[16], nyz[16];
+  for (int i = 0; i < count; ++i) f[i] = (P[i] - grid_.origin) / grid_.h - glm::dvec3(base[i]);
+  for (int dz = 0; dz < K_; ++dz) {
+    for (int i = 0; i < count; ++i) {
+      const double e = dz - f[i].z;
+      tz[i] = e * e, nz[i] = N[i].z * e;
+    }
+    for (int dy = 0; dy < K_; ++dy) {
+      for (int i = 0; i < count; ++i) {
+        const double e = dy - f[i].y;
+        tyz[i] = tz[i] + e * e, nyz[i] = nz[i] + N[i].y * e;
+      }
       for (int dx = 0; dx < K_; ++dx)
         for (int i = 0; i < count; ++i) {
+          const double e = dx - f[i].x;
+          if (tyz[i] + e * e >= q2 || nyz[i] + N[i].x * e <= 0.0) continue;
           const glm::ivec3 n = base[i] + glm::ivec3(dx, dy, dz);
-          const glm::dvec3 x = grid_.position(n);
-          const glm::dvec3 d = x - P[i];
-          if (glm::dot(d, d) >= r2 || glm::dot(N[i], d) <= 0.0) continue;
           if (glm::any(glm::lessThan(n, glm::ivec3(0))) ||
               glm::any(glm::greaterThanEqual(n, grid_.dims)))
             continue;
-          glm::vec3 dir = glm::vec3(x) - org[i];
+          const glm::vec3 x(grid_.position(n));
+          glm::vec3 dir = x - org[i];
           const float dist = glm::length(dir);
           if (!(dist > 0.0f)) continue;
           dir /= dist;
@@ -142,6 +157,8 @@ void LightMeshMethod::interpolation_sets(const SurfacePoint* sp, int count, glm:
           lane_bit[lanes] = dx + K_ * (dy + K_ * dz);
           if (++lanes == 16) flush();
         }
+    }
+  }
   if (lanes) flush();
   rc.segment += tests;
   sets_.fetch_add(uint64_t(count), std::memory_order_relaxed);
