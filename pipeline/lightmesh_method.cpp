@@ -215,30 +215,155 @@ void LightMeshMethod::average(glm::ivec3 base, const uint64_t* bits, int m, cons
   }
 }
 
+template <class Fn>
+void LightMeshMethod::for_each_block_node(const glm::ivec3* base, const uint64_t* bits, const int* m,
+                                          const uint8_t* need, size_t need_stride, int count,
+                                          Fn&& fn) const {
+  glm::ivec3 lo(INT32_MAX), hi(INT32_MIN);
+  for (int i = 0; i < count; ++i) lo = glm::min(lo, base[i]), hi = glm::max(hi, base[i]);
+  const glm::ivec3 E = hi - lo + K_;
+  const int cells = E.x * E.y * E.z;
+  thread_local std::vector<uint64_t> uni;
+  if (cells > 4096) {  // sets far apart (a depth edge): no sharing to find
+    for (int i = 0; i < count; ++i)
+      if (m[i] && need[size_t(i) * need_stride])
+        for (int w = 0; w < words_; ++w)
+          for (uint64_t b = bits[size_t(i) * words_ + w]; b; b &= b - 1)
+            fn(node_of(base[i], w * 64 + std::countr_zero(b)));
+    return;
+  }
+  uni.assign(size_t(cells + 63) / 64, 0);
+  for (int i = 0; i < count; ++i) {
+    if (!m[i] || !need[size_t(i) * need_stride]) continue;
+    const glm::ivec3 d = base[i] - lo;
+    for (int w = 0; w < words_; ++w)
+      for (uint64_t b = bits[size_t(i) * words_ + w]; b; b &= b - 1) {
+        const glm::ivec3 o = d + offsets_[w * 64 + std::countr_zero(b)];
+        const int idx = o.x + E.x * (o.y + E.y * o.z);
+        uni[size_t(idx) >> 6] |= uint64_t(1) << (idx & 63);
+      }
+  }
+  for (size_t w = 0; w < uni.size(); ++w)
+    for (uint64_t b = uni[w]; b; b &= b - 1) {
+      const int idx = int(w * 64) + std::countr_zero(b);
+      fn(lo + glm::ivec3(idx % E.x, (idx / E.x) % E.y, idx / (E.x * E.y)));
+    }
+}
+
+void LightMeshMethod::visibility_block(const SurfacePoint* sp, int count, const uint8_t* need,
+                                       float* S, RayCounters& rc) const {
+  const size_t nl = scene_.lights.size();
+  glm::ivec3 base[16];
+  int m[16];
+  const uint64_t* bits[16];
+  thread_local std::vector<uint64_t> local;
+  local.resize(size_t(16) * words_);
+  int own = 0;  // points whose set is not stored (not from the fill stage)
+  SurfacePoint todo[16];
+  int todo_index[16];
+  for (int i = 0; i < count; ++i) {
+    if (sp[i].pixel >= 0 && size_t(sp[i].pixel) < mask_valid_.size() && mask_valid_[size_t(sp[i].pixel)]) {
+      base[i] = base_of(sp[i].p);
+      bits[i] = &masks_[size_t(sp[i].pixel) * words_];
+      m[i] = 0;
+      for (int w = 0; w < words_; ++w) m[i] += std::popcount(bits[i][w]);
+    } else {
+      todo[own] = sp[i], todo_index[own++] = i;
+    }
+  }
+  if (own) {
+    glm::ivec3 b2[16];
+    int m2[16];
+    const uint64_t before = rc.segment;
+    interpolation_sets(todo, own, b2, local.data(), m2, rc);
+    segment_tests_.fetch_add(rc.segment - before, std::memory_order_relaxed);
+    for (int k = 0; k < own; ++k) {
+      const int i = todo_index[k];
+      base[i] = b2[k], m[i] = m2[k], bits[i] = &local[size_t(k) * words_];
+    }
+  }
+  // Empty sets: the shadow ray of rt (formula (1)).
+  for (int i = 0; i < count; ++i)
+    if (m[i] == 0)
+      for (size_t l = 0; l < nl; ++l)
+        if (need[size_t(i) * nl + l]) S[size_t(i) * nl + l] = tracer_.shadow_ray(sp[i], int(l), rc);
+
+  // Per light: the values of the block's nodes, fetched once each into a
+  // small dense cube, then each point's mean over its own set in bit order.
+  glm::ivec3 lo(INT32_MAX), hi(INT32_MIN);
+  for (int i = 0; i < count; ++i)
+    if (m[i]) lo = glm::min(lo, base[i]), hi = glm::max(hi, base[i]);
+  if (lo.x == INT32_MAX) return;
+  const glm::ivec3 E = hi - lo + K_;
+  const int cells = E.x * E.y * E.z;
+  if (cells > 4096) {  // far-apart sets: one point at a time
+    for (int i = 0; i < count; ++i)
+      if (m[i]) average(base[i], bits[i], m[i], need + size_t(i) * nl, S + size_t(i) * nl);
+    return;
+  }
+  thread_local std::vector<float> cube;
+  thread_local std::vector<uint64_t> seen;
+  thread_local std::vector<glm::ivec3> missing;
+  cube.resize(size_t(cells));
+  for (size_t l = 0; l < nl; ++l) {
+    const NodeStore& store = *stores_[l];
+    missing.clear();
+    auto fetch = [&](bool collect) {
+      bool all = true;
+      seen.assign(size_t(cells + 63) / 64, 0);
+      for (int i = 0; i < count; ++i) {
+        if (!m[i] || !need[size_t(i) * nl + l]) continue;
+        const glm::ivec3 d = base[i] - lo;
+        for (int w = 0; w < words_; ++w)
+          for (uint64_t b = bits[i][w]; b; b &= b - 1) {
+            const glm::ivec3 o = d + offsets_[w * 64 + std::countr_zero(b)];
+            const int c = o.x + E.x * (o.y + E.y * o.z);
+            uint64_t& sw = seen[size_t(c) >> 6];
+            const uint64_t sb = uint64_t(1) << (c & 63);
+            if (sw & sb) continue;  // fetched for an earlier point of the block
+            sw |= sb;
+            const uint32_t st = store.state(lo + o);
+            if (has_value(st)) {
+              cube[size_t(c)] = value_of(st);
+            } else {
+              all = false;
+              if (collect) missing.push_back(lo + o);
+            }
+          }
+      }
+      return all;
+    };
+    if (!fetch(true)) {
+      std::sort(missing.begin(), missing.end(), [](glm::ivec3 a, glm::ivec3 b) {
+        return brick_order(a) < brick_order(b);
+      });
+      lazy_nodes_.fetch_add(missing.size(), std::memory_order_relaxed);
+      for (const glm::ivec3& n : missing) stores_[l]->claim(n);
+      compute_nodes(int(l), missing);
+      fetch(false);
+    }
+    for (int i = 0; i < count; ++i) {
+      if (!m[i] || !need[size_t(i) * nl + l]) continue;
+      const glm::ivec3 d = base[i] - lo;
+      float sum = 0.0f;  // in bit order, as average() sums
+      for (int w = 0; w < words_; ++w)
+        for (uint64_t b = bits[i][w]; b; b &= b - 1) {
+          const glm::ivec3 o = d + offsets_[w * 64 + std::countr_zero(b)];
+          sum += cube[size_t(o.x + E.x * (o.y + E.y * o.z))];
+        }
+      S[size_t(i) * nl + l] = sum / float(m[i]);
+    }
+  }
+}
+
 void LightMeshMethod::visibility(const Tracer& tracer, const SurfacePoint& sp, int depth,
                                  const uint8_t* need, float* S, RayCounters& rc) const {
-  auto shadow_rays = [&] {
+  if (depth > 0 && !secondary_) {
     for (size_t l = 0; l < scene_.lights.size(); ++l)
       if (need[l]) S[l] = tracer.shadow_ray(sp, int(l), rc);
-  };
-  if (depth > 0 && !secondary_) return shadow_rays();
-  thread_local std::vector<uint64_t> local;
-  glm::ivec3 base;
-  const uint64_t* bits;
-  int m = 0;
-  if (sp.pixel >= 0 && size_t(sp.pixel) < mask_valid_.size() && mask_valid_[size_t(sp.pixel)]) {
-    base = base_of(sp.p);
-    bits = &masks_[size_t(sp.pixel) * words_];
-    for (int w = 0; w < words_; ++w) m += std::popcount(bits[w]);
-  } else {
-    local.resize(size_t(words_));
-    const uint64_t before = rc.segment;
-    m = interpolation_set(sp, &base, local.data(), rc);
-    segment_tests_.fetch_add(rc.segment - before, std::memory_order_relaxed);
-    bits = local.data();
+    return;
   }
-  if (m == 0) return shadow_rays();  // formula (1) when the set is empty
-  average(base, bits, m, need, S);
+  visibility_block(&sp, 1, need, S, rc);
 }
 
 void LightMeshMethod::fill(const HitBuffer& hits, const CameraRays& camera,
@@ -255,7 +380,7 @@ void LightMeshMethod::fill(const HitBuffer& hits, const CameraRays& camera,
   for_each_tile(W, H, false, cancel, tiles_done, [&](const Tile& t) {
     auto& req = requests.local();
     RayCounters& rc = counters.local();
-    std::vector<uint8_t> need(nl);
+    std::vector<uint8_t> need(nl), needs(16 * nl);
     SurfacePoint sp[16];
     size_t px[16];
     glm::ivec3 base[16];
@@ -279,17 +404,15 @@ void LightMeshMethod::fill(const HitBuffer& hits, const CameraRays& camera,
         for (int i = 0; i < n; ++i) {
           std::copy(&bits[size_t(i) * words_], &bits[size_t(i + 1) * words_], &masks_[px[i] * words_]);
           mask_valid_[px[i]] = 1;
-          if (m[i] == 0) continue;
-          tracer_.lights_needed(sp[i], need.data());
-          for (size_t l = 0; l < nl; ++l) {
-            if (!need[l]) continue;
-            for (int w = 0; w < words_; ++w)
-              for (uint64_t b = bits[size_t(i) * words_ + w]; b; b &= b - 1) {
-                glm::ivec3 node = node_of(base[i], w * 64 + std::countr_zero(b));
-                if (stores_[l]->claim(node)) req[l].push_back(node);
-              }
-          }
+          tracer_.lights_needed(sp[i], &needs[size_t(i) * nl]);
         }
+        // Claim each node once per block and light: neighbouring sets share
+        // most of their nodes.
+        for (size_t l = 0; l < nl; ++l)
+          for_each_block_node(base, bits.data(), m, needs.data() + l, nl, n,
+                              [&](glm::ivec3 node) {
+                                if (stores_[l]->claim(node)) req[l].push_back(node);
+                              });
       }
   });
   for (const RayCounters& rc : counters) segment_tests_ += rc.segment;

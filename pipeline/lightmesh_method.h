@@ -43,6 +43,11 @@ class LightMeshMethod final : public LightVisibility {
   void visibility(const Tracer& tracer, const SurfacePoint& sp, int depth, const uint8_t* need,
                   float* S, RayCounters& rc) const override;
 
+  // S for up to 16 primary hits of a 4x4 pixel block at once: need and S are
+  // [point][light]. Node values are fetched once per block, not per point.
+  void visibility_block(const SurfacePoint* sp, int count, const uint8_t* need, float* S,
+                        RayCounters& rc) const;
+
   nlohmann::json stats() const;
   const LightMeshGrid& grid() const { return grid_; }
 
@@ -61,6 +66,11 @@ class LightMeshMethod final : public LightVisibility {
   glm::ivec3 base_of(glm::vec3 p) const;
   glm::ivec3 node_of(glm::ivec3 base, int bit) const;
   glm::vec3 node_position(glm::ivec3 n) const { return glm::vec3(grid_.position(n)); }
+  // Calls fn(node) once for each node in the union of the block's sets of
+  // the points with need[i * need_stride] set.
+  template <class Fn>
+  void for_each_block_node(const glm::ivec3* base, const uint64_t* bits, const int* m,
+                           const uint8_t* need, size_t need_stride, int count, Fn&& fn) const;
   // Computes and stores the listed nodes of light l (a batch to the module).
   void compute_nodes(int l, const std::vector<glm::ivec3>& nodes) const;
   // Means over the set for the needed lights; fills unknown nodes lazily.

@@ -2,6 +2,7 @@
 // shade, times every stage, and sums the per-thread ray counters.
 #include "pipeline/render.h"
 
+#include <algorithm>
 #include <chrono>
 #include <memory>
 #include <optional>
@@ -57,14 +58,17 @@ void with_progress(const RenderOptions& opt, const char* stage, int total, std::
   opt.progress(stage, 1.0);
 }
 
-// Method rt on one tile: the primary hits' shadow rays go as 16-wide packets
-// over 4x4 pixel blocks (coherent: neighbouring points, one light), then each
-// pixel is shaded with its S_l; reflection and refraction rays are single.
-void shade_tile_rt(const Tracer& tracer, const Scene& scene, const CameraRays& cam,
-                   const HitBuffer& hits, const Tile& t, Image& image, RayCounters& rc) {
+// Stage shade on one tile, 4x4 pixel blocks at a time: S_l of a block's
+// primary hits together (rt: 16-wide shadow-ray packets per light; lmm: the
+// block's node values fetched once), then each pixel shaded with its S_l;
+// reflection and refraction rays are single.
+void shade_tile(const Tracer& tracer, const LightMeshMethod* lmm, const Scene& scene,
+                const CameraRays& cam, const HitBuffer& hits, const Tile& t, Image& image,
+                RayCounters& rc) {
   const size_t nl = scene.lights.size();
   std::vector<uint8_t> need(16 * nl);
-  std::vector<float> S(16 * nl);
+  std::vector<float> S(16 * nl), qS(16 * nl);
+  std::vector<uint8_t> qneed(16 * nl);
   SurfacePoint sp[16];
   glm::vec3 dir[16];
   int px[16], py[16];
@@ -80,12 +84,27 @@ void shade_tile_rt(const Tracer& tracer, const Scene& scene, const CameraRays& c
           }
           dir[n] = cam.direction(x, y);
           sp[n] = tracer.surface_point(h, dir[n]);
+          sp[n].pixel = int64_t(y) * hits.width + x;
           tracer.lights_needed(sp[n], &need[n * nl]);
           px[n] = x, py[n] = y;
           ++n;
         }
       if (!n) continue;
-      tracer.shadow_rays16(sp, n, need.data(), S.data(), rc);
+      if (lmm) {
+        // Only points that need S_l (kd != 0, a light in front) have sets.
+        SurfacePoint q[16];
+        int idx[16], nq = 0;
+        for (int k = 0; k < n; ++k)
+          if (std::any_of(&need[k * nl], &need[(k + 1) * nl], [](uint8_t v) { return v != 0; })) {
+            q[nq] = sp[k], idx[nq] = k;
+            std::copy(&need[k * nl], &need[(k + 1) * nl], &qneed[nq * nl]);
+            ++nq;
+          }
+        if (nq) lmm->visibility_block(q, nq, qneed.data(), qS.data(), rc);
+        for (int j = 0; j < nq; ++j) std::copy(&qS[j * nl], &qS[(j + 1) * nl], &S[idx[j] * nl]);
+      } else {
+        tracer.shadow_rays16(sp, n, need.data(), S.data(), rc);
+      }
       for (int k = 0; k < n; ++k)
         image.set(px[k], py[k], tracer.shade_point(sp[k], dir[k], 0, &need[k * nl], &S[k * nl], rc));
     }
@@ -174,15 +193,7 @@ RenderResult render(const Scene& scene, const RenderOptions& opt) {
     done = 0;
     with_progress(opt, "shade", ntiles, done, [&] {
       for_each_tile(W, H, opt.reverse_tile_order, opt.cancel, &done, [&](const Tile& t) {
-        RayCounters& rc = counters.local();
-        if (!shader.uses_shadow_rays()) {
-          for (int y = t.y0; y < t.y1; ++y)
-            for (int x = t.x0; x < t.x1; ++x)
-              res.image.set(x, y, shader.shade(cam.origin(), cam.direction(x, y), hits.at(x, y), 0,
-                                               rc, int64_t(y) * W + x));
-          return;
-        }
-        shade_tile_rt(shader, scene, cam, hits, t, res.image, rc);
+        shade_tile(shader, method.get(), scene, cam, hits, t, res.image, counters.local());
       });
     });
     st.add_stage("shade", seconds_since(t_shade));

@@ -39,7 +39,7 @@ std::vector<KernelObject> kernel_objects(const Scene& scene) {
 }
 
 Tracer::Tracer(const Scene& scene, const EmbreeKernel& kernel, const LightVisibility* vis)
-    : scene_(scene), k_(kernel), vis_(vis ? vis : &kShadowRays), vis_is_rays_(vis_ == &kShadowRays) {}
+    : scene_(scene), k_(kernel), vis_(vis ? vis : &kShadowRays) {}
 
 SurfacePoint Tracer::surface_point(const RayHitRecord& h, glm::vec3 dir) const {
   const Object& o = scene_.objects[h.object];

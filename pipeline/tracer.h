@@ -75,8 +75,6 @@ class Tracer {
   // as 16-wide packets, one per light: need and S are [point][light].
   void shadow_rays16(const SurfacePoint* sp, int count, const uint8_t* need, float* S,
                      RayCounters& rc) const;
-  bool uses_shadow_rays() const { return vis_is_rays_; }
-  const LightVisibility& light_visibility() const { return *vis_; }
   // Finds the closest hit, then shades it.
   glm::vec3 trace(glm::vec3 org, glm::vec3 dir, int depth, RayCounters& rc) const;
 
@@ -95,7 +93,6 @@ class Tracer {
   const Scene& scene_;
   const EmbreeKernel& k_;
   const LightVisibility* vis_;
-  bool vis_is_rays_;
 };
 
 }  // namespace lmm
