@@ -148,3 +148,25 @@ TEST_CASE("rt: a box casts a shadow under the light and none elsewhere", "[rt]")
   double lit = 0.5 * 0.2 + 0.5 * glm::normalize(L - p).y;
   REQUIRE(img.at(3, 32).x == Approx(lit).margin(1e-5));
 }
+
+TEST_CASE("rt: total internal reflection follows the mirror direction", "[rt]") {
+  TempDir dir("tir");
+  // The camera sits inside a wide glass slab (kt 1, kd 0, ior 1.5). Its centre
+  // ray meets the top face at 87 degrees, beyond the critical angle (41.8):
+  // total internal reflection keeps it bouncing inside until max_depth, where
+  // the kt term turns black. Refracted out instead, it would see the
+  // background (1.0).
+  write_box_obj(dir / "slab.obj", {-1000, 0, -1000}, {1000, 2, 1000});
+  Json j = base_scene({{"eye", {0, 1, 0}}, {"look_at", {20, 2.048, 0}}, {"fov_y_deg", 1},
+                       {"width", 3}, {"height", 3}});
+  j["background"] = 1.0;
+  j["max_depth"] = 6;
+  j["objects"].push_back({{"mesh", "slab.obj"}, {"material", {{"kd", 0}, {"kt", 1.0}, {"ior", 1.5}}}});
+  j["lights"].push_back({{"type", "point"}, {"position", {0, 50, 0}}, {"intensity", 1}});
+  REQUIRE(render_json(dir, j).at(1, 1).x == Approx(0.0).margin(1e-6));
+  // Looking up at 30 degrees from vertical (inside the critical angle) the ray
+  // leaves through the top face and sees the sky: kt * background = 1.
+  j["camera"]["look_at"] = {0.5, 1 + 0.8660254, 0};
+  j["camera"]["up"] = {1, 0, 0};
+  REQUIRE(render_json(dir, j).at(1, 1).x == Approx(1.0).margin(1e-6));
+}
