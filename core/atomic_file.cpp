@@ -3,14 +3,13 @@
 // handler can empty without allocating or locking. Limits: only kSlots writes
 // at once and paths under kPathBytes are registered; others work, unregistered.
 #include <fcntl.h>
+#include <fmt/format.h>
 #include <unistd.h>
 
 #include <atomic>
 #include <cerrno>
 #include <cstring>
 #include <system_error>
-
-#include <fmt/format.h>
 
 #include "core/error.h"
 #include "core/image.h"
@@ -40,7 +39,9 @@ static_assert(std::atomic<int>::is_always_lock_free);
 Slot g_slots[kSlots];
 std::atomic<unsigned long> g_counter{0};
 
-std::string os_reason(int err) { return std::error_code(err, std::generic_category()).message(); }
+std::string os_reason(int err) {
+  return std::error_code(err, std::generic_category()).message();
+}
 
 // Registration of one temporary for the duration of a write.
 class PendingTemp {
@@ -92,8 +93,8 @@ void fsync_path(const fs::path& tmp, const fs::path& file) {
   if (fd < 0) {
     const int err = errno;
     if (err == ENOENT)
-      throw IoError(fmt::format("cannot write {}: the temporary file {} was not created", file.string(),
-                                tmp.string()));
+      throw IoError(fmt::format("cannot write {}: the temporary file {} was not created",
+                                file.string(), tmp.string()));
     throw IoError(fmt::format("cannot write {}: {}", file.string(), os_reason(err)));
   }
   if (::fsync(fd) != 0) {
@@ -115,25 +116,30 @@ void fsync_directory(const fs::path& dir) {
 
 }  // namespace
 
-void write_file_atomic(const fs::path& file, const std::function<void(const fs::path& tmp)>& writer) {
+void write_file_atomic(const fs::path& file,
+                       const std::function<void(const fs::path& tmp)>& writer) {
   const fs::path dir = file.parent_path().empty() ? fs::path(".") : file.parent_path();
   std::error_code ec;
   const fs::file_status st = fs::status(dir, ec);
   if (!fs::exists(st)) {
     if (ec && ec != std::errc::no_such_file_or_directory && ec != std::errc::not_a_directory)
-      throw IoError(fmt::format("cannot write {}: cannot access directory {}: {}", file.string(), dir.string(),
-                                ec.message()));
-    throw IoError(fmt::format("cannot write {}: directory {} does not exist", file.string(), dir.string()));
+      throw IoError(fmt::format("cannot write {}: cannot access directory {}: {}", file.string(),
+                                dir.string(), ec.message()));
+    throw IoError(
+        fmt::format("cannot write {}: directory {} does not exist", file.string(), dir.string()));
   }
   if (!fs::is_directory(st))
-    throw IoError(fmt::format("cannot write {}: {} is not a directory", file.string(), dir.string()));
-  if (!file.has_filename()) throw IoError(fmt::format("cannot write {}: not a file name", file.string()));
+    throw IoError(
+        fmt::format("cannot write {}: {} is not a directory", file.string(), dir.string()));
+  if (!file.has_filename())
+    throw IoError(fmt::format("cannot write {}: not a file name", file.string()));
 
   // Long names are cut so the temporary stays within NAME_MAX (255 bytes).
   std::string name = file.filename().native();
   if (name.size() > 200) name.resize(200);
-  const fs::path tmp = file.parent_path() / fmt::format(".{}.tmp-{}-{}", name, static_cast<long>(::getpid()),
-                                                        g_counter.fetch_add(1, std::memory_order_relaxed));
+  const fs::path tmp =
+      file.parent_path() / fmt::format(".{}.tmp-{}-{}", name, static_cast<long>(::getpid()),
+                                       g_counter.fetch_add(1, std::memory_order_relaxed));
 
   PendingTemp pending(tmp);  // before the file exists, so it is never unregistered on disk
   try {

@@ -35,7 +35,9 @@ struct HugePageAllocator {
   }
   void deallocate(T* p, size_t) noexcept { std::free(p); }
   template <class U>
-  bool operator==(const HugePageAllocator<U>&) const { return true; }
+  bool operator==(const HugePageAllocator<U>&) const {
+    return true;
+  }
 };
 
 }  // namespace lmm

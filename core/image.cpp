@@ -5,6 +5,10 @@
 #include "core/image.h"
 
 #include <fcntl.h>
+#include <fmt/format.h>
+#include <stb/stb_image.h>
+#include <stb/stb_image_write.h>
+#include <tinyexr.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -20,11 +24,6 @@
 #include <memory>
 #include <system_error>
 
-#include <fmt/format.h>
-#include <stb/stb_image.h>
-#include <stb/stb_image_write.h>
-#include <tinyexr.h>
-
 #include "core/error.h"
 
 namespace lmm {
@@ -36,7 +35,8 @@ enum class Format { Png, Pfm, Exr, Unknown };
 
 std::string lower_extension(const fs::path& file) {
   std::string ext = file.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return char(std::tolower(c)); });
   return ext;
 }
 
@@ -48,7 +48,9 @@ Format format_of(const fs::path& file) {
   return Format::Unknown;
 }
 
-std::string os_reason(int err) { return std::error_code(err, std::generic_category()).message(); }
+std::string os_reason(int err) {
+  return std::error_code(err, std::generic_category()).message();
+}
 
 std::string quoted_extension(const fs::path& file) {
   const std::string ext = file.extension().string();
@@ -72,7 +74,8 @@ void write_bytes(const fs::path& file, const unsigned char* data, size_t size) {
     }
     // close() can report a deferred write error (NFS, quota); losing it would
     // publish a short file.
-    if (::close(fd) != 0) throw IoError(fmt::format("cannot write {}: {}", file.string(), os_reason(errno)));
+    if (::close(fd) != 0)
+      throw IoError(fmt::format("cannot write {}: {}", file.string(), os_reason(errno)));
   });
 }
 
@@ -101,7 +104,8 @@ std::vector<unsigned char> encode_pfm(const Image& img) {
   out.reserve(header.size() + img.rgb.size() * 4);
   // PFM stores the bottom row first.
   for (int y = img.height - 1; y >= 0; --y)
-    for (size_t i = 0; i < size_t(img.width) * 3; ++i) append_le_float(out, img.rgb[size_t(y) * img.width * 3 + i]);
+    for (size_t i = 0; i < size_t(img.width) * 3; ++i)
+      append_le_float(out, img.rgb[size_t(y) * img.width * 3 + i]);
   return out;
 }
 
@@ -109,7 +113,8 @@ struct MallocFree {
   void operator()(void* p) const { std::free(p); }
 };
 
-std::unique_ptr<unsigned char, MallocFree> encode_exr(const Image& img, const fs::path& file, size_t* size) {
+std::unique_ptr<unsigned char, MallocFree> encode_exr(const Image& img, const fs::path& file,
+                                                      size_t* size) {
   const size_t n = size_t(img.width) * size_t(img.height);
   // EXR tools expect channels sorted by name, hence B, G, R.
   std::vector<float> planes[3];
@@ -125,7 +130,8 @@ std::unique_ptr<unsigned char, MallocFree> encode_exr(const Image& img, const fs
   channels[1].name[0] = 'G';
   channels[2].name[0] = 'R';
   int pixel_types[3] = {TINYEXR_PIXELTYPE_FLOAT, TINYEXR_PIXELTYPE_FLOAT, TINYEXR_PIXELTYPE_FLOAT};
-  int requested_types[3] = {TINYEXR_PIXELTYPE_FLOAT, TINYEXR_PIXELTYPE_FLOAT, TINYEXR_PIXELTYPE_FLOAT};
+  int requested_types[3] = {TINYEXR_PIXELTYPE_FLOAT, TINYEXR_PIXELTYPE_FLOAT,
+                            TINYEXR_PIXELTYPE_FLOAT};
 
   EXRHeader header;
   InitEXRHeader(&header);
@@ -178,16 +184,19 @@ Image decode_png(const std::vector<unsigned char>& data, const fs::path& file) {
   static const unsigned char kSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
   if (data.size() < 8 || std::memcmp(data.data(), kSignature, 8) != 0)
     throw InputError(fmt::format("{}: not a PNG file (bad signature)", file.string()));
-  if (data.size() > size_t(INT_MAX)) throw InputError(fmt::format("{}: PNG file too large", file.string()));
+  if (data.size() > size_t(INT_MAX))
+    throw InputError(fmt::format("{}: PNG file too large", file.string()));
   const int len = int(data.size());
   int w = 0, h = 0, comp = 0;
   // 16-bit files keep their precision; stbi_load would cut them to 8 bits.
   const bool wide = stbi_is_16_bit_from_memory(data.data(), len);
-  void* pixels = wide ? static_cast<void*>(stbi_load_16_from_memory(data.data(), len, &w, &h, &comp, 3))
-                      : static_cast<void*>(stbi_load_from_memory(data.data(), len, &w, &h, &comp, 3));
+  void* pixels =
+      wide ? static_cast<void*>(stbi_load_16_from_memory(data.data(), len, &w, &h, &comp, 3))
+           : static_cast<void*>(stbi_load_from_memory(data.data(), len, &w, &h, &comp, 3));
   if (!pixels) {
     const char* why = stbi_failure_reason();
-    throw InputError(fmt::format("{}: invalid PNG: {}", file.string(), why ? why : "decoding failed"));
+    throw InputError(
+        fmt::format("{}: invalid PNG: {}", file.string(), why ? why : "decoding failed"));
   }
   struct StbFree {
     void operator()(void* q) const { stbi_image_free(q); }
@@ -204,10 +213,14 @@ Image decode_png(const std::vector<unsigned char>& data, const fs::path& file) {
   return img;
 }
 
-bool is_pfm_space(unsigned char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r'; }
+bool is_pfm_space(unsigned char c) {
+  return c == ' ' || c == '\t' || c == '\n' || c == '\r';
+}
 
 Image decode_pfm(const std::vector<unsigned char>& data, const fs::path& file) {
-  const auto bad = [&](const std::string& what) { return InputError(fmt::format("{}: {}", file.string(), what)); };
+  const auto bad = [&](const std::string& what) {
+    return InputError(fmt::format("{}: {}", file.string(), what));
+  };
   if (data.size() < 2 || data[0] != 'P' || (data[1] != 'F' && data[1] != 'f'))
     throw bad("not a PFM file (expected 'PF' or 'Pf' at the start)");
   const int channels = data[1] == 'F' ? 3 : 1;
@@ -239,7 +252,8 @@ Image decode_pfm(const std::vector<unsigned char>& data, const fs::path& file) {
   }
   // Exactly one whitespace byte ends the header: the data may start with a
   // byte that looks like whitespace.
-  if (p == end || !is_pfm_space(static_cast<unsigned char>(*p))) throw bad("malformed PFM header after the scale");
+  if (p == end || !is_pfm_space(static_cast<unsigned char>(*p)))
+    throw bad("malformed PFM header after the scale");
   ++p;
 
   const int w = dims[0], h = dims[1];
@@ -247,8 +261,10 @@ Image decode_pfm(const std::vector<unsigned char>& data, const fs::path& file) {
   const uint64_t values = uint64_t(w) * uint64_t(h) * uint64_t(channels);
   const uint64_t found = uint64_t(end - p);
   if (values > found / 4) {
-    if (values > UINT64_MAX / 4) throw bad(fmt::format("truncated PFM: {}x{} is far larger than the file", w, h));
-    throw bad(fmt::format("truncated PFM: {}x{} needs {} bytes of pixel data, found {}", w, h, values * 4, found));
+    if (values > UINT64_MAX / 4)
+      throw bad(fmt::format("truncated PFM: {}x{} is far larger than the file", w, h));
+    throw bad(fmt::format("truncated PFM: {}x{} needs {} bytes of pixel data, found {}", w, h,
+                          values * 4, found));
   }
 
   const bool file_le = scale < 0.0;
@@ -294,19 +310,23 @@ std::string take_exr_error(const char* err) {
 }
 
 Image decode_exr(const std::vector<unsigned char>& data, const fs::path& file) {
-  const auto bad = [&](const std::string& what) { return InputError(fmt::format("{}: {}", file.string(), what)); };
+  const auto bad = [&](const std::string& what) {
+    return InputError(fmt::format("{}: {}", file.string(), what));
+  };
   static const unsigned char kMagic[4] = {0x76, 0x2f, 0x31, 0x01};
   if (data.size() < 4 || std::memcmp(data.data(), kMagic, 4) != 0)
     throw bad("not an OpenEXR file (bad magic number)");
   EXRVersion version;
   if (ParseEXRVersionFromMemory(&version, data.data(), data.size()) != TINYEXR_SUCCESS)
     throw bad("unsupported or corrupt OpenEXR version field");
-  if (version.multipart || version.non_image) throw bad("multi-part and deep OpenEXR files are not supported");
+  if (version.multipart || version.non_image)
+    throw bad("multi-part and deep OpenEXR files are not supported");
   if (version.tiled) throw bad("tiled OpenEXR files are not supported");
 
   ExrHeaderGuard header;
   const char* err = nullptr;
-  if (ParseEXRHeaderFromMemory(&header.h, &version, data.data(), data.size(), &err) != TINYEXR_SUCCESS)
+  if (ParseEXRHeaderFromMemory(&header.h, &version, data.data(), data.size(), &err) !=
+      TINYEXR_SUCCESS)
     throw bad("invalid OpenEXR header: " + take_exr_error(err));
   if (header.h.tiled) throw bad("tiled OpenEXR files are not supported");
 
@@ -315,9 +335,11 @@ Image decode_exr(const std::vector<unsigned char>& data, const fs::path& file) {
   std::string names;
   for (int c = 0; c < header.h.num_channels; ++c) {
     const EXRChannelInfo& ch = header.h.channels[c];
-    if (ch.x_sampling != 1 || ch.y_sampling != 1) throw bad("subsampled OpenEXR channels are not supported");
+    if (ch.x_sampling != 1 || ch.y_sampling != 1)
+      throw bad("subsampled OpenEXR channels are not supported");
     stored_types[size_t(c)] = header.h.pixel_types[c];
-    if (header.h.pixel_types[c] == TINYEXR_PIXELTYPE_HALF) header.h.requested_pixel_types[c] = TINYEXR_PIXELTYPE_FLOAT;
+    if (header.h.pixel_types[c] == TINYEXR_PIXELTYPE_HALF)
+      header.h.requested_pixel_types[c] = TINYEXR_PIXELTYPE_FLOAT;
     const std::string name = ch.name;
     if (name == "R") idx_r = c;
     if (name == "G") idx_g = c;
@@ -334,9 +356,11 @@ Image decode_exr(const std::vector<unsigned char>& data, const fs::path& file) {
   }
 
   ExrImageGuard image;
-  if (LoadEXRImageFromMemory(&image.im, &header.h, data.data(), data.size(), &err) != TINYEXR_SUCCESS)
+  if (LoadEXRImageFromMemory(&image.im, &header.h, data.data(), data.size(), &err) !=
+      TINYEXR_SUCCESS)
     throw bad("invalid OpenEXR data: " + take_exr_error(err));
-  if (!image.im.images || image.im.width <= 0 || image.im.height <= 0) throw bad("OpenEXR file has no pixels");
+  if (!image.im.images || image.im.width <= 0 || image.im.height <= 0)
+    throw bad("OpenEXR file has no pixels");
 
   const size_t n = size_t(image.im.width) * size_t(image.im.height);
   const auto sample = [&](int c, size_t i) {
@@ -366,16 +390,19 @@ unsigned char encode_8bit(float v, Encoding enc) {
   return static_cast<unsigned char>(std::lround(255.0 * x));
 }
 
-bool is_supported_image_extension(const fs::path& file) { return format_of(file) != Format::Unknown; }
+bool is_supported_image_extension(const fs::path& file) {
+  return format_of(file) != Format::Unknown;
+}
 
 void write_image(const Image& img, const fs::path& file, Encoding enc) {
   const Format format = format_of(file);
   if (format == Format::Unknown)
-    throw InputError(fmt::format("{}: unsupported output format {}; use .png, .pfm or .exr", file.string(),
-                                 quoted_extension(file)));
-  if (img.width <= 0 || img.height <= 0 || img.rgb.size() != size_t(img.width) * size_t(img.height) * 3)
-    throw InputError(fmt::format("{}: cannot write an image of {}x{} pixels with {} values", file.string(),
-                                 img.width, img.height, img.rgb.size()));
+    throw InputError(fmt::format("{}: unsupported output format {}; use .png, .pfm or .exr",
+                                 file.string(), quoted_extension(file)));
+  if (img.width <= 0 || img.height <= 0 ||
+      img.rgb.size() != size_t(img.width) * size_t(img.height) * 3)
+    throw InputError(fmt::format("{}: cannot write an image of {}x{} pixels with {} values",
+                                 file.string(), img.width, img.height, img.rgb.size()));
   switch (format) {
     case Format::Png: {
       const std::vector<unsigned char> bytes = encode_png(img, enc, file);
@@ -401,8 +428,8 @@ void write_image(const Image& img, const fs::path& file, Encoding enc) {
 Image read_image(const fs::path& file) {
   const Format format = format_of(file);
   if (format == Format::Unknown)
-    throw InputError(fmt::format("{}: unsupported image format {}; use .png, .pfm or .exr", file.string(),
-                                 quoted_extension(file)));
+    throw InputError(fmt::format("{}: unsupported image format {}; use .png, .pfm or .exr",
+                                 file.string(), quoted_extension(file)));
   const std::vector<unsigned char> data = read_all(file);
   switch (format) {
     case Format::Png:

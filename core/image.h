@@ -5,10 +5,9 @@
 #pragma once
 #include <filesystem>
 #include <functional>
+#include <glm/vec3.hpp>
 #include <string>
 #include <vector>
-
-#include <glm/vec3.hpp>
 
 #include "core/huge_alloc.h"
 

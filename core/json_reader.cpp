@@ -1,11 +1,11 @@
 // Strict JSON value readers with JSON-path error messages (see json_reader.h).
 #include "core/json_reader.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
-
-#include <fmt/format.h>
 
 #include "core/error.h"
 
@@ -17,12 +17,18 @@ void JsonAt::fail(const std::string& what) const {
 
 std::string json_type_name(const Json& v) {
   switch (v.type()) {
-    case Json::value_t::null: return "null";
-    case Json::value_t::boolean: return "a boolean";
-    case Json::value_t::string: return "a string";
-    case Json::value_t::array: return "an array";
-    case Json::value_t::object: return "an object";
-    default: return "a number";
+    case Json::value_t::null:
+      return "null";
+    case Json::value_t::boolean:
+      return "a boolean";
+    case Json::value_t::string:
+      return "a string";
+    case Json::value_t::array:
+      return "an array";
+    case Json::value_t::object:
+      return "an object";
+    default:
+      return "a number";
   }
 }
 
@@ -95,8 +101,8 @@ void JsonObject::finish() const {
     if (std::find(known_.begin(), known_.end(), it.key()) == known_.end()) {
       std::vector<std::string> sorted = known_;
       std::sort(sorted.begin(), sorted.end());
-      at_.child(it.key()).fail(fmt::format("unknown key (allowed here: {})",
-                                           fmt::join(sorted, ", ")));
+      at_.child(it.key()).fail(
+          fmt::format("unknown key (allowed here: {})", fmt::join(sorted, ", ")));
     }
   }
 }
@@ -119,7 +125,8 @@ void expand_dotted_keys(Json& v, const JsonAt& at) {
     Json& parent = v[head];
     if (parent.is_null()) parent = Json::object();
     if (!parent.is_object())
-      at.child(head).fail(fmt::format("\"{}\" is given both as a value and through \"{}\"", head, key));
+      at.child(head).fail(
+          fmt::format("\"{}\" is given both as a value and through \"{}\"", head, key));
     if (parent.contains(rest))
       at.child(key).fail(fmt::format("given twice: as \"{}\" and inside \"{}\"", key, head));
     parent[rest] = std::move(value);

@@ -2,12 +2,11 @@
 // path (e.g. /objects/2/transform/0/scale) in the error, and an object reader
 // reports any key it was not asked for, so that a typo never passes silently.
 #pragma once
+#include <glm/vec3.hpp>
+#include <nlohmann/json.hpp>
 #include <set>
 #include <string>
 #include <vector>
-
-#include <glm/vec3.hpp>
-#include <nlohmann/json.hpp>
 
 namespace lmm {
 
@@ -23,12 +22,12 @@ struct JsonAt {
 };
 
 std::string json_type_name(const Json& v);
-double read_number(const Json& v, const JsonAt& at);        // finite only
-int read_int(const Json& v, const JsonAt& at);              // integral, fits int
+double read_number(const Json& v, const JsonAt& at);  // finite only
+int read_int(const Json& v, const JsonAt& at);        // integral, fits int
 bool read_bool(const Json& v, const JsonAt& at);
 std::string read_string(const Json& v, const JsonAt& at);
-glm::dvec3 read_vec3(const Json& v, const JsonAt& at);      // [x,y,z]
-glm::dvec3 read_rgb(const Json& v, const JsonAt& at);       // [r,g,b] or one number
+glm::dvec3 read_vec3(const Json& v, const JsonAt& at);  // [x,y,z]
+glm::dvec3 read_rgb(const Json& v, const JsonAt& at);   // [r,g,b] or one number
 const Json& read_array(const Json& v, const JsonAt& at);
 
 // Reads the members of one JSON object; finish() fails on the first key that

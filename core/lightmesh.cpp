@@ -1,10 +1,10 @@
 // Light-mesh lattice and sparse node storage (see lightmesh.h).
 #include "core/lightmesh.h"
 
+#include <fmt/format.h>
+
 #include <cmath>
 #include <cstring>
-
-#include <fmt/format.h>
 
 #include "core/error.h"
 
@@ -31,7 +31,8 @@ LightMeshGrid LightMeshGrid::make(glm::dvec3 lo, glm::dvec3 hi, double h, double
     g.dims[a] = int(std::min(n, 2e9));
     nodes *= n;
   }
-  const double bricks = std::ceil(g.dims.x / 4.0) * std::ceil(g.dims.y / 4.0) * std::ceil(g.dims.z / 4.0);
+  const double bricks =
+      std::ceil(g.dims.x / 4.0) * std::ceil(g.dims.y / 4.0) * std::ceil(g.dims.z / 4.0);
   const double index_bytes = bricks * 8.0;
   if (!(index_bytes <= double(kMaxIndexBytes)) || !std::isfinite(nodes))
     throw InputError(fmt::format(
@@ -70,7 +71,9 @@ uint64_t NodeStore::bytes() const {
 static size_t brick_index(glm::ivec3 n, glm::ivec3 bd) {
   return (size_t(n.z >> 2) * bd.y + size_t(n.y >> 2)) * bd.x + size_t(n.x >> 2);
 }
-static int local_index(glm::ivec3 n) { return (n.x & 3) | ((n.y & 3) << 2) | ((n.z & 3) << 4); }
+static int local_index(glm::ivec3 n) {
+  return (n.x & 3) | ((n.y & 3) << 2) | ((n.z & 3) << 4);
+}
 
 std::atomic<uint32_t>& NodeStore::slot(glm::ivec3 n) {
   std::atomic<Brick*>& b = bricks_[brick_index(n, bdims_)];

@@ -15,10 +15,9 @@
 #pragma once
 #include <atomic>
 #include <cstdint>
+#include <glm/vec3.hpp>
 #include <memory>
 #include <optional>
-
-#include <glm/vec3.hpp>
 
 namespace lmm {
 
@@ -27,7 +26,7 @@ inline constexpr double kLatticePhase = 0.381966011250105;  // 1 - 1/golden rati
 struct LightMeshGrid {
   glm::dvec3 origin{0.0};  // position of node (0,0,0)
   double h = 1.0;
-  glm::ivec3 dims{0};      // nodes per axis
+  glm::ivec3 dims{0};  // nodes per axis
 
   glm::dvec3 position(glm::ivec3 n) const { return origin + h * glm::dvec3(n); }
   uint64_t count() const { return uint64_t(dims.x) * uint64_t(dims.y) * uint64_t(dims.z); }

@@ -9,9 +9,8 @@
 #pragma once
 #include <cstdint>
 #include <filesystem>
-#include <vector>
-
 #include <glm/vec3.hpp>
+#include <vector>
 
 namespace lmm {
 

@@ -14,14 +14,15 @@
 #pragma once
 #include <algorithm>
 #include <cmath>
-
 #include <glm/vec3.hpp>
 
 namespace lmm {
 
 inline constexpr float kOffsetUlps = 4.0f;
 
-inline float ulp_of(float m) { return std::nextafter(m, INFINITY) - m; }
+inline float ulp_of(float m) {
+  return std::nextafter(m, INFINITY) - m;
+}
 
 inline float max_abs(glm::vec3 v) {
   return std::max({std::fabs(v.x), std::fabs(v.y), std::fabs(v.z)});
@@ -33,8 +34,10 @@ inline glm::vec3 offset_origin(glm::vec3 p, glm::vec3 n, float scale) {
   float d = kOffsetUlps * ulp_of(std::max(scale, 1e-30f));
   glm::vec3 q = p + d * n;
   for (int i = 0; i < 3; ++i) {
-    if (n[i] > 0) q[i] = std::nextafter(q[i], INFINITY);
-    else if (n[i] < 0) q[i] = std::nextafter(q[i], -INFINITY);
+    if (n[i] > 0)
+      q[i] = std::nextafter(q[i], INFINITY);
+    else if (n[i] < 0)
+      q[i] = std::nextafter(q[i], -INFINITY);
   }
   return q;
 }

@@ -5,11 +5,10 @@
 #pragma once
 #include <cstdint>
 #include <filesystem>
+#include <glm/vec3.hpp>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <glm/vec3.hpp>
 
 #include "core/image.h"
 
@@ -40,15 +39,15 @@ struct Object {
   std::string name;
   uint32_t material = 0;  // index into Scene::materials
   bool smooth = false;
-  std::vector<glm::vec3> positions;      // world space
-  std::vector<glm::u32vec3> triangles;   // zero-area triangles removed
-  std::vector<glm::vec3> vertex_normals; // only when smooth; normalized
+  std::vector<glm::vec3> positions;       // world space
+  std::vector<glm::u32vec3> triangles;    // zero-area triangles removed
+  std::vector<glm::vec3> vertex_normals;  // only when smooth; normalized
 };
 
 struct LightMeshSettings {
-  std::optional<double> h;             // required for method lmm
+  std::optional<double> h;  // required for method lmm
   double r_over_h = 2.1;
-  std::optional<glm::dvec3> origin;    // chosen by the renderer when absent
+  std::optional<glm::dvec3> origin;  // chosen by the renderer when absent
   bool secondary = true;
 };
 

@@ -2,14 +2,14 @@
 // keys, wrong types, out-of-range values, unreadable meshes and degenerate
 // cameras are errors naming the file and the JSON path. Mesh files are read
 // once even when several objects use them.
+#include <fmt/format.h>
+
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <glm/geometric.hpp>
 #include <map>
 #include <sstream>
-
-#include <fmt/format.h>
-#include <glm/geometric.hpp>
 
 #include "core/error.h"
 #include "core/json_reader.h"
@@ -33,7 +33,9 @@ bool Scene::has_transparency() const {
 
 namespace {
 
-glm::vec3 to_f(glm::dvec3 v) { return glm::vec3(v); }
+glm::vec3 to_f(glm::dvec3 v) {
+  return glm::vec3(v);
+}
 
 double read_nonneg(const Json& v, const JsonAt& at) {
   double d = read_number(v, at);
@@ -75,7 +77,8 @@ Camera read_camera(JsonObject o) {
 PointLight read_light(JsonObject o) {
   PointLight l;
   std::string type = read_string(o.require("type"), o.at("type"));
-  if (type != "point") o.at("type").fail(fmt::format("unknown light type \"{}\"; only \"point\" exists", type));
+  if (type != "point")
+    o.at("type").fail(fmt::format("unknown light type \"{}\"; only \"point\" exists", type));
   l.position = to_f(read_vec3(o.require("position"), o.at("position")));
   l.intensity = to_f(read_nonneg_rgb(o.require("intensity"), o.at("intensity")));
   if (const Json* v = o.find("radius")) l.radius = float(read_nonneg(*v, o.at("radius")));
@@ -108,7 +111,8 @@ void read_render(JsonObject o, RenderSettings& r) {
       o.at("method").fail(fmt::format("unknown method \"{}\"; use \"rt\" or \"lmm\"", r.method));
   }
   if (const Json* v = o.find("visibility")) r.visibility = read_string(*v, o.at("visibility"));
-  if (const Json* v = o.find("camera_depth")) r.camera_depth = read_string(*v, o.at("camera_depth"));
+  if (const Json* v = o.find("camera_depth"))
+    r.camera_depth = read_string(*v, o.at("camera_depth"));
   if (const Json* v = o.find("lightmesh")) {
     JsonObject lm(*v, o.at("lightmesh"));
     if (const Json* h = lm.find("h")) {
@@ -121,7 +125,8 @@ void read_render(JsonObject o, RenderSettings& r) {
       if (!(r.lightmesh.r_over_h > 0)) lm.at("r_over_h").fail("must be > 0");
     }
     if (const Json* q = lm.find("origin")) r.lightmesh.origin = read_vec3(*q, lm.at("origin"));
-    if (const Json* q = lm.find("secondary")) r.lightmesh.secondary = read_bool(*q, lm.at("secondary"));
+    if (const Json* q = lm.find("secondary"))
+      r.lightmesh.secondary = read_bool(*q, lm.at("secondary"));
     lm.finish();
   }
   o.finish();
@@ -162,7 +167,9 @@ void compute_vertex_normals(Object& obj) {
 Scene load_scene(const std::filesystem::path& file) {
   const std::string fname = file.string();
   std::ifstream in(file, std::ios::binary);
-  if (!in) throw InputError(fmt::format("{}: cannot open the scene file: {}", fname, std::strerror(errno)));
+  if (!in)
+    throw InputError(
+        fmt::format("{}: cannot open the scene file: {}", fname, std::strerror(errno)));
   std::stringstream ss;
   ss << in.rdbuf();
   const std::string text = ss.str();
@@ -174,8 +181,10 @@ Scene load_scene(const std::filesystem::path& file) {
     size_t byte = std::min(e.byte == 0 ? 0 : e.byte - 1, text.size());
     size_t line = 1, col = 1;
     for (size_t i = 0; i < byte; ++i) {
-      if (text[i] == '\n') ++line, col = 1;
-      else ++col;
+      if (text[i] == '\n')
+        ++line, col = 1;
+      else
+        ++col;
     }
     std::string what = e.what();
     if (auto p = what.find("parse error"); p != std::string::npos) what = what.substr(p);
@@ -190,10 +199,13 @@ Scene load_scene(const std::filesystem::path& file) {
   scene.file = file;
   std::string format = read_string(top.require("format"), top.at("format"));
   if (format != "whitted-scene-1")
-    top.at("format").fail(fmt::format("unsupported format \"{}\"; expected \"whitted-scene-1\"", format));
+    top.at("format").fail(
+        fmt::format("unsupported format \"{}\"; expected \"whitted-scene-1\"", format));
   scene.camera = read_camera(JsonObject(top.require("camera"), top.at("camera")));
-  if (const Json* v = top.find("background")) scene.background = to_f(read_nonneg_rgb(*v, top.at("background")));
-  if (const Json* v = top.find("ambient")) scene.ambient = to_f(read_nonneg_rgb(*v, top.at("ambient")));
+  if (const Json* v = top.find("background"))
+    scene.background = to_f(read_nonneg_rgb(*v, top.at("background")));
+  if (const Json* v = top.find("ambient"))
+    scene.ambient = to_f(read_nonneg_rgb(*v, top.at("ambient")));
   if (const Json* v = top.find("max_depth")) {
     scene.max_depth = read_int(*v, top.at("max_depth"));
     if (scene.max_depth < 0 || scene.max_depth > 64)
@@ -203,9 +215,13 @@ Scene load_scene(const std::filesystem::path& file) {
     JsonObject out(*v, top.at("output"));
     if (const Json* e = out.find("encoding")) {
       std::string enc = read_string(*e, out.at("encoding"));
-      if (enc == "linear") scene.encoding = Encoding::Linear;
-      else if (enc == "srgb") scene.encoding = Encoding::Srgb;
-      else out.at("encoding").fail(fmt::format("unknown encoding \"{}\"; use \"linear\" or \"srgb\"", enc));
+      if (enc == "linear")
+        scene.encoding = Encoding::Linear;
+      else if (enc == "srgb")
+        scene.encoding = Encoding::Srgb;
+      else
+        out.at("encoding")
+            .fail(fmt::format("unknown encoding \"{}\"; use \"linear\" or \"srgb\"", enc));
     }
     out.finish();
   }
@@ -213,7 +229,8 @@ Scene load_scene(const std::filesystem::path& file) {
   const Json& lights = read_array(top.require("lights"), top.at("lights"));
   for (size_t i = 0; i < lights.size(); ++i)
     scene.lights.push_back(read_light(JsonObject(lights[i], top.at("lights").child(i))));
-  if (scene.lights.empty()) top.at("lights").fail("the scene has no lights; add at least one point light");
+  if (scene.lights.empty())
+    top.at("lights").fail("the scene has no lights; add at least one point light");
 
   // Material 0 is the default material, used by objects that name none.
   scene.materials.push_back(Material{});
@@ -247,8 +264,9 @@ Scene load_scene(const std::filesystem::path& file) {
         obj.material = uint32_t(scene.materials.size());
         scene.materials.push_back(read_material(JsonObject(*v, o.at("material")), ""));
       } else {
-        o.at("material").fail("expected a material name or an inline material object, got " +
-                              json_type_name(*v));
+        o.at("material")
+            .fail("expected a material name or an inline material object, got " +
+                  json_type_name(*v));
       }
     }
     if (const Json* v = o.find("smooth")) obj.smooth = read_bool(*v, o.at("smooth"));
@@ -274,8 +292,9 @@ Scene load_scene(const std::filesystem::path& file) {
     for (size_t k = 0; k < pos.size(); ++k) {
       glm::vec3 p = glm::vec3(pos[k]);
       if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
-        o.at("transform").fail(fmt::format("vertex {} of {} is not finite after the transform",
-                                           k, mpath.string()));
+        o.at("transform")
+            .fail(fmt::format("vertex {} of {} is not finite after the transform", k,
+                              mpath.string()));
       obj.positions.push_back(p);
     }
     obj.triangles = cached->second.triangles;
@@ -284,11 +303,13 @@ Scene load_scene(const std::filesystem::path& file) {
     if (!obj.triangles.empty()) scene.objects.push_back(std::move(obj));
   }
 
-  if (const Json* v = top.find("render")) read_render(JsonObject(*v, top.at("render")), scene.render);
+  if (const Json* v = top.find("render"))
+    read_render(JsonObject(*v, top.at("render")), scene.render);
   top.finish();
 
   if (scene.triangle_count() == 0)
-    top.at("objects").fail("the scene has no triangles to render (no objects, or only zero-area triangles)");
+    top.at("objects").fail(
+        "the scene has no triangles to render (no objects, or only zero-area triangles)");
   return scene;
 }
 

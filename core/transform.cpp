@@ -1,12 +1,12 @@
 // Scene transforms (see transform.h).
 #include "core/transform.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
-#include <limits>
-
-#include <fmt/format.h>
 #include <glm/common.hpp>
+#include <limits>
 
 namespace lmm {
 
@@ -45,8 +45,9 @@ std::vector<TransformOp> read_transform(const Json& v, const JsonAt& at) {
   for (size_t i = 0; i < v.size(); ++i) {
     JsonAt ai = at.child(i);
     if (!v[i].is_object() || v[i].size() != 1)
-      ai.fail("each transform step is an object with exactly one key: scale, rotate_deg, "
-              "translate or fit");
+      ai.fail(
+          "each transform step is an object with exactly one key: scale, rotate_deg, "
+          "translate or fit");
     const std::string key = v[i].begin().key();
     const Json& arg = v[i].begin().value();
     JsonAt aa = ai.child(key);

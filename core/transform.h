@@ -2,10 +2,9 @@
 // counter-clockwise, right-handed), translate and fit, applied in order, in
 // double precision, to an object's vertex positions.
 #pragma once
+#include <glm/vec3.hpp>
 #include <optional>
 #include <vector>
-
-#include <glm/vec3.hpp>
 
 #include "core/json_reader.h"
 

@@ -5,9 +5,9 @@
 #include <atomic>
 #include <vector>
 
+#include "backends/embree/embree_kernel.h"
 #include "core/huge_alloc.h"
 #include "core/scene.h"
-#include "backends/embree/embree_kernel.h"
 #include "pipeline/tracer.h"
 
 namespace lmm {

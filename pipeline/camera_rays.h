@@ -3,7 +3,6 @@
 // computed in double and rounded once.
 #pragma once
 #include <cmath>
-
 #include <glm/geometric.hpp>
 #include <glm/vec3.hpp>
 

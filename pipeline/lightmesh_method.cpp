@@ -2,15 +2,15 @@
 // S_l (see lightmesh_method.h).
 #include "pipeline/lightmesh_method.h"
 
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <bit>
 #include <cmath>
 #include <cstring>
-#include <limits>
-
 #include <glm/geometric.hpp>
-#include <tbb/enumerable_thread_specific.h>
-#include <tbb/parallel_for.h>
+#include <limits>
 
 #include "core/ray_offset.h"
 #include "pipeline/tiles.h"
@@ -42,7 +42,8 @@ LightMeshGrid lightmesh_grid_for(const Scene& scene, double h, double r) {
   glm::dvec3 lo(std::numeric_limits<double>::infinity()), hi(-lo);
   for (const Object& o : scene.objects) {
     if (scene.materials[o.material].kd == glm::vec3(0.0f)) continue;  // never needs S_l
-    for (const glm::vec3& p : o.positions) lo = glm::min(lo, glm::dvec3(p)), hi = glm::max(hi, glm::dvec3(p));
+    for (const glm::vec3& p : o.positions)
+      lo = glm::min(lo, glm::dvec3(p)), hi = glm::max(hi, glm::dvec3(p));
   }
   if (!(lo.x <= hi.x)) lo = hi = glm::dvec3(0.0);  // nothing is shaded with a light term
   return LightMeshGrid::make(lo, hi, h, r, scene.render.lightmesh.origin, "render.lightmesh.h");
@@ -59,17 +60,22 @@ LightMeshMethod::LightMeshMethod(const Scene& scene, const Tracer& tracer, Visib
       K_(int(std::floor(2.0 * r_over_h)) + 1),
       words_((K_ * K_ * K_ + 63) / 64),
       host_transparency_(!module.handles_transparency() && scene.has_transparency()) {
-  for (size_t l = 0; l < scene.lights.size(); ++l) stores_.push_back(std::make_unique<NodeStore>(grid.dims));
-  for (int bit = 0; bit < K_ * K_ * K_; ++bit) offsets_.push_back({bit % K_, (bit / K_) % K_, bit / (K_ * K_)});
+  for (size_t l = 0; l < scene.lights.size(); ++l)
+    stores_.push_back(std::make_unique<NodeStore>(grid.dims));
+  for (int bit = 0; bit < K_ * K_ * K_; ++bit)
+    offsets_.push_back({bit % K_, (bit / K_) % K_, bit / (K_ * K_)});
 }
 
 glm::ivec3 LightMeshMethod::base_of(glm::vec3 p) const {
   glm::ivec3 b;
-  for (int a = 0; a < 3; ++a) b[a] = int(std::ceil((double(p[a]) - r_ - grid_.origin[a]) / grid_.h));
+  for (int a = 0; a < 3; ++a)
+    b[a] = int(std::ceil((double(p[a]) - r_ - grid_.origin[a]) / grid_.h));
   return b;
 }
 
-glm::ivec3 LightMeshMethod::node_of(glm::ivec3 base, int bit) const { return base + offsets_[bit]; }
+glm::ivec3 LightMeshMethod::node_of(glm::ivec3 base, int bit) const {
+  return base + offsets_[bit];
+}
 
 int LightMeshMethod::interpolation_set(const SurfacePoint& sp, glm::ivec3* base, uint64_t* bits,
                                        RayCounters& rc) const {
@@ -195,8 +201,10 @@ void LightMeshMethod::average(glm::ivec3 base, const uint64_t* bits, int m, cons
         for (uint64_t b = bits[w]; b; b &= b - 1) {
           const glm::ivec3 n = node_of(base, w * 64 + std::countr_zero(b));
           const uint32_t st = store.state(n);
-          if (has_value(st)) sum += value_of(st);
-          else if (collect) missing.push_back(n);
+          if (has_value(st))
+            sum += value_of(st);
+          else if (collect)
+            missing.push_back(n);
         }
       return sum;
     };
@@ -216,9 +224,9 @@ void LightMeshMethod::average(glm::ivec3 base, const uint64_t* bits, int m, cons
 }
 
 template <class Fn>
-void LightMeshMethod::for_each_block_node(const glm::ivec3* base, const uint64_t* bits, const int* m,
-                                          const uint8_t* need, size_t need_stride, int count,
-                                          Fn&& fn) const {
+void LightMeshMethod::for_each_block_node(const glm::ivec3* base, const uint64_t* bits,
+                                          const int* m, const uint8_t* need, size_t need_stride,
+                                          int count, Fn&& fn) const {
   glm::ivec3 lo(INT32_MAX), hi(INT32_MIN);
   for (int i = 0; i < count; ++i) lo = glm::min(lo, base[i]), hi = glm::max(hi, base[i]);
   const glm::ivec3 E = hi - lo + K_;
@@ -262,7 +270,8 @@ void LightMeshMethod::visibility_block(const SurfacePoint* sp, int count, const 
   SurfacePoint todo[16];
   int todo_index[16];
   for (int i = 0; i < count; ++i) {
-    if (sp[i].pixel >= 0 && size_t(sp[i].pixel) < mask_valid_.size() && mask_valid_[size_t(sp[i].pixel)]) {
+    if (sp[i].pixel >= 0 && size_t(sp[i].pixel) < mask_valid_.size() &&
+        mask_valid_[size_t(sp[i].pixel)]) {
       base[i] = base_of(sp[i].p);
       bits[i] = &masks_[size_t(sp[i].pixel) * words_];
       m[i] = 0;
@@ -334,9 +343,8 @@ void LightMeshMethod::visibility_block(const SurfacePoint* sp, int count, const 
       return all;
     };
     if (!fetch(true)) {
-      std::sort(missing.begin(), missing.end(), [](glm::ivec3 a, glm::ivec3 b) {
-        return brick_order(a) < brick_order(b);
-      });
+      std::sort(missing.begin(), missing.end(),
+                [](glm::ivec3 a, glm::ivec3 b) { return brick_order(a) < brick_order(b); });
       lazy_nodes_.fetch_add(missing.size(), std::memory_order_relaxed);
       for (const glm::ivec3& n : missing) stores_[l]->claim(n);
       compute_nodes(int(l), missing);
@@ -402,17 +410,17 @@ void LightMeshMethod::fill(const HitBuffer& hits, const CameraRays& camera,
         if (!n) continue;
         interpolation_sets(sp, n, base, bits.data(), m, rc);
         for (int i = 0; i < n; ++i) {
-          std::copy(&bits[size_t(i) * words_], &bits[size_t(i + 1) * words_], &masks_[px[i] * words_]);
+          std::copy(&bits[size_t(i) * words_], &bits[size_t(i + 1) * words_],
+                    &masks_[px[i] * words_]);
           mask_valid_[px[i]] = 1;
           tracer_.lights_needed(sp[i], &needs[size_t(i) * nl]);
         }
         // Claim each node once per block and light: neighbouring sets share
         // most of their nodes.
         for (size_t l = 0; l < nl; ++l)
-          for_each_block_node(base, bits.data(), m, needs.data() + l, nl, n,
-                              [&](glm::ivec3 node) {
-                                if (stores_[l]->claim(node)) req[l].push_back(node);
-                              });
+          for_each_block_node(base, bits.data(), m, needs.data() + l, nl, n, [&](glm::ivec3 node) {
+            if (stores_[l]->claim(node)) req[l].push_back(node);
+          });
       }
   });
   for (const RayCounters& rc : counters) segment_tests_ += rc.segment;

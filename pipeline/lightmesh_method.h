@@ -17,9 +17,8 @@
 #pragma once
 #include <atomic>
 #include <memory>
-#include <vector>
-
 #include <nlohmann/json.hpp>
+#include <vector>
 
 #include "core/lightmesh.h"
 #include "pipeline/camera_depth.h"
@@ -82,10 +81,10 @@ class LightMeshMethod final : public LightVisibility {
   LightMeshGrid grid_;
   double r_;
   bool secondary_;
-  int K_;      // candidate cube edge: floor(2r/h) + 1
-  std::vector<glm::ivec3> offsets_;  // bit -> offset in the candidate cube
-  int words_;  // 64-bit words of one set's bit mask
-  bool host_transparency_;  // the module ignores kt: apply it here
+  int K_;                                           // candidate cube edge: floor(2r/h) + 1
+  std::vector<glm::ivec3> offsets_;                 // bit -> offset in the candidate cube
+  int words_;                                       // 64-bit words of one set's bit mask
+  bool host_transparency_;                          // the module ignores kt: apply it here
   std::vector<std::unique_ptr<NodeStore>> stores_;  // one per light
   int width_ = 0;
   std::vector<uint64_t, HugePageAllocator<uint64_t>> masks_;  // per pixel, words_ each

@@ -2,13 +2,12 @@
 #include "pipeline/module_registry.h"
 
 #include <dlfcn.h>
+#include <fmt/format.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <cstdlib>
 #include <sstream>
-
-#include <fmt/format.h>
 
 #include "core/error.h"
 
@@ -57,15 +56,18 @@ ModuleInfo open_module(const fs::path& file) {
         "version, or not a module); rebuild it against this lmm's backends/lmm_module.h",
         f, LMM_MODULE_ENTRY_SYMBOL));
   const lmm_module_v1* t = entry();
-  if (!t) throw std::runtime_error(fmt::format("{}: {} returned no table", f, LMM_MODULE_ENTRY_SYMBOL));
+  if (!t)
+    throw std::runtime_error(fmt::format("{}: {} returned no table", f, LMM_MODULE_ENTRY_SYMBOL));
   if (t->abi_version != LMM_MODULE_ABI_VERSION)
-    throw std::runtime_error(fmt::format("{}: module ABI version {} but this lmm speaks version {}; "
-                                         "rebuild the module against this lmm's lmm_module.h",
-                                         f, t->abi_version, LMM_MODULE_ABI_VERSION));
+    throw std::runtime_error(
+        fmt::format("{}: module ABI version {} but this lmm speaks version {}; "
+                    "rebuild the module against this lmm's lmm_module.h",
+                    f, t->abi_version, LMM_MODULE_ABI_VERSION));
   if (t->struct_size < sizeof(lmm_module_v1))
-    throw std::runtime_error(fmt::format("{}: module table is {} bytes, expected at least {}; "
-                                         "rebuild the module against this lmm's lmm_module.h",
-                                         f, t->struct_size, sizeof(lmm_module_v1)));
+    throw std::runtime_error(
+        fmt::format("{}: module table is {} bytes, expected at least {}; "
+                    "rebuild the module against this lmm's lmm_module.h",
+                    f, t->struct_size, sizeof(lmm_module_v1)));
   if (!t->name || !*t->name || !t->probe || !t->create || !t->destroy || !t->set_scene ||
       !t->query || !t->last_error || !t->stats_json)
     throw std::runtime_error(fmt::format("{}: module table has a missing name or function", f));
@@ -84,7 +86,8 @@ ModuleInfo open_module(const fs::path& file) {
   m.usable = t->probe(reason, sizeof reason) != 0;
   reason[sizeof reason - 1] = 0;
   m.probe_message = reason;
-  if (!m.usable && m.probe_message.empty()) m.probe_message = "the module's probe failed without a reason";
+  if (!m.usable && m.probe_message.empty())
+    m.probe_message = "the module's probe failed without a reason";
   return m;
 }
 
@@ -120,8 +123,9 @@ ModuleRegistry::ModuleRegistry(const std::vector<fs::path>& search) {
       if (same != modules_.end()) {
         std::error_code eq;
         if (fs::equivalent(same->file, f, eq)) continue;
-        failures_.push_back({f, fmt::format("module \"{}\" is already provided by {} (searched earlier)",
-                                            m.name, same->file.string())});
+        failures_.push_back(
+            {f, fmt::format("module \"{}\" is already provided by {} (searched earlier)", m.name,
+                            same->file.string())});
         continue;
       }
       modules_.push_back(std::move(m));
@@ -135,9 +139,9 @@ ModuleInfo ModuleRegistry::select(const std::string& name_or_path, const std::st
   std::vector<std::string> usable;
   for (const ModuleInfo& m : modules_)
     if (m.usable) usable.push_back(m.name);
-  const std::string listing =
-      usable.empty() ? "no module is usable here (see `lmm modules`)"
-                     : fmt::format("usable modules: {}", fmt::join(usable, ", "));
+  const std::string listing = usable.empty()
+                                  ? "no module is usable here (see `lmm modules`)"
+                                  : fmt::format("usable modules: {}", fmt::join(usable, ", "));
 
   if (name_or_path.find('/') != std::string::npos) {
     ModuleInfo m;
@@ -147,8 +151,8 @@ ModuleInfo ModuleRegistry::select(const std::string& name_or_path, const std::st
       throw InputError(fmt::format("{} {}: {}", what, name_or_path, e.what()));
     }
     if (!m.usable)
-      throw InputError(fmt::format("{} {}: module \"{}\" is unusable here: {}; {}", what, name_or_path,
-                                   m.name, m.probe_message, listing));
+      throw InputError(fmt::format("{} {}: module \"{}\" is unusable here: {}; {}", what,
+                                   name_or_path, m.name, m.probe_message, listing));
     return m;
   }
   for (const ModuleInfo& m : modules_) {

@@ -2,15 +2,15 @@
 // shade, times every stage, and sums the per-thread ray counters.
 #include "pipeline/render.h"
 
+#include <fmt/format.h>
+#include <tbb/combinable.h>
+#include <tbb/task_arena.h>
+
 #include <algorithm>
 #include <chrono>
 #include <memory>
 #include <optional>
 #include <thread>
-
-#include <fmt/format.h>
-#include <tbb/combinable.h>
-#include <tbb/task_arena.h>
 
 #include "backends/embree/embree_kernel.h"
 #include "core/error.h"
@@ -106,7 +106,8 @@ void shade_tile(const Tracer& tracer, const LightMeshMethod* lmm, const Scene& s
         tracer.shadow_rays16(sp, n, need.data(), S.data(), rc);
       }
       for (int k = 0; k < n; ++k)
-        image.set(px[k], py[k], tracer.shade_point(sp[k], dir[k], 0, &need[k * nl], &S[k * nl], rc));
+        image.set(px[k], py[k],
+                  tracer.shade_point(sp[k], dir[k], 0, &need[k * nl], &S[k * nl], rc));
     }
 }
 
@@ -132,8 +133,10 @@ RenderResult render(const Scene& scene, const RenderOptions& opt) {
   std::optional<ModuleInfo> module_info;
   if (lmm) {
     if (!scene.render.lightmesh.h)
-      throw InputError(fmt::format("{}: method lmm needs the grid step: set render.lightmesh.h in the "
-                                   "scene or pass --h", scene.file.string()));
+      throw InputError(
+          fmt::format("{}: method lmm needs the grid step: set render.lightmesh.h in the "
+                      "scene or pass --h",
+                      scene.file.string()));
     const double h = *scene.render.lightmesh.h;
     grid = lightmesh_grid_for(scene, h, h * scene.render.lightmesh.r_over_h);
     ModuleRegistry registry(opt.module_search.empty() ? ModuleRegistry::default_search_path()
@@ -141,8 +144,10 @@ RenderResult render(const Scene& scene, const RenderOptions& opt) {
     module_info = registry.select(scene.render.visibility, "--visibility");
   }
   if (scene.render.camera_depth != "embree")
-    throw InputError(fmt::format("--camera-depth {}: no such camera-depth back end in this build; "
-                                 "available: embree", scene.render.camera_depth));
+    throw InputError(
+        fmt::format("--camera-depth {}: no such camera-depth back end in this build; "
+                    "available: embree",
+                    scene.render.camera_depth));
 
   tbb::task_arena arena(threads);
   arena.execute([&] {
@@ -158,7 +163,8 @@ RenderResult render(const Scene& scene, const RenderOptions& opt) {
     if (lmm) {
       auto ts = Clock::now();
       std::string options = opt.module_options;
-      if (options.empty() && module_info->name == "embree") options = fmt::format("threads={}", threads);
+      if (options.empty() && module_info->name == "embree")
+        options = fmt::format("threads={}", threads);
       module = std::make_unique<VisibilityModule>(*module_info, options);
       module->set_scene(scene, float(grid->h * 1e-4));
       method = std::make_unique<LightMeshMethod>(scene, tracer, *module, *grid,

@@ -21,14 +21,14 @@
 namespace lmm {
 
 struct RenderOptions {
-  int threads = 0;                          // 0: all cores
+  int threads = 0;                            // 0: all cores
   const std::atomic<bool>* cancel = nullptr;  // set (e.g. by SIGINT) to stop early
   // Called now and then with the fraction done (0..1) of the stage `stage`.
   std::function<void(const char* stage, double fraction)> progress;
-  bool reverse_tile_order = false;          // tests: results must not depend on order
+  bool reverse_tile_order = false;  // tests: results must not depend on order
   // Where visibility modules are looked for; empty: ModuleRegistry's default.
   std::vector<std::filesystem::path> module_search;
-  std::string module_options;               // passed to the module's create()
+  std::string module_options;  // passed to the module's create()
 };
 
 // Thrown when RenderOptions::cancel was set during a render.

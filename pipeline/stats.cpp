@@ -28,8 +28,7 @@ void RenderStats::print(std::FILE* out) const {
   fmt::print(out, "  Time per stage\n");
   for (const auto& [name, s] : stages) fmt::print(out, "    {:<16} {:9.4f} s\n", name, s);
   fmt::print(out, "    {:<16} {:9.4f} s  (first ray to last pixel)\n", "render", render_s);
-  uint64_t total = rays.primary + rays.shadow + rays.reflection +
-                   rays.refraction;
+  uint64_t total = rays.primary + rays.shadow + rays.reflection + rays.refraction;
   fmt::print(out, "  Rays\n");
   fmt::print(out, "    {:<18} {:>12}\n", "primary", rays.primary);
   fmt::print(out, "    {:<18} {:>12}\n", "shadow", rays.shadow);

@@ -3,11 +3,10 @@
 // by kind, triangles, and per-stage extras (e.g. the light mesh's counters).
 #pragma once
 #include <cstdio>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <utility>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "pipeline/tracer.h"
 
@@ -22,7 +21,9 @@ struct RenderStats {
   int threads = 0;
   nlohmann::json extra = nlohmann::json::object();  // e.g. "lightmesh": {...}
 
-  void add_stage(std::string name, double seconds) { stages.emplace_back(std::move(name), seconds); }
+  void add_stage(std::string name, double seconds) {
+    stages.emplace_back(std::move(name), seconds);
+  }
   nlohmann::json to_json() const;
   void print(std::FILE* out) const;
 };

@@ -1,12 +1,12 @@
 // Image tiles: the unit of parallel work. Tiles are fixed by the image size
 // alone, never by the thread count, so results cannot depend on scheduling.
 #pragma once
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <atomic>
 #include <functional>
-
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
 
 namespace lmm {
 

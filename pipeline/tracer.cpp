@@ -2,9 +2,8 @@
 #include "pipeline/tracer.h"
 
 #include <cmath>
-#include <vector>
-
 #include <glm/geometric.hpp>
+#include <vector>
 
 #include "core/ray_offset.h"
 
@@ -12,7 +11,9 @@ namespace lmm {
 
 namespace {
 
-glm::vec3 side(glm::vec3 ng, glm::vec3 dir) { return glm::dot(ng, dir) >= 0.0f ? ng : -ng; }
+glm::vec3 side(glm::vec3 ng, glm::vec3 dir) {
+  return glm::dot(ng, dir) >= 0.0f ? ng : -ng;
+}
 
 class ShadowRayVisibility final : public LightVisibility {
  public:
@@ -51,8 +52,8 @@ SurfacePoint Tracer::surface_point(const RayHitRecord& h, glm::vec3 dir) const {
   if (o.smooth) {
     const glm::u32vec3 tri = o.triangles[h.prim];
     float u = h.u, v = h.v, w = 1.0f - u - v;
-    glm::vec3 ns = w * o.vertex_normals[tri[0]] + u * o.vertex_normals[tri[1]] +
-                   v * o.vertex_normals[tri[2]];
+    glm::vec3 ns =
+        w * o.vertex_normals[tri[0]] + u * o.vertex_normals[tri[1]] + v * o.vertex_normals[tri[2]];
     float l = glm::length(ns);
     if (l > 1e-12f && std::isfinite(l)) n = ns / l;
   }
@@ -96,8 +97,8 @@ glm::vec3 Tracer::trace(glm::vec3 org, glm::vec3 dir, int depth, RayCounters& rc
   return shade(org, dir, h, depth, rc);
 }
 
-glm::vec3 Tracer::shade(glm::vec3, glm::vec3 dir, const RayHitRecord& h, int depth,
-                        RayCounters& rc, int64_t pixel) const {
+glm::vec3 Tracer::shade(glm::vec3, glm::vec3 dir, const RayHitRecord& h, int depth, RayCounters& rc,
+                        int64_t pixel) const {
   if (!h.hit()) return scene_.background;
   SurfacePoint sp = surface_point(h, dir);
   sp.pixel = pixel;

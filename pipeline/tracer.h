@@ -5,12 +5,11 @@
 // interpolation for `lmm`.
 #pragma once
 #include <cstdint>
+#include <glm/vec3.hpp>
 #include <vector>
 
-#include <glm/vec3.hpp>
-
-#include "core/scene.h"
 #include "backends/embree/embree_kernel.h"
+#include "core/scene.h"
 
 namespace lmm {
 
@@ -36,13 +35,13 @@ struct RayHitRecord {
 
 // A shaded point, rebuilt from a hit record.
 struct SurfacePoint {
-  glm::vec3 p;        // on the triangle, from barycentrics in double
-  glm::vec3 ng;       // unit geometric normal from the winding, (v1-v0)x(v2-v0)
-  glm::vec3 ngf;      // ng turned to face the incoming ray (the side rays leave from)
-  glm::vec3 n;        // unit shading normal, turned to face the incoming ray
-  float scale;        // largest |coordinate| of the triangle: sets ray offsets
+  glm::vec3 p;    // on the triangle, from barycentrics in double
+  glm::vec3 ng;   // unit geometric normal from the winding, (v1-v0)x(v2-v0)
+  glm::vec3 ngf;  // ng turned to face the incoming ray (the side rays leave from)
+  glm::vec3 n;    // unit shading normal, turned to face the incoming ray
+  float scale;    // largest |coordinate| of the triangle: sets ray offsets
   uint32_t object, prim;
-  int64_t pixel = -1; // the camera pixel, for primary hits; -1 deeper down
+  int64_t pixel = -1;  // the camera pixel, for primary hits; -1 deeper down
 };
 
 class Tracer;
@@ -66,8 +65,8 @@ class Tracer {
 
   // Radiance of a ray (org, dir) at recursion depth `depth` whose closest hit is `h`.
   // `pixel` identifies a camera pixel's primary hit (-1 otherwise).
-  glm::vec3 shade(glm::vec3 org, glm::vec3 dir, const RayHitRecord& h, int depth,
-                  RayCounters& rc, int64_t pixel = -1) const;
+  glm::vec3 shade(glm::vec3 org, glm::vec3 dir, const RayHitRecord& h, int depth, RayCounters& rc,
+                  int64_t pixel = -1) const;
   // The local term with S_l given, then reflection and refraction.
   glm::vec3 shade_point(const SurfacePoint& sp, glm::vec3 dir, int depth, const uint8_t* need,
                         const float* S, RayCounters& rc) const;

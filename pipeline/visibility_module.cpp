@@ -1,9 +1,9 @@
 // Host side of a visibility module context (see visibility_module.h).
 #include "pipeline/visibility_module.h"
 
-#include <stdexcept>
-
 #include <fmt/format.h>
+
+#include <stdexcept>
 
 namespace lmm {
 
@@ -11,8 +11,9 @@ VisibilityModule::VisibilityModule(ModuleInfo info, const std::string& options)
     : info_(std::move(info)) {
   ctx_ = info_.table->create(options.c_str());
   if (!ctx_)
-    throw std::runtime_error(fmt::format("lightmesh.fill: module {} ({}): create failed: {}", info_.name,
-                                         info_.file.string(), info_.table->last_error(nullptr)));
+    throw std::runtime_error(fmt::format("lightmesh.fill: module {} ({}): create failed: {}",
+                                         info_.name, info_.file.string(),
+                                         info_.table->last_error(nullptr)));
 }
 
 VisibilityModule::~VisibilityModule() {
@@ -30,9 +31,10 @@ void VisibilityModule::set_scene(const Scene& scene, float tolerance) {
     objs.push_back({&o.positions[0].x, uint32_t(o.positions.size()), &o.triangles[0].x,
                     uint32_t(o.triangles.size()), scene.materials[o.material].kt});
   std::vector<float> lights;
-  for (const PointLight& l : scene.lights) lights.insert(lights.end(), {l.position.x, l.position.y, l.position.z});
-  lmm_scene_desc d{sizeof(lmm_scene_desc), uint32_t(objs.size()), objs.data(),
-                   uint32_t(scene.lights.size()), lights.data(), tolerance};
+  for (const PointLight& l : scene.lights)
+    lights.insert(lights.end(), {l.position.x, l.position.y, l.position.z});
+  lmm_scene_desc d{sizeof(lmm_scene_desc),        uint32_t(objs.size()), objs.data(),
+                   uint32_t(scene.lights.size()), lights.data(),         tolerance};
   if (info_.table->set_scene(ctx_, &d) != 0) fail("set_scene");
 }
 

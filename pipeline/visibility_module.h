@@ -2,11 +2,10 @@
 // module context (see backends/lmm_module.h). Hides the C calling convention:
 // failures become exceptions naming the stage and the module.
 #pragma once
-#include <mutex>
-#include <string>
-
 #include <glm/vec3.hpp>
+#include <mutex>
 #include <nlohmann/json.hpp>
+#include <string>
 
 #include "core/scene.h"
 #include "pipeline/module_registry.h"

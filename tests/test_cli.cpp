@@ -1,7 +1,8 @@
 // The `lmm` program as other tools script it: the contract spellings, the
 // statistics JSON, exit codes, and no output file after a failure.
-#include <catch2/catch.hpp>
 #include <fmt/format.h>
+
+#include <catch2/catch.hpp>
 
 #include "core/image.h"
 #include "tests/test_util.h"
@@ -17,8 +18,12 @@ fs::path write_scene(const TempDir& d) {
   write_quad_obj(d / "quad.obj", 5.0);
   write_box_obj(d / "box.obj", {-0.5, 0, -0.5}, {0.5, 1, 0.5});
   Json j{{"format", "whitted-scene-1"},
-         {"camera", {{"eye", {0, 3, 6}}, {"look_at", {0, 0, 0}}, {"fov_y_deg", 45},
-                     {"width", 40}, {"height", 30}}},
+         {"camera",
+          {{"eye", {0, 3, 6}},
+           {"look_at", {0, 0, 0}},
+           {"fov_y_deg", 45},
+           {"width", 40},
+           {"height", 30}}},
          {"lights", {{{"type", "point"}, {"position", {2, 5, 1}}, {"intensity", 1}}}},
          {"objects", {{{"mesh", "quad.obj"}}, {{"mesh", "box.obj"}}}},
          {"output", {{"encoding", "srgb"}}},
@@ -33,9 +38,10 @@ TEST_CASE("cli: render writes the image and the statistics JSON", "[cli]") {
   TempDir d("cli");
   fs::path scene = write_scene(d);
   std::string err;
-  int rc = run_lmm(fmt::format("render {} -o {} --size 24x16 --threads 2 --method rt --stats-json {}",
-                               scene.string(), (d / "out.png").string(), (d / "stats.json").string()),
-                   &err);
+  int rc =
+      run_lmm(fmt::format("render {} -o {} --size 24x16 --threads 2 --method rt --stats-json {}",
+                          scene.string(), (d / "out.png").string(), (d / "stats.json").string()),
+              &err);
   INFO(err);
   REQUIRE(rc == 0);
   Image img = read_image(d / "out.png");
@@ -51,7 +57,8 @@ TEST_CASE("cli: render writes the image and the statistics JSON", "[cli]") {
   REQUIRE(st["render_s"].get<double>() == Approx(sum).margin(1e-3));
   // Statistics go to stderr unless --quiet.
   REQUIRE_THAT(err, Contains("Statistics") && Contains("camera.depth"));
-  REQUIRE(run_lmm(fmt::format("render {} -o {} --quiet", scene.string(), (d / "q.pfm").string()), &err) == 0);
+  REQUIRE(run_lmm(fmt::format("render {} -o {} --quiet", scene.string(), (d / "q.pfm").string()),
+                  &err) == 0);
   REQUIRE(err.empty());
   REQUIRE(read_image(d / "q.pfm").width == 40);
 }
@@ -61,29 +68,39 @@ TEST_CASE("cli: errors exit non-zero and leave no output file", "[cli][errors]")
   fs::path scene = write_scene(d);
   std::string err;
   SECTION("unsupported extension") {
-    REQUIRE(run_lmm(fmt::format("render {} -o {}", scene.string(), (d / "out.bmp").string()), &err) != 0);
+    REQUIRE(run_lmm(fmt::format("render {} -o {}", scene.string(), (d / "out.bmp").string()),
+                    &err) != 0);
     REQUIRE_THAT(err, Contains("out.bmp") && Contains(".png, .pfm or .exr"));
     REQUIRE_FALSE(fs::exists(d / "out.bmp"));
   }
   SECTION("missing scene") {
-    REQUIRE(run_lmm(fmt::format("render {} -o {}", (d / "none.json").string(), (d / "o.png").string()), &err) != 0);
+    REQUIRE(
+        run_lmm(fmt::format("render {} -o {}", (d / "none.json").string(), (d / "o.png").string()),
+                &err) != 0);
     REQUIRE_THAT(err, Contains("none.json"));
     REQUIRE_FALSE(fs::exists(d / "o.png"));
   }
   SECTION("bad scene") {
     write_text(d / "bad.json", "{\"format\": \"whitted-scene-1\", \"camera\": 3}");
-    REQUIRE(run_lmm(fmt::format("render {} -o {}", (d / "bad.json").string(), (d / "o.png").string()), &err) != 0);
+    REQUIRE(
+        run_lmm(fmt::format("render {} -o {}", (d / "bad.json").string(), (d / "o.png").string()),
+                &err) != 0);
     REQUIRE_THAT(err, Contains("bad.json") && Contains("/camera"));
     REQUIRE_FALSE(fs::exists(d / "o.png"));
   }
   SECTION("bad --size and unknown option") {
-    REQUIRE(run_lmm(fmt::format("render {} -o {} --size 12by5", scene.string(), (d / "o.png").string()), &err) != 0);
+    REQUIRE(
+        run_lmm(fmt::format("render {} -o {} --size 12by5", scene.string(), (d / "o.png").string()),
+                &err) != 0);
     REQUIRE_THAT(err, Contains("--size"));
-    REQUIRE(run_lmm(fmt::format("render {} -o {} --methd rt", scene.string(), (d / "o.png").string()), &err) != 0);
+    REQUIRE(
+        run_lmm(fmt::format("render {} -o {} --methd rt", scene.string(), (d / "o.png").string()),
+                &err) != 0);
     REQUIRE_FALSE(fs::exists(d / "o.png"));
   }
   SECTION("missing output directory") {
-    REQUIRE(run_lmm(fmt::format("render {} -o {}", scene.string(), (d / "no/dir/o.png").string()), &err) != 0);
+    REQUIRE(run_lmm(fmt::format("render {} -o {}", scene.string(), (d / "no/dir/o.png").string()),
+                    &err) != 0);
     REQUIRE_THAT(err, Contains("does not exist"));
   }
 }

@@ -1,12 +1,13 @@
 // Tests for core/image.h: 8-bit encoding, PNG/PFM/EXR round trips and byte
 // layouts, read errors, and the atomic-write guarantees (nothing at the
 // target or beside it after a failure). Each test works in its own temp dir.
+#include <stb/stb_image_write.h>
 #include <stdlib.h>
+#include <tinyexr.h>
 #include <unistd.h>
 
-#include <catch2/catch.hpp>
-
 #include <algorithm>
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -15,9 +16,6 @@
 #include <limits>
 #include <string>
 #include <vector>
-
-#include <stb/stb_image_write.h>
-#include <tinyexr.h>
 
 #include "core/error.h"
 #include "core/image.h"
@@ -42,7 +40,8 @@ struct TempDir {
   }
   std::vector<std::string> entries() const {
     std::vector<std::string> names;
-    for (const auto& e : fs::directory_iterator(path)) names.push_back(e.path().filename().string());
+    for (const auto& e : fs::directory_iterator(path))
+      names.push_back(e.path().filename().string());
     std::sort(names.begin(), names.end());
     return names;
   }
@@ -60,9 +59,13 @@ void put_bytes(const fs::path& p, const std::vector<unsigned char>& bytes) {
   REQUIRE(out);
 }
 
-void put_text(const fs::path& p, const std::string& s) { put_bytes(p, {s.begin(), s.end()}); }
+void put_text(const fs::path& p, const std::string& s) {
+  put_bytes(p, {s.begin(), s.end()});
+}
 
-std::vector<unsigned char> bytes_of(const std::string& s) { return {s.begin(), s.end()}; }
+std::vector<unsigned char> bytes_of(const std::string& s) {
+  return {s.begin(), s.end()};
+}
 
 // 5x3 so that swapped width/height, flipped rows or mirrored columns all
 // produce a different image. Values: (x, y, channel) are recoverable.
@@ -70,19 +73,25 @@ Image float_test_image() {
   Image img(5, 3);
   for (int y = 0; y < 3; ++y)
     for (int x = 0; x < 5; ++x)
-      img.set(x, y, {float(x) + 10.0f * float(y), -0.125f * float(x + 1) - float(y), 1e6f * float(y + 1) + 0.1f});
+      img.set(x, y,
+              {float(x) + 10.0f * float(y), -0.125f * float(x + 1) - float(y),
+               1e6f * float(y + 1) + 0.1f});
   img.set(4, 2, {std::numeric_limits<float>::denorm_min(), 65504.0f * 4.0f, -0.0f});
   return img;
 }
 
-std::string pfm_header_of(const std::vector<unsigned char>& b, size_t n) { return std::string(b.begin(), b.begin() + long(n)); }
+std::string pfm_header_of(const std::vector<unsigned char>& b, size_t n) {
+  return std::string(b.begin(), b.begin() + long(n));
+}
 
 }  // namespace
 
 namespace {
 // The pixel buffer uses its own allocator; compare its values as a plain vector.
 template <class V>
-std::vector<float> as_vector(const V& v) { return std::vector<float>(v.begin(), v.end()); }
+std::vector<float> as_vector(const V& v) {
+  return std::vector<float>(v.begin(), v.end());
+}
 }  // namespace
 
 TEST_CASE("image: encode_8bit linear") {
@@ -107,8 +116,8 @@ TEST_CASE("image: encode_8bit srgb") {
   CHECK(lmm::encode_8bit(0.18f, Encoding::Srgb) == 118);  // 117.65, mid grey
   CHECK(lmm::encode_8bit(0.01f, Encoding::Srgb) == 25);   // 25.46, curved part
   // Below 0.0031308 the curve is the linear 12.92 segment.
-  CHECK(lmm::encode_8bit(0.002f, Encoding::Srgb) == 7);   // 6.59
-  CHECK(lmm::encode_8bit(0.001f, Encoding::Srgb) == 3);   // 3.29
+  CHECK(lmm::encode_8bit(0.002f, Encoding::Srgb) == 7);  // 6.59
+  CHECK(lmm::encode_8bit(0.001f, Encoding::Srgb) == 3);  // 3.29
   CHECK(lmm::encode_8bit(-1.0f, Encoding::Srgb) == 0);
   CHECK(lmm::encode_8bit(3.0f, Encoding::Srgb) == 255);
   CHECK(lmm::encode_8bit(std::numeric_limits<float>::quiet_NaN(), Encoding::Srgb) == 0);
@@ -210,7 +219,8 @@ TEST_CASE("image: EXR channels are B, G, R as 32-bit float") {
   lmm::write_image(float_test_image(), file, Encoding::Linear);
   const std::vector<unsigned char> b = file_bytes(file);
   REQUIRE(b.size() > 8);
-  CHECK(std::vector<unsigned char>(b.begin(), b.begin() + 4) == std::vector<unsigned char>{0x76, 0x2f, 0x31, 0x01});
+  CHECK(std::vector<unsigned char>(b.begin(), b.begin() + 4) ==
+        std::vector<unsigned char>{0x76, 0x2f, 0x31, 0x01});
   // Attribute "channels" of type "chlist": int32 size, then per channel
   // name\0, int32 pixel type, uint8 pLinear, 3 reserved, int32 xs, int32 ys.
   const std::string key("channels\0chlist\0", 16);
@@ -218,7 +228,8 @@ TEST_CASE("image: EXR channels are B, G, R as 32-bit float") {
   REQUIRE(it != b.end());
   size_t p = size_t(it - b.begin()) + key.size() + 4;
   const auto le32 = [&](size_t at) {
-    return int32_t(uint32_t(b[at]) | uint32_t(b[at + 1]) << 8 | uint32_t(b[at + 2]) << 16 | uint32_t(b[at + 3]) << 24);
+    return int32_t(uint32_t(b[at]) | uint32_t(b[at + 1]) << 8 | uint32_t(b[at + 2]) << 16 |
+                   uint32_t(b[at + 3]) << 24);
   };
   std::vector<std::string> names;
   std::vector<int> types;
@@ -248,7 +259,8 @@ TEST_CASE("image: EXR half-float, RGBA and single-channel files are read as floa
 
   const float rgba[8] = {1.0f, 2.0f, 3.0f, 0.5f, 4.0f, 5.0f, 6.0f, 0.0f};  // 1x2, alpha dropped
   REQUIRE(SaveEXR(rgba, 1, 2, 4, 0, (dir.path / "rgba.exr").c_str(), &err) == TINYEXR_SUCCESS);
-  CHECK(as_vector(lmm::read_image(dir.path / "rgba.exr").rgb) == std::vector<float>{1, 2, 3, 4, 5, 6});
+  CHECK(as_vector(lmm::read_image(dir.path / "rgba.exr").rgb) ==
+        std::vector<float>{1, 2, 3, 4, 5, 6});
 
   const float grey[3] = {0.125f, 7.0f, -3.0f};  // 3x1, one channel
   REQUIRE(SaveEXR(grey, 3, 1, 1, 0, (dir.path / "grey.exr").c_str(), &err) == TINYEXR_SUCCESS);
@@ -259,8 +271,8 @@ TEST_CASE("image: EXR half-float, RGBA and single-channel files are read as floa
 TEST_CASE("image: PFM byte layout is header then rows bottom to top") {
   TempDir dir;
   Image img(1, 2);
-  img.set(0, 0, {1.0f, 0.5f, 2.0f});     // top
-  img.set(0, 1, {0.25f, -1.0f, 0.0f});   // bottom
+  img.set(0, 0, {1.0f, 0.5f, 2.0f});    // top
+  img.set(0, 1, {0.25f, -1.0f, 0.0f});  // bottom
   const fs::path file = dir.path / "l.pfm";
   lmm::write_image(img, file, Encoding::Linear);
   std::vector<unsigned char> expected = bytes_of("PF\n1 2\n-1.0\n");
@@ -277,7 +289,8 @@ TEST_CASE("image: PFM byte layout is header then rows bottom to top") {
 TEST_CASE("image: PFM reads big-endian greyscale and little-endian colour") {
   TempDir dir;
   std::vector<unsigned char> grey = bytes_of("Pf\n2 1\n1.0\n");
-  const std::vector<unsigned char> be = {0x3f, 0x80, 0x00, 0x00, 0xc0, 0x20, 0x00, 0x00};  // 1, -2.5
+  const std::vector<unsigned char> be = {0x3f, 0x80, 0x00, 0x00,
+                                         0xc0, 0x20, 0x00, 0x00};  // 1, -2.5
   grey.insert(grey.end(), be.begin(), be.end());
   put_bytes(dir.path / "g.pfm", grey);
   const Image g = lmm::read_image(dir.path / "g.pfm");
@@ -288,8 +301,8 @@ TEST_CASE("image: PFM reads big-endian greyscale and little-endian colour") {
   // Other writers use spaces and a larger scale magnitude; rows stay bottom-up.
   std::vector<unsigned char> colour = bytes_of("PF 1 2 -4.0\n");
   const std::vector<unsigned char> le = {
-      0, 0, 0x80, 0x3f, 0, 0, 0, 0, 0, 0, 0, 0,     // bottom: 1 0 0
-      0, 0, 0, 0,       0, 0, 0, 0x40, 0, 0, 0, 0,  // top: 0 2 0
+      0, 0, 0x80, 0x3f, 0, 0, 0, 0,    0, 0, 0, 0,  // bottom: 1 0 0
+      0, 0, 0,    0,    0, 0, 0, 0x40, 0, 0, 0, 0,  // top: 0 2 0
   };
   colour.insert(colour.end(), le.begin(), le.end());
   put_bytes(dir.path / "c.PFM", colour);
@@ -302,10 +315,12 @@ TEST_CASE("image: PFM reads big-endian greyscale and little-endian colour") {
 TEST_CASE("image: unsupported output extension throws and leaves nothing") {
   TempDir dir;
   const fs::path file = dir.path / "out.xyz";
-  REQUIRE_THROWS_MATCHES(lmm::write_image(Image(2, 2), file, Encoding::Linear), lmm::InputError,
-                         Catch::Matchers::Message(file.string() +
-                                                  ": unsupported output format '.xyz'; use .png, .pfm or .exr"));
-  CHECK_THROWS_AS(lmm::write_image(Image(2, 2), dir.path / "noext", Encoding::Linear), lmm::InputError);
+  REQUIRE_THROWS_MATCHES(
+      lmm::write_image(Image(2, 2), file, Encoding::Linear), lmm::InputError,
+      Catch::Matchers::Message(file.string() +
+                               ": unsupported output format '.xyz'; use .png, .pfm or .exr"));
+  CHECK_THROWS_AS(lmm::write_image(Image(2, 2), dir.path / "noext", Encoding::Linear),
+                  lmm::InputError);
   CHECK(dir.entries().empty());
 }
 
@@ -330,8 +345,9 @@ TEST_CASE("image: unwritable directory throws IoError and leaves nothing") {
   fs::create_directory(locked);
   fs::permissions(locked, fs::perms::owner_read | fs::perms::owner_exec);
   const fs::path file = locked / "out.exr";
-  CHECK_THROWS_MATCHES(lmm::write_image(Image(2, 2), file, Encoding::Linear), lmm::IoError,
-                       Catch::Matchers::Message("cannot write " + file.string() + ": Permission denied"));
+  CHECK_THROWS_MATCHES(
+      lmm::write_image(Image(2, 2), file, Encoding::Linear), lmm::IoError,
+      Catch::Matchers::Message("cannot write " + file.string() + ": Permission denied"));
   fs::permissions(locked, fs::perms::owner_all);
   CHECK(fs::is_empty(locked));
 }
@@ -341,16 +357,18 @@ TEST_CASE("image: a target that cannot be replaced throws IoError and leaves no 
   const fs::path file = dir.path / "out.png";  // a directory in the way: rename fails even for root
   fs::create_directory(file);
   put_text(file / "keep", "x");
-  CHECK_THROWS_MATCHES(lmm::write_image(Image(2, 2), file, Encoding::Linear), lmm::IoError,
-                       Catch::Matchers::Message("cannot write " + file.string() + ": Is a directory"));
+  CHECK_THROWS_MATCHES(
+      lmm::write_image(Image(2, 2), file, Encoding::Linear), lmm::IoError,
+      Catch::Matchers::Message("cannot write " + file.string() + ": Is a directory"));
   CHECK(dir.entries() == std::vector<std::string>{"out.png"});
   CHECK(file_bytes(file / "keep") == bytes_of("x"));
 
   const fs::path plain = dir.path / "plain";
   put_text(plain, "x");
-  CHECK_THROWS_MATCHES(lmm::write_image(Image(2, 2), plain / "out.pfm", Encoding::Linear), lmm::IoError,
-                       Catch::Matchers::Message("cannot write " + (plain / "out.pfm").string() + ": " +
-                                                plain.string() + " is not a directory"));
+  CHECK_THROWS_MATCHES(lmm::write_image(Image(2, 2), plain / "out.pfm", Encoding::Linear),
+                       lmm::IoError,
+                       Catch::Matchers::Message("cannot write " + (plain / "out.pfm").string() +
+                                                ": " + plain.string() + " is not a directory"));
   CHECK(dir.entries() == std::vector<std::string>{"out.png", "plain"});
 }
 
@@ -396,15 +414,16 @@ TEST_CASE("image: remove_pending_temporaries deletes in-flight temporaries") {
   TempDir dir;
   const fs::path file = dir.path / "out.pfm";
   fs::path seen_tmp;
-  CHECK_THROWS_MATCHES(lmm::write_file_atomic(file,
-                                              [&](const fs::path& tmp) {
-                                                seen_tmp = tmp;
-                                                std::ofstream(tmp) << "partial";
-                                                REQUIRE(fs::exists(tmp));
-                                                lmm::remove_pending_temporaries();  // as the SIGINT handler does
-                                                CHECK_FALSE(fs::exists(tmp));
-                                              }),
-                       lmm::IoError, Catch::Matchers::Message("cannot write " + file.string() + ": interrupted"));
+  CHECK_THROWS_MATCHES(
+      lmm::write_file_atomic(file,
+                             [&](const fs::path& tmp) {
+                               seen_tmp = tmp;
+                               std::ofstream(tmp) << "partial";
+                               REQUIRE(fs::exists(tmp));
+                               lmm::remove_pending_temporaries();  // as the SIGINT handler does
+                               CHECK_FALSE(fs::exists(tmp));
+                             }),
+      lmm::IoError, Catch::Matchers::Message("cannot write " + file.string() + ": interrupted"));
   CHECK(dir.entries().empty());
   // Finished writes are unregistered, so a later cleanup leaves them alone.
   lmm::write_image(Image(1, 1), file, Encoding::Linear);
@@ -418,13 +437,15 @@ TEST_CASE("image: truncated PFM throws InputError naming the file") {
   std::vector<unsigned char> bytes = bytes_of("PF\n5 3\n-1.0\n");
   bytes.resize(bytes.size() + 10, 0);
   put_bytes(file, bytes);
-  CHECK_THROWS_MATCHES(lmm::read_image(file), lmm::InputError,
-                       Catch::Matchers::Message(file.string() +
-                                                ": truncated PFM: 5x3 needs 180 bytes of pixel data, found 10"));
+  CHECK_THROWS_MATCHES(
+      lmm::read_image(file), lmm::InputError,
+      Catch::Matchers::Message(file.string() +
+                               ": truncated PFM: 5x3 needs 180 bytes of pixel data, found 10"));
   put_text(file, "PF\n2147483647 2147483647\n-1.0\n0000");  // byte count overflows 64 bits
-  CHECK_THROWS_MATCHES(lmm::read_image(file), lmm::InputError,
-                       Catch::Matchers::Message(file.string() +
-                                                ": truncated PFM: 2147483647x2147483647 is far larger than the file"));
+  CHECK_THROWS_MATCHES(
+      lmm::read_image(file), lmm::InputError,
+      Catch::Matchers::Message(
+          file.string() + ": truncated PFM: 2147483647x2147483647 is far larger than the file"));
   put_text(file, "PF\n5");
   CHECK_THROWS_WITH(lmm::read_image(file), Contains(file.string()) && Contains("PFM header"));
   put_text(file, "P6\n5 3\n255\n");
@@ -447,11 +468,14 @@ TEST_CASE("image: garbage and missing files throw InputError naming the file") {
 
   const fs::path exr = dir.path / "garbage.exr";
   put_text(exr, "PF\n1 1\n-1.0\n0000");
-  CHECK_THROWS_MATCHES(lmm::read_image(exr), lmm::InputError,
-                       Catch::Matchers::Message(exr.string() + ": not an OpenEXR file (bad magic number)"));
+  CHECK_THROWS_MATCHES(
+      lmm::read_image(exr), lmm::InputError,
+      Catch::Matchers::Message(exr.string() + ": not an OpenEXR file (bad magic number)"));
 
   const fs::path missing = dir.path / "missing.exr";
-  CHECK_THROWS_MATCHES(lmm::read_image(missing), lmm::InputError,
-                       Catch::Matchers::Message(missing.string() + ": cannot read: No such file or directory"));
-  CHECK_THROWS_WITH(lmm::read_image(dir.path / "a.tiff"), Contains("unsupported image format '.tiff'"));
+  CHECK_THROWS_MATCHES(
+      lmm::read_image(missing), lmm::InputError,
+      Catch::Matchers::Message(missing.string() + ": cannot read: No such file or directory"));
+  CHECK_THROWS_WITH(lmm::read_image(dir.path / "a.tiff"),
+                    Contains("unsupported image format '.tiff'"));
 }

@@ -1,10 +1,9 @@
 // Method lmm: equal to rt away from shadow edges, the rt fallback for empty
 // interpolation sets, a monotonic penumbra about r wide across a straight
 // edge, determinism, and rule (2) itself.
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <cstring>
-
-#include <catch2/catch.hpp>
 #include <glm/geometric.hpp>
 
 #include "core/scene.h"
@@ -35,8 +34,8 @@ struct LmmRig {
     module = std::make_unique<VisibilityModule>(reg.select(module_name, "test"), "");
     module->set_scene(scene, 1e-5f);
     const double h = *scene.render.lightmesh.h, q = scene.render.lightmesh.r_over_h;
-    method = std::make_unique<LightMeshMethod>(scene, *tracer, *module, lightmesh_grid_for(scene, h, h * q),
-                                               q, true);
+    method = std::make_unique<LightMeshMethod>(scene, *tracer, *module,
+                                               lightmesh_grid_for(scene, h, h * q), q, true);
   }
   // S_l of light 0 at a point on the floor (y = 0, normal +y), seen from above.
   float floor_S(double x, double z) const {
@@ -61,8 +60,13 @@ fs::path edge_scene(const TempDir& d, double h, double r_over_h) {
   write_obj(d / "board.obj", {{-15, 2, -15}, {-15, 2, 15}, {0, 2, 15}, {0, 2, -15}},
             {{0, 1, 2}, {0, 2, 3}});
   Json j{{"format", "whitted-scene-1"},
-         {"camera", {{"eye", {0, 8, 0.01}}, {"look_at", {0, 0, 0}}, {"up", {0, 0, -1}},
-                     {"fov_y_deg", 60}, {"width", 8}, {"height", 8}}},
+         {"camera",
+          {{"eye", {0, 8, 0.01}},
+           {"look_at", {0, 0, 0}},
+           {"up", {0, 0, -1}},
+           {"fov_y_deg", 60},
+           {"width", 8},
+           {"height", 8}}},
          {"lights", {{{"type", "point"}, {"position", {0, 12, 0}}, {"intensity", 1}}}},
          {"objects", {{{"mesh", "floor.obj"}}, {{"mesh", "board.obj"}}}},
          {"render", {{"method", "lmm"}, {"lightmesh", {{"h", h}, {"r_over_h", r_over_h}}}}}};
@@ -73,15 +77,21 @@ fs::path edge_scene(const TempDir& d, double h, double r_over_h) {
 // Floor, a box occluder and a plate, two lights; the camera looks down.
 Json shadow_scene(double h, double r_over_h, int size) {
   return Json{{"format", "whitted-scene-1"},
-              {"camera", {{"eye", {0.3, 9, 4}}, {"look_at", {0, 0, 0}}, {"fov_y_deg", 60},
-                          {"width", size}, {"height", size}}},
+              {"camera",
+               {{"eye", {0.3, 9, 4}},
+                {"look_at", {0, 0, 0}},
+                {"fov_y_deg", 60},
+                {"width", size},
+                {"height", size}}},
               {"ambient", 0.1},
-              {"lights", {{{"type", "point"}, {"position", {3, 7, 1}}, {"intensity", 0.7}},
-                          {{"type", "point"}, {"position", {-4, 6, -2}}, {"intensity", 0.4}}}},
-              {"objects", {{{"mesh", "floor.obj"}, {"material", {{"kd", 0.8}}}},
-                           {{"mesh", "box.obj"}, {"material", {{"kd", {0.7, 0.3, 0.2}}}}},
-                           {{"mesh", "mirror.obj"}, {"material", {{"kd", 0.05}, {"ks", 0.8}}}},
-                           {{"mesh", "glass.obj"}, {"material", {{"kd", 0.0}, {"kt", 0.8}, {"ior", 1.5}}}}}},
+              {"lights",
+               {{{"type", "point"}, {"position", {3, 7, 1}}, {"intensity", 0.7}},
+                {{"type", "point"}, {"position", {-4, 6, -2}}, {"intensity", 0.4}}}},
+              {"objects",
+               {{{"mesh", "floor.obj"}, {"material", {{"kd", 0.8}}}},
+                {{"mesh", "box.obj"}, {"material", {{"kd", {0.7, 0.3, 0.2}}}}},
+                {{"mesh", "mirror.obj"}, {"material", {{"kd", 0.05}, {"ks", 0.8}}}},
+                {{"mesh", "glass.obj"}, {"material", {{"kd", 0.0}, {"kt", 0.8}, {"ior", 1.5}}}}}},
               {"render", {{"method", "lmm"}, {"lightmesh", {{"h", h}, {"r_over_h", r_over_h}}}}}};
 }
 
@@ -159,8 +169,10 @@ TEST_CASE("lmm: equals rt where no shadow edge lies within r", "[lmm]") {
       if (!uniform) continue;
       INFO("pixel " << x << "," << y);
       for (int c = 0; c < 3; ++c) REQUIRE(lmm.at(x, y)[c] == Approx(rt.at(x, y)[c]).margin(1e-6));
-      if (v0[0] == 1.0f && v0[1] == 1.0f) ++checked_lit;
-      else ++checked_shadow;
+      if (v0[0] == 1.0f && v0[1] == 1.0f)
+        ++checked_lit;
+      else
+        ++checked_shadow;
     }
   INFO("lit " << checked_lit << ", shadowed " << checked_shadow);
   REQUIRE(checked_lit > 100);
@@ -234,7 +246,8 @@ TEST_CASE("lmm: the penumbra across a straight edge is monotonic and about r wid
   REQUIRE(std::fabs(0.5 * (x10 + x90)) < 0.5 * r);  // centred on the rt edge
 }
 
-TEST_CASE("lmm: same image bit for bit for 1 and 2 threads and any tile order", "[lmm][determinism]") {
+TEST_CASE("lmm: same image bit for bit for 1 and 2 threads and any tile order",
+          "[lmm][determinism]") {
   TempDir d("lmmdet");
   write_shadow_meshes(d);
   write_text(d / "scene.json", shadow_scene(0.3, 2.1, 77).dump());

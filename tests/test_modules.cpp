@@ -1,10 +1,10 @@
 // The module contract as the host enforces it: discovery, selection, clear
 // errors for bad files, and a module built out of tree against the header
 // alone giving exactly the embree module's node visibility.
-#include <cstdlib>
+#include <fmt/format.h>
 
 #include <catch2/catch.hpp>
-#include <fmt/format.h>
+#include <cstdlib>
 
 #include "core/error.h"
 #include "core/scene.h"
@@ -35,13 +35,19 @@ Scene small_scene(const TempDir& d) {
   write_box_obj(d / "a.obj", {-1.3, 0.0, -0.7}, {0.4, 1.1, 0.9});
   write_box_obj(d / "b.obj", {1.1, 0.3, -2.0}, {2.2, 2.4, -0.6});
   Json j{{"format", "whitted-scene-1"},
-         {"camera", {{"eye", {0, 3, 8}}, {"look_at", {0, 0, 0}}, {"fov_y_deg", 45},
-                     {"width", 8}, {"height", 8}}},
-         {"lights", {{{"type", "point"}, {"position", {2.3, 5.1, 1.7}}, {"intensity", 1}},
-                     {{"type", "point"}, {"position", {-3.1, 3.9, -2.2}}, {"intensity", 1}}}},
-         {"objects", {{{"mesh", "floor.obj"}},
-                      {{"mesh", "a.obj"}},
-                      {{"mesh", "b.obj"}, {"transform", {{{"rotate_deg", {0, 23, 7}}}}}}}}};
+         {"camera",
+          {{"eye", {0, 3, 8}},
+           {"look_at", {0, 0, 0}},
+           {"fov_y_deg", 45},
+           {"width", 8},
+           {"height", 8}}},
+         {"lights",
+          {{{"type", "point"}, {"position", {2.3, 5.1, 1.7}}, {"intensity", 1}},
+           {{"type", "point"}, {"position", {-3.1, 3.9, -2.2}}, {"intensity", 1}}}},
+         {"objects",
+          {{{"mesh", "floor.obj"}},
+           {{"mesh", "a.obj"}},
+           {{"mesh", "b.obj"}, {"transform", {{{"rotate_deg", {0, 23, 7}}}}}}}}};
   write_text(d / "scene.json", j.dump());
   return load_scene(d / "scene.json");
 }
@@ -70,7 +76,8 @@ TEST_CASE("modules: the build's folder holds embree and reference, both usable",
   REQUIRE(reg.select("embree", "--visibility").name == "embree");
 }
 
-TEST_CASE("modules: missing or unusable modules give errors that list the usable ones", "[modules][errors]") {
+TEST_CASE("modules: missing or unusable modules give errors that list the usable ones",
+          "[modules][errors]") {
   ModuleRegistry reg({LMM_MODULE_DIR, fs::path(LMM_FIXTURE_DIR) / "lmm_test_unusable.so"});
   std::string e;
   try {
@@ -86,7 +93,8 @@ TEST_CASE("modules: missing or unusable modules give errors that list the usable
   } catch (const InputError& err) {
     e = err.what();
   }
-  REQUIRE_THAT(e, Contains("unusable here") && Contains("no frobnicator found") && Contains("embree"));
+  REQUIRE_THAT(e,
+               Contains("unusable here") && Contains("no frobnicator found") && Contains("embree"));
 }
 
 TEST_CASE("modules: LMM_DISABLE_MODULES switches a module off", "[modules]") {
@@ -97,10 +105,12 @@ TEST_CASE("modules: LMM_DISABLE_MODULES switches a module off", "[modules]") {
   REQUIRE(reg.modules()[1].name == "reference");
   REQUIRE(reg.modules()[1].disabled);
   REQUIRE_FALSE(reg.modules()[1].usable);
-  REQUIRE_THROWS_WITH(reg.select("reference", "--visibility"), Contains("disabled by LMM_DISABLE_MODULES"));
+  REQUIRE_THROWS_WITH(reg.select("reference", "--visibility"),
+                      Contains("disabled by LMM_DISABLE_MODULES"));
 }
 
-TEST_CASE("modules: a bad file, a wrong ABI version and a missing symbol are clear errors", "[modules][errors]") {
+TEST_CASE("modules: a bad file, a wrong ABI version and a missing symbol are clear errors",
+          "[modules][errors]") {
   TempDir d("badmod");
   write_text(d / "garbage.so", "this is not an ELF file");
   REQUIRE_THAT(open_error(d / "garbage.so"), Contains("garbage.so") && Contains("cannot load"));
@@ -116,7 +126,8 @@ TEST_CASE("modules: a bad file, a wrong ABI version and a missing symbol are cle
   REQUIRE(reg.failures().size() == 2);
 }
 
-TEST_CASE("modules: out-of-tree reference module equals the embree module on an opaque scene", "[modules]") {
+TEST_CASE("modules: out-of-tree reference module equals the embree module on an opaque scene",
+          "[modules]") {
   TempDir d("oot");
   // Build backends/reference as a stranger would: its own project, the header only.
   const std::string cmd = fmt::format(

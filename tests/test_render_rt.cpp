@@ -1,8 +1,7 @@
 // Method rt against analytic answers: the local term on a plane, a mirror, a
 // glass slab (Snell's law and kt), and a shadow present and absent.
-#include <cmath>
-
 #include <catch2/catch.hpp>
+#include <cmath>
 #include <glm/geometric.hpp>
 
 #include "core/scene.h"
@@ -17,8 +16,11 @@ using Json = nlohmann::json;
 namespace {
 
 Json base_scene(Json camera) {
-  return Json{{"format", "whitted-scene-1"}, {"camera", camera}, {"objects", Json::array()},
-              {"lights", Json::array()}, {"render", {{"method", "rt"}}}};
+  return Json{{"format", "whitted-scene-1"},
+              {"camera", camera},
+              {"objects", Json::array()},
+              {"lights", Json::array()},
+              {"render", {{"method", "rt"}}}};
 }
 
 Image render_json(const TempDir& dir, const Json& j, int threads = 2) {
@@ -42,12 +44,16 @@ glm::dvec3 hit_on_ground(const Camera& cam, int i, int j) {
 TEST_CASE("rt: diffuse plane equals ka*kd*A + kd*I*cos(theta)", "[rt]") {
   TempDir dir("plane");
   write_quad_obj(dir / "quad.obj", 50.0);
-  Json j = base_scene({{"eye", {1, 6, 4}}, {"look_at", {0, 0, 0}}, {"fov_y_deg", 50},
-                       {"width", 41}, {"height", 31}});
+  Json j = base_scene({{"eye", {1, 6, 4}},
+                       {"look_at", {0, 0, 0}},
+                       {"fov_y_deg", 50},
+                       {"width", 41},
+                       {"height", 31}});
   j["ambient"] = {0.1, 0.2, 0.3};
   j["materials"] = {{"m", {{"kd", {0.7, 0.5, 0.3}}, {"ka", 0.5}}}};
   j["objects"].push_back({{"mesh", "quad.obj"}, {"material", "m"}});
-  j["lights"].push_back({{"type", "point"}, {"position", {2, 5, -1}}, {"intensity", {0.9, 0.8, 0.7}}});
+  j["lights"].push_back(
+      {{"type", "point"}, {"position", {2, 5, -1}}, {"intensity", {0.9, 0.8, 0.7}}});
   Image img = render_json(dir, j);
   Scene s = load_scene(dir / "scene.json");
   const glm::dvec3 kd(0.7, 0.5, 0.3), A(0.1, 0.2, 0.3), I(0.9, 0.8, 0.7), L(2, 5, -1);
@@ -67,10 +73,15 @@ TEST_CASE("rt: mirror reflects the lit ceiling with factor ks", "[rt]") {
   TempDir dir("mirror");
   write_quad_obj(dir / "floor.obj", 20.0, 0.0);
   write_quad_obj(dir / "ceiling.obj", 20.0, 10.0);
-  Json j = base_scene({{"eye", {0, 5, 0}}, {"look_at", {0, 0, 0}}, {"up", {0, 0, -1}},
-                       {"fov_y_deg", 30}, {"width", 21}, {"height", 21}});
+  Json j = base_scene({{"eye", {0, 5, 0}},
+                       {"look_at", {0, 0, 0}},
+                       {"up", {0, 0, -1}},
+                       {"fov_y_deg", 30},
+                       {"width", 21},
+                       {"height", 21}});
   j["background"] = {0.0, 0.0, 1.0};
-  j["objects"].push_back({{"mesh", "floor.obj"}, {"material", {{"kd", 0}, {"ks", {0.5, 0.25, 0.125}}}}});
+  j["objects"].push_back(
+      {{"mesh", "floor.obj"}, {"material", {{"kd", 0}, {"ks", {0.5, 0.25, 0.125}}}}});
   j["objects"].push_back({{"mesh", "ceiling.obj"}, {"material", {{"kd", 1.0}}}});
   j["lights"].push_back({{"type", "point"}, {"position", {0, 9, 0}}, {"intensity", 0.8}});
   Image img = render_json(dir, j);
@@ -87,10 +98,14 @@ TEST_CASE("rt: glass slab refracts by Snell's law and attenuates by kt", "[rt]")
   write_quad_obj(dir / "floor.obj", 30.0, 0.0);
   write_box_obj(dir / "slab.obj", {-8, 0.5, -8}, {8, 1.0, 8});
   const double kt = 0.9, ior = 1.5;
-  Json j = base_scene({{"eye", {0, 4, 4}}, {"look_at", {0, 0, 0}}, {"fov_y_deg", 40},
-                       {"width", 21}, {"height", 21}});
+  Json j = base_scene({{"eye", {0, 4, 4}},
+                       {"look_at", {0, 0, 0}},
+                       {"fov_y_deg", 40},
+                       {"width", 21},
+                       {"height", 21}});
   j["objects"].push_back({{"mesh", "floor.obj"}, {"material", {{"kd", 0.6}}}});
-  j["objects"].push_back({{"mesh", "slab.obj"}, {"material", {{"kd", 0}, {"kt", kt}, {"ior", ior}}}});
+  j["objects"].push_back(
+      {{"mesh", "slab.obj"}, {"material", {{"kd", 0}, {"kt", kt}, {"ior", ior}}}});
   j["lights"].push_back({{"type", "point"}, {"position", {1, 6, -2}}, {"intensity", 1.0}});
   Image img = render_json(dir, j);
   Scene s = load_scene(dir / "scene.json");
@@ -107,7 +122,7 @@ TEST_CASE("rt: glass slab refracts by Snell's law and attenuates by kt", "[rt]")
     glm::dvec3 d1 = refract(d, {0, 1, 0}, 1.0 / ior);
     glm::dvec3 p2 = p1 + ((0.5 - p1.y) / d1.y) * d1;  // bottom face, leaving
     glm::dvec3 d2 = refract(d1, {0, 1, 0}, ior);
-    REQUIRE(glm::length(d2 - d) < 1e-7);  // a slab only displaces the ray (d is float)
+    REQUIRE(glm::length(d2 - d) < 1e-7);              // a slab only displaces the ray (d is float)
     glm::dvec3 p3 = p2 + ((0.0 - p2.y) / d2.y) * d2;  // floor
     double cosine = glm::normalize(glm::dvec3(1, 6, -2) - p3).y;
     double S = kt * kt;  // the floor's shadow ray crosses the slab twice
@@ -121,8 +136,12 @@ TEST_CASE("rt: a box casts a shadow under the light and none elsewhere", "[rt]")
   TempDir dir("shadow");
   write_quad_obj(dir / "floor.obj", 30.0, 0.0);
   write_box_obj(dir / "box.obj", {-1, 2, -1}, {1, 2.5, 1});
-  Json j = base_scene({{"eye", {0, 12, 0}}, {"look_at", {0, 0, 0}}, {"up", {0, 0, -1}}, {"fov_y_deg", 60},
-                       {"width", 64}, {"height", 64}});
+  Json j = base_scene({{"eye", {0, 12, 0}},
+                       {"look_at", {0, 0, 0}},
+                       {"up", {0, 0, -1}},
+                       {"fov_y_deg", 60},
+                       {"width", 64},
+                       {"height", 64}});
   j["ambient"] = 0.2;
   j["objects"].push_back({{"mesh", "floor.obj"}, {"material", {{"kd", 0.5}}}});
   j["objects"].push_back({{"mesh", "box.obj"}, {"material", {{"kd", 0.5}}}});
@@ -157,11 +176,15 @@ TEST_CASE("rt: total internal reflection follows the mirror direction", "[rt]") 
   // the kt term turns black. Refracted out instead, it would see the
   // background (1.0).
   write_box_obj(dir / "slab.obj", {-1000, 0, -1000}, {1000, 2, 1000});
-  Json j = base_scene({{"eye", {0, 1, 0}}, {"look_at", {20, 2.048, 0}}, {"fov_y_deg", 1},
-                       {"width", 3}, {"height", 3}});
+  Json j = base_scene({{"eye", {0, 1, 0}},
+                       {"look_at", {20, 2.048, 0}},
+                       {"fov_y_deg", 1},
+                       {"width", 3},
+                       {"height", 3}});
   j["background"] = 1.0;
   j["max_depth"] = 6;
-  j["objects"].push_back({{"mesh", "slab.obj"}, {"material", {{"kd", 0}, {"kt", 1.0}, {"ior", 1.5}}}});
+  j["objects"].push_back(
+      {{"mesh", "slab.obj"}, {"material", {{"kd", 0}, {"kt", 1.0}, {"ior", 1.5}}}});
   j["lights"].push_back({{"type", "point"}, {"position", {0, 50, 0}}, {"intensity", 1}});
   REQUIRE(render_json(dir, j).at(1, 1).x == Approx(0.0).margin(1e-6));
   // Looking up at 30 degrees from vertical (inside the critical angle) the ray

@@ -1,10 +1,9 @@
 // The same scene far from the origin (translated by 1e5) and tiny (scaled by
 // 1e-3) renders the same image: the ray offsets scale with the geometry. And
 // the image is bit-identical for any thread count and tile order.
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <cstring>
-
-#include <catch2/catch.hpp>
 #include <glm/geometric.hpp>
 
 #include "core/scene.h"
@@ -21,22 +20,29 @@ namespace {
 // A floor, an occluder close above it (contact shadow), a mirror and a glass
 // box, two lights. Everything is mapped by p -> p * s + t.
 Json robust_scene(double s, glm::dvec3 t, int size) {
-  auto P = [&](glm::dvec3 p) { glm::dvec3 q = p * s + t; return Json{q.x, q.y, q.z}; };
+  auto P = [&](glm::dvec3 p) {
+    glm::dvec3 q = p * s + t;
+    return Json{q.x, q.y, q.z};
+  };
   Json xf = Json::array({{{"scale", s}}, {{"translate", {t.x, t.y, t.z}}}});
   auto obj = [&](const char* mesh, Json mat) {
     return Json{{"mesh", mesh}, {"material", mat}, {"transform", xf}};
   };
   return Json{{"format", "whitted-scene-1"},
-              {"camera", {{"eye", P({3, 4, 6})}, {"look_at", P({0, 0.5, 0})}, {"fov_y_deg", 50},
-                          {"width", size}, {"height", size}}},
+              {"camera",
+               {{"eye", P({3, 4, 6})},
+                {"look_at", P({0, 0.5, 0})},
+                {"fov_y_deg", 50},
+                {"width", size},
+                {"height", size}}},
               {"ambient", 0.1},
-              {"lights", {{{"type", "point"}, {"position", P({2, 6, 1})}, {"intensity", 0.7}},
-                          {{"type", "point"}, {"position", P({-3, 5, 2})}, {"intensity", 0.5}}}},
-              {"objects", {obj("floor.obj", {{"kd", 0.8}}),
-                           obj("block.obj", {{"kd", {0.8, 0.3, 0.2}}}),
-                           obj("plate.obj", {{"kd", 0.6}}),
-                           obj("mirror.obj", {{"kd", 0.05}, {"ks", 0.9}}),
-                           obj("glass.obj", {{"kd", 0.0}, {"kt", 0.85}, {"ior", 1.5}})}},
+              {"lights",
+               {{{"type", "point"}, {"position", P({2, 6, 1})}, {"intensity", 0.7}},
+                {{"type", "point"}, {"position", P({-3, 5, 2})}, {"intensity", 0.5}}}},
+              {"objects",
+               {obj("floor.obj", {{"kd", 0.8}}), obj("block.obj", {{"kd", {0.8, 0.3, 0.2}}}),
+                obj("plate.obj", {{"kd", 0.6}}), obj("mirror.obj", {{"kd", 0.05}, {"ks", 0.9}}),
+                obj("glass.obj", {{"kd", 0.0}, {"kt", 0.85}, {"ior", 1.5}})}},
               {"render", {{"method", "rt"}}}};
 }
 
@@ -133,7 +139,8 @@ TEST_CASE("rt: scene scaled by 1e-3 renders the original image", "[rt][robust]")
   REQUIRE(e.mean_abs < 2e-4);
 }
 
-TEST_CASE("rt: same image bit for bit for 1 and 2 threads and any tile order", "[rt][determinism]") {
+TEST_CASE("rt: same image bit for bit for 1 and 2 threads and any tile order",
+          "[rt][determinism]") {
   TempDir d("det");
   write_meshes(d);
   Json j = robust_scene(1.0, {0, 0, 0}, 83);  // not a multiple of the tile or packet size

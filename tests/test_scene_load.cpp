@@ -17,8 +17,12 @@ namespace {
 
 Json minimal() {
   return Json{{"format", "whitted-scene-1"},
-              {"camera", {{"eye", {0, 2, 5}}, {"look_at", {0, 0, 0}}, {"fov_y_deg", 45},
-                          {"width", 8}, {"height", 6}}},
+              {"camera",
+               {{"eye", {0, 2, 5}},
+                {"look_at", {0, 0, 0}},
+                {"fov_y_deg", 45},
+                {"width", 8},
+                {"height", 6}}},
               {"lights", {{{"type", "point"}, {"position", {0, 5, 0}}, {"intensity", 1}}}},
               {"objects", {{{"mesh", "quad.obj"}}}}};
 }
@@ -162,7 +166,8 @@ TEST_CASE("scene: bad input names the file and the JSON path", "[scene][errors]"
   SECTION("unknown key") {
     Json j = minimal();
     j["camera"]["fovy"] = 40;
-    REQUIRE_THAT(fx.error_of(j), Contains(file) && Contains("/camera/fovy") && Contains("unknown key"));
+    REQUIRE_THAT(fx.error_of(j),
+                 Contains(file) && Contains("/camera/fovy") && Contains("unknown key"));
     j = minimal();
     j["objects"][0]["transfrom"] = Json::array();
     REQUIRE_THAT(fx.error_of(j), Contains("/objects/0/transfrom") && Contains("transform"));
@@ -170,7 +175,8 @@ TEST_CASE("scene: bad input names the file and the JSON path", "[scene][errors]"
   SECTION("wrong types") {
     Json j = minimal();
     j["camera"]["width"] = "800";
-    REQUIRE_THAT(fx.error_of(j), Contains("/camera/width") && Contains("expected a number, got a string"));
+    REQUIRE_THAT(fx.error_of(j),
+                 Contains("/camera/width") && Contains("expected a number, got a string"));
     j = minimal();
     j["camera"]["width"] = 800.5;
     REQUIRE_THAT(fx.error_of(j), Contains("/camera/width") && Contains("integer"));

@@ -1,13 +1,12 @@
 // Implementation of the shared test helpers (see test_util.h).
 #include "tests/test_util.h"
 
+#include <fmt/format.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <atomic>
 #include <sstream>
-
-#include <fmt/format.h>
 
 namespace lmm::test {
 

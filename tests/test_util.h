@@ -4,11 +4,10 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <string>
-#include <vector>
-
 #include <glm/vec3.hpp>
 #include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
 
 namespace lmm::test {
 

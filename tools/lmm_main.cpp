@@ -4,16 +4,15 @@
 //              [--visibility NAME] [--camera-depth NAME]
 //   lmm modules
 // The spellings are a contract: other tools script them.
+#include <fmt/format.h>
 #include <unistd.h>
 
+#include <CLI/CLI.hpp>
 #include <csignal>
 #include <cstdio>
 #include <fstream>
 #include <optional>
 #include <regex>
-
-#include <CLI/CLI.hpp>
-#include <fmt/format.h>
 
 #include "core/error.h"
 #include "core/image.h"
@@ -50,11 +49,13 @@ int run_modules() {
   lmm::ModuleRegistry reg(lmm::ModuleRegistry::default_search_path());
   fmt::print("Search path (LMM_MODULE_PATH first):\n");
   for (const auto& p : lmm::ModuleRegistry::default_search_path()) fmt::print("  {}\n", p.string());
-  fmt::print("\n{:<18} {:<8} {:<9} {:<36} {}\n", "module", "version", "usable", "capabilities", "probe");
+  fmt::print("\n{:<18} {:<8} {:<9} {:<36} {}\n", "module", "version", "usable", "capabilities",
+             "probe");
   for (const lmm::ModuleInfo& m : reg.modules())
     fmt::print("{:<18} {:<8} {:<9} {:<36} {}\n  {}\n  {}\n", m.name, m.version,
-               m.disabled ? "disabled" : (m.usable ? "yes" : "no"), lmm::capability_names(m.capabilities),
-               m.probe_message, m.description, m.file.string());
+               m.disabled ? "disabled" : (m.usable ? "yes" : "no"),
+               lmm::capability_names(m.capabilities), m.probe_message, m.description,
+               m.file.string());
   if (reg.modules().empty()) fmt::print("(no modules found)\n");
   for (const lmm::ModuleLoadFailure& f : reg.failures())
     fmt::print("\nnot loaded: {}\n  {}\n", f.file.string(), f.reason);
@@ -73,19 +74,21 @@ void progress_bar(const char* stage, double f) {
 int run_render(const RenderArgs& a) {
   const std::filesystem::path out(a.output);
   if (!lmm::is_supported_image_extension(out))
-    throw lmm::InputError(fmt::format("-o {}: unsupported output format '{}'; use .png, .pfm or .exr",
-                                      a.output, out.extension().string()));
+    throw lmm::InputError(
+        fmt::format("-o {}: unsupported output format '{}'; use .png, .pfm or .exr", a.output,
+                    out.extension().string()));
   auto parent = out.parent_path();
   if (!parent.empty() && !std::filesystem::is_directory(parent))
-    throw lmm::InputError(fmt::format("-o {}: the directory {} does not exist", a.output, parent.string()));
+    throw lmm::InputError(
+        fmt::format("-o {}: the directory {} does not exist", a.output, parent.string()));
 
   auto t0 = Clock::now();
   lmm::Scene scene = lmm::load_scene(a.scene);
   double load_s = seconds_since(t0);
   if (!a.size.empty()) {
     std::smatch m;
-    if (!std::regex_match(a.size, m, std::regex(R"((\d{1,5})x(\d{1,5}))")) || std::stoi(m[1]) == 0 ||
-        std::stoi(m[2]) == 0)
+    if (!std::regex_match(a.size, m, std::regex(R"((\d{1,5})x(\d{1,5}))")) ||
+        std::stoi(m[1]) == 0 || std::stoi(m[2]) == 0)
       throw lmm::InputError(fmt::format("--size {}: expected WIDTHxHEIGHT, e.g. 1024x768", a.size));
     scene.camera.width = std::stoi(m[1]);
     scene.camera.height = std::stoi(m[2]);
@@ -135,7 +138,8 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
 
   RenderArgs ra;
-  CLI::App* render = app.add_subcommand("render", "Render a scene to an image (.png, .pfm or .exr)");
+  CLI::App* render =
+      app.add_subcommand("render", "Render a scene to an image (.png, .pfm or .exr)");
   render->add_option("scene", ra.scene, "Scene file (whitted-scene-1 JSON)")->required();
   render->add_option("-o,--output", ra.output, "Output image; the format follows the extension")
       ->required();
@@ -145,18 +149,22 @@ int main(int argc, char** argv) {
   render->add_option("--method", ra.method, "rt (one shadow ray per light) or lmm (light mesh)")
       ->check(CLI::IsMember({"rt", "lmm"}));
   render->add_flag("-q,--quiet", ra.quiet, "No progress bar and no statistics on stderr");
-  render->add_option("--stats-json", ra.stats_json, "Also write the statistics as JSON to this file");
+  render->add_option("--stats-json", ra.stats_json,
+                     "Also write the statistics as JSON to this file");
   render->add_option("--h", ra.h, "lmm: light-mesh grid step in scene units (render.lightmesh.h)")
       ->check(CLI::PositiveNumber);
   render->add_option("--r-over-h", ra.r_over_h, "lmm: interpolation radius over h (default 2.1)")
       ->check(CLI::PositiveNumber);
-  render->add_option("--visibility", ra.visibility,
-                     "lmm: module that fills node visibility (name from `lmm modules`, or a .so path)");
+  render->add_option(
+      "--visibility", ra.visibility,
+      "lmm: module that fills node visibility (name from `lmm modules`, or a .so path)");
   render->add_option("--module-options", ra.module_options,
                      "lmm: options for the visibility module, key=value,key=value");
-  render->add_option("--camera-depth", ra.camera_depth, "Back end of the camera.depth stage (embree)");
+  render->add_option("--camera-depth", ra.camera_depth,
+                     "Back end of the camera.depth stage (embree)");
 
-  CLI::App* modules = app.add_subcommand("modules", "List the visibility modules found and whether they can run here");
+  CLI::App* modules = app.add_subcommand(
+      "modules", "List the visibility modules found and whether they can run here");
 
   try {
     app.parse(argc, argv);

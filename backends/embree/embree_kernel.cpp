@@ -3,13 +3,13 @@
 // after each build step, since a C callback cannot throw.
 #include "backends/embree/embree_kernel.h"
 
+#include <fmt/format.h>
+
 #include <cmath>
 #include <cstring>
+#include <glm/geometric.hpp>
 #include <mutex>
 #include <stdexcept>
-
-#include <fmt/format.h>
-#include <glm/geometric.hpp>
 
 #include "core/ray_offset.h"
 
@@ -28,8 +28,8 @@ namespace {
 struct KernelContext {
   RTCIntersectContext ctx;
   enum Mode { Accumulate, SeeAll } mode;
-  float T[16];            // transmittance so far, per lane
-  uint32_t last_prim[16]; // guards against one triangle reported twice in a row
+  float T[16];             // transmittance so far, per lane
+  uint32_t last_prim[16];  // guards against one triangle reported twice in a row
   uint32_t last_geom[16];
   void reset() {
     for (int i = 0; i < 16; ++i) T[i] = 1.0f, last_prim[i] = last_geom[i] = RTC_INVALID_GEOMETRY_ID;
@@ -39,7 +39,8 @@ struct KernelContext {
 void on_embree_error(void* user, RTCError code, const char* msg) {
   auto* sink = static_cast<ErrorSink*>(user);
   std::lock_guard<std::mutex> lock(sink->m);
-  if (sink->first.empty()) sink->first = fmt::format("Embree error {}: {}", int(code), msg ? msg : "");
+  if (sink->first.empty())
+    sink->first = fmt::format("Embree error {}: {}", int(code), msg ? msg : "");
 }
 
 void check(ErrorSink& sink, const char* step) {
@@ -73,10 +74,10 @@ void transparent_occlusion_filter(const RTCFilterFunctionNArguments* args) {
 
 RTCGeometry make_geometry(RTCDevice dev, const KernelObject& o) {
   RTCGeometry g = rtcNewGeometry(dev, RTC_GEOMETRY_TYPE_TRIANGLE);
-  auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
-                                                        3 * sizeof(float), o.vertex_count));
-  auto* t = static_cast<unsigned*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
-                                                           3 * sizeof(unsigned), o.triangle_count));
+  auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(
+      g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), o.vertex_count));
+  auto* t = static_cast<unsigned*>(rtcSetNewGeometryBuffer(
+      g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned), o.triangle_count));
   if (v && t) {
     std::memcpy(v, o.positions, o.vertex_count * sizeof(glm::vec3));
     std::memcpy(t, o.triangles, o.triangle_count * sizeof(glm::u32vec3));
@@ -97,7 +98,6 @@ RTCRay make_ray(glm::vec3 org, glm::vec3 dir, float tfar) {
   return r;
 }
 
-
 }  // namespace
 
 EmbreeKernel::EmbreeKernel(std::vector<KernelObject> objects, int threads)
@@ -105,8 +105,8 @@ EmbreeKernel::EmbreeKernel(std::vector<KernelObject> objects, int threads)
   std::string cfg = threads > 0 ? fmt::format("threads={},verbose=0", threads) : "verbose=0";
   device_ = rtcNewDevice(cfg.c_str());
   if (!device_)
-    throw std::runtime_error(fmt::format("cannot create the Embree device (error {})",
-                                         int(rtcGetDeviceError(nullptr))));
+    throw std::runtime_error(
+        fmt::format("cannot create the Embree device (error {})", int(rtcGetDeviceError(nullptr))));
   rtcSetDeviceErrorFunction(device_, on_embree_error, errors_.get());
 
   all_ = rtcNewScene(device_);

@@ -7,13 +7,13 @@
 // ignore them (only kt is applied then). The kernel keeps pointers to the
 // caller's arrays: they must outlive it.
 #pragma once
+#include <embree3/rtcore.h>
+
 #include <cstdint>
+#include <glm/vec3.hpp>
 #include <memory>
 #include <string>
 #include <vector>
-
-#include <embree3/rtcore.h>
-#include <glm/vec3.hpp>
 
 namespace lmm {
 

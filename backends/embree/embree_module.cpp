@@ -17,11 +17,10 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <glm/geometric.hpp>
 #include <memory>
 #include <string>
 #include <vector>
-
-#include <glm/geometric.hpp>
 
 #include "backends/embree/embree_kernel.h"
 #include "backends/lmm_module.h"
@@ -79,7 +78,9 @@ void* create(const char* options) {
   return c.release();
 }
 
-void destroy(void* ctx) { delete static_cast<Context*>(ctx); }
+void destroy(void* ctx) {
+  delete static_cast<Context*>(ctx);
+}
 
 int set_scene(void* ctx, const lmm_scene_desc* s) {
   auto* c = static_cast<Context*>(ctx);
@@ -102,13 +103,13 @@ int set_scene(void* ctx, const lmm_scene_desc* s) {
         if (c->triangles[i][k][j] >= o.vertex_count)
           return fail(c, "embree: set_scene: object " + std::to_string(i) + " triangle " +
                              std::to_string(k) + " has a vertex index out of range");
-    objs.push_back({c->positions[i].data(), o.vertex_count, c->triangles[i].data(), o.triangle_count,
-                    o.kt});
+    objs.push_back(
+        {c->positions[i].data(), o.vertex_count, c->triangles[i].data(), o.triangle_count, o.kt});
   }
   c->lights.clear();
   for (uint32_t l = 0; l < s->light_count; ++l)
-    c->lights.push_back({s->light_positions[3 * l], s->light_positions[3 * l + 1],
-                         s->light_positions[3 * l + 2]});
+    c->lights.push_back(
+        {s->light_positions[3 * l], s->light_positions[3 * l + 1], s->light_positions[3 * l + 2]});
   try {
     c->kernel = std::make_unique<lmm::EmbreeKernel>(std::move(objs), c->threads);
   } catch (const std::exception& e) {
@@ -150,7 +151,8 @@ int query(void* ctx, uint32_t light, const float* points, uint32_t count, float*
     c->kernel->occluded16(valid, r, /*see_transparent=*/false, /*coherent=*/true, T);
     ++packets;
     rays += n;
-    for (uint32_t k = 0; k < n; ++k) out[base + k] = valid[k] ? T[k] : 1.0f;  // invalid: x is the light
+    for (uint32_t k = 0; k < n; ++k)
+      out[base + k] = valid[k] ? T[k] : 1.0f;  // invalid: x is the light
   }
   c->rays += rays, c->packets += packets;
   return 0;
