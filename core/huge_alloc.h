@@ -1,6 +1,6 @@
 // An allocator for the big per-pixel buffers (hit records, images, light-mesh
 // masks). Page faults are expensive on the virtual machines we run on
-// (measured: ~30% of a 2048^2 render went to first-touch faults), so large
+// (measured: a fifth of the profile of a 2048^2 render was first-touch faults), so large
 // blocks are 2 MiB-aligned and marked MADV_HUGEPAGE: one fault per 2 MiB
 // instead of per 4 KiB. Small blocks use plain malloc.
 #pragma once
