@@ -17,7 +17,9 @@
 #include <cstdint>
 #include <glm/vec3.hpp>
 #include <memory>
+#include <mutex>
 #include <optional>
+#include <unordered_map>
 
 namespace lmm {
 
@@ -39,35 +41,50 @@ struct LightMeshGrid {
                             std::optional<glm::dvec3> lattice_point, const char* what);
 };
 
-// Per-light node values, sparse. A value is a visibility in [0,1]; two NaN bit
-// patterns mark "unknown" and "claimed" (being computed by some thread).
+// Per-light node values, sparse, 2 bytes a node. A cell holds a code: 0 =
+// unknown, 1 = claimed (being computed by some thread), 2..32767 = an entry
+// of the store's palette of distinct values (exact: a scene has few distinct
+// visibilities, 0, 1 and products of its kt), 32768..65535 = a 15-bit fixed
+// point value, used only once the palette is full (then counted in
+// quantized(); error <= 1.6e-5). Reads never lock; adding a new palette
+// value takes a mutex (once per distinct value, off the hot path).
 class NodeStore {
  public:
-  static constexpr uint32_t kUnknown = 0xFFFFFFFFu;
-  static constexpr uint32_t kClaimed = 0xFFFFFFFEu;
+  static constexpr uint16_t kUnknown = 0, kClaimed = 1;
 
   explicit NodeStore(glm::ivec3 dims);
   ~NodeStore();
   NodeStore(const NodeStore&) = delete;
   NodeStore& operator=(const NodeStore&) = delete;
 
-  // Raw state of node n: kUnknown, kClaimed, or the float bits of its value.
-  uint32_t state(glm::ivec3 n) const;
+  // Code of node n: kUnknown, kClaimed, or a value code (known()).
+  uint16_t state(glm::ivec3 n) const;
+  static bool known(uint16_t code) { return code > kClaimed; }
+  float value(uint16_t code) const;
   // Moves n from unknown to claimed; true if this call did it.
   bool claim(glm::ivec3 n);
   void set(glm::ivec3 n, float v);
 
   uint64_t touched() const { return touched_.load(); }
+  uint64_t quantized() const { return quantized_.load(); }
   uint64_t bytes() const;
 
  private:
   struct Brick;
-  std::atomic<uint32_t>& slot(glm::ivec3 n);
-  const std::atomic<uint32_t>* find(glm::ivec3 n) const;
+  // Palette codes are 2..32767: 32766 entries, in chunks allocated as needed.
+  static constexpr uint32_t kPaletteSize = 32766;
+  static constexpr int kChunk = 64, kChunks = (kPaletteSize + kChunk - 1) / kChunk;
+  std::atomic<uint16_t>& slot(glm::ivec3 n);
+  const std::atomic<uint16_t>* find(glm::ivec3 n) const;
+  uint16_t encode(float v);
 
   glm::ivec3 bdims_;
   std::unique_ptr<std::atomic<Brick*>[]> bricks_;
-  std::atomic<uint64_t> brick_count_{0}, touched_{0};
+  std::atomic<uint64_t> brick_count_{0}, touched_{0}, quantized_{0};
+  std::atomic<float*> palette_[kChunks];
+  std::atomic<uint32_t> palette_size_{0};
+  std::mutex palette_mutex_;
+  std::unordered_map<uint32_t, uint16_t> palette_index_;  // float bits -> code
 };
 
 }  // namespace lmm

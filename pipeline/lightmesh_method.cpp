@@ -19,14 +19,6 @@ namespace lmm {
 
 namespace {
 
-bool has_value(uint32_t state) {
-  return state != NodeStore::kUnknown && state != NodeStore::kClaimed;
-}
-float value_of(uint32_t state) {
-  float v;
-  std::memcpy(&v, &state, sizeof v);
-  return v;
-}
 
 // Nodes sorted brick by brick, so that a batch's rays start close together.
 uint64_t brick_order(glm::ivec3 n) {
@@ -200,9 +192,9 @@ void LightMeshMethod::average(glm::ivec3 base, const uint64_t* bits, int m, cons
       for (int w = 0; w < words_; ++w)
         for (uint64_t b = bits[w]; b; b &= b - 1) {
           const glm::ivec3 n = node_of(base, w * 64 + std::countr_zero(b));
-          const uint32_t st = store.state(n);
-          if (has_value(st))
-            sum += value_of(st);
+          const uint16_t st = store.state(n);
+          if (NodeStore::known(st))
+            sum += store.value(st);
           else if (collect)
             missing.push_back(n);
         }
@@ -331,9 +323,9 @@ void LightMeshMethod::visibility_block(const SurfacePoint* sp, int count, const 
             const uint64_t sb = uint64_t(1) << (c & 63);
             if (sw & sb) continue;  // fetched for an earlier point of the block
             sw |= sb;
-            const uint32_t st = store.state(lo + o);
-            if (has_value(st)) {
-              cube[size_t(c)] = value_of(st);
+            const uint16_t st = store.state(lo + o);
+            if (NodeStore::known(st)) {
+              cube[size_t(c)] = store.value(st);
             } else {
               all = false;
               if (collect) missing.push_back(lo + o);
@@ -445,8 +437,9 @@ void LightMeshMethod::fill(const HitBuffer& hits, const CameraRays& camera,
 
 nlohmann::json LightMeshMethod::stats() const {
   nlohmann::json touched = nlohmann::json::array();
-  uint64_t bytes = 0, total_touched = 0;
+  uint64_t bytes = 0, total_touched = 0, quantized = 0;
   for (const auto& s : stores_) {
+    quantized += s->quantized();
     touched.push_back(s->touched());
     bytes += s->bytes();
     total_touched += s->touched();
@@ -463,6 +456,7 @@ nlohmann::json LightMeshMethod::stats() const {
           {"sets", sets_.load()},
           {"empty_sets", empty_sets_.load()},
           {"bytes", bytes},
+          {"quantized_nodes", quantized},
           {"bytes_per_touched_node", total_touched ? double(bytes) / double(total_touched) : 0.0},
           {"mask_bytes", uint64_t(masks_.size() * sizeof(uint64_t) + mask_valid_.size())}};
 }

@@ -1,0 +1,93 @@
+// The light-mesh lattice and its sparse node store: exact values through the
+// palette, claim semantics, memory that follows the nodes touched, and a clear
+// refusal of a grid that would not fit.
+#include <thread>
+
+#include <catch2/catch.hpp>
+
+#include "core/error.h"
+#include "core/lightmesh.h"
+
+using namespace lmm;
+using Catch::Matchers::Contains;
+
+TEST_CASE("lightmesh: node values are stored exactly", "[lightmesh]") {
+  NodeStore s({40, 20, 40});
+  REQUIRE(s.state({3, 4, 5}) == NodeStore::kUnknown);
+  REQUIRE(s.claim({3, 4, 5}));
+  REQUIRE_FALSE(s.claim({3, 4, 5}));  // only one claimer wins
+  REQUIRE(s.state({3, 4, 5}) == NodeStore::kClaimed);
+  const float values[] = {0.0f, 1.0f, 0.64f, 0.8f * 0.8f * 0.8f, 1e-7f, 0.999999f};
+  for (int i = 0; i < 6; ++i) s.set({i, 7, 9}, values[i]);
+  for (int i = 0; i < 6; ++i) {
+    uint16_t c = s.state({i, 7, 9});
+    REQUIRE(NodeStore::known(c));
+    REQUIRE(s.value(c) == values[i]);  // bit-exact, not quantized
+  }
+  REQUIRE(s.touched() == 6);
+  s.set({0, 7, 9}, 0.0f);  // a second store of the same node is not a new node
+  REQUIRE(s.touched() == 6);
+  REQUIRE(s.quantized() == 0);
+}
+
+TEST_CASE("lightmesh: memory follows the nodes touched", "[lightmesh]") {
+  NodeStore s({400, 40, 400});
+  const uint64_t empty = s.bytes();
+  // The index: one pointer per 4x2x4 brick of the lattice.
+  REQUIRE(empty == 100 * 20 * 100 * 8 + 64 * 4);
+  // A horizontal shell two nodes thick over 64 x 64 nodes: 256 bricks of 64 B.
+  for (int z = 0; z < 64; ++z)
+    for (int x = 0; x < 64; ++x)
+      for (int y = 2; y < 4; ++y) s.set({x, y, z}, 1.0f);
+  REQUIRE(s.touched() == 64 * 64 * 2);
+  REQUIRE(s.bytes() - empty == 256 * 64);
+  REQUIRE(double(s.bytes() - empty) / double(s.touched()) == Approx(2.0));
+}
+
+TEST_CASE("lightmesh: a full palette falls back to fixed point and says so", "[lightmesh]") {
+  NodeStore s({256, 2, 256});
+  int n = 0;
+  for (int z = 0; z < 256; ++z)
+    for (int x = 0; x < 256; ++x) s.set({x, 0, z}, float(n++) / 65536.0f);  // all distinct
+  // The palette holds 32766 values, 0 and 1 among them from the start: of
+  // the 65535 new values, 32764 fit and the rest are fixed point.
+  REQUIRE(s.quantized() == uint64_t(65535 - 32764));
+  const uint16_t last = s.state({255, 0, 255});
+  REQUIRE(s.value(last) == Approx(65535.0 / 65536.0).margin(1.6e-5));
+  const uint16_t first = s.state({1, 0, 0});
+  REQUIRE(s.value(first) == 1.0f / 65536.0f);  // early values stay exact
+}
+
+TEST_CASE("lightmesh: claims and stores from two threads agree", "[lightmesh]") {
+  NodeStore s({64, 8, 64});
+  std::atomic<int> wins{0};
+  auto work = [&] {
+    for (int z = 0; z < 64; ++z)
+      for (int x = 0; x < 64; ++x)
+        if (s.claim({x, 3, z})) {
+          wins.fetch_add(1);
+          s.set({x, 3, z}, (x + z) % 3 == 0 ? 0.0f : 0.5f);
+        }
+  };
+  std::thread a(work), b(work);
+  a.join(), b.join();
+  REQUIRE(wins.load() == 64 * 64);
+  REQUIRE(s.touched() == 64 * 64);
+  REQUIRE(s.value(s.state({3, 3, 0})) == 0.0f);
+  REQUIRE(s.value(s.state({1, 3, 0})) == 0.5f);
+}
+
+TEST_CASE("lightmesh: a grid that would not fit is refused with its memory", "[lightmesh][errors]") {
+  REQUIRE_THROWS_WITH(LightMeshGrid::make({0, 0, 0}, {1000, 1000, 1000}, 1e-3, 2e-3, std::nullopt,
+                                          "render.lightmesh.h"),
+                      Contains("render.lightmesh.h = 0.001") && Contains("GiB") &&
+                          Contains("Use a larger h"));
+  LightMeshGrid g = LightMeshGrid::make({0, 0, 0}, {10, 2, 10}, 0.5, 1.05, std::nullopt, "h");
+  REQUIRE(g.dims.x >= int((10 + 2 * 1.05) / 0.5));
+  // The lattice passes through a given origin when one is set.
+  LightMeshGrid o = LightMeshGrid::make({0, 0, 0}, {10, 2, 10}, 0.5, 1.05, glm::dvec3(0.1, 0.2, 0.3), "h");
+  for (int a = 0; a < 3; ++a) {
+    double k = (glm::dvec3(0.1, 0.2, 0.3)[a] - o.origin[a]) / 0.5;
+    REQUIRE(std::fabs(k - std::round(k)) < 1e-12);
+  }
+}
