@@ -4,6 +4,8 @@
 
 #include <fmt/format.h>
 #include <tbb/combinable.h>
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
 #include <algorithm>
@@ -202,8 +204,29 @@ RenderResult render(const Scene& scene, const RenderOptions& opt) {
         shade_tile(shader, method.get(), scene, cam, hits, t, res.image, counters.local());
       });
     });
-    st.add_stage("shade", seconds_since(t_shade));
+    const double shade_s = seconds_since(t_shade);
+    st.add_stage("shade", shade_s);
     st.render_s = seconds_since(render_start);
+    if (opt.replay_shade) {
+      // Shade again, untimed, logging every Embree query (the lazy nodes are
+      // known by now, so it asks the same questions minus those few), then
+      // replay the queries alone: the floor our shading code sits on.
+      tbb::enumerable_thread_specific<RayLog> logs;
+      Image scratch(W, H);
+      for_each_tile(W, H, false, nullptr, nullptr, [&](const Tile& t) {
+        RayLog::Scope record(&logs.local());
+        RayCounters rc;
+        shade_tile(shader, method.get(), scene, cam, hits, t, scratch, rc);
+      });
+      std::vector<const RayLog*> all;
+      for (const RayLog& l : logs) all.push_back(&l);
+      std::atomic<size_t> rays{0};
+      auto tr = Clock::now();
+      tbb::parallel_for(size_t(0), all.size(), [&](size_t i) { rays += es.replay(*all[i]); });
+      const double replay_s = seconds_since(tr);
+      st.extra["shade_replay"] = {{"embree_s", replay_s}, {"shade_s", shade_s}, {"rays", rays.load()},
+                                  {"ratio", replay_s > 0 ? shade_s / replay_s : 0.0}};
+    }
     check_cancel(opt);
     RayCounters sum;
     counters.combine_each([&](const RayCounters& c) { sum += c; });

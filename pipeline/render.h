@@ -29,6 +29,9 @@ struct RenderOptions {
   // Where visibility modules are looked for; empty: ModuleRegistry's default.
   std::vector<std::filesystem::path> module_search;
   std::string module_options;  // passed to the module's create()
+  // Benchmarks: log every Embree query of the shade stage, replay them alone
+  // afterwards and report both times (stats "shade_replay").
+  bool replay_shade = false;
 };
 
 // Thrown when RenderOptions::cancel was set during a render.

@@ -82,15 +82,13 @@ float Tracer::shadow_ray(const SurfacePoint& sp, int light, RayCounters& rc) con
 }
 
 glm::vec3 Tracer::trace(glm::vec3 org, glm::vec3 dir, int depth, RayCounters& rc) const {
-  RTCIntersectContext ctx;
-  rtcInitIntersectContext(&ctx);
   RTCRayHit rh;
   rh.ray.org_x = org.x, rh.ray.org_y = org.y, rh.ray.org_z = org.z;
   rh.ray.dir_x = dir.x, rh.ray.dir_y = dir.y, rh.ray.dir_z = dir.z;
   rh.ray.tnear = 0.0f, rh.ray.tfar = INFINITY, rh.ray.time = 0.0f;
   rh.ray.mask = 0xFFFFFFFFu, rh.ray.id = 0, rh.ray.flags = 0;
   rh.hit.geomID = rh.hit.primID = rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-  rtcIntersect1(k_.all(), &ctx, &rh);
+  k_.intersect1(rh);
   RayHitRecord h;
   if (rh.hit.geomID != RTC_INVALID_GEOMETRY_ID)
     h = {rh.ray.tfar, rh.hit.geomID, rh.hit.primID, rh.hit.u, rh.hit.v};

@@ -42,6 +42,7 @@ struct RenderArgs {
   std::optional<double> h, r_over_h;
   int threads = 0;
   bool quiet = false;
+  bool replay_shade = false;
 };
 
 // `lmm modules`: every module found, with its probe result.
@@ -104,6 +105,7 @@ int run_render(const RenderArgs& a) {
   lmm::RenderOptions opt;
   opt.threads = a.threads;
   opt.module_options = a.module_options;
+  opt.replay_shade = a.replay_shade;
   if (!a.quiet && ::isatty(2)) opt.progress = progress_bar;
   lmm::RenderResult r = lmm::render(scene, opt);
   r.stats.stages.insert(r.stats.stages.begin(), {"load", load_s});
@@ -162,6 +164,9 @@ int main(int argc, char** argv) {
                      "lmm: options for the visibility module, key=value,key=value");
   render->add_option("--camera-depth", ra.camera_depth,
                      "Back end of the camera.depth stage (embree)");
+  render->add_flag("--replay-shade", ra.replay_shade,
+                   "Benchmarks: replay the shade stage's Embree queries alone afterwards and report "
+                   "both times (statistics: shade_replay)");
 
   CLI::App* modules = app.add_subcommand(
       "modules", "List the visibility modules found and whether they can run here");

@@ -162,6 +162,51 @@ KernelHitPoint EmbreeKernel::hit_point(unsigned object, unsigned prim, float u, 
   return h;
 }
 
+namespace {
+thread_local RayLog* t_log = nullptr;
+}  // namespace
+
+RayLog::Scope::Scope(RayLog* log) : previous(t_log) { t_log = log; }
+RayLog::Scope::~Scope() { t_log = previous; }
+size_t RayLog::rays() const {
+  size_t n = intersect1.size() + occluded1.size();
+  for (const Packet& p : occluded16)
+    for (int k = 0; k < 16; ++k) n += p.valid[k] != 0;
+  return n;
+}
+
+void EmbreeKernel::intersect1(RTCRayHit& rh) const {
+  if (t_log) t_log->intersect1.push_back(rh);
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  rtcIntersect1(all_, &ctx, &rh);
+}
+
+size_t EmbreeKernel::replay(const RayLog& log) const {
+  for (RTCRayHit rh : log.intersect1) {
+    RTCIntersectContext ctx;
+    rtcInitIntersectContext(&ctx);
+    rtcIntersect1(all_, &ctx, &rh);
+  }
+  for (RTCRay r : log.occluded1) {
+    KernelContext kc;
+    rtcInitIntersectContext(&kc.ctx);
+    kc.mode = KernelContext::Accumulate;
+    kc.reset();
+    rtcOccluded1(all_, &kc.ctx, &r);
+  }
+  for (const RayLog::Packet& p : log.occluded16) {
+    RayLog::Packet q = p;
+    KernelContext kc;
+    rtcInitIntersectContext(&kc.ctx);
+    kc.ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+    kc.mode = p.see_transparent ? KernelContext::SeeAll : KernelContext::Accumulate;
+    kc.reset();
+    rtcOccluded16(q.valid, all_, &kc.ctx, &q.rays);
+  }
+  return log.rays();
+}
+
 float EmbreeKernel::occlusion_transmittance(RTCScene scene, glm::vec3 from, glm::vec3 to) const {
   glm::vec3 d = to - from;
   float dist = glm::length(d);
@@ -171,6 +216,7 @@ float EmbreeKernel::occlusion_transmittance(RTCScene scene, glm::vec3 from, glm:
   kc.mode = KernelContext::Accumulate;
   kc.reset();
   RTCRay r = make_ray(from, d / dist, shadow_tfar(from, to, dist));
+  if (t_log && scene == all_) t_log->occluded1.push_back(r);
   rtcOccluded1(scene, &kc.ctx, &r);
   return r.tfar < 0.0f ? 0.0f : kc.T[0];
 }
@@ -207,6 +253,12 @@ void EmbreeKernel::occluded16(const int* valid, RTCRay16& rays, bool see_transpa
   kc.mode = see_transparent ? KernelContext::SeeAll : KernelContext::Accumulate;
   kc.reset();
   for (int k = 0; k < 16; ++k) rays.id[k] = unsigned(k);
+  if (t_log) {
+    t_log->occluded16.emplace_back();
+    RayLog::Packet& p = t_log->occluded16.back();
+    p.rays = rays, p.see_transparent = see_transparent;
+    std::copy(valid, valid + 16, p.valid);
+  }
   rtcOccluded16(valid, all_, &kc.ctx, &rays);
   if (T)
     for (int k = 0; k < 16; ++k) T[k] = rays.tfar[k] < 0.0f ? 0.0f : kc.T[k];

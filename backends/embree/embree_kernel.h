@@ -34,6 +34,27 @@ struct KernelHitPoint {
 
 struct ErrorSink;
 
+// Every Embree query a thread makes while a log is installed (RayLog::Scope),
+// kept so that a benchmark can replay exactly those queries in a tight loop
+// and tell what the code around them costs.
+struct RayLog {
+  struct Packet {
+    alignas(64) RTCRay16 rays;
+    int valid[16];
+    bool see_transparent;
+  };
+  std::vector<RTCRayHit> intersect1;
+  std::vector<RTCRay> occluded1;  // transmittance (accumulating) queries
+  std::vector<Packet> occluded16;
+  size_t rays() const;
+  // Installs `log` for the calling thread for the scope's lifetime.
+  struct Scope {
+    explicit Scope(RayLog* log);
+    ~Scope();
+    RayLog* previous;
+  };
+};
+
 class EmbreeKernel {
  public:
   // threads = 0: Embree's default (all cores). Throws std::runtime_error.
@@ -43,6 +64,10 @@ class EmbreeKernel {
   EmbreeKernel& operator=(const EmbreeKernel&) = delete;
 
   RTCScene all() const { return all_; }
+  // Closest hit of one ray (rh.hit.geomID is RTC_INVALID_GEOMETRY_ID on a miss).
+  void intersect1(RTCRayHit& rh) const;
+  // Replays a log's queries (results discarded); returns their count.
+  size_t replay(const RayLog& log) const;
   bool has_transparency() const { return transparent_ != nullptr; }
 
   KernelHitPoint hit_point(unsigned object, unsigned prim, float u, float v) const;
