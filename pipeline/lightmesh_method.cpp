@@ -302,35 +302,51 @@ void LightMeshMethod::visibility_block(const SurfacePoint* sp, int count, const 
       if (m[i]) average(base[i], bits[i], m[i], need + size_t(i) * nl, S + size_t(i) * nl);
     return;
   }
+  // Each point's set as cell indices of the block's cube (computed once,
+  // shared by all lights): cell = its base's cell + a per-bit table entry.
+  thread_local std::vector<int> offc, cell_list;
   thread_local std::vector<float> cube;
   thread_local std::vector<uint64_t> seen;
   thread_local std::vector<glm::ivec3> missing;
+  offc.resize(offsets_.size());
+  for (size_t bit = 0; bit < offsets_.size(); ++bit)
+    offc[bit] = offsets_[bit].x + E.x * (offsets_[bit].y + E.y * offsets_[bit].z);
+  int first[17];
+  cell_list.clear();
+  for (int i = 0; i < count; ++i) {
+    first[i] = int(cell_list.size());
+    if (!m[i]) continue;
+    const glm::ivec3 d = base[i] - lo;
+    const int cd = d.x + E.x * (d.y + E.y * d.z);
+    for (int w = 0; w < words_; ++w)
+      for (uint64_t b = bits[i][w]; b; b &= b - 1) cell_list.push_back(cd + offc[w * 64 + std::countr_zero(b)]);
+  }
+  first[count] = int(cell_list.size());
   cube.resize(size_t(cells));
+  auto node_at = [&](int c) { return lo + glm::ivec3(c % E.x, (c / E.x) % E.y, c / (E.x * E.y)); };
   for (size_t l = 0; l < nl; ++l) {
     const NodeStore& store = *stores_[l];
     missing.clear();
+    // Fetch each cell once (the points of a block share most of their nodes).
     auto fetch = [&](bool collect) {
       bool all = true;
       seen.assign(size_t(cells + 63) / 64, 0);
       for (int i = 0; i < count; ++i) {
         if (!m[i] || !need[size_t(i) * nl + l]) continue;
-        const glm::ivec3 d = base[i] - lo;
-        for (int w = 0; w < words_; ++w)
-          for (uint64_t b = bits[i][w]; b; b &= b - 1) {
-            const glm::ivec3 o = d + offsets_[w * 64 + std::countr_zero(b)];
-            const int c = o.x + E.x * (o.y + E.y * o.z);
-            uint64_t& sw = seen[size_t(c) >> 6];
-            const uint64_t sb = uint64_t(1) << (c & 63);
-            if (sw & sb) continue;  // fetched for an earlier point of the block
-            sw |= sb;
-            const uint16_t st = store.state(lo + o);
-            if (NodeStore::known(st)) {
-              cube[size_t(c)] = store.value(st);
-            } else {
-              all = false;
-              if (collect) missing.push_back(lo + o);
-            }
+        for (int k = first[i]; k < first[i + 1]; ++k) {
+          const int c = cell_list[size_t(k)];
+          uint64_t& sw = seen[size_t(c) >> 6];
+          const uint64_t sb = uint64_t(1) << (c & 63);
+          if (sw & sb) continue;
+          sw |= sb;
+          const uint16_t st = store.state(node_at(c));
+          if (NodeStore::known(st)) {
+            cube[size_t(c)] = store.value(st);
+          } else {
+            all = false;
+            if (collect) missing.push_back(node_at(c));
           }
+        }
       }
       return all;
     };
@@ -344,13 +360,8 @@ void LightMeshMethod::visibility_block(const SurfacePoint* sp, int count, const 
     }
     for (int i = 0; i < count; ++i) {
       if (!m[i] || !need[size_t(i) * nl + l]) continue;
-      const glm::ivec3 d = base[i] - lo;
       float sum = 0.0f;  // in bit order, as average() sums
-      for (int w = 0; w < words_; ++w)
-        for (uint64_t b = bits[i][w]; b; b &= b - 1) {
-          const glm::ivec3 o = d + offsets_[w * 64 + std::countr_zero(b)];
-          sum += cube[size_t(o.x + E.x * (o.y + E.y * o.z))];
-        }
+      for (int k = first[i]; k < first[i + 1]; ++k) sum += cube[size_t(cell_list[size_t(k)])];
       S[size_t(i) * nl + l] = sum / float(m[i]);
     }
   }
