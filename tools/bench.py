@@ -104,15 +104,18 @@ def bench_lmm(a):
     out = [f"Machine: {machine()}  ",
            f"`lmm render --method lmm --visibility embree --threads 2`, {a.reps} runs each; "
            "median (min..max) seconds. `render` = camera.depth + lightmesh.fill + shade.", "",
-           "| scene | size | h | r/h | render | camera.depth | lightmesh.fill | shade | "
+           "`shade / Embree`: the shade stage against Embree alone replaying the same queries "
+           "(`--replay-shade`).", "",
+           "| scene | size | h | r/h | render | camera.depth | lightmesh.fill | shade | shade / Embree | "
            "segment tests | nodes (per light) | B/node | paper LMM | paper / ours |",
-           "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+           "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for scene in ["gazebo", "park", "garden"]:
         for size in sizes:
             for h in [2.0, 1.0]:
                 for q in [2.1, 3.1]:
                     runs = [render(scene, ["--method", "lmm", "--threads", "2", "--size",
-                                           f"{size}x{size}", "--h", str(h), "--r-over-h", str(q)])
+                                           f"{size}x{size}", "--h", str(h), "--r-over-h", str(q),
+                                           "--replay-shade"])
                             for _ in range(a.reps)]
                     lm = runs[0]["lightmesh"]
                     st = lambda k: [r["stages"][k] for r in runs]
@@ -120,7 +123,9 @@ def bench_lmm(a):
                     ours = med([r["render_s"] for r in runs])
                     out.append(f"| {scene} | {size}² | {h:g} | {q:g} | {spread([r['render_s'] for r in runs])} | "
                                f"{med(st('camera.depth')):.3f} | {med(st('lightmesh.fill')):.3f} | "
-                               f"{med(st('shade')):.3f} | {lm['segment_tests'] / 1e6:.2f} M | "
+                               f"{med(st('shade')):.3f} | "
+                               f"{med([r['shade_replay']['ratio'] for r in runs]):.2f} | "
+                               f"{lm['segment_tests'] / 1e6:.2f} M | "
                                f"{'/'.join(str(n) for n in lm['nodes_touched'])} | "
                                f"{lm['bytes_per_touched_node']:.1f} | {paper:g} | {paper / ours:.0f}× |")
                     print(out[-1], file=sys.stderr)

@@ -66,7 +66,7 @@ int run_modules() {
 void progress_bar(const char* stage, double f) {
   const int width = 30;
   int filled = int(f * width + 0.5);
-  fmt::print(stderr, "\r{:<13} [{:<{}}] {:3.0f}%", stage, std::string(size_t(filled), '#'), width,
+  fmt::print(stderr, "\r{:<15} [{:<{}}] {:3.0f}%", stage, std::string(size_t(filled), '#'), width,
              f * 100.0);
   if (f >= 1.0) fmt::print(stderr, "\n");
   std::fflush(stderr);
