@@ -80,7 +80,9 @@ uint64_t NodeStore::bytes() const {
 static size_t brick_index(glm::ivec3 n, glm::ivec3 bd) {
   return (size_t(n.z >> 2) * bd.y + size_t(n.y >> 1)) * bd.x + size_t(n.x >> 2);
 }
-static int local_index(glm::ivec3 n) { return (n.x & 3) | ((n.y & 1) << 2) | ((n.z & 3) << 3); }
+static int local_index(glm::ivec3 n) {
+  return (n.x & 3) | ((n.y & 1) << 2) | ((n.z & 3) << 3);
+}
 
 std::atomic<uint16_t>& NodeStore::slot(glm::ivec3 n) {
   std::atomic<Brick*>& b = bricks_[brick_index(n, bdims_)];

@@ -19,7 +19,6 @@ namespace lmm {
 
 namespace {
 
-
 // Nodes sorted brick by brick, so that a batch's rays start close together.
 uint64_t brick_order(glm::ivec3 n) {
   uint64_t b = (uint64_t(n.z >> 2) << 42) | (uint64_t(n.y >> 2) << 21) | uint64_t(n.x >> 2);
@@ -319,7 +318,8 @@ void LightMeshMethod::visibility_block(const SurfacePoint* sp, int count, const 
     const glm::ivec3 d = base[i] - lo;
     const int cd = d.x + E.x * (d.y + E.y * d.z);
     for (int w = 0; w < words_; ++w)
-      for (uint64_t b = bits[i][w]; b; b &= b - 1) cell_list.push_back(cd + offc[w * 64 + std::countr_zero(b)]);
+      for (uint64_t b = bits[i][w]; b; b &= b - 1)
+        cell_list.push_back(cd + offc[w * 64 + std::countr_zero(b)]);
   }
   first[count] = int(cell_list.size());
   cube.resize(size_t(cells));

@@ -207,6 +207,12 @@ RenderResult render(const Scene& scene, const RenderOptions& opt) {
     const double shade_s = seconds_since(t_shade);
     st.add_stage("shade", shade_s);
     st.render_s = seconds_since(render_start);
+    // Statistics of the render itself, before any benchmark replay below.
+    if (method) {
+      nlohmann::json lm = method->stats();
+      lm["module_stats"] = module->stats();
+      st.extra["lightmesh"] = lm;
+    }
     if (opt.replay_shade) {
       // Shade again, untimed, logging every Embree query (the lazy nodes are
       // known by now, so it asks the same questions minus those few), then
@@ -224,7 +230,9 @@ RenderResult render(const Scene& scene, const RenderOptions& opt) {
       auto tr = Clock::now();
       tbb::parallel_for(size_t(0), all.size(), [&](size_t i) { rays += es.replay(*all[i]); });
       const double replay_s = seconds_since(tr);
-      st.extra["shade_replay"] = {{"embree_s", replay_s}, {"shade_s", shade_s}, {"rays", rays.load()},
+      st.extra["shade_replay"] = {{"embree_s", replay_s},
+                                  {"shade_s", shade_s},
+                                  {"rays", rays.load()},
                                   {"ratio", replay_s > 0 ? shade_s / replay_s : 0.0}};
     }
     check_cancel(opt);
@@ -232,11 +240,6 @@ RenderResult render(const Scene& scene, const RenderOptions& opt) {
     counters.combine_each([&](const RayCounters& c) { sum += c; });
     sum.primary = uint64_t(W) * H;
     st.rays = sum;
-    if (method) {
-      nlohmann::json lm = method->stats();
-      lm["module_stats"] = module->stats();
-      st.extra["lightmesh"] = lm;
-    }
   });
   return res;
 }

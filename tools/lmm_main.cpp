@@ -164,9 +164,10 @@ int main(int argc, char** argv) {
                      "lmm: options for the visibility module, key=value,key=value");
   render->add_option("--camera-depth", ra.camera_depth,
                      "Back end of the camera.depth stage (embree)");
-  render->add_flag("--replay-shade", ra.replay_shade,
-                   "Benchmarks: replay the shade stage's Embree queries alone afterwards and report "
-                   "both times (statistics: shade_replay)");
+  render->add_flag(
+      "--replay-shade", ra.replay_shade,
+      "Benchmarks: replay the shade stage's Embree queries alone afterwards and report "
+      "both times (statistics: shade_replay)");
 
   CLI::App* modules = app.add_subcommand(
       "modules", "List the visibility modules found and whether they can run here");

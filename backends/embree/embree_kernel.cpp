@@ -166,8 +166,12 @@ namespace {
 thread_local RayLog* t_log = nullptr;
 }  // namespace
 
-RayLog::Scope::Scope(RayLog* log) : previous(t_log) { t_log = log; }
-RayLog::Scope::~Scope() { t_log = previous; }
+RayLog::Scope::Scope(RayLog* log) : previous(t_log) {
+  t_log = log;
+}
+RayLog::Scope::~Scope() {
+  t_log = previous;
+}
 size_t RayLog::rays() const {
   size_t n = intersect1.size() + occluded1.size();
   for (const Packet& p : occluded16)
