@@ -9,11 +9,22 @@
  * it. A module exports one function, lmm_module_entry_v1, returning a static
  * table. The host checks abi_version and struct_size before using anything
  * else, loads modules with dlopen(RTLD_NOW | RTLD_LOCAL) and never unloads
- * them. See backends/reference/ for a complete module in ~200 lines.
+ * them. See backends/reference/ for a complete module in one C file.
  *
  * Lifetime: probe -> create -> set_scene -> query* -> destroy.
  * Errors: a call returning non-zero (or create returning NULL) leaves a
  * message for last_error(ctx) (last_error(NULL) after a failed create).
+ *
+ * Threading: probe and create may be called from any thread. On one context
+ * the host never runs set_scene, stats_json or destroy at the same time as
+ * any other call; query runs concurrently with other queries only when the
+ * module declares LMM_CAP_THREAD_SAFE_QUERY (else the host serialises it).
+ * A string returned by last_error or stats_json stays valid until the next
+ * set_scene, stats_json or destroy on that context (so a message left by a
+ * failing query survives concurrent queries). struct_size fields are checked
+ * with >=: a later minor version may append members.
+ * Transparency: kt is applied once per surface crossing; a module must not
+ * count hits within `tolerance` of the query point, nor at the light itself.
  */
 #ifndef LMM_MODULE_H
 #define LMM_MODULE_H

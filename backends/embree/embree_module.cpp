@@ -8,9 +8,10 @@
  * rays are coherent.
  *
  * Options: "threads=N" (Embree's BVH build threads; default all cores).
- * Limits: the segment starts exactly at x (a node is a free point, not a
- * surface point); a node lying exactly on a surface is ambiguous, which is
- * why the host places the grid off the scene's round coordinates.
+ * Limits: the segment starts at x (a node is a free point, not a surface
+ * point); surfaces within the scene's `tolerance` of x do not count, as the
+ * contract says. A node lying on a surface is still a hard case, which is why
+ * the host places the lattice off the scene's round coordinates.
  */
 #include <algorithm>
 #include <atomic>
@@ -34,6 +35,7 @@ struct Context {
   std::vector<std::vector<glm::vec3>> positions;
   std::vector<std::vector<glm::u32vec3>> triangles;
   std::vector<glm::vec3> lights;
+  float tolerance = 0.0f;  // hits closer than this to the query point do not count
   std::unique_ptr<lmm::EmbreeKernel> kernel;
   std::atomic<uint64_t> rays{0}, packets{0};
   std::string stats;
@@ -106,6 +108,7 @@ int set_scene(void* ctx, const lmm_scene_desc* s) {
     objs.push_back(
         {c->positions[i].data(), o.vertex_count, c->triangles[i].data(), o.triangle_count, o.kt});
   }
+  c->tolerance = std::max(0.0f, s->tolerance);
   c->lights.clear();
   for (uint32_t l = 0; l < s->light_count; ++l)
     c->lights.push_back(
@@ -142,6 +145,8 @@ int query(void* ctx, uint32_t light, const float* points, uint32_t count, float*
       r.dir_x[k] = d.x, r.dir_y[k] = d.y, r.dir_z[k] = d.z;
       r.tnear[k] = 0.0f;
       r.tfar[k] = dist > 0.0f ? lmm::shadow_tfar(x, L, dist) : 0.0f;
+      // A surface through the node itself is not an occluder (the contract).
+      if (r.tfar[k] > c->tolerance) r.tnear[k] = c->tolerance;
       r.time[k] = 0.0f;
       r.mask[k] = 0xFFFFFFFFu;
       r.id[k] = k;
