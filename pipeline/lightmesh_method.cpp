@@ -381,7 +381,6 @@ void LightMeshMethod::fill(const HitBuffer& hits, const CameraRays& camera,
                            const std::atomic<bool>* cancel, std::atomic<int>* tiles_done) {
   const int W = hits.width, H = hits.height;
   const size_t nl = scene_.lights.size();
-  width_ = W;
   masks_.assign(size_t(W) * H * words_, 0);
   mask_valid_.assign(size_t(W) * H, 0);
   tbb::enumerable_thread_specific<std::vector<std::vector<glm::ivec3>>> requests(

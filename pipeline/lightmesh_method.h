@@ -86,7 +86,6 @@ class LightMeshMethod final : public LightVisibility {
   int words_;                                       // 64-bit words of one set's bit mask
   bool host_transparency_;                          // the module ignores kt: apply it here
   std::vector<std::unique_ptr<NodeStore>> stores_;  // one per light
-  int width_ = 0;
   std::vector<uint64_t, HugePageAllocator<uint64_t>> masks_;  // per pixel, words_ each
   std::vector<uint8_t, HugePageAllocator<uint8_t>> mask_valid_;
   mutable std::atomic<uint64_t> node_queries_{0}, segment_tests_{0}, empty_sets_{0}, sets_{0};

@@ -18,6 +18,15 @@ foreach(fixture bad_abi no_symbol unusable)
     LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/fixtures)
   add_dependencies(lmm_tests lmm_test_${fixture})
 endforeach()
+# The reference module built without the transparency capability: exercises
+# the host's transmittance pass for modules that ignore glass.
+add_library(lmm_test_opaque MODULE ${CMAKE_SOURCE_DIR}/backends/reference/reference_module.c)
+target_include_directories(lmm_test_opaque PRIVATE ${CMAKE_SOURCE_DIR}/backends)
+target_compile_definitions(lmm_test_opaque PRIVATE REF_OPAQUE_ONLY)
+target_link_libraries(lmm_test_opaque PRIVATE m)
+set_target_properties(lmm_test_opaque PROPERTIES PREFIX "" C_VISIBILITY_PRESET hidden
+  LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/fixtures)
+add_dependencies(lmm_tests lmm_test_opaque)
 add_dependencies(lmm_tests lmm_module_embree lmm_module_reference)
 target_compile_definitions(lmm_tests PRIVATE
   LMM_MODULE_DIR="${CMAKE_BINARY_DIR}/lib/lmm/modules"

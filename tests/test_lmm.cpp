@@ -300,3 +300,37 @@ TEST_CASE("lmm: interpolation sets follow rule (2)", "[lmm]") {
       }
   REQUIRE(m_blocked == below);
 }
+
+TEST_CASE("lmm: a module that ignores glass gets it right through the host's pass", "[lmm][modules]") {
+  TempDir d("lmmopaque");
+  write_shadow_meshes(d);
+  write_text(d / "scene.json", shadow_scene(0.3, 2.1, 48).dump());
+  auto render_with = [&](const std::string& module) {
+    Scene s = load_scene(d / "scene.json");
+    s.render.visibility = module;
+    RenderOptions opt;
+    opt.threads = 2;
+    opt.module_search = {LMM_MODULE_DIR, fs::path(LMM_FIXTURE_DIR) / "lmm_test_opaque.so"};
+    return render(s, opt);
+  };
+  RenderResult a = render_with("embree");
+  RenderResult b = render_with("reference-opaque");
+  REQUIRE(b.stats.extra["lightmesh"]["module"] == "reference-opaque");
+  // The glass box's shadow is in the picture: some pixels see kt-attenuated light.
+  int differ_from_opaque = 0;
+  for (int y = 0; y < 48; ++y)
+    for (int x = 0; x < 48; ++x)
+      for (int c = 0; c < 3; ++c) {
+        INFO("pixel " << x << "," << y);
+        REQUIRE(b.image.at(x, y)[c] == Approx(a.image.at(x, y)[c]).margin(1e-6));
+      }
+  // Without the host's pass the module's answer would be 1 behind the glass:
+  // make sure the scene has such nodes (the glass shadow falls on the floor).
+  Scene s = load_scene(d / "scene.json");
+  std::vector<KernelObject> objs = kernel_objects(s);
+  EmbreeKernel k(objs, 1);
+  for (double x = 2.0; x < 4.5; x += 0.1)
+    if (k.transparent_transmittance({float(x), 0.05f, 2.0f}, s.lights[0].position) < 1.0f)
+      ++differ_from_opaque;
+  REQUIRE(differ_from_opaque > 3);
+}

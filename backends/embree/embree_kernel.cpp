@@ -233,17 +233,6 @@ float EmbreeKernel::transmittance(glm::vec3 from, glm::vec3 to) const {
   return occlusion_transmittance(all_, from, to);
 }
 
-bool EmbreeKernel::segment_blocked(glm::vec3 from, glm::vec3 to) const {
-  glm::vec3 d = to - from;
-  float dist = glm::length(d);
-  if (!(dist > 0.0f)) return false;
-  KernelContext kc;
-  rtcInitIntersectContext(&kc.ctx);
-  kc.mode = KernelContext::SeeAll;
-  RTCRay r = make_ray(from, d / dist, dist);
-  rtcOccluded1(all_, &kc.ctx, &r);
-  return r.tfar < 0.0f;
-}
 
 }  // namespace lmm
 

@@ -78,9 +78,6 @@ class EmbreeKernel {
   // Only the transparent part: the product of kt along the segment, ignoring
   // opaque surfaces (for modules that cannot handle transparency).
   float transparent_transmittance(glm::vec3 from, glm::vec3 to) const;
-  // True when any surface, opaque or transparent, cuts the segment from
-  // `from` to `to` (the light-mesh segment test V(P, x)).
-  bool segment_blocked(glm::vec3 from, glm::vec3 to) const;
   // 16 occlusion rays at once (tfar < 0 on return where blocked; ray ids are
   // set to the lane). With `see_transparent` every surface blocks; otherwise
   // transparent ones multiply their kt into T[lane] (if T is given; 0 where

@@ -305,6 +305,11 @@ static int ref_set_scene(void* vctx, const lmm_scene_desc* desc) {
     obj->first = next;
     obj->count = od->triangle_count;
     obj->kt = (double)od->kt;
+#ifdef REF_OPAQUE_ONLY
+    /* Test build without LMM_CAP_TRANSPARENT_OCCLUDERS: the contract says
+     * such a module treats transparent objects as absent. */
+    if (obj->kt > 0.0) obj->count = 0;
+#endif
     if (obj->kt > 0.0 && obj->count > s.max_transparent_triangles)
       s.max_transparent_triangles = obj->count;
     for (uint32_t t = 0; t < od->triangle_count; ++t) {
@@ -467,10 +472,17 @@ static const char* ref_stats_json(void* vctx) {
 static const lmm_module_v1 k_module = {
     .abi_version = LMM_MODULE_ABI_VERSION,
     .struct_size = (uint32_t)sizeof(lmm_module_v1),
+#ifdef REF_OPAQUE_ONLY
+    .name = "reference-opaque",
+    .version = "1.0.0",
+    .description = "test build of the reference module that ignores transparent objects",
+    .capabilities = LMM_CAP_THREAD_SAFE_QUERY,
+#else
     .name = "reference",
     .version = "1.0.0",
     .description = "brute-force CPU reference, O(points x triangles): for tests and as a template",
     .capabilities = LMM_CAP_TRANSPARENT_OCCLUDERS | LMM_CAP_THREAD_SAFE_QUERY,
+#endif
     .probe = ref_probe,
     .create = ref_create,
     .destroy = ref_destroy,
