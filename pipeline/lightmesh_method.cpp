@@ -258,8 +258,8 @@ void LightMeshMethod::visibility_block(const SurfacePoint* sp, int count, const 
   thread_local std::vector<uint64_t> local;
   local.resize(size_t(16) * words_);
   int own = 0;  // points whose set is not stored (not from the fill stage)
-  SurfacePoint todo[16];
-  int todo_index[16];
+  SurfacePoint pending[16];
+  int pending_index[16];
   for (int i = 0; i < count; ++i) {
     if (sp[i].pixel >= 0 && size_t(sp[i].pixel) < mask_valid_.size() &&
         mask_valid_[size_t(sp[i].pixel)]) {
@@ -268,17 +268,17 @@ void LightMeshMethod::visibility_block(const SurfacePoint* sp, int count, const 
       m[i] = 0;
       for (int w = 0; w < words_; ++w) m[i] += std::popcount(bits[i][w]);
     } else {
-      todo[own] = sp[i], todo_index[own++] = i;
+      pending[own] = sp[i], pending_index[own++] = i;
     }
   }
   if (own) {
     glm::ivec3 b2[16];
     int m2[16];
     const uint64_t before = rc.segment;
-    interpolation_sets(todo, own, b2, local.data(), m2, rc);
+    interpolation_sets(pending, own, b2, local.data(), m2, rc);
     segment_tests_.fetch_add(rc.segment - before, std::memory_order_relaxed);
     for (int k = 0; k < own; ++k) {
-      const int i = todo_index[k];
+      const int i = pending_index[k];
       base[i] = b2[k], m[i] = m2[k], bits[i] = &local[size_t(k) * words_];
     }
   }
@@ -398,32 +398,31 @@ void LightMeshMethod::fill(const HitBuffer& hits, const CameraRays& camera,
     thread_local std::vector<uint64_t> bits;
     bits.resize(size_t(16) * words_);
     // 4x4 pixel blocks: their sets are built together (coherent packets).
-    for (int by = t.y0; by < t.y1; by += 4)
-      for (int bx = t.x0; bx < t.x1; bx += 4) {
-        int n = 0;
-        for (int y = by; y < std::min(by + 4, t.y1); ++y)
-          for (int x = bx; x < std::min(bx + 4, t.x1); ++x) {
-            const RayHitRecord& h = hits.at(x, y);
-            if (!h.hit()) continue;
-            sp[n] = tracer_.surface_point(h, camera.direction(x, y));
-            if (tracer_.lights_needed(sp[n], need.data()) == 0) continue;
-            px[n++] = size_t(y) * W + x;
-          }
-        if (!n) continue;
-        interpolation_sets(sp, n, base, bits.data(), m, rc);
-        for (int i = 0; i < n; ++i) {
-          std::copy(&bits[size_t(i) * words_], &bits[size_t(i + 1) * words_],
-                    &masks_[px[i] * words_]);
-          mask_valid_[px[i]] = 1;
-          tracer_.lights_needed(sp[i], &needs[size_t(i) * nl]);
+    for_each_block(t, [&](const Tile& b) {
+      int n = 0;
+      for (int y = b.y0; y < b.y1; ++y)
+        for (int x = b.x0; x < b.x1; ++x) {
+          const RayHitRecord& h = hits.at(x, y);
+          if (!h.hit()) continue;
+          sp[n] = tracer_.surface_point(h, camera.direction(x, y));
+          if (tracer_.lights_needed(sp[n], need.data()) == 0) continue;
+          px[n++] = size_t(y) * W + x;
         }
-        // Claim each node once per block and light: neighbouring sets share
-        // most of their nodes.
-        for (size_t l = 0; l < nl; ++l)
-          for_each_block_node(base, bits.data(), m, needs.data() + l, nl, n, [&](glm::ivec3 node) {
-            if (stores_[l]->claim(node)) req[l].push_back(node);
-          });
+      if (!n) return;
+      interpolation_sets(sp, n, base, bits.data(), m, rc);
+      for (int i = 0; i < n; ++i) {
+        std::copy(&bits[size_t(i) * words_], &bits[size_t(i + 1) * words_],
+                  &masks_[px[i] * words_]);
+        mask_valid_[px[i]] = 1;
+        tracer_.lights_needed(sp[i], &needs[size_t(i) * nl]);
       }
+      // Claim each node once per block and light: neighbouring sets share
+      // most of their nodes.
+      for (size_t l = 0; l < nl; ++l)
+        for_each_block_node(base, bits.data(), m, needs.data() + l, nl, n, [&](glm::ivec3 node) {
+          if (stores_[l]->claim(node)) req[l].push_back(node);
+        });
+    });
   });
   for (const RayCounters& rc : counters) segment_tests_ += rc.segment;
 

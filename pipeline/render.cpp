@@ -74,43 +74,41 @@ void shade_tile(const Tracer& tracer, const LightMeshMethod* lmm, const Scene& s
   SurfacePoint sp[16];
   glm::vec3 dir[16];
   int px[16], py[16];
-  for (int by = t.y0; by < t.y1; by += 4)
-    for (int bx = t.x0; bx < t.x1; bx += 4) {
-      int n = 0;
-      for (int y = by; y < std::min(by + 4, t.y1); ++y)
-        for (int x = bx; x < std::min(bx + 4, t.x1); ++x) {
-          const RayHitRecord& h = hits.at(x, y);
-          if (!h.hit()) {
-            image.set(x, y, scene.background);
-            continue;
-          }
-          dir[n] = cam.direction(x, y);
-          sp[n] = tracer.surface_point(h, dir[n]);
-          sp[n].pixel = int64_t(y) * hits.width + x;
-          tracer.lights_needed(sp[n], &need[n * nl]);
-          px[n] = x, py[n] = y;
-          ++n;
+  for_each_block(t, [&](const Tile& b) {
+    int n = 0;
+    for (int y = b.y0; y < b.y1; ++y)
+      for (int x = b.x0; x < b.x1; ++x) {
+        const RayHitRecord& h = hits.at(x, y);
+        if (!h.hit()) {
+          image.set(x, y, scene.background);
+          continue;
         }
-      if (!n) continue;
-      if (lmm) {
-        // Only points that need S_l (kd != 0, a light in front) have sets.
-        SurfacePoint q[16];
-        int idx[16], nq = 0;
-        for (int k = 0; k < n; ++k)
-          if (std::any_of(&need[k * nl], &need[(k + 1) * nl], [](uint8_t v) { return v != 0; })) {
-            q[nq] = sp[k], idx[nq] = k;
-            std::copy(&need[k * nl], &need[(k + 1) * nl], &qneed[nq * nl]);
-            ++nq;
-          }
-        if (nq) lmm->visibility_block(q, nq, qneed.data(), qS.data(), rc);
-        for (int j = 0; j < nq; ++j) std::copy(&qS[j * nl], &qS[(j + 1) * nl], &S[idx[j] * nl]);
-      } else {
-        tracer.shadow_rays16(sp, n, need.data(), S.data(), rc);
+        dir[n] = cam.direction(x, y);
+        sp[n] = tracer.surface_point(h, dir[n]);
+        sp[n].pixel = int64_t(y) * hits.width + x;
+        tracer.lights_needed(sp[n], &need[n * nl]);
+        px[n] = x, py[n] = y;
+        ++n;
       }
+    if (!n) return;
+    if (lmm) {
+      // Only points that need S_l (kd != 0, a light in front) have sets.
+      SurfacePoint q[16];
+      int idx[16], nq = 0;
       for (int k = 0; k < n; ++k)
-        image.set(px[k], py[k],
-                  tracer.shade_point(sp[k], dir[k], 0, &need[k * nl], &S[k * nl], rc));
+        if (std::any_of(&need[k * nl], &need[(k + 1) * nl], [](uint8_t v) { return v != 0; })) {
+          q[nq] = sp[k], idx[nq] = k;
+          std::copy(&need[k * nl], &need[(k + 1) * nl], &qneed[nq * nl]);
+          ++nq;
+        }
+      if (nq) lmm->visibility_block(q, nq, qneed.data(), qS.data(), rc);
+      for (int j = 0; j < nq; ++j) std::copy(&qS[j * nl], &qS[(j + 1) * nl], &S[idx[j] * nl]);
+    } else {
+      tracer.shadow_rays16(sp, n, need.data(), S.data(), rc);
     }
+    for (int k = 0; k < n; ++k)
+      image.set(px[k], py[k], tracer.shade_point(sp[k], dir[k], 0, &need[k * nl], &S[k * nl], rc));
+  });
 }
 
 void check_cancel(const RenderOptions& opt) {

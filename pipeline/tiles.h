@@ -35,6 +35,15 @@ void for_each_tile(int w, int h, bool reverse, const std::atomic<bool>* cancel,
   });
 }
 
+// The 4x4 pixel blocks of a tile (smaller at its edges), as tiles: the unit
+// of the 16-wide ray packets.
+template <class Fn>
+void for_each_block(const Tile& t, Fn&& fn) {
+  for (int by = t.y0; by < t.y1; by += 4)
+    for (int bx = t.x0; bx < t.x1; bx += 4)
+      fn(Tile{bx, by, std::min(bx + 4, t.x1), std::min(by + 4, t.y1)});
+}
+
 inline int tile_count(int w, int h) {
   return ((w + kTileSize - 1) / kTileSize) * ((h + kTileSize - 1) / kTileSize);
 }
