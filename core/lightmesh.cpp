@@ -32,8 +32,9 @@ LightMeshGrid LightMeshGrid::make(glm::dvec3 lo, glm::dvec3 hi, double h, double
     g.dims[a] = int(std::min(n, 2e9));
     nodes *= n;
   }
+  // Bricks as NodeStore lays them out (4 x 2 x 4 nodes), cells of 2 bytes.
   const double bricks =
-      std::ceil(g.dims.x / 4.0) * std::ceil(g.dims.y / 4.0) * std::ceil(g.dims.z / 4.0);
+      std::ceil(g.dims.x / 4.0) * std::ceil(g.dims.y / 2.0) * std::ceil(g.dims.z / 4.0);
   const double index_bytes = bricks * 8.0;
   if (!(index_bytes <= double(kMaxIndexBytes)) || !std::isfinite(nodes))
     throw InputError(fmt::format(
@@ -41,7 +42,7 @@ LightMeshGrid LightMeshGrid::make(glm::dvec3 lo, glm::dvec3 hi, double h, double
         "have {:.3g} nodes; its brick index alone would need {:.3g} GiB per light (and {:.3g} GiB "
         "if every node were used). Use a larger h (e.g. {:.3g}).",
         what, h, hi.x - lo.x, hi.y - lo.y, hi.z - lo.z, nodes, index_bytes / (1 << 30),
-        nodes * 4.0 / (1 << 30), h * std::cbrt(index_bytes / double(kMaxIndexBytes)) * 1.01));
+        nodes * 2.0 / (1 << 30), h * std::cbrt(index_bytes / double(kMaxIndexBytes)) * 1.01));
   return g;
 }
 
