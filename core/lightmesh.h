@@ -1,7 +1,7 @@
 // The light mesh (shared/paper.md §2): a uniform lattice of step h whose nodes
 // store, per light, the visibility of that light from the node. Only what the
 // scene needs is modelled: the lattice spans the bounds of the surfaces that
-// are shaded with a light term (kd > 0), grown by r; node values live in 4x4x4
+// are shaded with a light term (kd > 0), grown by r; node values live in 4x2x4
 // bricks allocated on first touch, so memory follows the nodes used, not
 // Nx*Ny*Nz. A brick slot is claimed with one compare-and-swap: no lock on the
 // hot path.
