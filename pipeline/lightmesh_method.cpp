@@ -123,15 +123,21 @@ void LightMeshMethod::interpolation_sets(const SurfacePoint* sp, int count, glm:
   double tz[16], nz[16], tyz[16], nyz[16];
   for (int i = 0; i < count; ++i) f[i] = (P[i] - grid_.origin) / grid_.h - glm::dvec3(base[i]);
   for (int dz = 0; dz < K_; ++dz) {
+    bool any_z = false;
     for (int i = 0; i < count; ++i) {
       const double e = dz - f[i].z;
       tz[i] = e * e, nz[i] = N[i].z * e;
+      any_z |= tz[i] < q2;
     }
+    if (!any_z) continue;  // this layer of the cube misses every sphere
     for (int dy = 0; dy < K_; ++dy) {
+      bool any_y = false;
       for (int i = 0; i < count; ++i) {
         const double e = dy - f[i].y;
         tyz[i] = tz[i] + e * e, nyz[i] = nz[i] + N[i].y * e;
+        any_y |= tyz[i] < q2;
       }
+      if (!any_y) continue;
       for (int dx = 0; dx < K_; ++dx)
         for (int i = 0; i < count; ++i) {
           const double e = dx - f[i].x;
