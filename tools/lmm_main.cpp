@@ -3,11 +3,13 @@
 //              [--quiet] [--stats-json FILE] [--h H] [--r-over-h R]
 //              [--visibility NAME] [--camera-depth NAME]
 //   lmm modules
+//   lmm compare A B [--heatmap OUT.png] [--json]
 // The spellings are a contract: other tools script them.
 #include <fmt/format.h>
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <fstream>
@@ -16,6 +18,7 @@
 
 #include "core/error.h"
 #include "core/image.h"
+#include "core/metrics.h"
 #include "core/scene.h"
 #include "pipeline/module_registry.h"
 #include "pipeline/render.h"
@@ -44,6 +47,36 @@ struct RenderArgs {
   bool quiet = false;
   bool replay_shade = false;
 };
+
+struct CompareArgs {
+  std::string a, b, heatmap;
+  bool json = false;
+};
+
+// `lmm compare`: error metrics between two images (0-1 scale), optionally a
+// heat map of the per-pixel error.
+int run_compare(const CompareArgs& c) {
+  const lmm::Image a = lmm::read_image(c.a), b = lmm::read_image(c.b);
+  lmm::ImageErrors e;
+  try {
+    e = lmm::compare_images(a, b);
+  } catch (const lmm::InputError& err) {
+    throw lmm::InputError(fmt::format("{} and {}: {}", c.a, c.b, err.what()));
+  }
+  if (!c.heatmap.empty())
+    lmm::write_image(lmm::error_heatmap(a, b), c.heatmap, lmm::Encoding::Linear);
+  if (c.json) {
+    nlohmann::json j{
+        {"rmse", e.rmse}, {"max_abs", e.max_abs}, {"frac_over_1_255", e.frac_over_1_255}};
+    // JSON has no infinity: identical images report psnr as null.
+    j["psnr"] = std::isfinite(e.psnr) ? nlohmann::json(e.psnr) : nlohmann::json(nullptr);
+    fmt::print("{}\n", j.dump());
+  } else {
+    fmt::print("rmse {:.6g}\npsnr {:.2f} dB\nmax_abs {:.6g}\nfrac_over_1_255 {:.6g}\n", e.rmse,
+               e.psnr, e.max_abs, e.frac_over_1_255);
+  }
+  return 0;
+}
 
 // `lmm modules`: every module found, with its probe result.
 int run_modules() {
@@ -169,6 +202,16 @@ int main(int argc, char** argv) {
       "Benchmarks: replay the shade stage's Embree queries alone afterwards and report "
       "both times (statistics: shade_replay)");
 
+  CompareArgs ca;
+  CLI::App* compare = app.add_subcommand(
+      "compare", "Error metrics between two images (.png, .pfm, .exr), on the 0-1 scale");
+  compare->add_option("a", ca.a, "First image")->required();
+  compare->add_option("b", ca.b, "Second image")->required();
+  compare->add_option("--heatmap", ca.heatmap,
+                      "Write the per-pixel error (largest channel) as a picture: black to white");
+  compare->add_flag("--json", ca.json,
+                    "Print one JSON object: rmse, psnr, max_abs, frac_over_1_255");
+
   CLI::App* modules = app.add_subcommand(
       "modules", "List the visibility modules found and whether they can run here");
 
@@ -180,6 +223,7 @@ int main(int argc, char** argv) {
   try {
     if (*render) return run_render(ra);
     if (*modules) return run_modules();
+    if (*compare) return run_compare(ca);
   } catch (const lmm::InputError& e) {
     fmt::print(stderr, "lmm: error: {}\n", e.what());
     return 1;
