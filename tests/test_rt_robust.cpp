@@ -87,7 +87,7 @@ Diff compare(const Image& a, const Image& b) {
 
 }  // namespace
 
-TEST_CASE("rt: scene translated by 1e5 renders the original image", "[rt][robust]") {
+TEST_CASE("hard.far: scene translated by 1e5 renders the original image", "[rt][robust][hard]") {
   TempDir d("far");
   write_meshes(d);
   Image ref = render_scene(d, robust_scene(1.0, {0, 0, 0}, 96), 2);
@@ -105,7 +105,7 @@ TEST_CASE("rt: scene translated by 1e5 renders the original image", "[rt][robust
 
 // Comparing with the original alone cannot see acne that both images share:
 // check lit floor pixels of the far scene against formula (1) as well.
-TEST_CASE("rt: floor far from the origin is lit as formula (1) says", "[rt][robust]") {
+TEST_CASE("hard.far_lit: floor 1e5 from the origin is lit as formula (1) says", "[rt][robust][hard]") {
   TempDir d("faracne");
   write_meshes(d);
   const glm::dvec3 t(1e5, -1e5, 1e5);
@@ -128,7 +128,7 @@ TEST_CASE("rt: floor far from the origin is lit as formula (1) says", "[rt][robu
   REQUIRE(checked == 4);
 }
 
-TEST_CASE("rt: scene scaled by 1e-3 renders the original image", "[rt][robust]") {
+TEST_CASE("hard.tiny: scene scaled by 1e-3 renders the original image", "[rt][robust][hard]") {
   TempDir d("tiny");
   write_meshes(d);
   Image ref = render_scene(d, robust_scene(1.0, {0, 0, 0}, 96), 2);
