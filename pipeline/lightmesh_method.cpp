@@ -185,41 +185,6 @@ void LightMeshMethod::compute_nodes(int l, const std::vector<glm::ivec3>& nodes)
   node_queries_.fetch_add(nodes.size(), std::memory_order_relaxed);
 }
 
-void LightMeshMethod::average(glm::ivec3 base, const uint64_t* bits, int m, const uint8_t* need,
-                              float* S) const {
-  thread_local std::vector<glm::ivec3> missing;
-  for (size_t l = 0; l < scene_.lights.size(); ++l) {
-    if (!need[l]) continue;
-    const NodeStore& store = *stores_[l];
-    // In bit order: the same sum whatever the threads did.
-    auto sum_known = [&](bool collect) {
-      float sum = 0.0f;
-      for (int w = 0; w < words_; ++w)
-        for (uint64_t b = bits[w]; b; b &= b - 1) {
-          const glm::ivec3 n = node_of(base, w * 64 + std::countr_zero(b));
-          const uint16_t st = store.state(n);
-          if (NodeStore::known(st))
-            sum += store.value(st);
-          else if (collect)
-            missing.push_back(n);
-        }
-      return sum;
-    };
-    missing.clear();
-    float sum = sum_known(true);
-    if (!missing.empty()) {
-      // Lazy fill: nodes no earlier batch asked for (reflection and refraction
-      // hits). Another thread may compute the same node at the same moment;
-      // both store the same value.
-      lazy_nodes_.fetch_add(missing.size(), std::memory_order_relaxed);
-      for (const glm::ivec3& n : missing) stores_[l]->claim(n);
-      compute_nodes(int(l), missing);
-      sum = sum_known(false);
-    }
-    S[l] = sum / float(m);
-  }
-}
-
 template <class Fn>
 void LightMeshMethod::for_each_block_node(const glm::ivec3* base, const uint64_t* bits,
                                           const int* m, const uint8_t* need, size_t need_stride,
@@ -294,6 +259,12 @@ void LightMeshMethod::visibility_block(const SurfacePoint* sp, int count, const 
       for (size_t l = 0; l < nl; ++l)
         if (need[size_t(i) * nl + l]) S[size_t(i) * nl + l] = tracer_.shadow_ray(sp[i], int(l), rc);
 
+  average_block(base, bits, m, count, need, S);
+}
+
+void LightMeshMethod::average_block(const glm::ivec3* base, const uint64_t* const* bits,
+                                    const int* m, int count, const uint8_t* need, float* S) const {
+  const size_t nl = scene_.lights.size();
   // Per light: the values of the block's nodes, fetched once each into a
   // small dense cube, then each point's mean over its own set in bit order.
   glm::ivec3 lo(INT32_MAX), hi(INT32_MIN);
@@ -302,9 +273,10 @@ void LightMeshMethod::visibility_block(const SurfacePoint* sp, int count, const 
   if (lo.x == INT32_MAX) return;
   const glm::ivec3 E = hi - lo + K_;
   const int cells = E.x * E.y * E.z;
-  if (cells > 4096) {  // far-apart sets: one point at a time
+  if (count > 1 && cells > 4096) {  // far-apart sets (a depth edge): one point at a time
     for (int i = 0; i < count; ++i)
-      if (m[i]) average(base[i], bits[i], m[i], need + size_t(i) * nl, S + size_t(i) * nl);
+      if (m[i])
+        average_block(&base[i], &bits[i], &m[i], 1, need + size_t(i) * nl, S + size_t(i) * nl);
     return;
   }
   // Each point's set as cell indices of the block's cube (computed once,
@@ -366,7 +338,7 @@ void LightMeshMethod::visibility_block(const SurfacePoint* sp, int count, const 
     }
     for (int i = 0; i < count; ++i) {
       if (!m[i] || !need[size_t(i) * nl + l]) continue;
-      float sum = 0.0f;  // in bit order, as average() sums
+      float sum = 0.0f;  // in bit order: the same sum whatever the threads did
       for (int k = first[i]; k < first[i + 1]; ++k) sum += cube[size_t(cell_list[size_t(k)])];
       S[size_t(i) * nl + l] = sum / float(m[i]);
     }

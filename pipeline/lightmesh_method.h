@@ -72,8 +72,10 @@ class LightMeshMethod final : public LightVisibility {
                            const uint8_t* need, size_t need_stride, int count, Fn&& fn) const;
   // Computes and stores the listed nodes of light l (a batch to the module).
   void compute_nodes(int l, const std::vector<glm::ivec3>& nodes) const;
-  // Means over the set for the needed lights; fills unknown nodes lazily.
-  void average(glm::ivec3 base, const uint64_t* bits, int m, const uint8_t* need, float* S) const;
+  // Means over the sets of count points (m[i] = 0: skipped) for the needed
+  // lights, need and S being [point][light]; fills unknown nodes lazily.
+  void average_block(const glm::ivec3* base, const uint64_t* const* bits, const int* m, int count,
+                     const uint8_t* need, float* S) const;
 
   const Scene& scene_;
   const Tracer& tracer_;
