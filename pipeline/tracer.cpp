@@ -81,7 +81,7 @@ float Tracer::shadow_ray(const SurfacePoint& sp, int light, RayCounters& rc) con
   return k_.transmittance(org, lp);
 }
 
-glm::vec3 Tracer::trace(glm::vec3 org, glm::vec3 dir, int depth, RayCounters& rc) const {
+RayHitRecord Tracer::closest_hit(glm::vec3 org, glm::vec3 dir) const {
   RTCRayHit rh;
   rh.ray.org_x = org.x, rh.ray.org_y = org.y, rh.ray.org_z = org.z;
   rh.ray.dir_x = dir.x, rh.ray.dir_y = dir.y, rh.ray.dir_z = dir.z;
@@ -92,7 +92,11 @@ glm::vec3 Tracer::trace(glm::vec3 org, glm::vec3 dir, int depth, RayCounters& rc
   RayHitRecord h;
   if (rh.hit.geomID != RTC_INVALID_GEOMETRY_ID)
     h = {rh.ray.tfar, rh.hit.geomID, rh.hit.primID, rh.hit.u, rh.hit.v};
-  return shade(org, dir, h, depth, rc);
+  return h;
+}
+
+glm::vec3 Tracer::trace(glm::vec3 org, glm::vec3 dir, int depth, RayCounters& rc) const {
+  return shade(org, dir, closest_hit(org, dir), depth, rc);
 }
 
 glm::vec3 Tracer::shade(glm::vec3, glm::vec3 dir, const RayHitRecord& h, int depth, RayCounters& rc,

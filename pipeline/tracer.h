@@ -74,6 +74,8 @@ class Tracer {
   // as 16-wide packets, one per light: need and S are [point][light].
   void shadow_rays16(const SurfacePoint* sp, int count, const uint8_t* need, float* S,
                      RayCounters& rc) const;
+  // The closest hit of one ray (no hit: RayHitRecord::hit() is false).
+  RayHitRecord closest_hit(glm::vec3 org, glm::vec3 dir) const;
   // Finds the closest hit, then shades it.
   glm::vec3 trace(glm::vec3 org, glm::vec3 dir, int depth, RayCounters& rc) const;
 

@@ -102,24 +102,6 @@ void write_shadow_meshes(const TempDir& d) {
   write_box_obj(d / "glass.obj", {2.0, 0.2, 1.5}, {3.0, 1.2, 2.5});
 }
 
-// The pixel's primary hit, as camera.depth finds it (single ray).
-RayHitRecord primary_hit(const EmbreeKernel& k, const CameraRays& cam, int x, int y) {
-  const glm::vec3 dir = cam.direction(x, y), o = cam.origin();
-  RTCRayHit rh;
-  rh.ray.org_x = o.x, rh.ray.org_y = o.y, rh.ray.org_z = o.z;
-  rh.ray.dir_x = dir.x, rh.ray.dir_y = dir.y, rh.ray.dir_z = dir.z;
-  rh.ray.tnear = 0, rh.ray.tfar = INFINITY, rh.ray.time = 0, rh.ray.mask = ~0u, rh.ray.flags = 0;
-  rh.ray.id = 0;
-  rh.hit.geomID = rh.hit.primID = rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-  RTCIntersectContext ctx;
-  rtcInitIntersectContext(&ctx);
-  rtcIntersect1(k.all(), &ctx, &rh);
-  RayHitRecord h;
-  if (rh.hit.geomID != RTC_INVALID_GEOMETRY_ID)
-    h = {rh.ray.tfar, rh.hit.geomID, rh.hit.primID, rh.hit.u, rh.hit.v};
-  return h;
-}
-
 Image render_file(const fs::path& f, const std::string& method, int threads, bool reverse = false) {
   Scene s = load_scene(f);
   s.render.method = method;
@@ -148,7 +130,7 @@ TEST_CASE("lmm: equals rt where no shadow edge lies within r", "[lmm]") {
   int checked_lit = 0, checked_shadow = 0;
   for (int y = 1; y < 64; y += 2)
     for (int x = 1; x < 64; x += 2) {
-      const RayHitRecord hit = primary_hit(*rig.kernel, cam, x, y);
+      const RayHitRecord hit = rig.tracer->closest_hit(cam.origin(), cam.direction(x, y));
       if (hit.object != 0) continue;  // floor pixels: no mirror or glass on the path
       const glm::dvec3 p = rig.tracer->surface_point(hit, cam.direction(x, y)).p;
       bool uniform = true;
@@ -194,7 +176,7 @@ TEST_CASE("lmm: an empty interpolation set falls back to rt exactly", "[lmm]") {
   for (int y = 0; y < 48; ++y)
     for (int x = 0; x < 48; ++x) {
       const glm::vec3 dir = cam.direction(x, y);
-      const RayHitRecord h = primary_hit(*rig.kernel, cam, x, y);
+      const RayHitRecord h = rig.tracer->closest_hit(cam.origin(), cam.direction(x, y));
       if (h.object != 0) continue;  // floor pixels only
       SurfacePoint sp = rig.tracer->surface_point(h, dir);
       glm::ivec3 base;
@@ -301,7 +283,8 @@ TEST_CASE("lmm: interpolation sets follow rule (2)", "[lmm]") {
   REQUIRE(m_blocked == below);
 }
 
-TEST_CASE("lmm: a module that ignores glass gets it right through the host's pass", "[lmm][modules]") {
+TEST_CASE("lmm: a module that ignores glass gets it right through the host's pass",
+          "[lmm][modules]") {
   TempDir d("lmmopaque");
   write_shadow_meshes(d);
   write_text(d / "scene.json", shadow_scene(0.3, 2.1, 48).dump());
