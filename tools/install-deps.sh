@@ -8,6 +8,13 @@ PKGS=(
   libembree-dev libtbb-dev libglm-dev catch2
   nlohmann-json3-dev libcli11-dev libfmt-dev
   libstb-dev libtinyobjloader-dev libtinyexr-dev
+  # GL shadow-map module: headless EGL (Mesa llvmpipe when there is no GPU)
+  libepoxy-dev libegl-dev libgl-dev libegl-mesa0 libgl1-mesa-dri
+  # Vulkan shadow-volume module (lavapipe when there is no GPU), CGAL silhouettes
+  libvulkan-dev mesa-vulkan-drivers glslang-tools vulkan-validationlayers
+  libcgal-dev libgmp-dev libmpfr-dev
+  # lmm bench plots; clang + its runtime for the libFuzzer targets
+  gnuplot-nox clang-14 libclang-rt-14-dev
 )
 missing=()
 for p in "${PKGS[@]}"; do
