@@ -37,6 +37,8 @@ extern "C" {
 #endif
 
 #define LMM_MODULE_ABI_VERSION 1u
+/* Minor versions append members (struct_size tells which are present). */
+#define LMM_MODULE_ABI_MINOR 1u
 #define LMM_MODULE_ENTRY_SYMBOL "lmm_module_entry_v1"
 
 /* Capability flags. */
@@ -68,7 +70,18 @@ typedef struct lmm_scene_desc {
   /* A length in scene units below which two points count as the same
    * (the light-mesh step h times a small factor); modules may ignore it. */
   float tolerance;
+  /* Since ABI 1.1 (present when struct_size >= LMM_SCENE_DESC_SIZE_V1_1):
+   * the light-mesh grid every query point is a node of: node (i, j, k) is at
+   * grid_origin + grid_step * (i, j, k), 0 <= i < grid_dims[0] and so on.
+   * grid_step == 0 when the points are not known to lie on a grid. GPU
+   * modules use it to render node layers (rasters whose pixels are nodes). */
+  double grid_origin[3];
+  double grid_step;
+  uint32_t grid_dims[3];
 } lmm_scene_desc;
+
+#define LMM_SCENE_DESC_SIZE_V1_0 (offsetof(lmm_scene_desc, tolerance) + sizeof(float))
+#define LMM_SCENE_DESC_SIZE_V1_1 (offsetof(lmm_scene_desc, grid_dims) + 3 * sizeof(uint32_t))
 
 typedef struct lmm_module_v1 {
   uint32_t abi_version;      /* LMM_MODULE_ABI_VERSION */
@@ -88,7 +101,11 @@ typedef struct lmm_module_v1 {
   /* Copies what it needs: the arrays may be freed after it returns. 0 = ok. */
   int (*set_scene)(void* ctx, const lmm_scene_desc* scene);
   /* Visibility of light `light` from `count` points (3 floats each) into
-   * out[count], each in [0,1]. 0 = ok. */
+   * out[count], each in [0,1]. 0 = ok. The host's lightmesh.fill stage
+   * gathers every node a frame needs first: a module without
+   * LMM_CAP_THREAD_SAFE_QUERY gets them in one call per light (sorted brick
+   * by brick), a thread-safe one in chunks of a few thousand from several
+   * threads. Later calls (lazy fills, e.g. at mirror hits) are small. */
   int (*query)(void* ctx, uint32_t light, const float* points, uint32_t count, float* out);
   /* The last error on ctx (or of the last failed create when ctx is NULL);
    * never NULL, "" when there was none. */

@@ -409,10 +409,13 @@ void LightMeshMethod::fill(const HitBuffer& hits, const CameraRays& camera,
     for (auto& r : requests) nodes.insert(nodes.end(), r[l].begin(), r[l].end());
     std::sort(nodes.begin(), nodes.end(),
               [](glm::ivec3 a, glm::ivec3 b) { return brick_order(a) < brick_order(b); });
-    const size_t batches = (nodes.size() + kBatch - 1) / kBatch;
+    // A serial module (e.g. a GPU one) gets every node in one call: it can
+    // batch layers and passes itself; thread-safe ones get parallel chunks.
+    const size_t batch = module_.thread_safe() ? kBatch : std::max<size_t>(nodes.size(), 1);
+    const size_t batches = (nodes.size() + batch - 1) / batch;
     auto run = [&](size_t i) {
-      std::vector<glm::ivec3> chunk(nodes.begin() + i * kBatch,
-                                    nodes.begin() + std::min(nodes.size(), (i + 1) * kBatch));
+      std::vector<glm::ivec3> chunk(nodes.begin() + i * batch,
+                                    nodes.begin() + std::min(nodes.size(), (i + 1) * batch));
       compute_nodes(int(l), chunk);
     };
     if (module_.thread_safe())

@@ -166,7 +166,7 @@ RenderResult render(const Scene& scene, const RenderOptions& opt) {
       if (options.empty() && module_info->name == "embree")
         options = fmt::format("threads={}", threads);
       module = std::make_unique<VisibilityModule>(*module_info, options);
-      module->set_scene(scene, float(grid->h * 1e-4));
+      module->set_scene(scene, float(grid->h * 1e-4), &*grid);
       method = std::make_unique<LightMeshMethod>(scene, tracer, *module, *grid,
                                                  scene.render.lightmesh.r_over_h,
                                                  scene.render.lightmesh.secondary);

@@ -25,7 +25,7 @@ void VisibilityModule::fail(const char* call) {
                                        info_.table->last_error(ctx_)));
 }
 
-void VisibilityModule::set_scene(const Scene& scene, float tolerance) {
+void VisibilityModule::set_scene(const Scene& scene, float tolerance, const LightMeshGrid* grid) {
   std::vector<lmm_object_desc> objs;
   for (const Object& o : scene.objects)
     objs.push_back({&o.positions[0].x, uint32_t(o.positions.size()), &o.triangles[0].x,
@@ -33,8 +33,20 @@ void VisibilityModule::set_scene(const Scene& scene, float tolerance) {
   std::vector<float> lights;
   for (const PointLight& l : scene.lights)
     lights.insert(lights.end(), {l.position.x, l.position.y, l.position.z});
-  lmm_scene_desc d{sizeof(lmm_scene_desc),        uint32_t(objs.size()), objs.data(),
-                   uint32_t(scene.lights.size()), lights.data(),         tolerance};
+  lmm_scene_desc d{};
+  d.struct_size = sizeof(lmm_scene_desc);
+  d.object_count = uint32_t(objs.size());
+  d.objects = objs.data();
+  d.light_count = uint32_t(scene.lights.size());
+  d.light_positions = lights.data();
+  d.tolerance = tolerance;
+  if (grid) {
+    for (int a = 0; a < 3; ++a) {
+      d.grid_origin[a] = grid->origin[a];
+      d.grid_dims[a] = uint32_t(grid->dims[a]);
+    }
+    d.grid_step = grid->h;
+  }
   if (info_.table->set_scene(ctx_, &d) != 0) fail("set_scene");
 }
 

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "core/lightmesh.h"
 #include "core/scene.h"
 #include "pipeline/module_registry.h"
 
@@ -20,7 +21,9 @@ class VisibilityModule {
   VisibilityModule& operator=(const VisibilityModule&) = delete;
 
   // Hands the scene's triangles, kt and light positions to the module.
-  void set_scene(const Scene& scene, float tolerance);
+  // `grid`: the light mesh every query point is a node of (ABI 1.1); null
+  // when the points are arbitrary (tests).
+  void set_scene(const Scene& scene, float tolerance, const LightMeshGrid* grid = nullptr);
   // Visibility of light `light` from n points into out[n]. Serialised when
   // the module does not declare LMM_CAP_THREAD_SAFE_QUERY.
   void query(uint32_t light, const glm::vec3* points, size_t n, float* out);
