@@ -8,7 +8,10 @@ target_compile_definitions(lmm_tests PRIVATE
   LMM_BINARY="$<TARGET_FILE:lmm>"
   LMM_SCENES_DIR="${CMAKE_SOURCE_DIR}/scenes")
 add_dependencies(lmm_tests lmm scenes)
-catch_discover_tests(lmm_tests WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+# A test that cannot run here (e.g. no GPU back end: its probe failed) prints
+# LMM_SKIP_TEST (tests/test_util.h) and CTest reports it Skipped, not passed.
+catch_discover_tests(lmm_tests WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
+                     PROPERTIES SKIP_REGULAR_EXPRESSION "LMM_SKIP_TEST: ")
 
 # Module fixtures for the loader's error paths, kept out of the module folder.
 foreach(fixture bad_abi no_symbol unusable)

@@ -1,6 +1,7 @@
 // Helpers shared by the tests: temporary directories, tiny scene and mesh
 // files written on the fly, and running the `lmm` program.
 #pragma once
+#include <iostream>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -31,6 +32,15 @@ void write_obj(const fs::path& file, const std::vector<glm::dvec3>& v,
 void write_box_obj(const fs::path& file, glm::dvec3 lo, glm::dvec3 hi);
 // A square in the plane y = `y`, |x|,|z| <= half, wound to face +y.
 void write_quad_obj(const fs::path& file, double half, double y = 0.0);
+
+// Ends the current test as Skipped (CTest's SKIP_REGULAR_EXPRESSION matches
+// the line): for a back end whose probe fails here. Says why.
+#define LMM_SKIP_TEST(reason)                                         \
+  do {                                                                \
+    std::cout << "LMM_SKIP_TEST: " << (reason) << std::endl;          \
+    WARN("skipped: " << (reason));                                    \
+    return;                                                           \
+  } while (0)
 
 // Runs `lmm ARGS` and returns its exit code; its stderr is captured in `err`.
 int run_lmm(const std::string& args, std::string* err = nullptr);
