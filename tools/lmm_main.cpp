@@ -4,6 +4,8 @@
 //              [--visibility NAME] [--camera-depth NAME]
 //   lmm modules
 //   lmm compare A B [--heatmap OUT.png] [--json]
+//   lmm bench [--quick] [--scenes ..] [--sizes ..] [--h ..] [--r-over-h ..]
+//             [--methods ..] [--repeat N] [--out DIR]   (tools/bench/)
 // The spellings are a contract: other tools script them.
 #include <fmt/format.h>
 #include <unistd.h>
@@ -22,6 +24,7 @@
 #include "core/scene.h"
 #include "pipeline/module_registry.h"
 #include "pipeline/render.h"
+#include "tools/bench/bench_cli.h"
 
 namespace {
 
@@ -215,6 +218,9 @@ int main(int argc, char** argv) {
   CLI::App* modules = app.add_subcommand(
       "modules", "List the visibility modules found and whether they can run here");
 
+  lmm::bench::Options bo;
+  CLI::App* bench = lmm::bench::add_subcommand(app, bo);
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -224,6 +230,7 @@ int main(int argc, char** argv) {
     if (*render) return run_render(ra);
     if (*modules) return run_modules();
     if (*compare) return run_compare(ca);
+    if (*bench) return lmm::bench::run_subcommand(*bench, bo, argc, argv);
   } catch (const lmm::InputError& e) {
     fmt::print(stderr, "lmm: error: {}\n", e.what());
     return 1;

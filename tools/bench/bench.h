@@ -1,0 +1,154 @@
+// `lmm bench` (issue 6): the paper's experiment on our scenes. Renders a matrix
+// of scene x size x h x r/h with RT and with LMM under every usable visibility
+// module, in-process (pipeline render(), so RenderStats come directly), and
+// measures each run against two references rendered in the same bench:
+//   LMM with the `embree` module  the back end's fidelity (image metrics and
+//                                 node-visibility disagreement)
+//   RT                            the method's deviation (image metrics and
+//                                 the leak, core/metrics_leak.h)
+// Outputs under --out: bench.csv, results.md (the paper's table layout with
+// the paper's seconds beside ours), speed_vs_error.png (gnuplot), index.html
+// with images and heat maps. See docs/benchmarks.md for every column.
+#pragma once
+#include <cstddef>
+#include <filesystem>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/metrics.h"
+#include "core/metrics_leak.h"
+#include "pipeline/module_registry.h"
+#include "pipeline/stats.h"
+
+namespace lmm::bench {
+
+struct Options {
+  std::filesystem::path scenes_dir;  // empty: ./scenes if it has gazebo.json, else the source tree's
+  std::filesystem::path out = "bench-out";
+  std::vector<std::string> scenes{"gazebo", "park", "garden"};
+  std::vector<int> sizes{1024, 2048};
+  std::vector<double> h{2.0, 1.0};  // the paper's row order
+  std::vector<double> r_over_h{2.1, 3.1};
+  std::vector<std::string> methods;  // empty: rt, lmm+embree, lmm+<every other usable module>
+  int repeat = 1;
+  int threads = 0;            // 0: all cores
+  double heat_scale = 32.0 / 255.0;  // error shown white in the heat maps
+  int thumb = 512;            // longest side of the pictures in the report; 0: full size
+  int node_samples = 64;      // pixels per side sampled for node-visibility disagreement
+  bool quick = false;
+  std::string command_line;   // for the report
+};
+
+// A method: "rt", or "lmm+<module>".
+struct Method {
+  std::string name;    // "rt" or "lmm+embree", ...
+  std::string module;  // empty for rt
+  ModuleInfo info;     // the module (lmm only)
+};
+
+struct MethodPlan {
+  std::vector<Method> methods;     // rt first, lmm+embree second
+  std::vector<std::string> notes;  // modules skipped and why
+};
+
+// The methods to run: --methods as given (an unusable module is an InputError
+// naming its probe result), or by default rt, lmm+embree and every other
+// usable module but `reference` (brute force: too slow for this matrix).
+// rt and lmm+embree are always run (the references), first and second.
+MethodPlan plan_methods(const Options& o, const ModuleRegistry& reg);
+
+struct NodeDisagreement {
+  size_t samples = 0;  // (node, light) pairs compared
+  size_t differ = 0;   // of which |module - embree| > 1/255
+  double share() const { return samples ? double(differ) / double(samples) : 0.0; }
+};
+
+struct Run {
+  std::string scene;
+  int size = 0;
+  double h = 0, r_over_h = 0;  // 0 for rt
+  std::string method, module;
+  std::vector<double> total_s;   // per repetition: sum of the render's stages
+  std::vector<double> render_s;  // per repetition: first ray to last pixel
+  std::vector<std::pair<std::string, std::vector<double>>> stages;  // per repetition
+  RenderStats stats;  // of the first repetition (rays, light-mesh counters)
+  size_t peak_rss = 0;  // bytes, largest over the repetitions (VmHWM, reset before each)
+  std::optional<ImageErrors> vs_embree, vs_rt;
+  std::optional<NodeDisagreement> nodes;
+  std::optional<LeakResult> leak;
+  // Pictures, relative to --out (empty when not written).
+  std::string image, heat_rt, heat_embree;
+
+  double median_total() const;
+  double min_total() const;
+  double max_total() const;
+  double median_stage(const std::string& name) const;  // -1 when absent
+};
+
+double median(std::vector<double> v);
+
+// Where the paper's seconds are (shared/paper.md §5).
+struct PaperRow {
+  const char* scene;  // ours: gazebo, park, garden
+  int size;
+  double h, r_over_h;
+  double lmm, sm, sv;
+};
+const std::vector<PaperRow>& paper_rows();
+const PaperRow* paper_row(const std::string& scene, int size, double h, double r_over_h);
+// Paper column for one of our modules: "LMM" (embree), "LMM-SM" (gl-shadowmap),
+// "LMM-SV" (vk-shadowvolume), or "" when the paper has none.
+std::string paper_column(const std::string& module);
+
+// RT's shadow edges for one scene and size, for the leak (see metrics_leak.h).
+struct RtShadows {
+  int width = 0, height = 0;
+  std::vector<float> edge_distance;  // pixels to the nearest RT shadow-edge pixel
+  std::vector<float> depth;  // along the camera axis; < 0: outside the leak's domain
+  double focal_px = 0;       // (height / 2) / tan(fov_y / 2)
+  size_t edge_pixels = 0;
+};
+RtShadows rt_shadows(const Scene& scene, int threads);
+// r projected at each pixel's depth: r * focal / depth (-1 outside the domain).
+std::vector<float> radius_px(const RtShadows& s, double r);
+
+// Node-visibility disagreement of `candidate` against the embree module over
+// the candidate nodes (rule (2) without the segment test) of a sample of
+// pixels: see docs/benchmarks.md.
+NodeDisagreement node_disagreement(const Scene& scene, const ModuleInfo& candidate,
+                                   const ModuleInfo& embree, double h, double r_over_h,
+                                   int threads, int sample_side);
+
+std::string machine_description();
+
+// Reports (bench_report_*.cpp). Each returns false and says why on stderr
+// when the file could not be made.
+struct Report {
+  const Options& opt;
+  const MethodPlan& plan;
+  const std::vector<Run>& runs;
+  std::string machine;
+  std::vector<std::string> notes;
+};
+void write_csv(const Report& r, const std::filesystem::path& file);
+// The tables of the report, shared by results.md and index.html.
+struct Table {
+  std::string title, caption;
+  std::vector<std::string> header;
+  std::vector<std::vector<std::string>> rows;
+};
+std::vector<Table> result_tables(const Report& r);
+std::string to_markdown(const Table& t);
+std::string to_html(const Table& t);
+std::string html_escape(const std::string& s);
+// Writes text to file atomically (IoError when it cannot).
+void write_text_file(const std::filesystem::path& file, const std::string& text);
+void write_markdown(const Report& r, const std::filesystem::path& file);
+bool write_plot(const Report& r, const std::filesystem::path& dir);  // speed_vs_error.png
+void write_html(const Report& r, const std::filesystem::path& file, bool have_plot);
+
+int run(const Options& o);
+
+}  // namespace lmm::bench

@@ -1,0 +1,72 @@
+// `lmm bench` options (see bench_cli.h).
+#include "tools/bench/bench_cli.h"
+
+#include <fmt/format.h>
+
+namespace lmm::bench {
+
+CLI::App* add_subcommand(CLI::App& app, Options& o) {
+  CLI::App* b = app.add_subcommand(
+      "bench",
+      "The paper's experiment: times and errors of rt and of lmm with every usable visibility "
+      "module over scene x size x h x r/h; writes bench.csv, results.md, speed_vs_error.png "
+      "and index.html to --out");
+  b->add_option("--out", o.out, "Output folder (created)")->capture_default_str();
+  b->add_option("--scenes-dir", o.scenes_dir,
+                "Folder of the scenes (default: ./scenes if it has gazebo.json, else the source "
+                "tree's scenes/)");
+  b->add_option("--scenes", o.scenes, "Scene names (files NAME.json), comma-separated")
+      ->delimiter(',')
+      ->capture_default_str();
+  b->add_option("--sizes", o.sizes, "Square image sizes in pixels, comma-separated")
+      ->delimiter(',')
+      ->check(CLI::Range(8, 16384))
+      ->capture_default_str();
+  b->add_option("--h", o.h, "Light-mesh steps h, comma-separated")
+      ->delimiter(',')
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  b->add_option("--r-over-h", o.r_over_h, "Interpolation radii r/h, comma-separated")
+      ->delimiter(',')
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  b->add_option("--methods", o.methods,
+                "Methods, comma-separated: rt, lmm+MODULE (or MODULE). Default: rt, lmm+embree "
+                "and lmm with every other usable module except the slow `reference`")
+      ->delimiter(',');
+  b->add_option("--repeat", o.repeat, "Repetitions of each run (median and min..max reported)")
+      ->check(CLI::Range(1, 100))
+      ->capture_default_str();
+  b->add_option("--threads", o.threads, "Worker threads (default: all cores)")
+      ->check(CLI::Range(1, 1024));
+  b->add_option("--heat-scale", o.heat_scale,
+                "Heat maps: the per-pixel error drawn white (0-1 scale; default 32/255)")
+      ->check(CLI::PositiveNumber);
+  b->add_option("--thumb", o.thumb,
+                "Longest side of the pictures in the report (0: full size)")
+      ->check(CLI::Range(0, 16384))
+      ->capture_default_str();
+  b->add_option("--node-samples", o.node_samples,
+                "Pixels per side sampled for the node-visibility disagreement (0: skip)")
+      ->check(CLI::Range(0, 1024))
+      ->capture_default_str();
+  b->add_flag("--quick", o.quick,
+              "Small preset (gazebo at 256x256, h 2, r/h 2.1, one repetition) unless filters "
+              "say otherwise; a couple of minutes at most");
+  return b;
+}
+
+int run_subcommand(const CLI::App& sub, Options& o, int argc, char** argv) {
+  if (o.quick) {
+    if (!sub.count("--scenes")) o.scenes = {"gazebo"};
+    if (!sub.count("--sizes")) o.sizes = {256};
+    if (!sub.count("--h")) o.h = {2.0};
+    if (!sub.count("--r-over-h")) o.r_over_h = {2.1};
+    if (!sub.count("--node-samples")) o.node_samples = 32;
+  }
+  o.command_line = "lmm";
+  for (int i = 1; i < argc; ++i) o.command_line += std::string(" ") + argv[i];
+  return run(o);
+}
+
+}  // namespace lmm::bench

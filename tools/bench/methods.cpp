@@ -1,0 +1,100 @@
+// Which methods a bench runs (see plan_methods in bench.h): the registry's
+// modules, each usable one picked up by name, so modules written later (GL,
+// Vulkan) join the matrix as soon as they are installed.
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <set>
+
+#include "core/error.h"
+#include "tools/bench/bench.h"
+
+namespace lmm::bench {
+
+namespace {
+
+// The brute-force module costs O(nodes x triangles) per light: hours on garden.
+constexpr const char* kSlowModule = "reference";
+
+const ModuleInfo* find(const ModuleRegistry& reg, const std::string& name) {
+  for (const ModuleInfo& m : reg.modules())
+    if (m.name == name) return &m;
+  return nullptr;
+}
+
+std::string why_unusable(const ModuleInfo& m) {
+  if (m.disabled) return "disabled by LMM_DISABLE_MODULES";
+  return fmt::format("its probe failed: {}", m.probe_message.empty() ? "(no message)"
+                                                                      : m.probe_message);
+}
+
+Method lmm_method(const ModuleInfo& m) { return {"lmm+" + m.name, m.name, m}; }
+
+}  // namespace
+
+MethodPlan plan_methods(const Options& o, const ModuleRegistry& reg) {
+  MethodPlan plan;
+  const ModuleInfo* embree = find(reg, "embree");
+  if (!embree || !embree->usable)
+    throw InputError(fmt::format(
+        "lmm bench needs the embree module as its reference: {}; see `lmm modules`",
+        embree ? why_unusable(*embree) : "it was not found on the module search path"));
+
+  std::vector<std::string> wanted;
+  if (!o.methods.empty()) {
+    for (std::string m : o.methods) {
+      if (m != "rt" && m.rfind("lmm+", 0) != 0) m = "lmm+" + m;  // a bare module name
+      if (std::find(wanted.begin(), wanted.end(), m) == wanted.end()) wanted.push_back(m);
+    }
+  } else {
+    wanted = {"rt", "lmm+embree"};
+    std::set<std::string> seen{"embree"};
+    for (const ModuleInfo& m : reg.modules()) {
+      if (!seen.insert(m.name).second) continue;  // a second file of the same name: the first wins
+      if (m.name == kSlowModule) {
+        plan.notes.push_back(fmt::format(
+            "skipped module {}: brute force, O(nodes x triangles) per light, too slow for this "
+            "matrix (ask for it with --methods lmm+{})",
+            m.name, m.name));
+        continue;
+      }
+      if (!m.usable) {
+        plan.notes.push_back(fmt::format("skipped module {}: {}", m.name, why_unusable(m)));
+        continue;
+      }
+      wanted.push_back("lmm+" + m.name);
+    }
+  }
+  for (const ModuleLoadFailure& f : reg.failures())
+    plan.notes.push_back(fmt::format("skipped {}: not loaded: {}", f.file.string(), f.reason));
+
+  // rt and lmm+embree first: every other run is measured against them.
+  plan.methods.push_back({"rt", "", {}});
+  plan.methods.push_back(lmm_method(*embree));
+  bool rt = false, lmm_embree = false;
+  for (const std::string& w : wanted) {
+    if (w == "rt") {
+      rt = true;
+      continue;
+    }
+    const std::string name = w.substr(4);
+    if (name == "embree") {
+      lmm_embree = true;
+      continue;
+    }
+    const ModuleInfo* m = find(reg, name);
+    if (!m)
+      throw InputError(fmt::format("--methods {}: no module named \"{}\" (see `lmm modules`)", w,
+                                   name));
+    if (!m->usable)
+      throw InputError(fmt::format("--methods {}: module {} is unusable here: {}", w, name,
+                                   why_unusable(*m)));
+    plan.methods.push_back(lmm_method(*m));
+  }
+  if (!rt || !lmm_embree)
+    plan.notes.push_back(
+        "rt and lmm+embree are run anyway: every other method is measured against them");
+  return plan;
+}
+
+}  // namespace lmm::bench

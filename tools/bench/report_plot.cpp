@@ -1,0 +1,119 @@
+// speed_vs_error.png: one point per run, time relative to RT of the same scene
+// and size (so that scenes and sizes share one axis) against the error
+// against RT: RMSE on the left, leak on the right. The Pareto front (no other
+// point is both faster and more accurate) is drawn over all points. Made by
+// gnuplot (pngcairo) from plot.gp and the .dat files left beside it, so the
+// plot can be restyled and remade by hand.
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <map>
+
+#include "tools/bench/bench.h"
+
+namespace lmm::bench {
+
+namespace {
+
+struct Point {
+  double x, rmse, leak;
+};
+
+// Points on the front, sorted by x: each has a smaller error than every
+// point at most as slow.
+std::vector<Point> pareto(std::vector<Point> p, double Point::*err) {
+  std::sort(p.begin(), p.end(), [&](const Point& a, const Point& b) {
+    return a.x < b.x || (a.x == b.x && a.*err < b.*err);
+  });
+  std::vector<Point> front;
+  for (const Point& q : p)
+    if (front.empty() || q.*err < front.back().*err) front.push_back(q);
+  return front;
+}
+
+std::string quote(const std::filesystem::path& p) {
+  std::string s = "'";
+  for (char c : p.string()) s += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return s + "'";
+}
+
+}  // namespace
+
+bool write_plot(const Report& rep, const std::filesystem::path& dir) {
+  std::map<std::pair<std::string, int>, double> rt_time;
+  for (const Run& r : rep.runs)
+    if (r.module.empty()) rt_time[{r.scene, r.size}] = r.median_total();
+  // One block per (method, scene): colour by method, symbol by scene.
+  std::vector<std::string> methods, scenes = rep.opt.scenes;
+  for (const Method& m : rep.plan.methods) methods.push_back(m.name);
+  std::string dat, plot_rmse, plot_leak;
+  std::vector<Point> all;
+  int block = 0;
+  for (size_t mi = 0; mi < methods.size(); ++mi)
+    for (size_t si = 0; si < scenes.size(); ++si) {
+      std::string rows;
+      for (const Run& r : rep.runs) {
+        if (r.method != methods[mi] || r.scene != scenes[si] || !r.vs_rt || !r.leak) continue;
+        const double t = rt_time[{r.scene, r.size}];
+        if (t <= 0) continue;
+        const Point p{r.median_total() / t, r.vs_rt->rmse, r.leak->share};
+        all.push_back(p);
+        rows += fmt::format("{:.6g} {:.6g} {:.6g} # {} {} h={:g} r/h={:g}\n", p.x, p.rmse, p.leak,
+                            r.scene, r.size, r.h, r.r_over_h);
+      }
+      if (rows.empty()) continue;
+      dat += fmt::format("# {} {}\n{}\n\n", methods[mi], scenes[si], rows);
+      const std::string common =
+          fmt::format("'points.dat' index {} using 1:{{}} with points pt {} ps 1.4 lc {} title "
+                      "'{} {}'",
+                      block, 5 + 2 * int(si), int(mi) + 1, methods[mi], scenes[si]);
+      plot_rmse += (plot_rmse.empty() ? "" : ", \\\n     ") + fmt::format(fmt::runtime(common), 2);
+      plot_leak += (plot_leak.empty() ? "" : ", \\\n     ") + fmt::format(fmt::runtime(common), 3);
+      ++block;
+    }
+  write_text_file(dir / "points.dat", dat);
+  auto front_file = [&](double Point::*err, const char* name) {
+    std::string s = "# Pareto front: time / RT time, error\n";
+    for (const Point& p : pareto(all, err)) s += fmt::format("{:.6g} {:.6g}\n", p.x, p.*err);
+    write_text_file(dir / name, s);
+  };
+  front_file(&Point::rmse, "pareto_rmse.dat");
+  front_file(&Point::leak, "pareto_leak.dat");
+  const std::string front_style =
+      "with linespoints lw 1.5 dt 2 pt 6 ps 2.6 lc rgb 'black' title 'Pareto front'";
+  // Errors start at 0; an all-zero panel (e.g. no leak anywhere) gets a
+  // fixed range instead of gnuplot's "empty y range" warning.
+  auto yrange = [&](double Point::*err) {
+    double m = 0;
+    for (const Point& q : all) m = std::max(m, q.*err);
+    return m > 0 ? std::string("set yrange [0:*]\n") : std::string("set yrange [0:0.01]\n");
+  };
+  std::string machine = rep.machine;
+  std::replace(machine.begin(), machine.end(), '\'', ' ');
+  std::string gp = fmt::format(
+      "# Made by lmm bench; rerun with: gnuplot plot.gp\n"
+      "set terminal pngcairo size 1400,620 font 'Sans,10' noenhanced\n"
+      "set output 'speed_vs_error.png'\n"
+      "set multiplot layout 1,2 title 'lmm bench: speed against error ({})'\n"
+      "set logscale x\nset grid\nset key outside bottom center maxrows 4\n"
+      "set xlabel 'time / RT time (same scene and size; log scale)'\n"
+      "set ylabel 'RMSE against RT (0-1 scale)'\n{}"
+      "set title 'RMSE'\n"
+      "plot {}, \\\n     'pareto_rmse.dat' using 1:2 {}\n"
+      "set ylabel 'leak: share of pixels off by > 1/255 farther than r from RT shadow edges'\n"
+      "set title 'Leak'\n{}"
+      "plot {}, \\\n     'pareto_leak.dat' using 1:2 {}\n"
+      "unset multiplot\n",
+      machine, yrange(&Point::rmse), plot_rmse, front_style, yrange(&Point::leak), plot_leak,
+      front_style);
+  write_text_file(dir / "plot.gp", gp);
+  std::error_code ec;
+  std::filesystem::remove(dir / "speed_vs_error.png", ec);
+  const int rc = std::system(
+      fmt::format("cd {} && gnuplot plot.gp > plot.log 2>&1", quote(dir)).c_str());
+  return rc == 0 && std::filesystem::exists(dir / "speed_vs_error.png") &&
+         std::filesystem::file_size(dir / "speed_vs_error.png") > 0;
+}
+
+}  // namespace lmm::bench
