@@ -5,7 +5,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <glm/common.hpp>
+#include <glm/geometric.hpp>
 #include <limits>
+#include <unordered_map>
 
 #include "core/error.h"
 
@@ -133,6 +136,57 @@ LeakResult leak_share(const Image& rt, const Image& approx, const std::vector<fl
   }
   r.share = n ? double(r.pixels) / double(n) : 0.0;
   return r;
+}
+
+LeakResult leak_share_3d(const Image& rt, const Image& approx, const std::vector<glm::vec3>& points,
+                         const std::vector<uint8_t>& edge, const std::vector<uint8_t>& domain,
+                         double r) {
+  const size_t n = size_t(rt.width) * rt.height;
+  if (approx.width != rt.width || approx.height != rt.height || points.size() != n ||
+      edge.size() != n || domain.size() != n)
+    throw InputError(fmt::format(
+        "leak: the images ({}x{} and {}x{}), points ({}), edge ({}) and domain ({}) differ in size",
+        rt.width, rt.height, approx.width, approx.height, points.size(), edge.size(),
+        domain.size()));
+  // Edge points hashed into cubes of side r: every point within r of p lies
+  // in p's cube or one of its 26 neighbours.
+  auto cell = [&](glm::vec3 x) { return glm::ivec3(glm::floor(glm::dvec3(x) / r)); };
+  auto key = [](glm::ivec3 c) {
+    return (uint64_t(uint32_t(c.x) & 0x1FFFFF) << 42) | (uint64_t(uint32_t(c.y) & 0x1FFFFF) << 21) |
+           uint64_t(uint32_t(c.z) & 0x1FFFFF);
+  };
+  std::unordered_map<uint64_t, std::vector<glm::vec3>> cells;
+  if (r > 0)
+    for (size_t p = 0; p < n; ++p)
+      if (edge[p]) cells[key(cell(points[p]))].push_back(points[p]);
+  const double r2 = r * r;
+  LeakResult res;
+  for (size_t p = 0; p < n; ++p) {
+    if (!domain[p]) continue;
+    ++res.domain;
+    double e = 0;
+    for (int c = 0; c < 3; ++c)
+      e = std::max(e, std::fabs(double(rt.rgb[3 * p + c]) - double(approx.rgb[3 * p + c])));
+    if (!(e > kOver)) continue;
+    bool near = false;
+    const glm::ivec3 c0 = cell(points[p]);
+    for (int dz = -1; dz <= 1 && !near; ++dz)
+      for (int dy = -1; dy <= 1 && !near; ++dy)
+        for (int dx = -1; dx <= 1 && !near; ++dx) {
+          auto it = cells.find(key(c0 + glm::ivec3(dx, dy, dz)));
+          if (it == cells.end()) continue;
+          for (const glm::vec3& q : it->second) {
+            const glm::dvec3 d = glm::dvec3(q) - glm::dvec3(points[p]);
+            if (glm::dot(d, d) < r2) {
+              near = true;
+              break;
+            }
+          }
+        }
+    if (!near) ++res.pixels;
+  }
+  res.share = n ? double(res.pixels) / double(n) : 0.0;
+  return res;
 }
 
 }  // namespace lmm

@@ -14,6 +14,8 @@
 #include <cstdint>
 #include <vector>
 
+#include <glm/vec3.hpp>
+
 #include "core/image.h"
 
 namespace lmm {
@@ -47,5 +49,15 @@ struct LeakResult {
 // Throws InputError when the sizes differ.
 LeakResult leak_share(const Image& rt, const Image& approx, const std::vector<float>& edge_distance,
                       const std::vector<float>& radius_px);
+
+// The same leak with the distance taken in the scene instead of the image:
+// p leaks when domain[p] != 0, no edge pixel q (edge[q] != 0) has its
+// primary-hit point within r of p's (|points[q] - points[p]| < r), and p is
+// off by more than 1/255. No foreshortening: a band of width r on a ground
+// seen at a grazing angle is thinner in the image than r projected at the
+// pixel's depth, which the image-space leak_share ignores.
+LeakResult leak_share_3d(const Image& rt, const Image& approx, const std::vector<glm::vec3>& points,
+                         const std::vector<uint8_t>& edge, const std::vector<uint8_t>& domain,
+                         double r);
 
 }  // namespace lmm

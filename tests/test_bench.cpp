@@ -83,6 +83,26 @@ TEST_CASE("leak: 0 for RT against RT, exactly the planted share otherwise", "[me
   REQUIRE_THROWS_AS(leak_share(rt, Image(3, 3), dist, radius), InputError);
 }
 
+TEST_CASE("leak 3D: distance between hit points, not pixels", "[metrics][leak]") {
+  // 6x1 pixels whose hit points lie on the x axis; the edge pixel is pixel 0
+  // at x = -0.2 and r = 1.5 (cubes of side r: neighbours across a cube face
+  // and across 0 must be found).
+  const int W = 6;
+  Image rt(W, 1), lmm(W, 1);
+  std::vector<glm::vec3> pts = {{-0.2f, 0, 0}, {0.2f, 0, 0}, {1.2f, 0, 0},
+                                {1.4f, 0, 0},  {5.0f, 0, 0}, {9.0f, 0, 0}};
+  std::vector<uint8_t> edge = {1, 0, 0, 0, 0, 0}, domain = {1, 1, 1, 1, 1, 0};
+  REQUIRE(leak_share_3d(rt, rt, pts, edge, domain, 1.5).pixels == 0);
+  for (int x = 1; x < W; ++x) lmm.set(x, 0, glm::vec3(0.5f));
+  // Distances to the edge point: 0.4, 1.4 (near), 1.6, 5.2 (leak), 9.2 (not in the domain).
+  LeakResult r = leak_share_3d(rt, lmm, pts, edge, domain, 1.5);
+  REQUIRE(r.pixels == 2);
+  REQUIRE(r.domain == 5);
+  REQUIRE(r.share == Approx(2.0 / 6.0).epsilon(1e-12));
+  // No edge at all: every differing pixel of the domain leaks.
+  REQUIRE(leak_share_3d(rt, lmm, pts, std::vector<uint8_t>(W, 0), domain, 1.5).pixels == 4);
+}
+
 namespace {
 
 std::vector<std::string> split(const std::string& s, char sep) {
@@ -145,6 +165,7 @@ TEST_CASE("cli: lmm bench --quick writes every output", "[bench][cli]") {
     if (col(row, "method") == "rt") {
       REQUIRE(std::stod(col(row, "rt_rmse")) == 0.0);
       REQUIRE(std::stod(col(row, "leak")) == 0.0);
+      REQUIRE(std::stod(col(row, "leak_3d")) == 0.0);
       REQUIRE(col(row, "h").empty());
     } else {
       REQUIRE(col(row, "h") == "2");
@@ -155,6 +176,7 @@ TEST_CASE("cli: lmm bench --quick writes every output", "[bench][cli]") {
       // the pixels off by more than 1/255, so leak <= that share.
       REQUIRE(std::stod(col(row, "rt_rmse")) > 0.0);
       REQUIRE(std::stod(col(row, "leak")) <= std::stod(col(row, "rt_frac_over_1_255")));
+      REQUIRE(std::stod(col(row, "leak_3d")) <= std::stod(col(row, "rt_frac_over_1_255")));
     }
     if (col(row, "method") == "lmm+embree") REQUIRE(std::stod(col(row, "embree_rmse")) == 0.0);
   }

@@ -15,6 +15,7 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <glm/vec3.hpp>
 #include <vector>
 
 #include "core/metrics.h"
@@ -77,7 +78,8 @@ struct Run {
   size_t peak_rss = 0;  // bytes, largest over the repetitions (VmHWM, reset before each)
   std::optional<ImageErrors> vs_embree, vs_rt;
   std::optional<NodeDisagreement> nodes;
-  std::optional<LeakResult> leak;
+  std::optional<LeakResult> leak;     // image space: r projected at the pixel's depth
+  std::optional<LeakResult> leak_3d;  // scene space: r between hit points
   // Pictures, relative to --out (empty when not written).
   std::string image, heat_rt, heat_embree;
 
@@ -107,6 +109,8 @@ struct RtShadows {
   int width = 0, height = 0;
   std::vector<float> edge_distance;  // pixels to the nearest RT shadow-edge pixel
   std::vector<float> depth;  // along the camera axis; < 0: outside the leak's domain
+  std::vector<glm::vec3> points;  // primary-hit points (the 3D leak)
+  std::vector<uint8_t> edge, domain;
   double focal_px = 0;       // (height / 2) / tan(fov_y / 2)
   size_t edge_pixels = 0;
 };

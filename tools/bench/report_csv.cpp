@@ -42,7 +42,8 @@ const char* const kCsvHeader =
     "rays_shadow,rays_reflection,rays_refraction,segment_tests,nodes_touched,node_queries,"
     "lazy_nodes,lightmesh_bytes,mask_bytes,peak_rss_bytes,embree_rmse,embree_psnr,"
     "embree_max_abs,embree_frac_over_1_255,node_samples,node_differ,node_disagree,rt_rmse,"
-    "rt_psnr,rt_max_abs,rt_frac_over_1_255,leak,leak_pixels,leak_domain,times_s";
+    "rt_psnr,rt_max_abs,rt_frac_over_1_255,leak,leak_pixels,leak_domain,leak_3d,leak_3d_pixels,"
+    "times_s";
 
 void write_csv(const Report& rep, const std::filesystem::path& file) {
   std::ostringstream out;
@@ -86,6 +87,8 @@ void write_csv(const Report& rep, const std::filesystem::path& file) {
     c.push_back(r.leak ? num(r.leak->share) : "");
     c.push_back(r.leak ? std::to_string(r.leak->pixels) : "");
     c.push_back(r.leak ? std::to_string(r.leak->domain) : "");
+    c.push_back(r.leak_3d ? num(r.leak_3d->share) : "");
+    c.push_back(r.leak_3d ? std::to_string(r.leak_3d->pixels) : "");
     std::string times;
     for (double t : r.total_s) times += (times.empty() ? "" : ";") + num(t);
     c.push_back(times);

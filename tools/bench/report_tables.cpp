@@ -154,11 +154,12 @@ std::vector<Table> result_tables(const Report& rep) {
       "0–1 scale of linear radiance. RMSE over channel values; PSNR = 20 log10(1/RMSE); max = "
       "largest channel difference; >1/255 = share of pixels with some channel off by more "
       "than 1/255; leak = share of pixels farther than r (projected) from every RT shadow edge "
-      "and off by more than 1/255 (docs/benchmarks.md); nodes = (node, light) pairs whose "
+      "and off by more than 1/255 (docs/benchmarks.md); leak 3D = the same with the distance "
+      "taken between the hit points in the scene (no foreshortening); nodes = (node, light) pairs whose "
       "visibility differs from the embree module's by more than 1/255, over the candidate "
       "nodes of a sample of pixels.";
   e.header = {"scene", "image", "h", "r/h", "method", "RMSE vs RT", "PSNR vs RT", "max vs RT",
-              ">1/255 vs RT", "leak", "RMSE vs LMM", "PSNR vs LMM", "max vs LMM",
+              ">1/255 vs RT", "leak", "leak 3D", "RMSE vs LMM", "PSNR vs LMM", "max vs LMM",
               ">1/255 vs LMM", "nodes differing"};
   for (const Run& r : rep.runs) {
     if (r.module.empty()) continue;
@@ -171,6 +172,7 @@ std::vector<Table> result_tables(const Report& rep) {
       row.push_back((*er) ? g4((*er)->frac_over_1_255) : "—");
     }
     row.push_back(r.leak ? g4(r.leak->share) : "—");
+    row.push_back(r.leak_3d ? g4(r.leak_3d->share) : "—");
     if (r.module == "embree") {
       for (int i = 0; i < 4; ++i) row.push_back("(reference)");
     } else {

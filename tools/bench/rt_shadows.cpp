@@ -26,6 +26,8 @@ RtShadows rt_shadows(const Scene& scene, int threads) {
   std::vector<float> vis(size_t(W) * H * size_t(std::max(nl, 1)), 0.0f);
   std::vector<uint8_t> valid(size_t(W) * H, 0);
   s.depth.assign(size_t(W) * H, -1.0f);
+  s.points.assign(size_t(W) * H, glm::vec3(0.0f));
+  s.domain.assign(size_t(W) * H, 0);
   const glm::dvec3 fwd = glm::normalize(scene.camera.look_at - scene.camera.eye);
 
   tbb::task_arena arena(nthreads);
@@ -47,20 +49,23 @@ RtShadows rt_shadows(const Scene& scene, int threads) {
         const glm::vec3 dir = cam.direction(x, y);
         SurfacePoint sp = tracer.surface_point(h, dir);
         sp.pixel = int64_t(p);
+        s.points[p] = sp.p;
         tracer.lights_needed(sp, need.data());
         for (int l = 0; l < nl; ++l)
           vis[p * nl + l] = need[l] ? tracer.shadow_ray(sp, l, rc) : 0.0f;
         // Mirrors and glass show shadows cast elsewhere (their reflected or
         // refracted hits): outside the domain, whose edges are primary ones.
         const Material& m = scene.materials[scene.objects[h.object].material];
-        if (m.ks == glm::vec3(0.0f) && m.kt == 0.0f)
+        if (m.ks == glm::vec3(0.0f) && m.kt == 0.0f) {
           s.depth[p] = float(double(h.t) * glm::dot(glm::dvec3(dir), fwd));
+          s.domain[p] = 1;
+        }
       }
     });
   });
-  const std::vector<uint8_t> edges = shadow_edge_mask(W, H, nl, vis, valid);
-  for (uint8_t e : edges) s.edge_pixels += e;
-  s.edge_distance = distance_to_mask(W, H, edges);
+  s.edge = shadow_edge_mask(W, H, nl, vis, valid);
+  for (uint8_t e : s.edge) s.edge_pixels += e;
+  s.edge_distance = distance_to_mask(W, H, s.edge);
   return s;
 }
 

@@ -107,7 +107,8 @@ void print_progress(Progress& p, const Run& r) {
   if (r.total_s.size() > 1) line += fmt::format(" ({:.3f}..{:.3f})", r.min_total(), r.max_total());
   if (r.vs_rt && !r.module.empty())
     line += fmt::format(", rmse vs rt {:.4g}", r.vs_rt->rmse);
-  if (r.leak && !r.module.empty()) line += fmt::format(", leak {:.4g}", r.leak->share);
+  if (r.leak && r.leak_3d && !r.module.empty())
+    line += fmt::format(", leak {:.4g} (3D {:.4g})", r.leak->share, r.leak_3d->share);
   if (r.vs_embree && r.module != "embree")
     line += fmt::format(", rmse vs lmm+embree {:.3g}", r.vs_embree->rmse);
   if (r.nodes) line += fmt::format(", nodes differing {}/{}", r.nodes->differ, r.nodes->samples);
@@ -184,6 +185,7 @@ int run(const Options& o) {
       const RtShadows shadows = rt_shadows(scene, o.threads);
       rt.vs_rt = compare_images(rt_img, rt_img);
       rt.leak = leak_share(rt_img, rt_img, shadows.edge_distance, radius_px(shadows, 0.0));
+      rt.leak_3d = leak_share_3d(rt_img, rt_img, shadows.points, shadows.edge, shadows.domain, 0.0);
       rt.image = write_render(pic, rt_img, file_stem(rt), scene.encoding);
       print_progress(prog, rt);
       runs.push_back(std::move(rt));
@@ -198,6 +200,8 @@ int run(const Options& o) {
             const std::string stem = file_stem(r);
             r.vs_rt = compare_images(rt_img, img);
             r.leak = leak_share(rt_img, img, shadows.edge_distance, radius_px(shadows, h * q));
+            r.leak_3d =
+                leak_share_3d(rt_img, img, shadows.points, shadows.edge, shadows.domain, h * q);
             r.image = write_render(pic, img, stem, scene.encoding);
             r.heat_rt = write_heatmap(pic, rt_img, img, "heat_rt_" + stem);
             if (k == 1) {
