@@ -90,7 +90,10 @@ void write_csv(const Report& rep, const std::filesystem::path& file) {
     c.push_back(r.leak_3d ? num(r.leak_3d->share) : "");
     c.push_back(r.leak_3d ? std::to_string(r.leak_3d->pixels) : "");
     std::string times;
-    for (double t : r.total_s) times += (times.empty() ? "" : ";") + num(t);
+    for (double t : r.total_s) {
+      if (!times.empty()) times += ';';
+      times += num(t);
+    }
     c.push_back(times);
     for (size_t i = 0; i < c.size(); ++i) out << (i ? "," : "") << c[i];
     out << "\n";
