@@ -68,9 +68,10 @@ std::vector<uint8_t> shadow_edge_mask(int width, int height, int lights,
                                       const std::vector<uint8_t>& valid) {
   const size_t n = size_t(width) * height;
   if (valid.size() != n || vis.size() != n * size_t(lights))
-    throw InputError(fmt::format("shadow_edge_mask: {}x{} pixels, {} lights: got {} valid flags "
-                                 "and {} values",
-                                 width, height, lights, valid.size(), vis.size()));
+    throw InputError(
+        fmt::format("shadow_edge_mask: {}x{} pixels, {} lights: got {} valid flags "
+                    "and {} values",
+                    width, height, lights, valid.size(), vis.size()));
   std::vector<uint8_t> mask(n, 0);
   for (int y = 0; y < height; ++y)
     for (int x = 0; x < width; ++x) {
@@ -89,8 +90,8 @@ std::vector<uint8_t> shadow_edge_mask(int width, int height, int lights,
 std::vector<float> distance_to_mask(int width, int height, const std::vector<uint8_t>& mask) {
   const size_t n = size_t(width) * height;
   if (mask.size() != n)
-    throw InputError(
-        fmt::format("distance_to_mask: {}x{} pixels but {} mask values", width, height, mask.size()));
+    throw InputError(fmt::format("distance_to_mask: {}x{} pixels but {} mask values", width, height,
+                                 mask.size()));
   const double inf = std::numeric_limits<double>::infinity();
   std::vector<double> sq(n);
   const int m = std::max(width, height);

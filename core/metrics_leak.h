@@ -12,9 +12,8 @@
 #pragma once
 #include <cstddef>
 #include <cstdint>
-#include <vector>
-
 #include <glm/vec3.hpp>
+#include <vector>
 
 #include "core/image.h"
 
@@ -37,9 +36,9 @@ std::vector<uint8_t> shadow_edge_mask(int width, int height, int lights,
 std::vector<float> distance_to_mask(int width, int height, const std::vector<uint8_t>& mask);
 
 struct LeakResult {
-  double share = 0;    // leak pixels / all pixels of the image
-  size_t pixels = 0;   // leak pixels
-  size_t domain = 0;   // pixels eligible (radius_px >= 0)
+  double share = 0;   // leak pixels / all pixels of the image
+  size_t pixels = 0;  // leak pixels
+  size_t domain = 0;  // pixels eligible (radius_px >= 0)
 };
 
 // A pixel p leaks when radius_px[p] >= 0 (p is in the domain; negative marks

@@ -12,10 +12,10 @@
 #pragma once
 #include <cstddef>
 #include <filesystem>
+#include <glm/vec3.hpp>
 #include <map>
 #include <optional>
 #include <string>
-#include <glm/vec3.hpp>
 #include <vector>
 
 #include "core/metrics.h"
@@ -26,7 +26,8 @@
 namespace lmm::bench {
 
 struct Options {
-  std::filesystem::path scenes_dir;  // empty: ./scenes if it has gazebo.json, else the source tree's
+  std::filesystem::path
+      scenes_dir;  // empty: ./scenes if it has gazebo.json, else the source tree's
   std::filesystem::path out = "bench-out";
   std::vector<std::string> scenes{"gazebo", "park", "garden"};
   std::vector<int> sizes{1024, 2048};
@@ -34,12 +35,12 @@ struct Options {
   std::vector<double> r_over_h{2.1, 3.1};
   std::vector<std::string> methods;  // empty: rt, lmm+embree, lmm+<every other usable module>
   int repeat = 1;
-  int threads = 0;            // 0: all cores
+  int threads = 0;                   // 0: all cores
   double heat_scale = 32.0 / 255.0;  // error shown white in the heat maps
-  int thumb = 512;            // longest side of the pictures in the report; 0: full size
-  int node_samples = 64;      // pixels per side sampled for node-visibility disagreement
+  int thumb = 512;                   // longest side of the pictures in the report; 0: full size
+  int node_samples = 64;             // pixels per side sampled for node-visibility disagreement
   bool quick = false;
-  std::string command_line;   // for the report
+  std::string command_line;  // for the report
 };
 
 // A method: "rt", or "lmm+<module>".
@@ -74,7 +75,7 @@ struct Run {
   std::vector<double> total_s;   // per repetition: sum of the render's stages
   std::vector<double> render_s;  // per repetition: first ray to last pixel
   std::vector<std::pair<std::string, std::vector<double>>> stages;  // per repetition
-  RenderStats stats;  // of the first repetition (rays, light-mesh counters)
+  RenderStats stats;    // of the first repetition (rays, light-mesh counters)
   size_t peak_rss = 0;  // bytes, largest over the repetitions (VmHWM, reset before each)
   std::optional<ImageErrors> vs_embree, vs_rt;
   std::optional<NodeDisagreement> nodes;
@@ -108,10 +109,10 @@ std::string paper_column(const std::string& module);
 struct RtShadows {
   int width = 0, height = 0;
   std::vector<float> edge_distance;  // pixels to the nearest RT shadow-edge pixel
-  std::vector<float> depth;  // along the camera axis; < 0: outside the leak's domain
-  std::vector<glm::vec3> points;  // primary-hit points (the 3D leak)
+  std::vector<float> depth;          // along the camera axis; < 0: outside the leak's domain
+  std::vector<glm::vec3> points;     // primary-hit points (the 3D leak)
   std::vector<uint8_t> edge, domain;
-  double focal_px = 0;       // (height / 2) / tan(fov_y / 2)
+  double focal_px = 0;  // (height / 2) / tan(fov_y / 2)
   size_t edge_pixels = 0;
 };
 RtShadows rt_shadows(const Scene& scene, int threads);
@@ -122,8 +123,8 @@ std::vector<float> radius_px(const RtShadows& s, double r);
 // the candidate nodes (rule (2) without the segment test) of a sample of
 // pixels: see docs/benchmarks.md.
 NodeDisagreement node_disagreement(const Scene& scene, const ModuleInfo& candidate,
-                                   const ModuleInfo& embree, double h, double r_over_h,
-                                   int threads, int sample_side);
+                                   const ModuleInfo& embree, double h, double r_over_h, int threads,
+                                   int sample_side);
 
 std::string machine_description();
 

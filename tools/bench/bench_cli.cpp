@@ -42,8 +42,7 @@ CLI::App* add_subcommand(CLI::App& app, Options& o) {
   b->add_option("--heat-scale", o.heat_scale,
                 "Heat maps: the per-pixel error drawn white (0-1 scale; default 32/255)")
       ->check(CLI::PositiveNumber);
-  b->add_option("--thumb", o.thumb,
-                "Longest side of the pictures in the report (0: full size)")
+  b->add_option("--thumb", o.thumb, "Longest side of the pictures in the report (0: full size)")
       ->check(CLI::Range(0, 16384))
       ->capture_default_str();
   b->add_option("--node-samples", o.node_samples,

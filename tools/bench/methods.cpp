@@ -24,11 +24,13 @@ const ModuleInfo* find(const ModuleRegistry& reg, const std::string& name) {
 
 std::string why_unusable(const ModuleInfo& m) {
   if (m.disabled) return "disabled by LMM_DISABLE_MODULES";
-  return fmt::format("its probe failed: {}", m.probe_message.empty() ? "(no message)"
-                                                                      : m.probe_message);
+  return fmt::format("its probe failed: {}",
+                     m.probe_message.empty() ? "(no message)" : m.probe_message);
 }
 
-Method lmm_method(const ModuleInfo& m) { return {"lmm+" + m.name, m.name, m}; }
+Method lmm_method(const ModuleInfo& m) {
+  return {"lmm+" + m.name, m.name, m};
+}
 
 }  // namespace
 
@@ -36,9 +38,9 @@ MethodPlan plan_methods(const Options& o, const ModuleRegistry& reg) {
   MethodPlan plan;
   const ModuleInfo* embree = find(reg, "embree");
   if (!embree || !embree->usable)
-    throw InputError(fmt::format(
-        "lmm bench needs the embree module as its reference: {}; see `lmm modules`",
-        embree ? why_unusable(*embree) : "it was not found on the module search path"));
+    throw InputError(
+        fmt::format("lmm bench needs the embree module as its reference: {}; see `lmm modules`",
+                    embree ? why_unusable(*embree) : "it was not found on the module search path"));
 
   std::vector<std::string> wanted;
   if (!o.methods.empty()) {
@@ -84,11 +86,11 @@ MethodPlan plan_methods(const Options& o, const ModuleRegistry& reg) {
     }
     const ModuleInfo* m = find(reg, name);
     if (!m)
-      throw InputError(fmt::format("--methods {}: no module named \"{}\" (see `lmm modules`)", w,
-                                   name));
+      throw InputError(
+          fmt::format("--methods {}: no module named \"{}\" (see `lmm modules`)", w, name));
     if (!m->usable)
-      throw InputError(fmt::format("--methods {}: module {} is unusable here: {}", w, name,
-                                   why_unusable(*m)));
+      throw InputError(
+          fmt::format("--methods {}: module {} is unusable here: {}", w, name, why_unusable(*m)));
     plan.methods.push_back(lmm_method(*m));
   }
   if (!rt || !lmm_embree)

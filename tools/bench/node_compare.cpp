@@ -45,8 +45,8 @@ std::vector<float> ask(const ModuleInfo& info, const Scene& scene, const LightMe
 }  // namespace
 
 NodeDisagreement node_disagreement(const Scene& scene, const ModuleInfo& candidate,
-                                   const ModuleInfo& embree, double h, double r_over_h,
-                                   int threads, int sample_side) {
+                                   const ModuleInfo& embree, double h, double r_over_h, int threads,
+                                   int sample_side) {
   NodeDisagreement d;
   if (sample_side <= 0) return d;
   const int nthreads = threads > 0 ? threads : int(std::thread::hardware_concurrency());

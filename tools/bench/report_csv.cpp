@@ -70,13 +70,13 @@ void write_csv(const Report& rep, const std::filesystem::path& file) {
                                   std::to_string(r.stats.rays.shadow),
                                   std::to_string(r.stats.rays.reflection),
                                   std::to_string(r.stats.rays.refraction)};
-    for (const char* k : {"segment_tests", "nodes_touched", "node_rays", "lazy_nodes", "bytes",
-                          "mask_bytes"})
+    for (const char* k :
+         {"segment_tests", "nodes_touched", "node_rays", "lazy_nodes", "bytes", "mask_bytes"})
       c.push_back(lmm ? std::to_string(lm_u64(r, k)) : "");
     c.push_back(std::to_string(r.peak_rss));
     auto errs = [&](const std::optional<ImageErrors>& e) {
-      for (double v : {e ? e->rmse : 0, e ? e->psnr : 0, e ? e->max_abs : 0,
-                       e ? e->frac_over_1_255 : 0})
+      for (double v :
+           {e ? e->rmse : 0, e ? e->psnr : 0, e ? e->max_abs : 0, e ? e->frac_over_1_255 : 0})
         c.push_back(e ? num(v) : "");
     };
     errs(r.vs_embree);

@@ -61,8 +61,8 @@ void write_html(const Report& rep, const std::filesystem::path& file, bool have_
       s += fmt::format("<h3>{} {}²</h3>\n", html_escape(scene), size);
       for (const Run& r : rep.runs)
         if (r.module.empty() && r.scene == scene && r.size == size)
-          s += "<div>" + figure(r.image, fmt::format("rt, {:.3f} s", r.median_total())) +
-               "</div>\n";
+          s +=
+              "<div>" + figure(r.image, fmt::format("rt, {:.3f} s", r.median_total())) + "</div>\n";
       for (double h : rep.opt.h)
         for (double q : rep.opt.r_over_h) {
           std::string row;
@@ -74,8 +74,7 @@ void write_html(const Report& rep, const std::filesystem::path& file, bool have_
                                                r.median_total()));
             row += figure(r.heat_rt,
                           fmt::format("{} − rt: RMSE {:.4g}, leak {:.4g}", r.method,
-                                      r.vs_rt ? r.vs_rt->rmse : 0.0,
-                                      r.leak ? r.leak->share : 0.0));
+                                      r.vs_rt ? r.vs_rt->rmse : 0.0, r.leak ? r.leak->share : 0.0));
             if (r.vs_embree && !r.heat_embree.empty())
               row += figure(r.heat_embree, fmt::format("{} − lmm+embree: RMSE {:.4g}", r.method,
                                                        r.vs_embree->rmse));

@@ -64,10 +64,10 @@ bool write_plot(const Report& rep, const std::filesystem::path& dir) {
       }
       if (rows.empty()) continue;
       dat += fmt::format("# {} {}\n{}\n\n", methods[mi], scenes[si], rows);
-      const std::string common =
-          fmt::format("'points.dat' index {} using 1:{{}} with points pt {} ps 1.4 lc {} title "
-                      "'{} {}'",
-                      block, 5 + 2 * int(si), int(mi) + 1, methods[mi], scenes[si]);
+      const std::string common = fmt::format(
+          "'points.dat' index {} using 1:{{}} with points pt {} ps 1.4 lc {} title "
+          "'{} {}'",
+          block, 5 + 2 * int(si), int(mi) + 1, methods[mi], scenes[si]);
       plot_rmse += (plot_rmse.empty() ? "" : ", \\\n     ") + fmt::format(fmt::runtime(common), 2);
       plot_leak += (plot_leak.empty() ? "" : ", \\\n     ") + fmt::format(fmt::runtime(common), 3);
       ++block;
@@ -110,8 +110,8 @@ bool write_plot(const Report& rep, const std::filesystem::path& dir) {
   write_text_file(dir / "plot.gp", gp);
   std::error_code ec;
   std::filesystem::remove(dir / "speed_vs_error.png", ec);
-  const int rc = std::system(
-      fmt::format("cd {} && gnuplot plot.gp > plot.log 2>&1", quote(dir)).c_str());
+  const int rc =
+      std::system(fmt::format("cd {} && gnuplot plot.gp > plot.log 2>&1", quote(dir)).c_str());
   return rc == 0 && std::filesystem::exists(dir / "speed_vs_error.png") &&
          std::filesystem::file_size(dir / "speed_vs_error.png") > 0;
 }

@@ -27,15 +27,18 @@ const Run* find(const std::vector<Run>& runs, const std::string& scene, int size
 std::string secs(const Run* r) {
   if (!r) return "—";
   if (r->total_s.size() == 1) return fmt::format("{:.3f}", r->median_total());
-  return fmt::format("{:.3f} ({:.3f}..{:.3f})", r->median_total(), r->min_total(),
-                     r->max_total());
+  return fmt::format("{:.3f} ({:.3f}..{:.3f})", r->median_total(), r->min_total(), r->max_total());
 }
-std::string pct(double saved) { return fmt::format("{:.0f}%", 100.0 * saved); }
+std::string pct(double saved) {
+  return fmt::format("{:.0f}%", 100.0 * saved);
+}
 std::string g4(double v) {
   if (std::isinf(v)) return "∞";
   return fmt::format("{:.4g}", v);
 }
-std::string size_label(int s) { return fmt::format("{}²", s); }
+std::string size_label(int s) {
+  return fmt::format("{}²", s);
+}
 
 // Configurations in the order run: scene, size, h, r/h.
 struct Config {
@@ -96,13 +99,18 @@ std::vector<Table> result_tables(const Report& rep) {
     const Run* rt = find(rep.runs, c.scene, c.size, c.h, c.q, "rt");
     const Run* base = find(rep.runs, c.scene, c.size, c.h, c.q, "lmm+embree");
     const PaperRow* p = paper_row(c.scene, c.size, c.h, c.q);
-    std::vector<std::string> row = {c.scene,  size_label(c.size), fmt::format("{:g}", c.h),
-                                    fmt::format("{:g}", c.q), secs(rt), secs(base),
+    std::vector<std::string> row = {c.scene,
+                                    size_label(c.size),
+                                    fmt::format("{:g}", c.h),
+                                    fmt::format("{:g}", c.q),
+                                    secs(rt),
+                                    secs(base),
                                     p ? fmt::format("{:g}", p->lmm) : "—"};
     for (const Column& col : cols) {
       const Run* r = find(rep.runs, c.scene, c.size, c.h, c.q, col.method);
       row.push_back(secs(r));
-      if (!col.paper.empty()) row.push_back(p ? fmt::format("{:g}", paper_value(*p, col.paper)) : "—");
+      if (!col.paper.empty())
+        row.push_back(p ? fmt::format("{:g}", paper_value(*p, col.paper)) : "—");
       row.push_back(r && base ? pct(1.0 - r->median_total() / base->median_total()) : "—");
       if (!col.paper.empty())
         row.push_back(p ? pct(1.0 - paper_value(*p, col.paper) / p->lmm) : "—");
@@ -155,12 +163,14 @@ std::vector<Table> result_tables(const Report& rep) {
       "largest channel difference; >1/255 = share of pixels with some channel off by more "
       "than 1/255; leak = share of pixels farther than r (projected) from every RT shadow edge "
       "and off by more than 1/255 (docs/benchmarks.md); leak 3D = the same with the distance "
-      "taken between the hit points in the scene (no foreshortening); nodes = (node, light) pairs whose "
+      "taken between the hit points in the scene (no foreshortening); nodes = (node, light) pairs "
+      "whose "
       "visibility differs from the embree module's by more than 1/255, over the candidate "
       "nodes of a sample of pixels.";
-  e.header = {"scene", "image", "h", "r/h", "method", "RMSE vs RT", "PSNR vs RT", "max vs RT",
-              ">1/255 vs RT", "leak", "leak 3D", "RMSE vs LMM", "PSNR vs LMM", "max vs LMM",
-              ">1/255 vs LMM", "nodes differing"};
+  e.header = {"scene",          "image",       "h",           "r/h",          "method",
+              "RMSE vs RT",     "PSNR vs RT",  "max vs RT",   ">1/255 vs RT", "leak",
+              "leak 3D",        "RMSE vs LMM", "PSNR vs LMM", "max vs LMM",   ">1/255 vs LMM",
+              "nodes differing"};
   for (const Run& r : rep.runs) {
     if (r.module.empty()) continue;
     std::vector<std::string> row = {r.scene, size_label(r.size), fmt::format("{:g}", r.h),
@@ -177,10 +187,10 @@ std::vector<Table> result_tables(const Report& rep) {
       for (int i = 0; i < 4; ++i) row.push_back("(reference)");
     } else {
       row.push_back(r.vs_embree ? g4(r.vs_embree->rmse) : "—");
-      row.push_back(r.vs_embree ? (std::isinf(r.vs_embree->psnr)
-                                       ? "∞"
-                                       : fmt::format("{:.1f}", r.vs_embree->psnr))
-                                : "—");
+      row.push_back(
+          r.vs_embree
+              ? (std::isinf(r.vs_embree->psnr) ? "∞" : fmt::format("{:.1f}", r.vs_embree->psnr))
+              : "—");
       row.push_back(r.vs_embree ? g4(r.vs_embree->max_abs) : "—");
       row.push_back(r.vs_embree ? g4(r.vs_embree->frac_over_1_255) : "—");
     }
@@ -198,34 +208,45 @@ std::vector<Table> result_tables(const Report& rep) {
       "(renders are deterministic). Light mesh = the node stores' bytes (bricks, index, palette) "
       "+ per-pixel set masks; peak RSS = the process's resident peak during the render "
       "(VmHWM, reset before each), scene and bench images included.";
-  w.header = {"scene", "image", "h", "r/h", "method", "bvh.build", "lightmesh.setup",
-              "camera.depth", "lightmesh.fill", "shade", "shadow rays", "segment tests",
-              "nodes touched", "light mesh MiB", "peak RSS MiB"};
+  w.header = {"scene",
+              "image",
+              "h",
+              "r/h",
+              "method",
+              "bvh.build",
+              "lightmesh.setup",
+              "camera.depth",
+              "lightmesh.fill",
+              "shade",
+              "shadow rays",
+              "segment tests",
+              "nodes touched",
+              "light mesh MiB",
+              "peak RSS MiB"};
   for (const Run& r : rep.runs) {
     const bool lmm = !r.module.empty();
     auto st = [&](const char* n) {
       const double v = r.median_stage(n);
       return v < 0 ? std::string("—") : fmt::format("{:.3f}", v);
     };
-    const auto& lm = r.stats.extra.contains("lightmesh") ? r.stats.extra["lightmesh"]
-                                                         : nlohmann::json::object();
+    const auto& lm =
+        r.stats.extra.contains("lightmesh") ? r.stats.extra["lightmesh"] : nlohmann::json::object();
     uint64_t touched = 0;
     if (lm.contains("nodes_touched"))
       for (const auto& x : lm["nodes_touched"]) touched += x.get<uint64_t>();
     const double mib =
-        lm.contains("bytes") ? double(lm["bytes"].get<uint64_t>() +
-                                      lm.value("mask_bytes", uint64_t(0))) /
-                                   (1024.0 * 1024.0)
-                             : 0.0;
-    w.rows.push_back({r.scene, size_label(r.size), lmm ? fmt::format("{:g}", r.h) : "",
-                      lmm ? fmt::format("{:g}", r.r_over_h) : "", r.method, st("bvh.build"),
-                      st("lightmesh.setup"), st("camera.depth"), st("lightmesh.fill"),
-                      st("shade"), fmt::format("{:.2f} M", r.stats.rays.shadow * 1e-6),
-                      lmm ? fmt::format("{:.2f} M", lm.value("segment_tests", uint64_t(0)) * 1e-6)
-                          : "—",
-                      lmm ? std::to_string(touched) : "—",
-                      lmm ? fmt::format("{:.1f}", mib) : "—",
-                      fmt::format("{:.0f}", double(r.peak_rss) / (1024.0 * 1024.0))});
+        lm.contains("bytes")
+            ? double(lm["bytes"].get<uint64_t>() + lm.value("mask_bytes", uint64_t(0))) /
+                  (1024.0 * 1024.0)
+            : 0.0;
+    w.rows.push_back(
+        {r.scene, size_label(r.size), lmm ? fmt::format("{:g}", r.h) : "",
+         lmm ? fmt::format("{:g}", r.r_over_h) : "", r.method, st("bvh.build"),
+         st("lightmesh.setup"), st("camera.depth"), st("lightmesh.fill"), st("shade"),
+         fmt::format("{:.2f} M", r.stats.rays.shadow * 1e-6),
+         lmm ? fmt::format("{:.2f} M", lm.value("segment_tests", uint64_t(0)) * 1e-6) : "—",
+         lmm ? std::to_string(touched) : "—", lmm ? fmt::format("{:.1f}", mib) : "—",
+         fmt::format("{:.0f}", double(r.peak_rss) / (1024.0 * 1024.0))});
   }
   out.push_back(w);
   return out;
@@ -248,11 +269,16 @@ std::string to_markdown(const Table& t) {
 std::string html_escape(const std::string& in) {
   std::string o;
   for (char c : in) {
-    if (c == '<') o += "&lt;";
-    else if (c == '>') o += "&gt;";
-    else if (c == '&') o += "&amp;";
-    else if (c == '"') o += "&quot;";
-    else o += c;
+    if (c == '<')
+      o += "&lt;";
+    else if (c == '>')
+      o += "&gt;";
+    else if (c == '&')
+      o += "&amp;";
+    else if (c == '"')
+      o += "&quot;";
+    else
+      o += c;
   }
   return o;
 }

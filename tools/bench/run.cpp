@@ -48,7 +48,9 @@ size_t peak_rss() {
   return 0;
 }
 
-std::string fmt_num(double v) { return fmt::format("{:g}", v); }
+std::string fmt_num(double v) {
+  return fmt::format("{:g}", v);
+}
 
 struct Progress {
   int done = 0, total = 0;
@@ -105,8 +107,7 @@ void print_progress(Progress& p, const Run& r) {
   if (!r.module.empty()) line += fmt::format("h={:g} r/h={:g} ", r.h, r.r_over_h);
   line += fmt::format("{}: {:.3f} s", r.method, r.median_total());
   if (r.total_s.size() > 1) line += fmt::format(" ({:.3f}..{:.3f})", r.min_total(), r.max_total());
-  if (r.vs_rt && !r.module.empty())
-    line += fmt::format(", rmse vs rt {:.4g}", r.vs_rt->rmse);
+  if (r.vs_rt && !r.module.empty()) line += fmt::format(", rmse vs rt {:.4g}", r.vs_rt->rmse);
   if (r.leak && r.leak_3d && !r.module.empty())
     line += fmt::format(", leak {:.4g} (3D {:.4g})", r.leak->share, r.leak_3d->share);
   if (r.vs_embree && r.module != "embree")
@@ -131,9 +132,15 @@ double median(std::vector<double> v) {
   const size_t n = v.size();
   return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
-double Run::median_total() const { return median(total_s); }
-double Run::min_total() const { return *std::min_element(total_s.begin(), total_s.end()); }
-double Run::max_total() const { return *std::max_element(total_s.begin(), total_s.end()); }
+double Run::median_total() const {
+  return median(total_s);
+}
+double Run::min_total() const {
+  return *std::min_element(total_s.begin(), total_s.end());
+}
+double Run::max_total() const {
+  return *std::max_element(total_s.begin(), total_s.end());
+}
 double Run::median_stage(const std::string& name) const {
   for (const auto& [n, v] : stages)
     if (n == name) return median(v);
@@ -151,8 +158,8 @@ int run(const Options& o) {
   std::error_code ec;
   fs::create_directories(o.out / "images", ec);
   if (ec)
-    throw InputError(fmt::format("--out {}: cannot create the folder: {}", o.out.string(),
-                                 ec.message()));
+    throw InputError(
+        fmt::format("--out {}: cannot create the folder: {}", o.out.string(), ec.message()));
 
   ModuleRegistry reg(ModuleRegistry::default_search_path());
   const MethodPlan plan = plan_methods(o, reg);
@@ -228,8 +235,9 @@ int run(const Options& o) {
   fmt::print(stderr, "bench: wrote {}/{{bench.csv, results.md, speed_vs_error.png, index.html}}\n",
              o.out.string());
   if (!plot) {
-    fmt::print(stderr, "lmm: error: the plot could not be made (see {}); the other outputs are "
-                       "written\n",
+    fmt::print(stderr,
+               "lmm: error: the plot could not be made (see {}); the other outputs are "
+               "written\n",
                (o.out / "plot.log").string());
     return 1;
   }
