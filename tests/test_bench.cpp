@@ -188,7 +188,9 @@ TEST_CASE("cli: lmm bench --quick writes every output", "[bench][cli]") {
   const std::string html = read_text(d / "out" / "index.html");
   REQUIRE_THAT(html, Contains("src=\"images/gazebo_256_rt.png\"") &&
                          Contains("images/heat_rt_gazebo_256_h2_r2.1_lmm-embree.png"));
-  REQUIRE(fs::file_size(d / "out" / "images" / "heat_rt_gazebo_256_h2_r2.1_lmm-embree.png") > 0);
+  for (const char* img : {"heat_rt_gazebo_256_h2_r2.1_lmm-embree.png",
+                          "leak_gazebo_256_h2_r2.1_lmm-embree.png", "gazebo_256_rt.png"})
+    REQUIRE(fs::file_size(d / "out" / "images" / img) > 0);
   const std::string md = read_text(d / "out" / "results.md");
   REQUIRE_THAT(md, Contains("| scene | image | h | r/h | RT | LMM | LMM paper |"));
 }

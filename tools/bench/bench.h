@@ -82,7 +82,7 @@ struct Run {
   std::optional<LeakResult> leak;     // image space: r projected at the pixel's depth
   std::optional<LeakResult> leak_3d;  // scene space: r between hit points
   // Pictures, relative to --out (empty when not written).
-  std::string image, heat_rt, heat_embree;
+  std::string image, heat_rt, heat_embree, leak_map;
 
   double median_total() const;
   double min_total() const;

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <glm/common.hpp>
+#include <glm/vec3.hpp>
 
 #include "core/metrics.h"
 
@@ -38,6 +39,27 @@ std::string write(const PictureOptions& o, const Image& img, const std::string& 
 }
 
 }  // namespace
+
+std::string write_leak_map(const PictureOptions& o, const Image& rt, const Image& img,
+                           const std::vector<float>& edge_distance,
+                           const std::vector<float>& radius_px, const std::string& stem) {
+  Image m(rt.width, rt.height);
+  for (int y = 0; y < rt.height; ++y)
+    for (int x = 0; x < rt.width; ++x) {
+      const size_t p = size_t(y) * rt.width + x;
+      const glm::vec3 d = glm::abs(rt.at(x, y) - img.at(x, y));
+      const bool off = std::max({d.x, d.y, d.z}) > 1.0f / 255.0f;
+      glm::vec3 c(0.0f);
+      if (edge_distance[p] == 0.0f) c = glm::vec3(0.35f);
+      if (off) {
+        const bool leak = radius_px[p] >= 0.0f && edge_distance[p] > radius_px[p];
+        c = leak ? glm::vec3(1.0f, 0.0f, 0.0f) : glm::vec3(0.55f, 0.45f, 0.0f);
+      }
+      m.set(x, y, c);
+    }
+  // Channel-wise maximum keeps red over yellow over grey over black.
+  return write(o, m, stem, Encoding::Linear, true);
+}
 
 std::string write_render(const PictureOptions& o, const Image& img, const std::string& stem,
                          Encoding enc) {

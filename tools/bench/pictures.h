@@ -5,6 +5,7 @@
 #pragma once
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include "core/image.h"
 
@@ -21,5 +22,13 @@ std::string write_render(const PictureOptions& o, const Image& img, const std::s
                          Encoding enc);
 std::string write_heatmap(const PictureOptions& o, const Image& ref, const Image& img,
                           const std::string& stem);
+
+// Where the leak is (image-space definition, core/metrics_leak.h): red =
+// leak pixels (off by > 1/255 and farther than r from every RT shadow edge),
+// yellow = off by > 1/255 within r (the band LMM is meant to soften), grey =
+// RT shadow-edge pixels, black = the rest. Shrunk keeping the worst class.
+std::string write_leak_map(const PictureOptions& o, const Image& rt, const Image& img,
+                           const std::vector<float>& edge_distance,
+                           const std::vector<float>& radius_px, const std::string& stem);
 
 }  // namespace lmm::bench

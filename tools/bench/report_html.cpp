@@ -53,7 +53,7 @@ void write_html(const Report& rep, const std::filesystem::path& file, bool have_
       "<h2>Images</h2>\n<p class=\"cap\">Renders in the scene's output encoding; heat maps show "
       "each pixel's largest channel error, black (0) through red and yellow to white (≥ {:.4g}, "
       "{:.0f}/255), shrunk to at most {} pixels by taking the largest error of each block. "
-      "Click a picture for the file.</p>\n",
+      "Click a picture to open it alone.</p>\n",
       rep.opt.heat_scale, rep.opt.heat_scale * 255.0,
       rep.opt.thumb > 0 ? std::to_string(rep.opt.thumb) : std::string("full size"));
   for (const std::string& scene : rep.opt.scenes)
@@ -75,6 +75,10 @@ void write_html(const Report& rep, const std::filesystem::path& file, bool have_
             row += figure(r.heat_rt,
                           fmt::format("{} − rt: RMSE {:.4g}, leak {:.4g}", r.method,
                                       r.vs_rt ? r.vs_rt->rmse : 0.0, r.leak ? r.leak->share : 0.0));
+            row += figure(r.leak_map,
+                          fmt::format("{} leak map: red = leak, yellow = off within r, grey = RT "
+                                      "shadow edges",
+                                      r.method));
             if (r.vs_embree && !r.heat_embree.empty())
               row += figure(r.heat_embree, fmt::format("{} − lmm+embree: RMSE {:.4g}", r.method,
                                                        r.vs_embree->rmse));

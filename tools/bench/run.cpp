@@ -206,7 +206,10 @@ int run(const Options& o) {
             Run r = render_run(scene, name, m, h, q, o, img);
             const std::string stem = file_stem(r);
             r.vs_rt = compare_images(rt_img, img);
-            r.leak = leak_share(rt_img, img, shadows.edge_distance, radius_px(shadows, h * q));
+            const std::vector<float> rpx = radius_px(shadows, h * q);
+            r.leak = leak_share(rt_img, img, shadows.edge_distance, rpx);
+            r.leak_map =
+                write_leak_map(pic, rt_img, img, shadows.edge_distance, rpx, "leak_" + stem);
             r.leak_3d =
                 leak_share_3d(rt_img, img, shadows.points, shadows.edge, shadows.domain, h * q);
             r.image = write_render(pic, img, stem, scene.encoding);
