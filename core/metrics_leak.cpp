@@ -149,17 +149,21 @@ LeakResult leak_share_3d(const Image& rt, const Image& approx, const std::vector
         "leak: the images ({}x{} and {}x{}), points ({}), edge ({}) and domain ({}) differ in size",
         rt.width, rt.height, approx.width, approx.height, points.size(), edge.size(),
         domain.size()));
-  // Edge points hashed into cubes of side r: every point within r of p lies
-  // in p's cube or one of its 26 neighbours.
-  auto cell = [&](glm::vec3 x) { return glm::ivec3(glm::floor(glm::dvec3(x) / r)); };
-  auto key = [](glm::ivec3 c) {
-    return (uint64_t(uint32_t(c.x) & 0x1FFFFF) << 42) | (uint64_t(uint32_t(c.y) & 0x1FFFFF) << 21) |
-           uint64_t(uint32_t(c.z) & 0x1FFFFF);
+  // Edge points hashed into cubes whose diagonal is just under r: a pixel
+  // whose own cube holds an edge point is near at once (the dense case, e.g.
+  // foliage); otherwise the cubes within r, 2 on each side, are searched.
+  const double side = 0.999 * r / std::sqrt(3.0);
+  auto cell = [&](glm::vec3 x) { return glm::ivec3(glm::floor(glm::dvec3(x) / side)); };
+  struct CellHash {
+    size_t operator()(glm::ivec3 c) const {
+      return (size_t(uint32_t(c.x)) * 73856093u) ^ (size_t(uint32_t(c.y)) * 19349663u) ^
+             (size_t(uint32_t(c.z)) * 83492791u);
+    }
   };
-  std::unordered_map<uint64_t, std::vector<glm::vec3>> cells;
+  std::unordered_map<glm::ivec3, std::vector<glm::vec3>, CellHash> cells;
   if (r > 0)
     for (size_t p = 0; p < n; ++p)
-      if (edge[p]) cells[key(cell(points[p]))].push_back(points[p]);
+      if (edge[p]) cells[cell(points[p])].push_back(points[p]);
   const double r2 = r * r;
   LeakResult res;
   for (size_t p = 0; p < n; ++p) {
@@ -169,12 +173,16 @@ LeakResult leak_share_3d(const Image& rt, const Image& approx, const std::vector
     for (int c = 0; c < 3; ++c)
       e = std::max(e, std::fabs(double(rt.rgb[3 * p + c]) - double(approx.rgb[3 * p + c])));
     if (!(e > kOver)) continue;
-    bool near = false;
+    if (!(r > 0)) {  // nothing lies closer than 0
+      ++res.pixels;
+      continue;
+    }
     const glm::ivec3 c0 = cell(points[p]);
-    for (int dz = -1; dz <= 1 && !near; ++dz)
-      for (int dy = -1; dy <= 1 && !near; ++dy)
-        for (int dx = -1; dx <= 1 && !near; ++dx) {
-          auto it = cells.find(key(c0 + glm::ivec3(dx, dy, dz)));
+    bool near = cells.count(c0) > 0;
+    for (int dz = -2; dz <= 2 && !near; ++dz)
+      for (int dy = -2; dy <= 2 && !near; ++dy)
+        for (int dx = -2; dx <= 2 && !near; ++dx) {
+          auto it = cells.find(c0 + glm::ivec3(dx, dy, dz));
           if (it == cells.end()) continue;
           for (const glm::vec3& q : it->second) {
             const glm::dvec3 d = glm::dvec3(q) - glm::dvec3(points[p]);
