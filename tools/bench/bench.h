@@ -128,8 +128,9 @@ NodeDisagreement node_disagreement(const Scene& scene, const ModuleInfo& candida
 
 std::string machine_description();
 
-// Reports (bench_report_*.cpp). Each returns false and says why on stderr
-// when the file could not be made.
+// Reports (report_*.cpp). Writers throw IoError when a file cannot be
+// written; write_plot returns false when gnuplot did not make the PNG (its
+// output is in plot.log).
 struct Report {
   const Options& opt;
   const MethodPlan& plan;
