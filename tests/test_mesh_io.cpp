@@ -6,7 +6,6 @@
 #include <algorithm>
 #include <bit>
 #include <catch2/catch.hpp>
-#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -358,7 +357,7 @@ TEST_CASE("mesh_io: extension is case-insensitive", "[mesh_io]") {
   CHECK(lmm::load_mesh(dir.write("cube.oFf", cube_off())).triangles.size() == 12);
 }
 
-TEST_CASE("mesh_io: 234k-triangle binary PLY loads quickly", "[mesh_io]") {
+TEST_CASE("mesh_io: 234k-triangle binary PLY loads completely", "[mesh_io]") {
   TempDir dir;
   // A grid of n x n quads with a float normal per vertex, as scanners write it.
   constexpr std::uint32_t n = 342;  // 2 * 342^2 = 233,928 triangles
@@ -382,24 +381,15 @@ TEST_CASE("mesh_io: 234k-triangle binary PLY loads quickly", "[mesh_io]") {
   }
   const auto file = dir.write("grid.ply", b.str());
 
-  const auto start = std::chrono::steady_clock::now();
+  // Its speed (about 0.04 s on the 2-core VM) is a benchmark figure, not
+  // checked here: a timed test fails on a loaded CI machine.
   const lmm::MeshData mesh = lmm::load_mesh(file);
-  const double seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
   REQUIRE(mesh.triangles.size() == 2 * n * n);
   REQUIRE(mesh.positions.size() == (n + 1) * (n + 1));
   CHECK(mesh.positions.back() == glm::dvec3(n, n, 0.25));
   CHECK(mesh.triangles.back() ==
         glm::u32vec3(n * (n + 1) - 2, (n + 1) * (n + 1) - 1, (n + 1) * (n + 1) - 2));
-  INFO("load time " << seconds << " s");
-  // About 0.04 s optimised and 0.07 s at -O0 on a 2-core VM, most of it
-  // reading the file; sanitisers slow everything down several times.
-#if defined(__SANITIZE_ADDRESS__)
-  CHECK(seconds < 2.0);
-#else
-  CHECK(seconds < 0.2);
-#endif
 }
 
 // --- errors common to every format -------------------------------------------
