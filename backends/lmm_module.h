@@ -1,4 +1,4 @@
-/* lmm visibility-module contract, ABI version 1.
+/* lmm visibility-module contract, ABI version 1 (minor 2).
  *
  * A visibility module is a shared library that answers one question for the
  * renderer's `lightmesh.fill` stage: how much of point light L reaches each
@@ -38,7 +38,7 @@ extern "C" {
 
 #define LMM_MODULE_ABI_VERSION 1u
 /* Minor versions append members (struct_size tells which are present). */
-#define LMM_MODULE_ABI_MINOR 1u
+#define LMM_MODULE_ABI_MINOR 2u
 #define LMM_MODULE_ENTRY_SYMBOL "lmm_module_entry_v1"
 
 /* Capability flags. */
@@ -49,7 +49,8 @@ enum {
   LMM_CAP_TRANSPARENT_OCCLUDERS = 1u << 0,
   /* query() may be called from several threads at once on one context. */
   LMM_CAP_THREAD_SAFE_QUERY = 1u << 1,
-  /* The module can also serve the camera.depth stage (reserved for GL). */
+  /* The module also serves the camera.depth stage: lmm_module_v1 has the
+   * camera_depth call (ABI 1.2) and it is not NULL. */
   LMM_CAP_CAMERA_DEPTH = 1u << 2
 };
 
@@ -83,6 +84,20 @@ typedef struct lmm_scene_desc {
 #define LMM_SCENE_DESC_SIZE_V1_0 (offsetof(lmm_scene_desc, tolerance) + sizeof(float))
 #define LMM_SCENE_DESC_SIZE_V1_1 (offsetof(lmm_scene_desc, grid_dims) + 3 * sizeof(uint32_t))
 
+/* Since ABI 1.2: the scene camera, for camera_depth. The pinhole camera of
+ * shared/scene-format.md: f = normalize(look_at - eye), r = normalize(f x up),
+ * u = r x f, t = tan(fov_y_deg / 2); pixel (i, j) of a w x h image, j counted
+ * from the top row, is the ray from eye along
+ *   f + (2 (i + 0.5) / w - 1) t (w / h) r + (1 - 2 (j + 0.5) / h) t u
+ * (the host's pipeline/camera_rays.h). All in double. */
+typedef struct lmm_camera_desc {
+  uint32_t struct_size;      /* sizeof(lmm_camera_desc) */
+  double eye[3];
+  double look_at[3];
+  double up[3];
+  double fov_y_deg;
+} lmm_camera_desc;
+
 typedef struct lmm_module_v1 {
   uint32_t abi_version;      /* LMM_MODULE_ABI_VERSION */
   uint32_t struct_size;      /* sizeof(lmm_module_v1) */
@@ -113,7 +128,24 @@ typedef struct lmm_module_v1 {
   /* Module statistics as one JSON object (e.g. {"gpu_ms": 1.5}), valid until
    * the next call on ctx; "{}" when there are none. */
   const char* (*stats_json)(void* ctx);
+
+  /* Since ABI 1.2 (present when struct_size >= LMM_MODULE_SIZE_V1_2; used
+   * only with LMM_CAP_CAMERA_DEPTH; NULL otherwise). The camera.depth stage:
+   * after set_scene, the first surface each pixel-centre ray of `cam` meets,
+   * every object counted (kt > 0 ones too), as object_ids[j * w + i] (index
+   * into lmm_scene_desc.objects) and triangle_ids[j * w + i] (index into that
+   * object's triangles), rows top to bottom; UINT32_MAX in both where the ray
+   * meets nothing. The host rebuilds the hit point itself by intersecting the
+   * pixel's ray with that triangle, so the module returns no depth. May
+   * differ from an exact ray cast only for rays through (within float
+   * rounding of) triangle edges. Serialised like query. 0 = ok. */
+  int (*camera_depth)(void* ctx, const lmm_camera_desc* cam, uint32_t w, uint32_t h,
+                      uint32_t* object_ids, uint32_t* triangle_ids);
 } lmm_module_v1;
+
+/* Table sizes by minor version: a 1.0/1.1 module has no camera_depth. */
+#define LMM_MODULE_SIZE_V1_0 (offsetof(lmm_module_v1, stats_json) + sizeof(void*))
+#define LMM_MODULE_SIZE_V1_2 (offsetof(lmm_module_v1, camera_depth) + sizeof(void*))
 
 /* The one symbol a module exports. */
 typedef const lmm_module_v1* (*lmm_module_entry_v1_fn)(void);

@@ -3,7 +3,9 @@
 // asserts on garbage even in masked-off lanes.
 #include "pipeline/camera_depth.h"
 
+#include <chrono>
 #include <cmath>
+#include <glm/geometric.hpp>
 
 #include "pipeline/camera_rays.h"
 #include "pipeline/tiles.h"
@@ -55,6 +57,101 @@ HitBuffer camera_depth_embree(const Scene& scene, const EmbreeKernel& es, bool r
       }
     }
   });
+  return buf;
+}
+
+}  // namespace lmm
+
+// ---- camera.depth from a module's visibility buffer ----
+
+namespace lmm {
+
+std::string camera_depth_module_name(const std::string& option) {
+  return option == "gl" ? "gl-shadowmap" : option;
+}
+
+namespace {
+
+// Moller-Trumbore in double without early rejection: the ray's parameters on
+// the triangle's plane. false when the ray is parallel to the plane.
+bool ray_triangle(const glm::dvec3& o, const glm::dvec3& d, const glm::dvec3& v0,
+                  const glm::dvec3& v1, const glm::dvec3& v2, double* t, double* u, double* v) {
+  const glm::dvec3 e1 = v1 - v0, e2 = v2 - v0;
+  const glm::dvec3 p = glm::cross(d, e2);
+  const double det = glm::dot(e1, p);
+  if (!(std::abs(det) > 0.0)) return false;
+  const glm::dvec3 s = o - v0;
+  const glm::dvec3 q = glm::cross(s, e1);
+  *u = glm::dot(s, p) / det;
+  *v = glm::dot(d, q) / det;
+  *t = glm::dot(e2, q) / det;
+  return true;
+}
+
+}  // namespace
+
+HitBuffer camera_depth_module(const Scene& scene, VisibilityModule& module, const EmbreeKernel& es,
+                              ModuleDepthStats* stats) {
+  using Clock = std::chrono::steady_clock;
+  const int W = scene.camera.width, H = scene.camera.height;
+  HitBuffer buf;
+  buf.width = W, buf.height = H;
+  buf.hits.resize(size_t(W) * H);
+  std::vector<uint32_t> obj(size_t(W) * H), tri(size_t(W) * H);
+  auto t0 = Clock::now();
+  module.camera_depth(scene.camera, obj.data(), tri.data());
+  auto t1 = Clock::now();
+  const CameraRays cam(scene.camera);
+  const glm::vec3 org = cam.origin();
+  const glm::dvec3 O(org);
+  // A barycentric this far outside [0, 1] is a pixel centre on an edge in
+  // float rounding: keep the module's triangle (clamped onto it). Further
+  // out, the module and the ray disagree: ask Embree.
+  constexpr double kEdge = 1e-5;
+  std::atomic<uint64_t> hits{0}, fallback{0};
+  for_each_tile(W, H, false, nullptr, nullptr, [&](const Tile& tile) {
+    uint64_t h_local = 0, f_local = 0;
+    for (int y = tile.y0; y < tile.y1; ++y)
+      for (int x = tile.x0; x < tile.x1; ++x) {
+        const size_t i = size_t(y) * W + x;
+        if (obj[i] == UINT32_MAX) continue;
+        const glm::vec3 dir = cam.direction(x, y);
+        RayHitRecord& rec = buf.hits[i];
+        bool ok = obj[i] < scene.objects.size() && tri[i] < scene.objects[obj[i]].triangles.size();
+        double t = 0, u = 0, v = 0;
+        if (ok) {
+          const Object& o = scene.objects[obj[i]];
+          const glm::u32vec3 T = o.triangles[tri[i]];
+          ok = ray_triangle(O, glm::dvec3(dir), glm::dvec3(o.positions[T.x]),
+                            glm::dvec3(o.positions[T.y]), glm::dvec3(o.positions[T.z]), &t, &u,
+                            &v) &&
+               t > 0.0 && u >= -kEdge && v >= -kEdge && u + v <= 1.0 + kEdge;
+        }
+        if (ok) {
+          u = std::max(u, 0.0), v = std::max(v, 0.0);
+          if (u + v > 1.0) u /= (u + v), v = 1.0 - u;
+          rec = {float(t), obj[i], tri[i], float(u), float(v)};
+          ++h_local;
+          continue;
+        }
+        RTCRayHit rh;
+        rh.ray.org_x = org.x, rh.ray.org_y = org.y, rh.ray.org_z = org.z;
+        rh.ray.dir_x = dir.x, rh.ray.dir_y = dir.y, rh.ray.dir_z = dir.z;
+        rh.ray.tnear = 0.0f, rh.ray.tfar = INFINITY, rh.ray.time = 0.0f;
+        rh.ray.mask = 0xFFFFFFFFu, rh.ray.id = 0, rh.ray.flags = 0;
+        rh.hit.geomID = rh.hit.primID = rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+        es.intersect1(rh);
+        if (rh.hit.geomID != RTC_INVALID_GEOMETRY_ID)
+          rec = {rh.ray.tfar, rh.hit.geomID, rh.hit.primID, rh.hit.u, rh.hit.v};
+        ++f_local;
+      }
+    hits += h_local, fallback += f_local;
+  });
+  if (stats) {
+    stats->hits = hits.load(), stats->fallback = fallback.load();
+    stats->module_s = std::chrono::duration<double>(t1 - t0).count();
+    stats->rebuild_s = std::chrono::duration<double>(Clock::now() - t1).count();
+  }
   return buf;
 }
 

@@ -1,14 +1,19 @@
 // Stage camera.depth: the closest hit of every pixel's primary ray, stored as
 // (object, triangle, barycentrics, t) so that later stages rebuild the exact
-// hit point. Served by Embree 16-wide ray packets over 4x4 pixel blocks.
+// hit point. Served by Embree 16-wide ray packets over 4x4 pixel blocks, or
+// (--camera-depth NAME, NAME "gl" meaning the module gl-shadowmap) by a
+// module with LMM_CAP_CAMERA_DEPTH that names each pixel's triangle; the hit
+// on it is then rebuilt here from the pixel's ray.
 #pragma once
 #include <atomic>
+#include <string>
 #include <vector>
 
 #include "backends/embree/embree_kernel.h"
 #include "core/huge_alloc.h"
 #include "core/scene.h"
 #include "pipeline/tracer.h"
+#include "pipeline/visibility_module.h"
 
 namespace lmm {
 
@@ -20,5 +25,23 @@ struct HitBuffer {
 
 HitBuffer camera_depth_embree(const Scene& scene, const EmbreeKernel& es, bool reverse_tiles,
                               const std::atomic<bool>* cancel, std::atomic<int>* tiles_done);
+
+// The module name --camera-depth NAME selects: "gl" is gl-shadowmap's camera
+// depth; any other name is a module name (or path) as for --visibility.
+std::string camera_depth_module_name(const std::string& option);
+
+struct ModuleDepthStats {
+  uint64_t hits = 0;       // pixels whose ray meets the module's triangle
+  uint64_t fallback = 0;   // pixels the module named a triangle the ray misses: traced by Embree
+  double module_s = 0, rebuild_s = 0;
+};
+
+// camera.depth by `module`: its (object, triangle) per pixel, then for each
+// such pixel the intersection of the pixel's ray (CameraRays) with that
+// triangle in double (t, u, v as Embree defines them: hit = (1-u-v) v0 + u v1
+// + v v2); a ray that misses the triangle by more than rounding is traced by
+// `es` instead. Background pixels stay background.
+HitBuffer camera_depth_module(const Scene& scene, VisibilityModule& module, const EmbreeKernel& es,
+                              ModuleDepthStats* stats);
 
 }  // namespace lmm

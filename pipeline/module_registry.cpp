@@ -63,11 +63,12 @@ ModuleInfo open_module(const fs::path& file) {
         fmt::format("{}: module ABI version {} but this lmm speaks version {}; "
                     "rebuild the module against this lmm's lmm_module.h",
                     f, t->abi_version, LMM_MODULE_ABI_VERSION));
-  if (t->struct_size < sizeof(lmm_module_v1))
+  // Minor versions append members: a 1.0/1.1 table (no camera_depth) still loads.
+  if (t->struct_size < LMM_MODULE_SIZE_V1_0)
     throw std::runtime_error(
         fmt::format("{}: module table is {} bytes, expected at least {}; "
                     "rebuild the module against this lmm's lmm_module.h",
-                    f, t->struct_size, sizeof(lmm_module_v1)));
+                    f, t->struct_size, LMM_MODULE_SIZE_V1_0));
   if (!t->name || !*t->name || !t->probe || !t->create || !t->destroy || !t->set_scene ||
       !t->query || !t->last_error || !t->stats_json)
     throw std::runtime_error(fmt::format("{}: module table has a missing name or function", f));
@@ -77,6 +78,9 @@ ModuleInfo open_module(const fs::path& file) {
   m.version = t->version ? t->version : "?";
   m.description = t->description ? t->description : "";
   m.capabilities = t->capabilities;
+  // Camera depth needs the 1.2 member as well as the flag.
+  if (t->struct_size < LMM_MODULE_SIZE_V1_2 || !t->camera_depth)
+    m.capabilities &= ~uint32_t(LMM_CAP_CAMERA_DEPTH);
   if (is_disabled(m.name)) {
     m.disabled = true;
     m.probe_message = "disabled by LMM_DISABLE_MODULES";

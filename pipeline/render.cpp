@@ -130,7 +130,14 @@ RenderResult render(const Scene& scene, const RenderOptions& opt) {
 
   // Everything that can be refused is checked before any work is done.
   std::optional<LightMeshGrid> grid;
-  std::optional<ModuleInfo> module_info;
+  std::optional<ModuleInfo> module_info, depth_info;
+  std::optional<ModuleRegistry> registry_store;
+  auto registry = [&]() -> ModuleRegistry& {
+    if (!registry_store)
+      registry_store.emplace(opt.module_search.empty() ? ModuleRegistry::default_search_path()
+                                                       : opt.module_search);
+    return *registry_store;
+  };
   if (lmm) {
     if (!scene.render.lightmesh.h)
       throw InputError(
@@ -139,15 +146,22 @@ RenderResult render(const Scene& scene, const RenderOptions& opt) {
                       scene.file.string()));
     const double h = *scene.render.lightmesh.h;
     grid = lightmesh_grid_for(scene, h, h * scene.render.lightmesh.r_over_h);
-    ModuleRegistry registry(opt.module_search.empty() ? ModuleRegistry::default_search_path()
-                                                      : opt.module_search);
-    module_info = registry.select(scene.render.visibility, "--visibility");
+    module_info = registry().select(scene.render.visibility, "--visibility");
   }
-  if (scene.render.camera_depth != "embree")
-    throw InputError(
-        fmt::format("--camera-depth {}: no such camera-depth back end in this build; "
-                    "available: embree",
-                    scene.render.camera_depth));
+  if (scene.render.camera_depth != "embree") {
+    // camera.depth by a module: "gl" names gl-shadowmap (camera_depth.h).
+    const std::string name = camera_depth_module_name(scene.render.camera_depth);
+    try {
+      depth_info = registry().select(name, "--camera-depth " + scene.render.camera_depth + ":");
+    } catch (const InputError& e) {
+      throw InputError(fmt::format("{}; or use --camera-depth embree", e.what()));
+    }
+    if (!(depth_info->capabilities & LMM_CAP_CAMERA_DEPTH))
+      throw InputError(fmt::format(
+          "--camera-depth {}: module {} has no camera-depth stage; use --camera-depth embree "
+          "or gl",
+          scene.render.camera_depth, depth_info->name));
+  }
 
   tbb::task_arena arena(threads);
   arena.execute([&] {
@@ -178,9 +192,32 @@ RenderResult render(const Scene& scene, const RenderOptions& opt) {
     auto render_start = Clock::now();
     std::atomic<int> done{0};
     HitBuffer hits;
-    with_progress(opt, "camera.depth", ntiles, done, [&] {
-      hits = camera_depth_embree(scene, es, opt.reverse_tile_order, opt.cancel, &done);
-    });
+    std::unique_ptr<VisibilityModule> depth_module;  // when not the --visibility module
+    if (depth_info) {
+      // One context when the same module serves both stages (its scene is there).
+      VisibilityModule* dm = module && module->info().name == depth_info->name ? module.get()
+                                                                               : nullptr;
+      if (!dm) {
+        depth_module = std::make_unique<VisibilityModule>(*depth_info, "");
+        depth_module->set_scene(scene, 0.0f);
+        dm = depth_module.get();
+      }
+      ModuleDepthStats ds;
+      with_progress(opt, "camera.depth", 1, done, [&] {
+        hits = camera_depth_module(scene, *dm, es, &ds);
+        done = 1;
+      });
+      st.extra["camera_depth"] = {{"module", depth_info->name},
+                                  {"hits", ds.hits},
+                                  {"embree_fallback_rays", ds.fallback},
+                                  {"module_s", ds.module_s},
+                                  {"rebuild_s", ds.rebuild_s}};
+      if (depth_module) st.extra["camera_depth"]["module_stats"] = depth_module->stats();
+    } else {
+      with_progress(opt, "camera.depth", ntiles, done, [&] {
+        hits = camera_depth_embree(scene, es, opt.reverse_tile_order, opt.cancel, &done);
+      });
+    }
     st.add_stage("camera.depth", seconds_since(render_start));
     check_cancel(opt);
 

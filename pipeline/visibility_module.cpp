@@ -60,6 +60,23 @@ void VisibilityModule::query(uint32_t light, const glm::vec3* points, size_t n, 
   }
 }
 
+void VisibilityModule::camera_depth(const Camera& cam, uint32_t* object_ids,
+                                    uint32_t* triangle_ids) {
+  if (!has_camera_depth())
+    throw std::runtime_error(
+        fmt::format("camera.depth: module {} has no camera-depth call", info_.name));
+  lmm_camera_desc c{};
+  c.struct_size = sizeof(lmm_camera_desc);
+  for (int a = 0; a < 3; ++a)
+    c.eye[a] = cam.eye[a], c.look_at[a] = cam.look_at[a], c.up[a] = cam.up[a];
+  c.fov_y_deg = cam.fov_y_deg;
+  std::lock_guard<std::mutex> lock(serial_);
+  if (info_.table->camera_depth(ctx_, &c, uint32_t(cam.width), uint32_t(cam.height), object_ids,
+                                triangle_ids) != 0)
+    throw std::runtime_error(fmt::format("camera.depth: module {}: camera_depth failed: {}",
+                                         info_.name, info_.table->last_error(ctx_)));
+}
+
 nlohmann::json VisibilityModule::stats() {
   std::lock_guard<std::mutex> lock(serial_);
   const char* s = info_.table->stats_json(ctx_);

@@ -31,6 +31,11 @@ class VisibilityModule {
   const ModuleInfo& info() const { return info_; }
   bool handles_transparency() const { return info_.capabilities & LMM_CAP_TRANSPARENT_OCCLUDERS; }
   bool thread_safe() const { return info_.capabilities & LMM_CAP_THREAD_SAFE_QUERY; }
+  // The camera.depth call of ABI 1.2 (LMM_CAP_CAMERA_DEPTH; the registry
+  // clears the flag when the table lacks the call): each pixel's object and
+  // triangle, rows top to bottom, UINT32_MAX where nothing is hit.
+  bool has_camera_depth() const { return info_.capabilities & LMM_CAP_CAMERA_DEPTH; }
+  void camera_depth(const Camera& cam, uint32_t* object_ids, uint32_t* triangle_ids);
   nlohmann::json stats();
 
  private:

@@ -31,6 +31,9 @@ set_target_properties(lmm_test_opaque PROPERTIES PREFIX "" C_VISIBILITY_PRESET h
   LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/fixtures)
 add_dependencies(lmm_tests lmm_test_opaque)
 add_dependencies(lmm_tests lmm_module_embree lmm_module_reference)
+if(TARGET lmm_module_gl_shadowmap)
+  add_dependencies(lmm_tests lmm_module_gl_shadowmap)
+endif()
 target_compile_definitions(lmm_tests PRIVATE
   LMM_MODULE_DIR="${CMAKE_BINARY_DIR}/lib/lmm/modules"
   LMM_FIXTURE_DIR="${CMAKE_CURRENT_BINARY_DIR}/fixtures"

@@ -69,9 +69,14 @@ TEST_CASE("modules: the build's folder holds embree and reference, both usable",
   std::vector<std::string> names;
   for (const ModuleInfo& m : reg.modules()) {
     names.push_back(m.name);
+    if (m.name == "gl-shadowmap") {  // GL: usable only where its probe succeeds ([gl] tests)
+      REQUIRE_FALSE(m.capabilities & LMM_CAP_TRANSPARENT_OCCLUDERS);
+      continue;
+    }
     REQUIRE(m.usable);
     REQUIRE(m.capabilities & LMM_CAP_TRANSPARENT_OCCLUDERS);
   }
+  std::erase(names, "gl-shadowmap");  // built only where libepoxy is found
   REQUIRE(names == std::vector<std::string>{"embree", "reference"});
   REQUIRE(reg.select("embree", "--visibility").name == "embree");
 }
@@ -86,7 +91,7 @@ TEST_CASE("modules: missing or unusable modules give errors that list the usable
     e = err.what();
   }
   REQUIRE_THAT(e, Contains("--visibility nosuch") && Contains("no such module") &&
-                      Contains("usable modules: embree, reference"));
+                      Contains("usable modules: embree, ") && Contains("reference"));
   e.clear();
   try {
     reg.select("unusable", "--visibility");
@@ -101,10 +106,13 @@ TEST_CASE("modules: LMM_DISABLE_MODULES switches a module off", "[modules]") {
   ::setenv("LMM_DISABLE_MODULES", "reference,other", 1);
   ModuleRegistry reg({LMM_MODULE_DIR});
   ::unsetenv("LMM_DISABLE_MODULES");
-  REQUIRE(reg.modules().size() == 2);
-  REQUIRE(reg.modules()[1].name == "reference");
-  REQUIRE(reg.modules()[1].disabled);
-  REQUIRE_FALSE(reg.modules()[1].usable);
+  const ModuleInfo* ref = nullptr;
+  for (const ModuleInfo& m : reg.modules())
+    if (m.name == "reference") ref = &m;
+  REQUIRE(ref);
+  REQUIRE(ref->disabled);
+  REQUIRE_FALSE(ref->usable);
+  REQUIRE_FALSE(reg.modules()[0].disabled);  // embree
   REQUIRE_THROWS_WITH(reg.select("reference", "--visibility"),
                       Contains("disabled by LMM_DISABLE_MODULES"));
 }

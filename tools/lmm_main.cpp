@@ -196,7 +196,9 @@ int main(int argc, char** argv) {
   render->add_option("--module-options", ra.module_options,
                      "lmm: options for the visibility module, key=value,key=value");
   render->add_option("--camera-depth", ra.camera_depth,
-                     "Back end of the camera.depth stage (embree)");
+                     "Back end of the camera.depth stage: embree (primary rays), gl (the "
+                     "gl-shadowmap module's OpenGL visibility buffer), or a module name/path "
+                     "with the camera-depth capability");
   render->add_flag(
       "--replay-shade", ra.replay_shade,
       "Benchmarks: replay the shade stage's Embree queries alone afterwards and report "

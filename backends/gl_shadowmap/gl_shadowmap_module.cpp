@@ -1,0 +1,258 @@
+/* Module `gl-shadowmap`: node visibility from cube-face shadow maps (the
+ * paper's LMM-SM, shared/paper.md §3) and the camera.depth stage as a GL
+ * visibility buffer, both headless (EGL, OpenGL 4.5 core).
+ *
+ * Computes: for light L and nodes x, V = 1 if no opaque surface lies between
+ * x and L according to L's shadow map, else 0 (shadow_maps.h: faces, the
+ * stored distance, the bias, the lookup). Objects with kt > 0 are left out
+ * of the maps: the module does not declare LMM_CAP_TRANSPARENT_OCCLUDERS, so
+ * the host multiplies in their transmittance for the nodes called lit (and
+ * only in scenes that have such objects). camera_depth: visibility_buffer.h.
+ *
+ * Options ("key=value,..."): size=N texels per face edge (default 1024);
+ * slope=F slope-bias factor (1.5); lookup=cpu|gpu where steps 7.4-7.5 run
+ * (cpu: read the rendered rectangles back, default; gpu: a compute shader);
+ * cache_mb=M CPU copies of faces kept (1024).
+ *
+ * Precision and what error remains: each map is rendered from the light
+ * with vertices uploaded as float(p - L) computed in double and stores the
+ * linear distance |p - L| in R32F, so relative rounding is ~1e-7 of the
+ * distance to the light whatever the scene's offset from the origin (1e5
+ * away changes nothing). Depth is reversed float Z with an infinite far
+ * plane and only orders fragments. The remaining error is the map's
+ * sampling: a node is compared with the surface seen through its texel's
+ * centre, up to half a texel (a footprint of 2 d / N at distance d) beside
+ * the node's own ray. The slope bias (slope * half a texel's change of the
+ * distance across the surface, at most 8 footprints) plus tolerance + 2e-6 d
+ * keeps nodes just in front of a surface lit; as a result the answer can
+ * differ from an exact ray (the embree module) only for nodes within about
+ * one texel footprint of a shadow boundary: beside an occluder's silhouette
+ * as seen from L, or within the bias in front of / behind a surface.
+ * Occluders nearer to L than 1e-7 of the scene's radius are clipped away.
+ *
+ * Limits: one GL context per module context, not thread-safe (the host
+ * serialises queries and sends all of a light's nodes in one call); map
+ * memory 6 N^2 floats on the GPU plus the read-back rectangles.
+ */
+#include <cstdio>
+#include <cstring>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "backends/gl_shadowmap/egl_context.h"
+#include "backends/gl_shadowmap/gl_scene.h"
+#include "backends/gl_shadowmap/shadow_maps.h"
+#include "backends/gl_shadowmap/visibility_buffer.h"
+#include "backends/lmm_module.h"
+
+namespace {
+
+using namespace lmm::gl;
+
+struct Context {
+  std::string error, stats, renderer;
+  ShadowOptions opt;
+  std::unique_ptr<EglContext> egl;
+  SceneGeometry geometry;
+  std::unique_ptr<GlGeometry> geo;
+  std::unique_ptr<ShadowMaps> maps;
+  std::unique_ptr<VisibilityBuffer> camera;
+};
+
+thread_local std::string g_create_error;
+
+int fail(Context* c, std::string msg) {
+  c->error = "gl-shadowmap: " + std::move(msg);
+  return 1;
+}
+
+int probe(char* reason, size_t size) {
+  std::string msg;
+  const bool ok = gl_probe(&msg);
+  std::snprintf(reason, size, "%s", msg.c_str());
+  return ok ? 1 : 0;
+}
+
+bool parse_number(const std::string& s, double lo, double hi, double* out) {
+  char* e = nullptr;
+  const double v = std::strtod(s.c_str(), &e);
+  if (s.empty() || *e || !(v >= lo && v <= hi)) return false;
+  *out = v;
+  return true;
+}
+
+void* create(const char* options) {
+  auto c = std::make_unique<Context>();
+  const std::string opts = options ? options : "";
+  size_t pos = 0;
+  while (pos < opts.size()) {
+    size_t end = opts.find(',', pos);
+    if (end == std::string::npos) end = opts.size();
+    const std::string kv = opts.substr(pos, end - pos);
+    pos = end + 1;
+    if (kv.empty()) continue;
+    const size_t eq = kv.find('=');
+    const std::string key = kv.substr(0, eq), val = eq == std::string::npos ? "" : kv.substr(eq + 1);
+    double v = 0;
+    if (key == "size" && parse_number(val, 1, 32768, &v) && v == double(int(v))) {
+      c->opt.size = int(v);
+    } else if (key == "slope" && parse_number(val, 0, 1e6, &v)) {
+      c->opt.slope = v;
+    } else if (key == "cache_mb" && parse_number(val, 0, 1e9, &v)) {
+      c->opt.cache_mb = v;
+    } else if (key == "lookup" && (val == "cpu" || val == "gpu")) {
+      c->opt.gpu_lookup = val == "gpu";
+    } else if (key == "threads") {
+      // The host passes the embree module's options to others only when asked;
+      // accept and ignore so a shared --module-options string works.
+    } else {
+      g_create_error = "gl-shadowmap: bad option \"" + kv +
+                       "\"; options are size=N (texels per cube face edge), slope=F, "
+                       "lookup=cpu|gpu, cache_mb=M";
+      return nullptr;
+    }
+  }
+  std::string msg;
+  if (!gl_probe(&msg)) {
+    g_create_error = "gl-shadowmap: " + msg;
+    return nullptr;
+  }
+  c->renderer = msg;
+  try {
+    c->egl = std::make_unique<EglContext>();
+  } catch (const std::exception& e) {
+    g_create_error = std::string("gl-shadowmap: ") + e.what();
+    return nullptr;
+  }
+  return c.release();
+}
+
+void destroy(void* ctx) {
+  auto* c = static_cast<Context*>(ctx);
+  if (c->egl) {
+    try {
+      EglContext::Current cur(*c->egl);
+      c->maps.reset();
+      c->camera.reset();
+      c->geo.reset();
+    } catch (...) {
+      // The context is going anyway; its objects go with it.
+    }
+  }
+  delete c;
+}
+
+int set_scene(void* ctx, const lmm_scene_desc* s) {
+  auto* c = static_cast<Context*>(ctx);
+  if (!s || s->struct_size < LMM_SCENE_DESC_SIZE_V1_0)
+    return fail(c, "set_scene: scene description missing or from an older host");
+  try {
+    EglContext::Current cur(*c->egl);
+    c->maps.reset();
+    c->camera.reset();
+    c->geo.reset();
+    const std::string err = SceneGeometry::build(*s, &c->geometry);
+    if (!err.empty()) return fail(c, "set_scene: " + err);
+    c->geo = std::make_unique<GlGeometry>(c->geometry);
+    c->maps = std::make_unique<ShadowMaps>(c->geometry, *c->geo, c->opt);
+  } catch (const std::exception& e) {
+    return fail(c, std::string("set_scene: ") + e.what());
+  }
+  return 0;
+}
+
+int query(void* ctx, uint32_t light, const float* points, uint32_t count, float* out) {
+  auto* c = static_cast<Context*>(ctx);
+  if (!c->maps) return fail(c, "query before set_scene");
+  if (light >= c->geometry.lights.size())
+    return fail(c, "light " + std::to_string(light) + " does not exist (the scene has " +
+                       std::to_string(c->geometry.lights.size()) + ")");
+  try {
+    EglContext::Current cur(*c->egl);
+    c->maps->query(light, points, count, out);
+  } catch (const std::exception& e) {
+    return fail(c, std::string("query: ") + e.what());
+  }
+  return 0;
+}
+
+int camera_depth(void* ctx, const lmm_camera_desc* cam, uint32_t w, uint32_t h,
+                 uint32_t* object_ids, uint32_t* triangle_ids) {
+  auto* c = static_cast<Context*>(ctx);
+  if (!c->geo) return fail(c, "camera_depth before set_scene");
+  if (!cam || cam->struct_size < sizeof(lmm_camera_desc))
+    return fail(c, "camera_depth: camera description missing or from an older host");
+  try {
+    EglContext::Current cur(*c->egl);
+    if (!c->camera) c->camera = std::make_unique<VisibilityBuffer>(c->geometry, *c->geo);
+    c->camera->render(*cam, w, h, object_ids, triangle_ids);
+  } catch (const std::exception& e) {
+    return fail(c, std::string("camera_depth: ") + e.what());
+  }
+  return 0;
+}
+
+const char* last_error(void* ctx) {
+  return ctx ? static_cast<Context*>(ctx)->error.c_str() : g_create_error.c_str();
+}
+
+const char* stats_json(void* ctx) {
+  auto* c = static_cast<Context*>(ctx);
+  nlohmann::json j{{"renderer", c->renderer},
+                   {"map_size", c->opt.size},
+                   {"lookup", c->opt.gpu_lookup ? "gpu" : "cpu"}};
+  if (c->maps) {
+    const ShadowStats& s = c->maps->stats();
+    nlohmann::json passes = nlohmann::json::array();
+    for (const PassRecord& p : s.passes)
+      passes.push_back({{"light", p.light},
+                        {"face", p.face},
+                        {"rect", {p.x0, p.y0, p.w, p.h}},
+                        {"gpu_ms", p.gpu_ms}});
+    j["shadow"] = {{"faces_rendered", s.faces_rendered},
+                   {"texels_rendered", s.texels_rendered},
+                   {"gpu_ms", s.gpu_ms},
+                   {"readback_ms", s.readback_ms},
+                   {"upload_ms", s.upload_ms},
+                   {"lookup_ms", s.lookup_ms},
+                   {"lookup_gpu_ms", s.lookup_gpu_ms},
+                   {"query_ms", s.query_ms},
+                   {"nodes_looked_up", s.nodes},
+                   {"queries", s.queries},
+                   {"passes", passes}};
+  }
+  if (c->camera) {
+    const CameraStats& s = c->camera->stats();
+    j["camera"] = {{"frames", s.frames},
+                   {"pixels", s.pixels},
+                   {"gpu_ms", s.gpu_ms},
+                   {"readback_ms", s.readback_ms},
+                   {"upload_ms", s.upload_ms}};
+  }
+  c->stats = j.dump();
+  return c->stats.c_str();
+}
+
+const lmm_module_v1 kModule = {
+    LMM_MODULE_ABI_VERSION,
+    sizeof(lmm_module_v1),
+    "gl-shadowmap",
+    "1.0.0",
+    "LMM-SM: cube-face shadow maps of each light (OpenGL 4.5, headless EGL); GL camera depth",
+    LMM_CAP_CAMERA_DEPTH,
+    probe,
+    create,
+    destroy,
+    set_scene,
+    query,
+    last_error,
+    stats_json,
+    camera_depth,
+};
+
+}  // namespace
+
+extern "C" __attribute__((visibility("default"))) const lmm_module_v1* lmm_module_entry_v1(void) {
+  return &kModule;
+}

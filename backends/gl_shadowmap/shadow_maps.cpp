@@ -1,0 +1,323 @@
+// Cube-face shadow maps and node lookups (see shadow_maps.h).
+#include "backends/gl_shadowmap/shadow_maps.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <glm/geometric.hpp>
+#include <stdexcept>
+
+#include "backends/gl_shadowmap/gl_program.h"
+
+namespace lmm::gl {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double ms_since(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+const char* kVertex = R"(#version 450 core
+layout(location = 0) in vec3 pos;  // relative to the light
+uniform vec3 right_, up_, fwd_;
+uniform float near_;
+out vec3 rel;
+void main() {
+  rel = pos;
+  // 90-degree frustum along fwd_; reversed Z: depth = near / distance along fwd_.
+  gl_Position = vec4(dot(right_, pos), dot(up_, pos), near_, dot(fwd_, pos));
+}
+)";
+
+// Distance to the light plus the slope bias: half a texel's change of that
+// distance across the surface, capped at slope_max texel footprints.
+const char* kFragment = R"(#version 450 core
+in vec3 rel;
+uniform float foot_;  // a texel's footprint per unit distance (2 / N)
+uniform float slope_, slope_max_;
+layout(location = 0) out float dist;
+void main() {
+  float d = length(rel);
+  float s = 0.5 * (abs(dFdxFine(d)) + abs(dFdyFine(d)));
+  dist = d + min(slope_ * s, slope_max_ * foot_ * d);
+}
+)";
+
+// Steps 7.2-7.5 on the GPU: the node's face comes from the CPU (which chose
+// the rendered rectangles from it), the rest is computed here.
+const char* kLookup = R"(#version 450 core
+layout(local_size_x = 64) in;
+layout(std430, binding = 0) readonly buffer Nodes { vec4 nodes[]; };
+layout(std430, binding = 1) writeonly buffer Vis { float vis[]; };
+layout(binding = 0) uniform sampler2DArray maps;
+uniform uint count_;
+uniform int size_;
+uniform float tol_;
+uniform vec3 rights_[6], ups_[6], fwds_[6];
+void main() {
+  uint i = gl_GlobalInvocationID.x;
+  if (i >= count_) return;
+  vec4 n = nodes[i];
+  uint f = floatBitsToUint(n.w);
+  if (f > 5u) { vis[i] = 1.0; return; }
+  vec3 p = n.xyz;
+  float fw = dot(fwds_[f], p);
+  vec2 ndc = vec2(dot(rights_[f], p), dot(ups_[f], p)) / fw;
+  ivec2 t = clamp(ivec2(floor((ndc * 0.5 + 0.5) * float(size_))), ivec2(0), ivec2(size_ - 1));
+  float m = texelFetch(maps, ivec3(t, int(f)), 0).r;
+  float d = length(p);
+  vis[i] = d <= m + tol_ + 2e-6 * d ? 1.0 : 0.0;
+}
+)";
+
+constexpr float kEmpty = 3.0e38f;  // a texel that sees no surface
+
+}  // namespace
+
+// Face 2a + s looks along +axis a (s = 0) or -axis a (s = 1); right = fwd x up.
+const double ShadowMaps::kForward[6][3] = {{1, 0, 0},  {-1, 0, 0}, {0, 1, 0},
+                                           {0, -1, 0}, {0, 0, 1},  {0, 0, -1}};
+const double ShadowMaps::kUp[6][3] = {{0, 1, 0}, {0, 1, 0},  {0, 0, 1},
+                                      {0, 0, 1}, {0, 1, 0}, {0, 1, 0}};
+const double ShadowMaps::kRight[6][3] = {{0, 0, -1}, {0, 0, 1}, {1, 0, 0},
+                                         {-1, 0, 0}, {1, 0, 0}, {-1, 0, 0}};
+
+ShadowMaps::ShadowMaps(const SceneGeometry& g, GlGeometry& geo, const ShadowOptions& opt)
+    : g_(g), geo_(geo), opt_(opt), N_(opt.size) {
+  GLint max_tex = 0, max_rb = 0, max_layers = 0;
+  glGetIntegerv(GL_MAX_TEXTURE_SIZE, &max_tex);
+  glGetIntegerv(GL_MAX_RENDERBUFFER_SIZE, &max_rb);
+  glGetIntegerv(GL_MAX_ARRAY_TEXTURE_LAYERS, &max_layers);
+  if (N_ > max_tex || N_ > max_rb)
+    throw std::runtime_error("gl-shadowmap: size=" + std::to_string(N_) +
+                             " exceeds this GL's largest texture (" +
+                             std::to_string(std::min(max_tex, max_rb)) + ")");
+  // The near plane: far below any distance that matters (reversed float Z
+  // keeps the depth order exact enough down there).
+  near_ = std::max(1e-7 * g.radius, 1e-30);
+  layer_light_.fill(UINT32_MAX);
+  copies_.resize(g.lights.size());
+
+  glCreateTextures(GL_TEXTURE_2D_ARRAY, 1, &tex_);
+  glTextureStorage3D(tex_, 1, GL_R32F, N_, N_, 6);
+  glTextureParameteri(tex_, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+  glTextureParameteri(tex_, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+  glCreateRenderbuffers(1, &depth_);
+  glNamedRenderbufferStorage(depth_, GL_DEPTH_COMPONENT32F, N_, N_);
+  glCreateFramebuffers(1, &fbo_);
+  glNamedFramebufferRenderbuffer(fbo_, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, depth_);
+  glNamedFramebufferTextureLayer(fbo_, GL_COLOR_ATTACHMENT0, tex_, 0, 0);
+  if (glCheckNamedFramebufferStatus(fbo_, GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+    throw std::runtime_error("gl-shadowmap: the R32F + depth32F framebuffer is incomplete here");
+  prog_ = make_program("gl-shadowmap shadow pass", kVertex, kFragment);
+  u_right_ = glGetUniformLocation(prog_, "right_");
+  u_up_ = glGetUniformLocation(prog_, "up_");
+  u_fwd_ = glGetUniformLocation(prog_, "fwd_");
+  u_near_ = glGetUniformLocation(prog_, "near_");
+  u_foot_ = glGetUniformLocation(prog_, "foot_");
+  u_slope_ = glGetUniformLocation(prog_, "slope_");
+  u_slope_max_ = glGetUniformLocation(prog_, "slope_max_");
+  if (opt_.gpu_lookup) {
+    lookup_prog_ = make_compute_program("gl-shadowmap lookup", kLookup);
+    glCreateBuffers(1, &node_buf_);
+    glCreateBuffers(1, &out_buf_);
+  }
+  glGenQueries(1, &query_);
+  check_gl("gl-shadowmap: shadow-map setup");
+}
+
+ShadowMaps::~ShadowMaps() {
+  glDeleteQueries(1, &query_);
+  glDeleteBuffers(1, &node_buf_);
+  glDeleteBuffers(1, &out_buf_);
+  glDeleteProgram(lookup_prog_);
+  glDeleteProgram(prog_);
+  glDeleteFramebuffers(1, &fbo_);
+  glDeleteRenderbuffers(1, &depth_);
+  glDeleteTextures(1, &tex_);
+}
+
+void ShadowMaps::render_face(uint32_t light, int face, const Rect& r) {
+  st_.upload_ms += 1e3 * geo_.use_origin(g_.lights[light]);
+  glNamedFramebufferTextureLayer(fbo_, GL_COLOR_ATTACHMENT0, tex_, 0, face);
+  glBindFramebuffer(GL_FRAMEBUFFER, fbo_);
+  glViewport(0, 0, N_, N_);
+  glEnable(GL_SCISSOR_TEST);
+  glScissor(r.x0, r.y0, r.x1 - r.x0, r.y1 - r.y0);
+  glClipControl(GL_LOWER_LEFT, GL_ZERO_TO_ONE);
+  glEnable(GL_DEPTH_TEST);
+  glDepthFunc(GL_GREATER);
+  glDisable(GL_CULL_FACE);  // both sides of every surface block light
+  const float clear_color[4] = {kEmpty, 0, 0, 0};
+  const float clear_depth = 0.0f;
+  glBeginQuery(GL_TIME_ELAPSED, query_);
+  glClearNamedFramebufferfv(fbo_, GL_COLOR, 0, clear_color);
+  glClearNamedFramebufferfv(fbo_, GL_DEPTH, 0, &clear_depth);
+  glUseProgram(prog_);
+  glUniform3f(u_right_, float(kRight[face][0]), float(kRight[face][1]), float(kRight[face][2]));
+  glUniform3f(u_up_, float(kUp[face][0]), float(kUp[face][1]), float(kUp[face][2]));
+  glUniform3f(u_fwd_, float(kForward[face][0]), float(kForward[face][1]),
+              float(kForward[face][2]));
+  glUniform1f(u_near_, float(near_));
+  glUniform1f(u_foot_, 2.0f / float(N_));
+  glUniform1f(u_slope_, float(opt_.slope));
+  glUniform1f(u_slope_max_, float(opt_.slope_max));
+  glBindVertexArray(geo_.vao());
+  if (g_.opaque_triangles)
+    glDrawElements(GL_TRIANGLES, GLsizei(3 * g_.opaque_triangles), GL_UNSIGNED_INT, nullptr);
+  glEndQuery(GL_TIME_ELAPSED);
+  GLuint64 ns = 0;
+  glGetQueryObjectui64v(query_, GL_QUERY_RESULT, &ns);
+  glDisable(GL_SCISSOR_TEST);
+  glBindFramebuffer(GL_FRAMEBUFFER, 0);
+  check_gl("gl-shadowmap: shadow pass");
+  const double gms = double(ns) * 1e-6;
+  st_.gpu_ms += gms;
+  ++st_.faces_rendered;
+  st_.texels_rendered += uint64_t(r.x1 - r.x0) * uint64_t(r.y1 - r.y0);
+  if (st_.passes.size() < ShadowStats::kMaxPassRecords)
+    st_.passes.push_back({light, uint32_t(face), uint32_t(r.x0), uint32_t(r.y0),
+                          uint32_t(r.x1 - r.x0), uint32_t(r.y1 - r.y0), gms});
+  layer_light_[size_t(face)] = light;
+  layer_rect_[size_t(face)] = r;
+}
+
+void ShadowMaps::read_back(uint32_t light, int face, const Rect& r) {
+  auto t0 = Clock::now();
+  FaceCopy& c = copies_[light][size_t(face)];
+  copied_texels_ -= c.texels.size();
+  const size_t n = size_t(r.x1 - r.x0) * size_t(r.y1 - r.y0);
+  c.texels.resize(n);
+  c.rect = r;
+  glGetTextureSubImage(tex_, 0, r.x0, r.y0, face, r.x1 - r.x0, r.y1 - r.y0, 1, GL_RED, GL_FLOAT,
+                       GLsizei(n * sizeof(float)), c.texels.data());
+  check_gl("gl-shadowmap: map readback");
+  copied_texels_ += n;
+  st_.readback_ms += ms_since(t0);
+}
+
+void ShadowMaps::evict_other_lights(uint32_t light) {
+  if (double(copied_texels_) * 4.0 <= opt_.cache_mb * 1048576.0) return;
+  for (uint32_t l = 0; l < copies_.size(); ++l)
+    if (l != light)
+      for (FaceCopy& c : copies_[l]) {
+        copied_texels_ -= c.texels.size();
+        c = FaceCopy{};
+      }
+}
+
+void ShadowMaps::query(uint32_t light, const float* points, uint32_t count, float* out) {
+  auto tq = Clock::now();
+  ++st_.queries;
+  st_.nodes += count;
+  const glm::dvec3 L = g_.lights[light];
+  // 7.2-7.3 on the CPU, in double: each node's face, texel and distance.
+  struct Ref {
+    uint32_t x, y;
+    float d;
+    uint8_t face;  // 6: the node is the light itself (lit)
+  };
+  std::vector<Ref> refs(count);
+  std::array<Rect, 6> need;
+  for (Rect& r : need) r = {N_, N_, 0, 0};
+  for (uint32_t i = 0; i < count; ++i) {
+    const glm::dvec3 p =
+        glm::dvec3(points[3 * i], points[3 * i + 1], points[3 * i + 2]) - L;
+    const glm::dvec3 a = glm::abs(p);
+    const int ax = a.x >= a.y && a.x >= a.z ? 0 : (a.y >= a.z ? 1 : 2);
+    if (a[ax] == 0.0) {
+      refs[i] = {0, 0, 0.0f, 6};
+      continue;
+    }
+    const int f = 2 * ax + (p[ax] < 0.0 ? 1 : 0);
+    const double fw = a[ax];
+    const double u = (kRight[f][0] * p.x + kRight[f][1] * p.y + kRight[f][2] * p.z) / fw;
+    const double v = (kUp[f][0] * p.x + kUp[f][1] * p.y + kUp[f][2] * p.z) / fw;
+    const uint32_t tx = uint32_t(std::clamp(int(std::floor((u * 0.5 + 0.5) * N_)), 0, N_ - 1));
+    const uint32_t ty = uint32_t(std::clamp(int(std::floor((v * 0.5 + 0.5) * N_)), 0, N_ - 1));
+    refs[i] = {tx, ty, float(glm::length(p)), uint8_t(f)};
+    Rect& r = need[size_t(f)];
+    r.x0 = std::min(r.x0, int(tx)), r.y0 = std::min(r.y0, int(ty));
+    r.x1 = std::max(r.x1, int(tx) + 1), r.y1 = std::max(r.y1, int(ty) + 1);
+  }
+  // Step 3: only the faces (and rectangles) that hold needed nodes.
+  for (int f = 0; f < 6; ++f) {
+    Rect want = need[size_t(f)];
+    if (want.empty()) continue;
+    const Rect have = opt_.gpu_lookup ? (layer_light_[size_t(f)] == light ? layer_rect_[size_t(f)]
+                                                                           : Rect{})
+                                      : copies_[light][size_t(f)].rect;
+    if (have.covers(want)) continue;
+    if (!have.empty())  // grow what is there: lazy queries come back to it
+      want = {std::min(want.x0, have.x0), std::min(want.y0, have.y0), std::max(want.x1, have.x1),
+              std::max(want.y1, have.y1)};
+    render_face(light, f, want);
+    if (!opt_.gpu_lookup) {
+      read_back(light, f, want);
+      evict_other_lights(light);
+    }
+  }
+  const float tol = float(g_.tolerance);
+  if (!opt_.gpu_lookup) {
+    // 7.4-7.5 on the CPU over the read-back rectangles.
+    auto t0 = Clock::now();
+    for (uint32_t i = 0; i < count; ++i) {
+      const Ref& r = refs[i];
+      if (r.face == 6) {
+        out[i] = 1.0f;
+        continue;
+      }
+      const FaceCopy& c = copies_[light][r.face];
+      const float m = c.texels[size_t(r.y - uint32_t(c.rect.y0)) * size_t(c.rect.x1 - c.rect.x0) +
+                               (r.x - uint32_t(c.rect.x0))];
+      out[i] = r.d <= m + tol + 2e-6f * r.d ? 1.0f : 0.0f;
+    }
+    st_.lookup_ms += ms_since(t0);
+  } else {
+    auto t0 = Clock::now();
+    std::vector<float> nodes(size_t(count) * 4);
+    for (uint32_t i = 0; i < count; ++i) {
+      const glm::dvec3 p =
+          glm::dvec3(points[3 * i], points[3 * i + 1], points[3 * i + 2]) - L;
+      nodes[4 * i] = float(p.x), nodes[4 * i + 1] = float(p.y), nodes[4 * i + 2] = float(p.z);
+      const uint32_t f = refs[i].face;
+      std::memcpy(&nodes[4 * i + 3], &f, 4);
+    }
+    if (count > node_cap_) {
+      node_cap_ = std::max<size_t>(count, 1024);
+      glNamedBufferData(node_buf_, GLsizeiptr(node_cap_ * 16), nullptr, GL_DYNAMIC_DRAW);
+      glNamedBufferData(out_buf_, GLsizeiptr(node_cap_ * 4), nullptr, GL_DYNAMIC_READ);
+    }
+    if (count) glNamedBufferSubData(node_buf_, 0, GLsizeiptr(size_t(count) * 16), nodes.data());
+    glUseProgram(lookup_prog_);
+    glUniform1ui(glGetUniformLocation(lookup_prog_, "count_"), count);
+    glUniform1i(glGetUniformLocation(lookup_prog_, "size_"), N_);
+    glUniform1f(glGetUniformLocation(lookup_prog_, "tol_"), tol);
+    float fr[18], fu[18], ff[18];
+    for (int f = 0; f < 6; ++f)
+      for (int k = 0; k < 3; ++k)
+        fr[3 * f + k] = float(kRight[f][k]), fu[3 * f + k] = float(kUp[f][k]),
+                  ff[3 * f + k] = float(kForward[f][k]);
+    glUniform3fv(glGetUniformLocation(lookup_prog_, "rights_"), 6, fr);
+    glUniform3fv(glGetUniformLocation(lookup_prog_, "ups_"), 6, fu);
+    glUniform3fv(glGetUniformLocation(lookup_prog_, "fwds_"), 6, ff);
+    glBindTextureUnit(0, tex_);
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 0, node_buf_);
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, out_buf_);
+    glBeginQuery(GL_TIME_ELAPSED, query_);
+    if (count) glDispatchCompute((count + 63) / 64, 1, 1);
+    glEndQuery(GL_TIME_ELAPSED);
+    glMemoryBarrier(GL_BUFFER_UPDATE_BARRIER_BIT);
+    if (count) glGetNamedBufferSubData(out_buf_, 0, GLsizeiptr(size_t(count) * 4), out);
+    GLuint64 ns = 0;
+    glGetQueryObjectui64v(query_, GL_QUERY_RESULT, &ns);
+    check_gl("gl-shadowmap: GPU lookup");
+    st_.lookup_gpu_ms += double(ns) * 1e-6;
+    st_.lookup_ms += ms_since(t0);
+  }
+  st_.query_ms += ms_since(tq);
+}
+
+}  // namespace lmm::gl
