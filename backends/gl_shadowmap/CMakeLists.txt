@@ -18,3 +18,10 @@ set_target_properties(lmm_module_gl_shadowmap PROPERTIES
   VISIBILITY_INLINES_HIDDEN ON
   LIBRARY_OUTPUT_DIRECTORY ${LMM_MODULE_OUTPUT_DIR})
 install(TARGETS lmm_module_gl_shadowmap LIBRARY DESTINATION lib/lmm/modules)
+
+# Benchmark: embree against gl-shadowmap for the same nodes (docs/lmm-sm.md).
+# Placed in bin/ so that the module registry finds ../lib/lmm/modules.
+add_executable(lmm_bench_sm bench_lmm_sm.cpp)
+target_link_libraries(lmm_bench_sm PRIVATE lmm_pipeline lmm_core)
+set_target_properties(lmm_bench_sm PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+add_dependencies(lmm_bench_sm lmm_module_embree lmm_module_gl_shadowmap)

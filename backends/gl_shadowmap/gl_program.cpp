@@ -65,6 +65,21 @@ GLuint make_compute_program(const char* what, const std::string& compute) {
   return p;
 }
 
+GpuTimer::GpuTimer() {
+  glGenQueries(1, &q_);
+  begin();
+  end_ms();
+}
+
+GpuTimer::~GpuTimer() { glDeleteQueries(1, &q_); }
+
+double GpuTimer::end_ms() {
+  glEndQuery(GL_TIME_ELAPSED);
+  GLuint64 ns = 0;
+  glGetQueryObjectui64v(q_, GL_QUERY_RESULT, &ns);
+  return double(ns) * 1e-6;
+}
+
 void check_gl(const char* where) {
   GLenum e = glGetError();
   if (e == GL_NO_ERROR) return;

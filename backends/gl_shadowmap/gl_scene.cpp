@@ -55,13 +55,9 @@ std::string SceneGeometry::build(const lmm_scene_desc& s, SceneGeometry* out) {
 
 GlGeometry::GlGeometry(const SceneGeometry& g) : g_(g) {
   glCreateVertexArrays(1, &vao_);
-  glCreateBuffers(1, &vbo_);
   glCreateBuffers(1, &ebo_);
-  glNamedBufferData(vbo_, GLsizeiptr(std::max<size_t>(g.positions.size(), 1) * 3 * sizeof(float)),
-                    nullptr, GL_DYNAMIC_DRAW);
   glNamedBufferData(ebo_, GLsizeiptr(std::max<size_t>(g.indices.size(), 1) * sizeof(uint32_t)),
                     g.indices.empty() ? nullptr : g.indices.data(), GL_STATIC_DRAW);
-  glVertexArrayVertexBuffer(vao_, 0, vbo_, 0, 3 * sizeof(float));
   glVertexArrayAttribFormat(vao_, 0, 3, GL_FLOAT, GL_FALSE, 0);
   glVertexArrayAttribBinding(vao_, 0, 0);
   glEnableVertexArrayAttrib(vao_, 0);
@@ -70,23 +66,44 @@ GlGeometry::GlGeometry(const SceneGeometry& g) : g_(g) {
 }
 
 GlGeometry::~GlGeometry() {
+  for (const Kept& k : kept_) glDeleteBuffers(1, &k.vbo);
   glDeleteVertexArrays(1, &vao_);
-  glDeleteBuffers(1, &vbo_);
   glDeleteBuffers(1, &ebo_);
 }
 
-double GlGeometry::use_origin(glm::dvec3 origin) {
-  if (have_origin_ && origin == origin_) return 0.0;
+GLuint GlGeometry::use_origin(glm::dvec3 origin, double* upload_s) {
+  *upload_s = 0.0;
+  ++clock_;
+  for (Kept& k : kept_)
+    if (k.origin == origin) {
+      k.used = clock_;
+      glVertexArrayVertexBuffer(vao_, 0, k.vbo, 0, 3 * sizeof(float));
+      return k.vbo;
+    }
   auto t0 = std::chrono::steady_clock::now();
+  GLuint vbo = 0;
+  if (kept_.size() < kKeep) {
+    glCreateBuffers(1, &vbo);
+    glNamedBufferData(vbo, GLsizeiptr(std::max<size_t>(g_.positions.size(), 1) * 3 * sizeof(float)),
+                      nullptr, GL_STATIC_DRAW);
+    kept_.push_back({origin, vbo, clock_});
+  } else {  // reuse the least recently used buffer
+    Kept* old = &kept_[0];
+    for (Kept& k : kept_)
+      if (k.used < old->used) old = &k;
+    *old = {origin, old->vbo, clock_};
+    vbo = old->vbo;
+  }
   scratch_.resize(g_.positions.size() * 3);
   for (size_t i = 0; i < g_.positions.size(); ++i) {
     const glm::dvec3 d = g_.positions[i] - origin;  // in double, rounded once
     scratch_[3 * i] = float(d.x), scratch_[3 * i + 1] = float(d.y), scratch_[3 * i + 2] = float(d.z);
   }
   if (!scratch_.empty())
-    glNamedBufferSubData(vbo_, 0, GLsizeiptr(scratch_.size() * sizeof(float)), scratch_.data());
-  have_origin_ = true, origin_ = origin;
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    glNamedBufferSubData(vbo, 0, GLsizeiptr(scratch_.size() * sizeof(float)), scratch_.data());
+  glVertexArrayVertexBuffer(vao_, 0, vbo, 0, 3 * sizeof(float));
+  *upload_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return vbo;
 }
 
 }  // namespace lmm::gl

@@ -41,16 +41,24 @@ class GlGeometry {
   ~GlGeometry();
   GlGeometry(const GlGeometry&) = delete;
   GlGeometry& operator=(const GlGeometry&) = delete;
-  // Uploads float(p - origin) unless that origin is already there; returns
-  // the seconds spent (0 when cached).
-  double use_origin(glm::dvec3 origin);
+  // Makes float(p - origin) the vertex buffer of vao() (and returns it),
+  // uploading it unless it is one of the last kKeep origins used (each
+  // light's and the camera's buffers stay on the GPU); *upload_s gets the
+  // seconds spent (0 when kept).
+  GLuint use_origin(glm::dvec3 origin, double* upload_s);
   GLuint vao() const { return vao_; }
 
  private:
+  static constexpr size_t kKeep = 8;
+  struct Kept {
+    glm::dvec3 origin;
+    GLuint vbo;
+    uint64_t used;
+  };
   const SceneGeometry& g_;
-  GLuint vao_ = 0, vbo_ = 0, ebo_ = 0;
-  bool have_origin_ = false;
-  glm::dvec3 origin_{0.0};
+  GLuint vao_ = 0, ebo_ = 0;
+  std::vector<Kept> kept_;
+  uint64_t clock_ = 0;
   std::vector<float> scratch_;
 };
 

@@ -12,7 +12,9 @@
  * Options ("key=value,..."): size=N texels per face edge (default 1024);
  * slope=F slope-bias factor (1.5); lookup=cpu|gpu where steps 7.4-7.5 run
  * (cpu: read the rendered rectangles back, default; gpu: a compute shader);
- * cache_mb=M CPU copies of faces kept (1024).
+ * cull=0|1 draw only the triangles that can reach each pass's rectangle
+ * (CPU culling against its pyramid, default 1); cache_mb=M CPU copies of
+ * faces kept (1024).
  *
  * Precision and what error remains: each map is rendered from the light
  * with vertices uploaded as float(p - L) computed in double and stores the
@@ -101,6 +103,8 @@ void* create(const char* options) {
       c->opt.slope = v;
     } else if (key == "cache_mb" && parse_number(val, 0, 1e9, &v)) {
       c->opt.cache_mb = v;
+    } else if (key == "cull" && (val == "0" || val == "1")) {
+      c->opt.cull = val == "1";
     } else if (key == "lookup" && (val == "cpu" || val == "gpu")) {
       c->opt.gpu_lookup = val == "gpu";
     } else if (key == "threads") {
@@ -109,7 +113,7 @@ void* create(const char* options) {
     } else {
       g_create_error = "gl-shadowmap: bad option \"" + kv +
                        "\"; options are size=N (texels per cube face edge), slope=F, "
-                       "lookup=cpu|gpu, cache_mb=M";
+                       "lookup=cpu|gpu, cull=0|1, cache_mb=M";
       return nullptr;
     }
   }
@@ -212,6 +216,8 @@ const char* stats_json(void* ctx) {
                         {"gpu_ms", p.gpu_ms}});
     j["shadow"] = {{"faces_rendered", s.faces_rendered},
                    {"texels_rendered", s.texels_rendered},
+                   {"triangles_drawn", s.triangles_drawn},
+                   {"cull_ms", s.cull_ms},
                    {"gpu_ms", s.gpu_ms},
                    {"readback_ms", s.readback_ms},
                    {"upload_ms", s.upload_ms},

@@ -124,12 +124,28 @@ ShadowMaps::ShadowMaps(const SceneGeometry& g, GlGeometry& geo, const ShadowOpti
     glCreateBuffers(1, &node_buf_);
     glCreateBuffers(1, &out_buf_);
   }
-  glGenQueries(1, &query_);
+  glCreateBuffers(1, &cull_ebo_);
+  glCreateVertexArrays(1, &cull_vao_);
+  glVertexArrayAttribFormat(cull_vao_, 0, 3, GL_FLOAT, GL_FALSE, 0);
+  glVertexArrayAttribBinding(cull_vao_, 0, 0);
+  glEnableVertexArrayAttrib(cull_vao_, 0);
+  glVertexArrayElementBuffer(cull_vao_, cull_ebo_);
+  timer_ = std::make_unique<GpuTimer>();
   check_gl("gl-shadowmap: shadow-map setup");
+  // llvmpipe compiles a program's code at its first draw: do that here, in
+  // set_scene (stage lightmesh.setup), with one texel of one face, so that
+  // the fill stage pays for maps only. The pass is not counted.
+  if (!g.lights.empty()) {
+    const ShadowStats keep = st_;
+    render_face(0, 0, {0, 0, 1, 1});
+    layer_light_.fill(UINT32_MAX);
+    st_ = keep;
+  }
 }
 
 ShadowMaps::~ShadowMaps() {
-  glDeleteQueries(1, &query_);
+  glDeleteVertexArrays(1, &cull_vao_);
+  glDeleteBuffers(1, &cull_ebo_);
   glDeleteBuffers(1, &node_buf_);
   glDeleteBuffers(1, &out_buf_);
   glDeleteProgram(lookup_prog_);
@@ -139,8 +155,45 @@ ShadowMaps::~ShadowMaps() {
   glDeleteTextures(1, &tex_);
 }
 
+uint32_t ShadowMaps::cull(uint32_t light, int face, const Rect& r) {
+  auto t0 = Clock::now();
+  const glm::dvec3 L = g_.lights[light];
+  const glm::dvec3 R(kRight[face][0], kRight[face][1], kRight[face][2]);
+  const glm::dvec3 U(kUp[face][0], kUp[face][1], kUp[face][2]);
+  const glm::dvec3 F(kForward[face][0], kForward[face][1], kForward[face][2]);
+  // The rectangle's edges in NDC, half a texel wider for rounding.
+  const double u0 = (r.x0 - 0.5) * 2.0 / N_ - 1.0, u1 = (r.x1 + 0.5) * 2.0 / N_ - 1.0;
+  const double v0 = (r.y0 - 0.5) * 2.0 / N_ - 1.0, v1 = (r.y1 + 0.5) * 2.0 / N_ - 1.0;
+  outside_.resize(g_.positions.size());
+  for (size_t i = 0; i < g_.positions.size(); ++i) {
+    const glm::dvec3 p = g_.positions[i] - L;
+    const double fw = glm::dot(F, p), u = glm::dot(R, p), v = glm::dot(U, p);
+    outside_[i] = uint8_t((u < u0 * fw) | (u > u1 * fw) << 1 | (v < v0 * fw) << 2 |
+                          (v > v1 * fw) << 3 | (fw < near_) << 4);
+  }
+  culled_.clear();
+  const uint32_t* idx = g_.indices.data();
+  for (uint32_t t = 0; t < g_.opaque_triangles; ++t) {
+    const uint32_t a = idx[3 * t], b = idx[3 * t + 1], c = idx[3 * t + 2];
+    if (outside_[a] & outside_[b] & outside_[c]) continue;  // wholly beyond one plane
+    culled_.insert(culled_.end(), {a, b, c});
+  }
+  if (culled_.size() > cull_cap_) {
+    cull_cap_ = culled_.size();
+    glNamedBufferData(cull_ebo_, GLsizeiptr(cull_cap_ * 4), nullptr, GL_DYNAMIC_DRAW);
+  }
+  if (!culled_.empty())
+    glNamedBufferSubData(cull_ebo_, 0, GLsizeiptr(culled_.size() * 4), culled_.data());
+  st_.cull_ms += ms_since(t0);
+  return uint32_t(culled_.size() / 3);
+}
+
 void ShadowMaps::render_face(uint32_t light, int face, const Rect& r) {
-  st_.upload_ms += 1e3 * geo_.use_origin(g_.lights[light]);
+  double up_s = 0;
+  const GLuint vbo = geo_.use_origin(g_.lights[light], &up_s);  // kept per light
+  st_.upload_ms += 1e3 * up_s;
+  glVertexArrayVertexBuffer(cull_vao_, 0, vbo, 0, 3 * sizeof(float));
+  const uint32_t ntri = opt_.cull ? cull(light, face, r) : g_.opaque_triangles;
   glNamedFramebufferTextureLayer(fbo_, GL_COLOR_ATTACHMENT0, tex_, 0, face);
   glBindFramebuffer(GL_FRAMEBUFFER, fbo_);
   glViewport(0, 0, N_, N_);
@@ -152,7 +205,7 @@ void ShadowMaps::render_face(uint32_t light, int face, const Rect& r) {
   glDisable(GL_CULL_FACE);  // both sides of every surface block light
   const float clear_color[4] = {kEmpty, 0, 0, 0};
   const float clear_depth = 0.0f;
-  glBeginQuery(GL_TIME_ELAPSED, query_);
+  timer_->begin();
   glClearNamedFramebufferfv(fbo_, GL_COLOR, 0, clear_color);
   glClearNamedFramebufferfv(fbo_, GL_DEPTH, 0, &clear_depth);
   glUseProgram(prog_);
@@ -164,16 +217,13 @@ void ShadowMaps::render_face(uint32_t light, int face, const Rect& r) {
   glUniform1f(u_foot_, 2.0f / float(N_));
   glUniform1f(u_slope_, float(opt_.slope));
   glUniform1f(u_slope_max_, float(opt_.slope_max));
-  glBindVertexArray(geo_.vao());
-  if (g_.opaque_triangles)
-    glDrawElements(GL_TRIANGLES, GLsizei(3 * g_.opaque_triangles), GL_UNSIGNED_INT, nullptr);
-  glEndQuery(GL_TIME_ELAPSED);
-  GLuint64 ns = 0;
-  glGetQueryObjectui64v(query_, GL_QUERY_RESULT, &ns);
+  glBindVertexArray(opt_.cull ? cull_vao_ : geo_.vao());
+  if (ntri) glDrawElements(GL_TRIANGLES, GLsizei(3 * ntri), GL_UNSIGNED_INT, nullptr);
+  st_.triangles_drawn += ntri;
+  const double gms = timer_->end_ms();
   glDisable(GL_SCISSOR_TEST);
   glBindFramebuffer(GL_FRAMEBUFFER, 0);
   check_gl("gl-shadowmap: shadow pass");
-  const double gms = double(ns) * 1e-6;
   st_.gpu_ms += gms;
   ++st_.faces_rendered;
   st_.texels_rendered += uint64_t(r.x1 - r.x0) * uint64_t(r.y1 - r.y0);
@@ -253,6 +303,11 @@ void ShadowMaps::query(uint32_t light, const float* points, uint32_t count, floa
     if (!have.empty())  // grow what is there: lazy queries come back to it
       want = {std::min(want.x0, have.x0), std::min(want.y0, have.y0), std::max(want.x1, have.x1),
               std::max(want.y1, have.y1)};
+    // A margin of 1/32 of the face (nodes needed later, at mirror hits, lie
+    // mostly just beside the frame's): fewer re-renders for lazy queries.
+    const int m = std::max(1, N_ / 32);
+    want = {std::max(0, want.x0 - m), std::max(0, want.y0 - m), std::min(N_, want.x1 + m),
+            std::min(N_, want.y1 + m)};
     render_face(light, f, want);
     if (!opt_.gpu_lookup) {
       read_back(light, f, want);
@@ -306,15 +361,12 @@ void ShadowMaps::query(uint32_t light, const float* points, uint32_t count, floa
     glBindTextureUnit(0, tex_);
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 0, node_buf_);
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, out_buf_);
-    glBeginQuery(GL_TIME_ELAPSED, query_);
+    timer_->begin();
     if (count) glDispatchCompute((count + 63) / 64, 1, 1);
-    glEndQuery(GL_TIME_ELAPSED);
+    st_.lookup_gpu_ms += timer_->end_ms();
     glMemoryBarrier(GL_BUFFER_UPDATE_BARRIER_BIT);
     if (count) glGetNamedBufferSubData(out_buf_, 0, GLsizeiptr(size_t(count) * 4), out);
-    GLuint64 ns = 0;
-    glGetQueryObjectui64v(query_, GL_QUERY_RESULT, &ns);
     check_gl("gl-shadowmap: GPU lookup");
-    st_.lookup_gpu_ms += double(ns) * 1e-6;
     st_.lookup_ms += ms_since(t0);
   }
   st_.query_ms += ms_since(tq);

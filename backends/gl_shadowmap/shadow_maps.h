@@ -20,9 +20,11 @@
 
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
+#include "backends/gl_shadowmap/gl_program.h"
 #include "backends/gl_shadowmap/gl_scene.h"
 
 namespace lmm::gl {
@@ -33,6 +35,7 @@ struct ShadowOptions {
   double slope_max = 8.0;  // the slope bias is at most this many texel footprints
   bool gpu_lookup = false;
   double cache_mb = 1024;  // CPU copies of rendered faces kept at most
+  bool cull = true;        // draw only triangles that can reach the rendered rectangle
 };
 
 struct PassRecord {
@@ -42,6 +45,8 @@ struct PassRecord {
 
 struct ShadowStats {
   uint64_t faces_rendered = 0, texels_rendered = 0, nodes = 0, queries = 0;
+  uint64_t triangles_drawn = 0;  // after culling to each pass's pyramid
+  double cull_ms = 0;
   double gpu_ms = 0, readback_ms = 0, upload_ms = 0, lookup_ms = 0, lookup_gpu_ms = 0;
   double query_ms = 0;               // wall time inside query(), all of it
   std::vector<PassRecord> passes;  // the first kMaxPassRecords
@@ -76,6 +81,10 @@ class ShadowMaps {
     std::vector<float> texels;
   };
   void render_face(uint32_t light, int face, const Rect& r);
+  // The opaque triangles that can cover a texel centre of rect r of face f
+  // (those not wholly outside one plane of the rectangle's pyramid), into
+  // cull_ebo_; returns their count.
+  uint32_t cull(uint32_t light, int face, const Rect& r);
   void read_back(uint32_t light, int face, const Rect& r);
   void evict_other_lights(uint32_t light);
 
@@ -84,8 +93,12 @@ class ShadowMaps {
   ShadowOptions opt_;
   int N_;
   double near_;
-  GLuint tex_ = 0, depth_ = 0, fbo_ = 0, prog_ = 0, lookup_prog_ = 0, query_ = 0;
-  GLuint node_buf_ = 0, out_buf_ = 0;
+  GLuint tex_ = 0, depth_ = 0, fbo_ = 0, prog_ = 0, lookup_prog_ = 0;
+  std::unique_ptr<GpuTimer> timer_;
+  GLuint node_buf_ = 0, out_buf_ = 0, cull_vao_ = 0, cull_ebo_ = 0;
+  size_t cull_cap_ = 0;
+  std::vector<uint8_t> outside_;   // per vertex: outside bits of the current pyramid
+  std::vector<uint32_t> culled_;  // indices of the triangles kept
   size_t node_cap_ = 0;
   GLint u_right_, u_up_, u_fwd_, u_near_, u_foot_, u_slope_, u_slope_max_;
   std::array<uint32_t, 6> layer_light_;  // which light each layer holds now

@@ -34,12 +34,11 @@ void main() { id = uint(gl_PrimitiveID) + 1u; }
 
 VisibilityBuffer::VisibilityBuffer(const SceneGeometry& g, GlGeometry& geo) : g_(g), geo_(geo) {
   prog_ = make_program("gl-shadowmap camera pass", kVertex, kFragment);
-  glGenQueries(1, &query_);
+  timer_ = std::make_unique<GpuTimer>();
   check_gl("gl-shadowmap: camera setup");
 }
 
 VisibilityBuffer::~VisibilityBuffer() {
-  glDeleteQueries(1, &query_);
   glDeleteProgram(prog_);
   glDeleteFramebuffers(1, &fbo_);
   glDeleteRenderbuffers(1, &depth_);
@@ -83,7 +82,9 @@ void VisibilityBuffer::render(const lmm_camera_desc& cam, uint32_t w, uint32_t h
   const double aspect = double(w) / double(h);
   const glm::dvec3 rs = r / (t * aspect), us = u / t;
 
-  st_.upload_ms += 1e3 * geo_.use_origin(eye);
+  double up_s = 0;
+  geo_.use_origin(eye, &up_s);
+  st_.upload_ms += 1e3 * up_s;
   glBindFramebuffer(GL_FRAMEBUFFER, fbo_);
   glViewport(0, 0, GLsizei(w), GLsizei(h));
   glDisable(GL_SCISSOR_TEST);
@@ -93,7 +94,7 @@ void VisibilityBuffer::render(const lmm_camera_desc& cam, uint32_t w, uint32_t h
   glDisable(GL_CULL_FACE);
   const GLuint zero[4] = {0, 0, 0, 0};
   const float clear_depth = 0.0f;
-  glBeginQuery(GL_TIME_ELAPSED, query_);
+  timer_->begin();
   glClearNamedFramebufferuiv(fbo_, GL_COLOR, 0, zero);
   glClearNamedFramebufferfv(fbo_, GL_DEPTH, 0, &clear_depth);
   glUseProgram(prog_);
@@ -104,11 +105,8 @@ void VisibilityBuffer::render(const lmm_camera_desc& cam, uint32_t w, uint32_t h
   glBindVertexArray(geo_.vao());
   if (g_.triangle_count())
     glDrawElements(GL_TRIANGLES, GLsizei(g_.indices.size()), GL_UNSIGNED_INT, nullptr);
-  glEndQuery(GL_TIME_ELAPSED);
+  st_.gpu_ms += timer_->end_ms();
   glBindFramebuffer(GL_FRAMEBUFFER, 0);
-  GLuint64 ns = 0;
-  glGetQueryObjectui64v(query_, GL_QUERY_RESULT, &ns);
-  st_.gpu_ms += double(ns) * 1e-6;
 
   auto t0 = Clock::now();
   std::vector<uint32_t> ids(size_t(w) * h);

@@ -15,7 +15,9 @@
 #include <epoxy/gl.h>
 
 #include <cstdint>
+#include <memory>
 
+#include "backends/gl_shadowmap/gl_program.h"
 #include "backends/gl_shadowmap/gl_scene.h"
 
 namespace lmm::gl {
@@ -40,7 +42,8 @@ class VisibilityBuffer {
  private:
   const SceneGeometry& g_;
   GlGeometry& geo_;
-  GLuint prog_ = 0, tex_ = 0, depth_ = 0, fbo_ = 0, query_ = 0;
+  GLuint prog_ = 0, tex_ = 0, depth_ = 0, fbo_ = 0;
+  std::unique_ptr<GpuTimer> timer_;
   uint32_t w_ = 0, h_ = 0;
   CameraStats st_;
 };
