@@ -171,6 +171,10 @@ EglContext::Current::Current(const EglContext& c) {
 
 EglContext::Current::~Current() {
   eglMakeCurrent(egl_display().display, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
+  // Calls come from whichever host thread (TBB workers in the shade stage):
+  // leave no per-thread EGL state behind, to be torn down at thread exit
+  // while the process exits (seen: an intermittent double free at exit).
+  eglReleaseThread();
 }
 
 bool gl_probe(std::string* message) {
