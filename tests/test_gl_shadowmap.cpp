@@ -341,7 +341,7 @@ TEST_CASE("gl: without EGL the renderer says why, suggests embree and exits non-
   INFO(err);
   REQUIRE(rc != 0);
   REQUIRE_THAT(err, Contains("--visibility gl-shadowmap") && Contains("unusable") &&
-                        Contains("EGL") && Contains("embree"));
+                        Contains("EGL") && Contains("--visibility embree"));
   REQUIRE_FALSE(fs::exists(d / "out.png"));
   const int rc2 = std::system(fmt::format("{}{} render {} -o {} --camera-depth gl -q 2>{}", env,
                                           LMM_BINARY, scene.string(), (d / "out.png").string(),
@@ -349,7 +349,8 @@ TEST_CASE("gl: without EGL the renderer says why, suggests embree and exits non-
                                   .c_str());
   err = read_text(d / "err.txt");
   REQUIRE(rc2 != 0);
-  REQUIRE_THAT(err, Contains("--camera-depth gl") && Contains("embree"));
+  INFO(err);
+  REQUIRE_THAT(err, Contains("--camera-depth gl") && Contains("--camera-depth embree"));
 }
 
 TEST_CASE("gl: node visibility equals embree's on a small scene with glass", "[gl]") {
@@ -500,6 +501,20 @@ TEST_CASE("hard.gl.seams: nodes on cube-face boundaries and along the axes, no s
   write_box_obj(d / "o1.obj", {1.5, 1.5, -0.5}, {2.5, 2.5, 0.5});     // across the +x/+y edge
   write_box_obj(d / "o2.obj", {-0.5, -0.5, 2.0}, {0.5, 0.5, 2.6});    // on the +z axis
   write_box_obj(d / "o3.obj", {-3.2, 2.8, -3.2}, {-2.6, 3.4, -2.6});  // a cube corner direction
+  // Rods along z at 4 from the light, around the +x/+y face boundary (45
+  // degrees): their shadows cross the seam between those two faces.
+  std::vector<glm::dvec3> rv;
+  std::vector<glm::u32vec3> rf;
+  for (double deg : {40.0, 43.0, 45.0, 47.5, 50.0}) {
+    const double c = 4 * std::cos(deg * M_PI / 180), sn = 4 * std::sin(deg * M_PI / 180);
+    const uint32_t b = uint32_t(rv.size());
+    for (int k = 0; k < 8; ++k)
+      rv.push_back({c + (k & 1 ? 0.06 : -0.06), sn + (k & 2 ? 0.06 : -0.06), k & 4 ? 3.0 : -3.0});
+    const uint32_t q[12][3] = {{0, 1, 3}, {0, 3, 2}, {4, 6, 7}, {4, 7, 5}, {0, 4, 5}, {0, 5, 1},
+                               {2, 3, 7}, {2, 7, 6}, {0, 2, 6}, {0, 6, 4}, {1, 5, 7}, {1, 7, 3}};
+    for (const auto& t : q) rf.push_back({b + t[0], b + t[1], b + t[2]});
+  }
+  write_obj(d / "rods.obj", rv, rf);
   Json j{{"format", "whitted-scene-1"},
          {"camera",
           {{"eye", {0, 0, 5}}, {"look_at", {0, 0, 0}}, {"fov_y_deg", 60}, {"width", 8},
@@ -507,7 +522,7 @@ TEST_CASE("hard.gl.seams: nodes on cube-face boundaries and along the axes, no s
          {"lights", {{{"type", "point"}, {"position", {0, 0, 0}}, {"intensity", 1}}}},
          {"objects",
           {{{"mesh", "room.obj"}}, {{"mesh", "o1.obj"}}, {{"mesh", "o2.obj"}},
-           {{"mesh", "o3.obj"}}}}};
+           {{"mesh", "o3.obj"}}, {{"mesh", "rods.obj"}}}}};
   write_text(d / "scene.json", j.dump());
   const Scene s = load_scene(d / "scene.json");
   ModuleRegistry reg({LMM_MODULE_DIR});
@@ -532,8 +547,15 @@ TEST_CASE("hard.gl.seams: nodes on cube-face boundaries and along the axes, no s
                  << all.unexplained);
   REQUIRE(all.share() >= 0.995);
   REQUIRE(all.explained == all.nodes - all.agree);
+  // Dense nodes on both sides of the +x/+y seam at distance 5, in the rods' shadows.
+  for (double z = -2; z <= 2; z += 0.05)
+    for (double t = 4.2; t <= 5.0; t += 0.02) {
+      diag.push_back({5.0f, float(t), float(z)});
+      diag.push_back({float(t), 5.0f, float(z)});
+    }
   Agreement b = compare_nodes(s, gl, em, 0, diag, 256);
-  INFO(b.nodes << " boundary/axis nodes, " << b.agree << " agree; " << b.unexplained);
+  INFO(b.nodes << " boundary/axis nodes, " << b.agree << " agree, " << b.explained
+                << " beside an edge; " << b.unexplained);
   REQUIRE(b.nodes > 1000);
   REQUIRE(b.explained == b.nodes - b.agree);
   // No seams: with the occluders gone, every node in the room is lit.
