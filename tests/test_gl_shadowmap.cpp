@@ -46,7 +46,7 @@ const ModuleInfo* gl_module(std::string* why) {
   const ModuleInfo* gl_info_ = gl_module(&gl_why_); \
   if (!gl_info_) LMM_SKIP_TEST("gl-shadowmap unusable: " + gl_why_)
 
-const int kMapSize = std::getenv("GLMAP") ? std::atoi(std::getenv("GLMAP")) : 1024;
+constexpr int kMapSize = 1024;  // the module's default, passed explicitly
 
 Scene benchmark(const std::string& name, int size, double h) {
   Scene s = load_scene(fs::path(LMM_SCENES_DIR) / (name + ".json"));
@@ -178,7 +178,7 @@ void check_node_agreement(const Scene& scene, double min_share = 0.995, int map_
   const auto nodes = used_nodes(scene);
   std::string why;
   ModuleRegistry reg({LMM_MODULE_DIR});
-  VisibilityModule gl(reg.select("gl-shadowmap", "test"), fmt::format("size={}{}", map_size, std::getenv("GLOPT") ? std::getenv("GLOPT") : ""));
+  VisibilityModule gl(reg.select("gl-shadowmap", "test"), fmt::format("size={}", map_size));
   VisibilityModule em(reg.select("embree", "test"), "");
   const double h = *scene.render.lightmesh.h;
   const LightMeshGrid grid = lightmesh_grid_for(scene, h, h * scene.render.lightmesh.r_over_h);

@@ -6,9 +6,9 @@
 //
 // "used": the nodes method lmm needs for the camera's primary hits at N x N
 // (the union of the interpolation sets, rule (2), per light: exactly what
-// lightmesh.fill sends to the module). "dense": the first n nodes of the
-// whole grid in brick order, to scale nodes x lights past what one image
-// needs (the crossover). Embree gets the batch as the host gives it to a
+// lightmesh.fill sends to the module). "dense": n nodes spread over the
+// whole grid (every k-th 4x4x4 brick), to scale nodes x lights past what one
+// image needs (the crossover). Embree gets the batch as the host gives it to a
 // thread-safe module (chunks of 4096 over all threads); gl-shadowmap in one
 // call per light, as the host gives it to a serial module, after a fresh
 // set_scene so no map is cached. Prints one markdown row per case: median
@@ -97,16 +97,22 @@ Nodes used_nodes(const Scene& scene, const EmbreeKernel& k, VisibilityModule& em
   return out;
 }
 
+// n nodes spread over the whole grid: whole 4x4x4 bricks, every k-th brick
+// in brick order (so rays start everywhere, as a frame's nodes do).
 Nodes dense_nodes(const LightMeshGrid& grid, size_t n, size_t lights) {
+  const glm::ivec3 d = grid.dims, b = (d + 3) / 4;
+  const size_t bricks = size_t(b.x) * b.y * b.z;
+  const size_t want = std::max<size_t>(1, (n + 63) / 64);
+  const double stride = std::max(1.0, double(bricks) / double(want));
   std::vector<glm::vec3> pts;
-  const glm::ivec3 d = grid.dims;
-  for (int bz = 0; bz < d.z && pts.size() < n; bz += 4)
-    for (int by = 0; by < d.y && pts.size() < n; by += 4)
-      for (int bx = 0; bx < d.x && pts.size() < n; bx += 4)
-        for (int k = 0; k < 64 && pts.size() < n; ++k) {
-          const glm::ivec3 c(bx + (k & 3), by + ((k >> 2) & 3), bz + (k >> 4));
-          if (c.x < d.x && c.y < d.y && c.z < d.z) pts.push_back(glm::vec3(grid.position(c)));
-        }
+  for (double s = 0; size_t(s) < bricks && pts.size() < n; s += stride) {
+    const size_t i = size_t(s);
+    const glm::ivec3 c0(int(i % b.x) * 4, int((i / b.x) % b.y) * 4, int(i / (size_t(b.x) * b.y)) * 4);
+    for (int k = 0; k < 64 && pts.size() < n; ++k) {
+      const glm::ivec3 c = c0 + glm::ivec3(k & 3, (k >> 2) & 3, k >> 4);
+      if (c.x < d.x && c.y < d.y && c.z < d.z) pts.push_back(glm::vec3(grid.position(c)));
+    }
+  }
   return Nodes(lights, pts);
 }
 

@@ -65,19 +65,12 @@ GLuint make_compute_program(const char* what, const std::string& compute) {
   return p;
 }
 
-GpuTimer::GpuTimer() {
-  glGenQueries(1, &q_);
-  begin();
-  end_ms();
-}
-
-GpuTimer::~GpuTimer() { glDeleteQueries(1, &q_); }
-
 double GpuTimer::end_ms() {
-  glEndQuery(GL_TIME_ELAPSED);
-  GLuint64 ns = 0;
-  glGetQueryObjectui64v(q_, GL_QUERY_RESULT, &ns);
-  return double(ns) * 1e-6;
+  glQueryCounter(q_[1], GL_TIMESTAMP);
+  GLuint64 a = 0, b = 0;
+  glGetQueryObjectui64v(q_[0], GL_QUERY_RESULT, &a);
+  glGetQueryObjectui64v(q_[1], GL_QUERY_RESULT, &b);
+  return b >= a ? double(b - a) * 1e-6 : 0.0;
 }
 
 void check_gl(const char* where) {

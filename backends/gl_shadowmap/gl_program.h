@@ -11,20 +11,21 @@ namespace lmm::gl {
 GLuint make_program(const char* what, const std::string& vertex, const std::string& fragment);
 GLuint make_compute_program(const char* what, const std::string& compute);
 
-// GPU time of a pass by a GL_TIME_ELAPSED query. Mesa 22.3's llvmpipe
-// reports its first such query in a context from time 0 (measured: the
-// machine's uptime), so the constructor runs and discards one.
+// GPU time of a pass from two GL_TIMESTAMP queries (glQueryCounter) around
+// it. Mesa 22.3's llvmpipe answers some GL_TIME_ELAPSED queries from time 0
+// (measured: the first one in a context, and render passes after a compute
+// dispatch, report the machine's uptime), so timestamps are used instead.
 class GpuTimer {
  public:
-  GpuTimer();
-  ~GpuTimer();
+  GpuTimer() { glGenQueries(2, q_); }
+  ~GpuTimer() { glDeleteQueries(2, q_); }
   GpuTimer(const GpuTimer&) = delete;
   GpuTimer& operator=(const GpuTimer&) = delete;
-  void begin() { glBeginQuery(GL_TIME_ELAPSED, q_); }
-  double end_ms();  // ends the query and waits for its result
+  void begin() { glQueryCounter(q_[0], GL_TIMESTAMP); }
+  double end_ms();  // waits for the result
 
  private:
-  GLuint q_ = 0;
+  GLuint q_[2] = {0, 0};
 };
 
 // Throws if glGetError reports an error, naming `where`.
