@@ -449,7 +449,7 @@ TEST_CASE("gl: camera depth equals Embree's primary hits on the benchmark scenes
   }
 }
 
-TEST_CASE("gl: --camera-depth gl renders the embree image; statistics name the GL work",
+TEST_CASE("gl: --camera-depth gl renders the embree image and statistics name the GL work",
           "[gl][cli]") {
   REQUIRE_GL();
   TempDir d("glcli");
