@@ -6,7 +6,9 @@
 #include <cmath>
 #include <cstring>
 #include <glm/geometric.hpp>
+#include <mutex>
 #include <stdexcept>
+#include <thread>
 
 #include "backends/gl_shadowmap/gl_program.h"
 
@@ -73,6 +75,25 @@ void main() {
 )";
 
 constexpr float kEmpty = 3.0e38f;  // a texel that sees no surface
+
+// fn(begin, end) over [0, n) in chunks on up to all cores (the per-node CPU
+// work: at millions of nodes it is as large as the GPU passes on llvmpipe).
+// No GL calls inside: the context is current on the calling thread only.
+template <class Fn>
+void parallel_chunks(uint32_t n, Fn&& fn) {
+  const uint32_t threads =
+      std::clamp<uint32_t>(n / 65536, 1, std::max(1u, std::thread::hardware_concurrency()));
+  if (threads == 1) {
+    fn(0u, n);
+    return;
+  }
+  std::vector<std::thread> pool;
+  const uint32_t step = (n + threads - 1) / threads;
+  for (uint32_t t = 1; t < threads; ++t)
+    pool.emplace_back([&, t] { fn(std::min(n, t * step), std::min(n, (t + 1) * step)); });
+  fn(0u, std::min(n, step));
+  for (std::thread& th : pool) th.join();
+}
 
 }  // namespace
 
@@ -272,26 +293,37 @@ void ShadowMaps::query(uint32_t light, const float* points, uint32_t count, floa
   std::vector<Ref> refs(count);
   std::array<Rect, 6> need;
   for (Rect& r : need) r = {N_, N_, 0, 0};
-  for (uint32_t i = 0; i < count; ++i) {
-    const glm::dvec3 p =
-        glm::dvec3(points[3 * i], points[3 * i + 1], points[3 * i + 2]) - L;
-    const glm::dvec3 a = glm::abs(p);
-    const int ax = a.x >= a.y && a.x >= a.z ? 0 : (a.y >= a.z ? 1 : 2);
-    if (a[ax] == 0.0) {
-      refs[i] = {0, 0, 0.0f, 6};
-      continue;
+  std::mutex merge;
+  parallel_chunks(count, [&](uint32_t begin, uint32_t end) {
+    std::array<Rect, 6> mine;
+    for (Rect& r : mine) r = {N_, N_, 0, 0};
+    for (uint32_t i = begin; i < end; ++i) {
+      const glm::dvec3 p =
+          glm::dvec3(points[3 * i], points[3 * i + 1], points[3 * i + 2]) - L;
+      const glm::dvec3 a = glm::abs(p);
+      const int ax = a.x >= a.y && a.x >= a.z ? 0 : (a.y >= a.z ? 1 : 2);
+      if (a[ax] == 0.0) {
+        refs[i] = {0, 0, 0.0f, 6};
+        continue;
+      }
+      const int f = 2 * ax + (p[ax] < 0.0 ? 1 : 0);
+      const double fw = a[ax];
+      const double u = (kRight[f][0] * p.x + kRight[f][1] * p.y + kRight[f][2] * p.z) / fw;
+      const double v = (kUp[f][0] * p.x + kUp[f][1] * p.y + kUp[f][2] * p.z) / fw;
+      const uint32_t tx = uint32_t(std::clamp(int(std::floor((u * 0.5 + 0.5) * N_)), 0, N_ - 1));
+      const uint32_t ty = uint32_t(std::clamp(int(std::floor((v * 0.5 + 0.5) * N_)), 0, N_ - 1));
+      refs[i] = {tx, ty, float(glm::length(p)), uint8_t(f)};
+      Rect& r = mine[size_t(f)];
+      r.x0 = std::min(r.x0, int(tx)), r.y0 = std::min(r.y0, int(ty));
+      r.x1 = std::max(r.x1, int(tx) + 1), r.y1 = std::max(r.y1, int(ty) + 1);
     }
-    const int f = 2 * ax + (p[ax] < 0.0 ? 1 : 0);
-    const double fw = a[ax];
-    const double u = (kRight[f][0] * p.x + kRight[f][1] * p.y + kRight[f][2] * p.z) / fw;
-    const double v = (kUp[f][0] * p.x + kUp[f][1] * p.y + kUp[f][2] * p.z) / fw;
-    const uint32_t tx = uint32_t(std::clamp(int(std::floor((u * 0.5 + 0.5) * N_)), 0, N_ - 1));
-    const uint32_t ty = uint32_t(std::clamp(int(std::floor((v * 0.5 + 0.5) * N_)), 0, N_ - 1));
-    refs[i] = {tx, ty, float(glm::length(p)), uint8_t(f)};
-    Rect& r = need[size_t(f)];
-    r.x0 = std::min(r.x0, int(tx)), r.y0 = std::min(r.y0, int(ty));
-    r.x1 = std::max(r.x1, int(tx) + 1), r.y1 = std::max(r.y1, int(ty) + 1);
-  }
+    std::lock_guard<std::mutex> lock(merge);
+    for (int f = 0; f < 6; ++f) {
+      Rect& r = need[size_t(f)];
+      const Rect& m = mine[size_t(f)];
+      r = {std::min(r.x0, m.x0), std::min(r.y0, m.y0), std::max(r.x1, m.x1), std::max(r.y1, m.y1)};
+    }
+  });
   // Step 3: only the faces (and rectangles) that hold needed nodes.
   for (int f = 0; f < 6; ++f) {
     Rect want = need[size_t(f)];
@@ -318,17 +350,20 @@ void ShadowMaps::query(uint32_t light, const float* points, uint32_t count, floa
   if (!opt_.gpu_lookup) {
     // 7.4-7.5 on the CPU over the read-back rectangles.
     auto t0 = Clock::now();
-    for (uint32_t i = 0; i < count; ++i) {
-      const Ref& r = refs[i];
-      if (r.face == 6) {
-        out[i] = 1.0f;
-        continue;
+    const auto& faces = copies_[light];
+    parallel_chunks(count, [&](uint32_t begin, uint32_t end) {
+      for (uint32_t i = begin; i < end; ++i) {
+        const Ref& r = refs[i];
+        if (r.face == 6) {
+          out[i] = 1.0f;
+          continue;
+        }
+        const FaceCopy& c = faces[r.face];
+        const float m = c.texels[size_t(r.y - uint32_t(c.rect.y0)) * size_t(c.rect.x1 - c.rect.x0) +
+                                 (r.x - uint32_t(c.rect.x0))];
+        out[i] = r.d <= m + tol + 2e-6f * r.d ? 1.0f : 0.0f;
       }
-      const FaceCopy& c = copies_[light][r.face];
-      const float m = c.texels[size_t(r.y - uint32_t(c.rect.y0)) * size_t(c.rect.x1 - c.rect.x0) +
-                               (r.x - uint32_t(c.rect.x0))];
-      out[i] = r.d <= m + tol + 2e-6f * r.d ? 1.0f : 0.0f;
-    }
+    });
     st_.lookup_ms += ms_since(t0);
   } else {
     auto t0 = Clock::now();
