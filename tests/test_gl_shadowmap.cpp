@@ -102,9 +102,11 @@ std::vector<std::vector<glm::vec3>> used_nodes(const Scene& scene) {
 // shadow-map texel: the ray the map really sampled for x (the module's face
 // frames, shadow_maps.h: face 2a + s looks along +-axis a).
 glm::dvec3 texel_centre_point(glm::dvec3 L, glm::dvec3 x, int N) {
-  static const double F[6][3] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
+  static const double F[6][3] = {{1, 0, 0},  {-1, 0, 0}, {0, 1, 0},
+                                 {0, -1, 0}, {0, 0, 1},  {0, 0, -1}};
   static const double U[6][3] = {{0, 1, 0}, {0, 1, 0}, {0, 0, 1}, {0, 0, 1}, {0, 1, 0}, {0, 1, 0}};
-  static const double R[6][3] = {{0, 0, -1}, {0, 0, 1}, {1, 0, 0}, {-1, 0, 0}, {1, 0, 0}, {-1, 0, 0}};
+  static const double R[6][3] = {{0, 0, -1}, {0, 0, 1}, {1, 0, 0},
+                                 {-1, 0, 0}, {1, 0, 0}, {-1, 0, 0}};
   const glm::dvec3 p = x - L, a = glm::abs(p);
   const int ax = a.x >= a.y && a.x >= a.z ? 0 : (a.y >= a.z ? 1 : 2);
   const int f = 2 * ax + (p[ax] < 0.0 ? 1 : 0);
@@ -113,14 +115,13 @@ glm::dvec3 texel_centre_point(glm::dvec3 L, glm::dvec3 x, int N) {
   const double u = glm::dot(rt, p) / a[ax], v = glm::dot(up, p) / a[ax];
   const double tx = std::clamp(std::floor((u * 0.5 + 0.5) * N), 0.0, N - 1.0);
   const double ty = std::clamp(std::floor((v * 0.5 + 0.5) * N), 0.0, N - 1.0);
-  const glm::dvec3 dir =
-      fw + ((tx + 0.5) * 2.0 / N - 1.0) * rt + ((ty + 0.5) * 2.0 / N - 1.0) * up;
+  const glm::dvec3 dir = fw + ((tx + 0.5) * 2.0 / N - 1.0) * rt + ((ty + 0.5) * 2.0 / N - 1.0) * up;
   return L + glm::length(p) * glm::normalize(dir);
 }
 
 struct Agreement {
   size_t nodes = 0, agree = 0, explained = 0, gl_lit = 0;  // gl_lit: gl lit where embree is not
-  std::string unexplained;  // the first few, for the log
+  std::string unexplained;                                 // the first few, for the log
   double share() const { return nodes ? double(agree) / double(nodes) : 1.0; }
 };
 
@@ -148,8 +149,8 @@ Agreement compare_nodes(const Scene& scene, VisibilityModule& gl, VisibilityModu
     const glm::dvec3 x(pts[i]);
     const glm::dvec3 w = glm::normalize(x - L);
     const double rho = std::sqrt(2.0) * 2.0 * glm::length(x - L) / map_size;
-    const glm::dvec3 e1 = glm::normalize(glm::cross(w, std::abs(w.y) < 0.9 ? glm::dvec3(0, 1, 0)
-                                                                            : glm::dvec3(1, 0, 0)));
+    const glm::dvec3 e1 = glm::normalize(
+        glm::cross(w, std::abs(w.y) < 0.9 ? glm::dvec3(0, 1, 0) : glm::dvec3(1, 0, 0)));
     const glm::dvec3 e2 = glm::cross(w, e1);
     std::vector<glm::vec3> moved;
     for (double s : {0.01, 0.1, 0.5, 1.0})
@@ -189,8 +190,9 @@ void check_node_agreement(const Scene& scene, double min_share = 0.995, int map_
     Agreement a = compare_nodes(scene, gl, em, l, nodes[l], map_size);
     total += a.nodes;
     INFO("light " << l << ": " << a.nodes << " nodes, " << a.agree << " agree ("
-                  << 100.0 * a.share() << "%), " << a.gl_lit << " lit by gl only, " << a.explained << " of "
-                  << a.nodes - a.agree << " others beside a shadow edge; " << a.unexplained);
+                  << 100.0 * a.share() << "%), " << a.gl_lit << " lit by gl only, " << a.explained
+                  << " of " << a.nodes - a.agree << " others beside a shadow edge; "
+                  << a.unexplained);
     REQUIRE(a.nodes > 100);
     REQUIRE(a.share() >= min_share);
     REQUIRE(a.explained == a.nodes - a.agree);
@@ -198,8 +200,8 @@ void check_node_agreement(const Scene& scene, double min_share = 0.995, int map_
   REQUIRE(total > 0);
 }
 
-RenderResult render_with(Scene s, const std::string& visibility, const std::string& depth = "embree",
-                         const std::string& options = "") {
+RenderResult render_with(Scene s, const std::string& visibility,
+                         const std::string& depth = "embree", const std::string& options = "") {
   s.render.visibility = visibility;
   s.render.camera_depth = depth;
   RenderOptions opt;
@@ -219,7 +221,8 @@ fs::path small_scene(const TempDir& d, glm::dvec3 offset, int size, bool glass =
   const Json t = {{{"translate", {offset.x, offset.y, offset.z}}}};
   const Json tb = {{{"rotate_deg", {0, 23, 7}}}, {{"translate", {offset.x, offset.y, offset.z}}}};
   const glm::dvec3 eye = glm::dvec3(0.5, 7, 9) + offset, at = glm::dvec3(0.2, 0, 0) + offset;
-  const glm::dvec3 l0 = glm::dvec3(2.3, 6.1, 1.7) + offset, l1 = glm::dvec3(-3.1, 4.9, -2.2) + offset;
+  const glm::dvec3 l0 = glm::dvec3(2.3, 6.1, 1.7) + offset,
+                   l1 = glm::dvec3(-3.1, 4.9, -2.2) + offset;
   Json objs = {{{"mesh", "floor.obj"}, {"transform", t}, {"material", {{"kd", 0.8}}}},
                {{"mesh", "a.obj"}, {"transform", t}, {"material", {{"kd", {0.7, 0.3, 0.2}}}}},
                {{"mesh", "b.obj"}, {"transform", tb}, {"material", {{"kd", {0.2, 0.5, 0.7}}}}}};
@@ -277,10 +280,10 @@ void check_camera_depth(const Scene& scene) {
     const glm::u32vec3 T = o.triangles[h.prim];
     const glm::dvec3 v[3] = {o.positions[T.x], o.positions[T.y], o.positions[T.z]};
     const double A2 = glm::length(glm::cross(v[1] - v[0], v[2] - v[0]));
-    const double b[3] = {1.0 - h.u - h.v, h.u, h.v};
+    const double bary[3] = {1.0 - h.u - h.v, h.u, h.v};
     double d = 1e30;
     for (int j = 0; j < 3; ++j)
-      d = std::min(d, b[j] * A2 / glm::length(v[(j + 2) % 3] - v[(j + 1) % 3]));
+      d = std::min(d, bary[j] * A2 / glm::length(v[(j + 2) % 3] - v[(j + 1) % 3]));
     return d / (h.t * pix);
   };
   for (size_t i = 0; i < a.hits.size(); ++i) {
@@ -301,14 +304,15 @@ void check_camera_depth(const Scene& scene) {
     if (!edge && !tie) {
       ++off_edge;
       if (log.size() < 500)
-        log += fmt::format("pixel {}: embree {}/{} t {:.7g} {:.4f} px from an edge, gl {}/{} t {:.7g} {:.4f} px; ",
-                           i, e.object, e.prim, e.t, edge_dist(e), g.object, g.prim, g.t, edge_dist(g));
+        log += fmt::format(
+            "pixel {}: embree {}/{} t {:.7g} {:.4f} px from an edge, gl {}/{} t {:.7g} {:.4f} px; ",
+            i, e.object, e.prim, e.t, edge_dist(e), g.object, g.prim, g.t, edge_dist(g));
     }
   }
   const double share = double(same) / double(a.hits.size());
   INFO(same << " of " << a.hits.size() << " pixels equal (" << 100 * share << "%), " << hit
-            << " hit; " << ties << " others are depth ties; fallback rays " << ds.fallback << "; worst relative t " << worst_t << "; "
-            << log);
+            << " hit; " << ties << " others are depth ties; fallback rays " << ds.fallback
+            << "; worst relative t " << worst_t << "; " << log);
   REQUIRE(hit > a.hits.size() / 4);
   REQUIRE(share >= 0.999);
   REQUIRE(off_edge == 0);
@@ -320,8 +324,8 @@ void check_camera_depth(const Scene& scene) {
 TEST_CASE("gl: the probe names the OpenGL renderer and version", "[gl]") {
   REQUIRE_GL();
   INFO(gl_info_->probe_message);
-  REQUIRE_THAT(gl_info_->probe_message, Contains("OpenGL 4.") && Contains(" on ") &&
-                                            Contains("(EGL "));
+  REQUIRE_THAT(gl_info_->probe_message,
+               Contains("OpenGL 4.") && Contains(" on ") && Contains("(EGL "));
   REQUIRE(gl_info_->capabilities & LMM_CAP_CAMERA_DEPTH);
   REQUIRE_FALSE(gl_info_->capabilities & LMM_CAP_TRANSPARENT_OCCLUDERS);
 }
@@ -334,8 +338,8 @@ TEST_CASE("gl: without EGL the renderer says why, suggests embree and exits non-
   std::string err;
   const std::string env = "__EGL_VENDOR_LIBRARY_FILENAMES=/nonexistent ";
   const int rc = std::system(fmt::format("{}{} render {} -o {} --visibility gl-shadowmap -q 2>{}",
-                                         env, LMM_BINARY, scene.string(),
-                                         (d / "out.png").string(), (d / "err.txt").string())
+                                         env, LMM_BINARY, scene.string(), (d / "out.png").string(),
+                                         (d / "err.txt").string())
                                  .c_str());
   err = read_text(d / "err.txt");
   INFO(err);
@@ -343,10 +347,10 @@ TEST_CASE("gl: without EGL the renderer says why, suggests embree and exits non-
   REQUIRE_THAT(err, Contains("--visibility gl-shadowmap") && Contains("unusable") &&
                         Contains("EGL") && Contains("--visibility embree"));
   REQUIRE_FALSE(fs::exists(d / "out.png"));
-  const int rc2 = std::system(fmt::format("{}{} render {} -o {} --camera-depth gl -q 2>{}", env,
-                                          LMM_BINARY, scene.string(), (d / "out.png").string(),
-                                          (d / "err.txt").string())
-                                  .c_str());
+  const int rc2 =
+      std::system(fmt::format("{}{} render {} -o {} --camera-depth gl -q 2>{}", env, LMM_BINARY,
+                              scene.string(), (d / "out.png").string(), (d / "err.txt").string())
+                      .c_str());
   err = read_text(d / "err.txt");
   REQUIRE(rc2 != 0);
   INFO(err);
@@ -517,12 +521,18 @@ TEST_CASE("hard.gl.seams: nodes on cube-face boundaries and along the axes, no s
   write_obj(d / "rods.obj", rv, rf);
   Json j{{"format", "whitted-scene-1"},
          {"camera",
-          {{"eye", {0, 0, 5}}, {"look_at", {0, 0, 0}}, {"fov_y_deg", 60}, {"width", 8},
+          {{"eye", {0, 0, 5}},
+           {"look_at", {0, 0, 0}},
+           {"fov_y_deg", 60},
+           {"width", 8},
            {"height", 8}}},
          {"lights", {{{"type", "point"}, {"position", {0, 0, 0}}, {"intensity", 1}}}},
          {"objects",
-          {{{"mesh", "room.obj"}}, {{"mesh", "o1.obj"}}, {{"mesh", "o2.obj"}},
-           {{"mesh", "o3.obj"}}, {{"mesh", "rods.obj"}}}}};
+          {{{"mesh", "room.obj"}},
+           {{"mesh", "o1.obj"}},
+           {{"mesh", "o2.obj"}},
+           {{"mesh", "o3.obj"}},
+           {{"mesh", "rods.obj"}}}}};
   write_text(d / "scene.json", j.dump());
   const Scene s = load_scene(d / "scene.json");
   ModuleRegistry reg({LMM_MODULE_DIR});
@@ -555,7 +565,7 @@ TEST_CASE("hard.gl.seams: nodes on cube-face boundaries and along the axes, no s
     }
   Agreement b = compare_nodes(s, gl, em, 0, diag, 256);
   INFO(b.nodes << " boundary/axis nodes, " << b.agree << " agree, " << b.explained
-                << " beside an edge; " << b.unexplained);
+               << " beside an edge; " << b.unexplained);
   REQUIRE(b.nodes > 1000);
   REQUIRE(b.explained == b.nodes - b.agree);
   // No seams: with the occluders gone, every node in the room is lit.

@@ -107,7 +107,8 @@ Nodes dense_nodes(const LightMeshGrid& grid, size_t n, size_t lights) {
   std::vector<glm::vec3> pts;
   for (double s = 0; size_t(s) < bricks && pts.size() < n; s += stride) {
     const size_t i = size_t(s);
-    const glm::ivec3 c0(int(i % b.x) * 4, int((i / b.x) % b.y) * 4, int(i / (size_t(b.x) * b.y)) * 4);
+    const glm::ivec3 c0(int(i % b.x) * 4, int((i / b.x) % b.y) * 4,
+                        int(i / (size_t(b.x) * b.y)) * 4);
     for (int k = 0; k < 64 && pts.size() < n; ++k) {
       const glm::ivec3 c = c0 + glm::ivec3(k & 3, (k >> 2) & 3, k >> 4);
       if (c.x < d.x && c.y < d.y && c.z < d.z) pts.push_back(glm::vec3(grid.position(c)));
@@ -158,14 +159,22 @@ int main(int argc, char** argv) {
   std::string lookup = "cpu", extra;
   for (int i = 2; i + 1 < argc; i += 2) {
     const std::string k = argv[i], v = argv[i + 1];
-    if (k == "--size") size = std::atoi(v.c_str());
-    else if (k == "--h") h = std::atof(v.c_str());
-    else if (k == "--r-over-h") q = std::atof(v.c_str());
-    else if (k == "--maps") maps = int_list(v);
-    else if (k == "--reps") reps = std::atoi(v.c_str());
-    else if (k == "--dense") dense = int_list(v);
-    else if (k == "--lookup") lookup = v;
-    else if (k == "--options") extra = "," + v;
+    if (k == "--size")
+      size = std::atoi(v.c_str());
+    else if (k == "--h")
+      h = std::atof(v.c_str());
+    else if (k == "--r-over-h")
+      q = std::atof(v.c_str());
+    else if (k == "--maps")
+      maps = int_list(v);
+    else if (k == "--reps")
+      reps = std::atoi(v.c_str());
+    else if (k == "--dense")
+      dense = int_list(v);
+    else if (k == "--lookup")
+      lookup = v;
+    else if (k == "--options")
+      extra = "," + v;
     else {
       fmt::print(stderr, "lmm_bench_sm: unknown option {}\n", k);
       return 2;
@@ -184,15 +193,17 @@ int main(int argc, char** argv) {
     const float tol = float(h * 1e-4);
     em.set_scene(scene, tol, &grid);
     std::vector<std::pair<std::string, Nodes>> cases;
-    cases.push_back({fmt::format("used ({}², h={}, r/h={})", size, h, q),
-                     used_nodes(scene, k, em, grid)});
+    cases.push_back(
+        {fmt::format("used ({}², h={}, r/h={})", size, h, q), used_nodes(scene, k, em, grid)});
     for (int n : dense)
-      cases.push_back({fmt::format("dense {}", n), dense_nodes(grid, size_t(n), scene.lights.size())});
+      cases.push_back(
+          {fmt::format("dense {}", n), dense_nodes(grid, size_t(n), scene.lights.size())});
     fmt::print("scene {} ({} triangles, {} lights), grid {}x{}x{}\n\n", argv[1],
                scene.triangle_count(), scene.lights.size(), grid.dims.x, grid.dims.y, grid.dims.z);
-    fmt::print("| nodes | nodes x lights | map | embree ms | gl-shadowmap ms | gl / embree | "
-               "GPU ms | readback ms | lookup ms | cull ms | faces | triangles drawn (M) | texels (M) |\n"
-               "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+    fmt::print(
+        "| nodes | nodes x lights | map | embree ms | gl-shadowmap ms | gl / embree | "
+        "GPU ms | readback ms | lookup ms | cull ms | faces | triangles drawn (M) | texels (M) |\n"
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     for (const auto& [label, nodes] : cases) {
       size_t total = 0;
       for (const auto& p : nodes) total += p.size();
@@ -206,12 +217,13 @@ int main(int argc, char** argv) {
           tg.push_back(time_gl(gl, scene, tol, grid, nodes, &st));
         }
         const auto& s = st["shadow"];
-        fmt::print("| {} | {} | {} | {} | {} | {:.2f} | {:.1f} | {:.1f} | {:.1f} | {:.1f} | {} | {:.2f} | {:.1f} |\n",
-                   label, total, m, summary(te), summary(tg), median(tg) / median(te),
-                   s["gpu_ms"].get<double>(), s["readback_ms"].get<double>(),
-                   s["lookup_ms"].get<double>(), s["cull_ms"].get<double>(),
-                   s["faces_rendered"].get<int>(), s["triangles_drawn"].get<double>() * 1e-6,
-                   s["texels_rendered"].get<double>() * 1e-6);
+        fmt::print(
+            "| {} | {} | {} | {} | {} | {:.2f} | {:.1f} | {:.1f} | {:.1f} | {:.1f} | {} | {:.2f} | "
+            "{:.1f} |\n",
+            label, total, m, summary(te), summary(tg), median(tg) / median(te),
+            s["gpu_ms"].get<double>(), s["readback_ms"].get<double>(), s["lookup_ms"].get<double>(),
+            s["cull_ms"].get<double>(), s["faces_rendered"].get<int>(),
+            s["triangles_drawn"].get<double>() * 1e-6, s["texels_rendered"].get<double>() * 1e-6);
         std::fflush(stdout);
       }
     }

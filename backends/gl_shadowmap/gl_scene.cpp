@@ -43,8 +43,8 @@ std::string SceneGeometry::build(const lmm_scene_desc& s, SceneGeometry* out) {
       if (pass == 0) g.opaque_triangles += o.triangle_count;
     }
   for (uint32_t l = 0; l < s.light_count; ++l)
-    g.lights.push_back({s.light_positions[3 * l], s.light_positions[3 * l + 1],
-                        s.light_positions[3 * l + 2]});
+    g.lights.push_back(
+        {s.light_positions[3 * l], s.light_positions[3 * l + 1], s.light_positions[3 * l + 2]});
   g.tolerance = std::max(0.0, double(s.tolerance));
   if (lo.x <= hi.x) {
     g.centre = 0.5 * (lo + hi);
@@ -97,7 +97,8 @@ GLuint GlGeometry::use_origin(glm::dvec3 origin, double* upload_s) {
   scratch_.resize(g_.positions.size() * 3);
   for (size_t i = 0; i < g_.positions.size(); ++i) {
     const glm::dvec3 d = g_.positions[i] - origin;  // in double, rounded once
-    scratch_[3 * i] = float(d.x), scratch_[3 * i + 1] = float(d.y), scratch_[3 * i + 2] = float(d.z);
+    scratch_[3 * i] = float(d.x), scratch_[3 * i + 1] = float(d.y),
+                 scratch_[3 * i + 2] = float(d.z);
   }
   if (!scratch_.empty())
     glNamedBufferSubData(vbo, 0, GLsizeiptr(scratch_.size() * sizeof(float)), scratch_.data());

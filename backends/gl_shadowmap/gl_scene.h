@@ -11,8 +11,8 @@
 #include <epoxy/gl.h>
 
 #include <cstdint>
-#include <string>
 #include <glm/vec3.hpp>
+#include <string>
 #include <vector>
 
 #include "backends/lmm_module.h"

@@ -95,7 +95,8 @@ void* create(const char* options) {
     pos = end + 1;
     if (kv.empty()) continue;
     const size_t eq = kv.find('=');
-    const std::string key = kv.substr(0, eq), val = eq == std::string::npos ? "" : kv.substr(eq + 1);
+    const std::string key = kv.substr(0, eq),
+                      val = eq == std::string::npos ? "" : kv.substr(eq + 1);
     double v = 0;
     if (key == "size" && parse_number(val, 1, 32768, &v) && v == double(int(v))) {
       c->opt.size = int(v);

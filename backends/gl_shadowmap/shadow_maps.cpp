@@ -100,7 +100,7 @@ void parallel_chunks(uint32_t n, Fn&& fn) {
 // Face 2a + s looks along +axis a (s = 0) or -axis a (s = 1); right = fwd x up.
 const double ShadowMaps::kForward[6][3] = {{1, 0, 0},  {-1, 0, 0}, {0, 1, 0},
                                            {0, -1, 0}, {0, 0, 1},  {0, 0, -1}};
-const double ShadowMaps::kUp[6][3] = {{0, 1, 0}, {0, 1, 0},  {0, 0, 1},
+const double ShadowMaps::kUp[6][3] = {{0, 1, 0}, {0, 1, 0}, {0, 0, 1},
                                       {0, 0, 1}, {0, 1, 0}, {0, 1, 0}};
 const double ShadowMaps::kRight[6][3] = {{0, 0, -1}, {0, 0, 1}, {1, 0, 0},
                                          {-1, 0, 0}, {1, 0, 0}, {-1, 0, 0}};
@@ -232,8 +232,7 @@ void ShadowMaps::render_face(uint32_t light, int face, const Rect& r) {
   glUseProgram(prog_);
   glUniform3f(u_right_, float(kRight[face][0]), float(kRight[face][1]), float(kRight[face][2]));
   glUniform3f(u_up_, float(kUp[face][0]), float(kUp[face][1]), float(kUp[face][2]));
-  glUniform3f(u_fwd_, float(kForward[face][0]), float(kForward[face][1]),
-              float(kForward[face][2]));
+  glUniform3f(u_fwd_, float(kForward[face][0]), float(kForward[face][1]), float(kForward[face][2]));
   glUniform1f(u_near_, float(near_));
   glUniform1f(u_foot_, 2.0f / float(N_));
   glUniform1f(u_slope_, float(opt_.slope));
@@ -298,8 +297,7 @@ void ShadowMaps::query(uint32_t light, const float* points, uint32_t count, floa
     std::array<Rect, 6> mine;
     for (Rect& r : mine) r = {N_, N_, 0, 0};
     for (uint32_t i = begin; i < end; ++i) {
-      const glm::dvec3 p =
-          glm::dvec3(points[3 * i], points[3 * i + 1], points[3 * i + 2]) - L;
+      const glm::dvec3 p = glm::dvec3(points[3 * i], points[3 * i + 1], points[3 * i + 2]) - L;
       const glm::dvec3 a = glm::abs(p);
       const int ax = a.x >= a.y && a.x >= a.z ? 0 : (a.y >= a.z ? 1 : 2);
       if (a[ax] == 0.0) {
@@ -328,9 +326,9 @@ void ShadowMaps::query(uint32_t light, const float* points, uint32_t count, floa
   for (int f = 0; f < 6; ++f) {
     Rect want = need[size_t(f)];
     if (want.empty()) continue;
-    const Rect have = opt_.gpu_lookup ? (layer_light_[size_t(f)] == light ? layer_rect_[size_t(f)]
-                                                                           : Rect{})
-                                      : copies_[light][size_t(f)].rect;
+    const Rect have = opt_.gpu_lookup
+                          ? (layer_light_[size_t(f)] == light ? layer_rect_[size_t(f)] : Rect{})
+                          : copies_[light][size_t(f)].rect;
     if (have.covers(want)) continue;
     if (!have.empty())  // grow what is there: lazy queries come back to it
       want = {std::min(want.x0, have.x0), std::min(want.y0, have.y0), std::max(want.x1, have.x1),
@@ -369,8 +367,7 @@ void ShadowMaps::query(uint32_t light, const float* points, uint32_t count, floa
     auto t0 = Clock::now();
     std::vector<float> nodes(size_t(count) * 4);
     for (uint32_t i = 0; i < count; ++i) {
-      const glm::dvec3 p =
-          glm::dvec3(points[3 * i], points[3 * i + 1], points[3 * i + 2]) - L;
+      const glm::dvec3 p = glm::dvec3(points[3 * i], points[3 * i + 1], points[3 * i + 2]) - L;
       nodes[4 * i] = float(p.x), nodes[4 * i + 1] = float(p.y), nodes[4 * i + 2] = float(p.z);
       const uint32_t f = refs[i].face;
       std::memcpy(&nodes[4 * i + 3], &f, 4);
@@ -389,7 +386,7 @@ void ShadowMaps::query(uint32_t light, const float* points, uint32_t count, floa
     for (int f = 0; f < 6; ++f)
       for (int k = 0; k < 3; ++k)
         fr[3 * f + k] = float(kRight[f][k]), fu[3 * f + k] = float(kUp[f][k]),
-                  ff[3 * f + k] = float(kForward[f][k]);
+                   ff[3 * f + k] = float(kForward[f][k]);
     glUniform3fv(glGetUniformLocation(lookup_prog_, "rights_"), 6, fr);
     glUniform3fv(glGetUniformLocation(lookup_prog_, "ups_"), 6, fu);
     glUniform3fv(glGetUniformLocation(lookup_prog_, "fwds_"), 6, ff);

@@ -48,7 +48,7 @@ struct ShadowStats {
   uint64_t triangles_drawn = 0;  // after culling to each pass's pyramid
   double cull_ms = 0;
   double gpu_ms = 0, readback_ms = 0, upload_ms = 0, lookup_ms = 0, lookup_gpu_ms = 0;
-  double query_ms = 0;               // wall time inside query(), all of it
+  double query_ms = 0;             // wall time inside query(), all of it
   std::vector<PassRecord> passes;  // the first kMaxPassRecords
   static constexpr size_t kMaxPassRecords = 48;
 };
@@ -97,7 +97,7 @@ class ShadowMaps {
   std::unique_ptr<GpuTimer> timer_;
   GLuint node_buf_ = 0, out_buf_ = 0, cull_vao_ = 0, cull_ebo_ = 0;
   size_t cull_cap_ = 0;
-  std::vector<uint8_t> outside_;   // per vertex: outside bits of the current pyramid
+  std::vector<uint8_t> outside_;  // per vertex: outside bits of the current pyramid
   std::vector<uint32_t> culled_;  // indices of the triangles kept
   size_t node_cap_ = 0;
   GLint u_right_, u_up_, u_fwd_, u_near_, u_foot_, u_slope_, u_slope_max_;
