@@ -160,7 +160,11 @@ int set_scene(void* ctx, const lmm_scene_desc* s) {
     const std::string err = SceneGeometry::build(*s, &c->geometry);
     if (!err.empty()) return fail(c, "set_scene: " + err);
     c->geo = std::make_unique<GlGeometry>(c->geometry);
-    c->maps = std::make_unique<ShadowMaps>(c->geometry, *c->geo, c->opt);
+    // With a light-mesh grid the host will ask for nodes: make the maps (and
+    // compile their shaders) now, in lightmesh.setup. A context used only
+    // for camera depth never makes them.
+    if (s->struct_size >= LMM_SCENE_DESC_SIZE_V1_1 && s->grid_step > 0)
+      c->maps = std::make_unique<ShadowMaps>(c->geometry, *c->geo, c->opt);
   } catch (const std::exception& e) {
     return fail(c, std::string("set_scene: ") + e.what());
   }
@@ -169,12 +173,13 @@ int set_scene(void* ctx, const lmm_scene_desc* s) {
 
 int query(void* ctx, uint32_t light, const float* points, uint32_t count, float* out) {
   auto* c = static_cast<Context*>(ctx);
-  if (!c->maps) return fail(c, "query before set_scene");
+  if (!c->geo) return fail(c, "query before set_scene");
   if (light >= c->geometry.lights.size())
     return fail(c, "light " + std::to_string(light) + " does not exist (the scene has " +
                        std::to_string(c->geometry.lights.size()) + ")");
   try {
     EglContext::Current cur(*c->egl);
+    if (!c->maps) c->maps = std::make_unique<ShadowMaps>(c->geometry, *c->geo, c->opt);
     c->maps->query(light, points, count, out);
   } catch (const std::exception& e) {
     return fail(c, std::string("query: ") + e.what());
