@@ -582,3 +582,20 @@ TEST_CASE("hard.gl.seams: nodes on cube-face boundaries and along the axes, no s
   for (float x : v) lit += x == 1.0f;
   REQUIRE(lit == pts.size());
 }
+
+TEST_CASE("gl: --camera-depth with a module lacking the capability is a clear error",
+          "[gl][errors][cli]") {
+  TempDir d("glnocap");
+  const fs::path scene = small_scene(d, glm::dvec3(0.0), 16);
+  std::string err;
+  const int rc = run_lmm(
+      fmt::format("render {} -o {} --camera-depth reference -q", scene.string(),
+                  (d / "out.png").string()),
+      &err);
+  INFO(err);
+  REQUIRE(rc != 0);
+  REQUIRE_THAT(err, Contains("--camera-depth reference") &&
+                        Contains("has no camera-depth stage") &&
+                        Contains("--camera-depth embree"));
+  REQUIRE_FALSE(fs::exists(d / "out.png"));
+}
