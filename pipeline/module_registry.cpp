@@ -44,7 +44,7 @@ std::string capability_names(uint32_t caps) {
   return names.empty() ? "none" : fmt::format("{}", fmt::join(names, ", "));
 }
 
-ModuleInfo open_module(const fs::path& file) {
+ModuleInfo open_module(const fs::path& file, bool probe) {
   const std::string f = file.string();
   // Never closed: a module's code may be referenced by objects it created.
   void* handle = ::dlopen(f.c_str(), RTLD_NOW | RTLD_LOCAL);
@@ -81,18 +81,30 @@ ModuleInfo open_module(const fs::path& file) {
   // Camera depth needs the 1.2 member as well as the flag.
   if (t->struct_size < LMM_MODULE_SIZE_V1_2 || !t->camera_depth)
     m.capabilities &= ~uint32_t(LMM_CAP_CAMERA_DEPTH);
-  if (is_disabled(m.name)) {
-    m.disabled = true;
+  m.disabled = is_disabled(m.name);
+  if (probe) probe_module(m);
+  return m;
+}
+
+void probe_module(ModuleInfo& m) {
+  if (m.probed) return;
+  m.probed = true;
+  if (m.disabled) {
+    m.usable = false;
     m.probe_message = "disabled by LMM_DISABLE_MODULES";
-    return m;
+    return;
   }
   char reason[512] = {0};
-  m.usable = t->probe(reason, sizeof reason) != 0;
+  m.usable = m.table->probe(reason, sizeof reason) != 0;
   reason[sizeof reason - 1] = 0;
   m.probe_message = reason;
   if (!m.usable && m.probe_message.empty())
     m.probe_message = "the module's probe failed without a reason";
-  return m;
+}
+
+const std::vector<ModuleInfo>& ModuleRegistry::modules() const {
+  for (ModuleInfo& m : modules_) probe_module(m);
+  return modules_;
 }
 
 std::vector<fs::path> ModuleRegistry::default_search_path() {
@@ -121,7 +133,7 @@ ModuleRegistry::ModuleRegistry(const std::vector<fs::path>& search) {
   }
   for (const fs::path& f : files) {
     try {
-      ModuleInfo m = open_module(f);
+      ModuleInfo m = open_module(f, /*probe=*/false);
       auto same = std::find_if(modules_.begin(), modules_.end(),
                                [&](const ModuleInfo& o) { return o.name == m.name; });
       if (same != modules_.end()) {
@@ -140,12 +152,14 @@ ModuleRegistry::ModuleRegistry(const std::vector<fs::path>& search) {
 }
 
 ModuleInfo ModuleRegistry::select(const std::string& name_or_path, const std::string& what) const {
-  std::vector<std::string> usable;
-  for (const ModuleInfo& m : modules_)
-    if (m.usable) usable.push_back(m.name);
-  const std::string listing = usable.empty()
-                                  ? "no module is usable here (see `lmm modules`)"
-                                  : fmt::format("usable modules: {}", fmt::join(usable, ", "));
+  // Only the error paths probe every module (to list the usable ones).
+  auto listing_of_usable = [&] {
+    std::vector<std::string> usable;
+    for (const ModuleInfo& m : modules())
+      if (m.usable) usable.push_back(m.name);
+    return usable.empty() ? std::string("no module is usable here (see `lmm modules`)")
+                          : fmt::format("usable modules: {}", fmt::join(usable, ", "));
+  };
 
   if (name_or_path.find('/') != std::string::npos) {
     ModuleInfo m;
@@ -156,17 +170,19 @@ ModuleInfo ModuleRegistry::select(const std::string& name_or_path, const std::st
     }
     if (!m.usable)
       throw InputError(fmt::format("{} {}: module \"{}\" is unusable here: {}; {}", what,
-                                   name_or_path, m.name, m.probe_message, listing));
+                                   name_or_path, m.name, m.probe_message, listing_of_usable()));
     return m;
   }
-  for (const ModuleInfo& m : modules_) {
+  for (ModuleInfo& m : modules_) {
     if (m.name != name_or_path) continue;
+    probe_module(m);
     if (!m.usable)
       throw InputError(fmt::format("{} {}: the module is unusable here: {}; {}", what, name_or_path,
-                                   m.probe_message, listing));
+                                   m.probe_message, listing_of_usable()));
     return m;
   }
-  throw InputError(fmt::format("{} {}: no such module; {}", what, name_or_path, listing));
+  throw InputError(
+      fmt::format("{} {}: no such module; {}", what, name_or_path, listing_of_usable()));
 }
 
 }  // namespace lmm

@@ -21,6 +21,7 @@ struct ModuleInfo {
   uint32_t capabilities = 0;
   bool usable = false;
   bool disabled = false;      // by LMM_DISABLE_MODULES
+  bool probed = false;        // probe() has run (usable and probe_message are valid)
   std::string probe_message;  // what the probe found, or why the module is unusable
 };
 
@@ -29,10 +30,13 @@ struct ModuleLoadFailure {
   std::string reason;
 };
 
-// Opens one module file and probes it. Throws std::runtime_error naming the
-// file and what is wrong: not loadable, no entry symbol (not a module, or built
-// for another ABI version), wrong ABI version, table too small, missing calls.
-ModuleInfo open_module(const std::filesystem::path& file);
+// Opens one module file and (unless `probe` is false) probes it. Throws
+// std::runtime_error naming the file and what is wrong: not loadable, no entry
+// symbol (not a module, or built for another ABI version), wrong ABI version,
+// table too small, missing calls.
+ModuleInfo open_module(const std::filesystem::path& file, bool probe = true);
+// Runs the module's probe once (a GPU probe can cost a context creation).
+void probe_module(ModuleInfo& m);
 
 // Comma-separated capability names, e.g. "transparent-occluders, thread-safe".
 std::string capability_names(uint32_t caps);
@@ -44,7 +48,9 @@ class ModuleRegistry {
   // LMM_MODULE_PATH entries, then <dir of the running program>/../lib/lmm/modules.
   static std::vector<std::filesystem::path> default_search_path();
 
-  const std::vector<ModuleInfo>& modules() const { return modules_; }
+  // Every module found, each probed (probes run here, once, not at discovery:
+  // selecting one module probes only that one).
+  const std::vector<ModuleInfo>& modules() const;
   const std::vector<ModuleLoadFailure>& failures() const { return failures_; }
 
   // A usable module by name, or a module file by path (a name with a '/').
@@ -53,7 +59,7 @@ class ModuleRegistry {
   ModuleInfo select(const std::string& name_or_path, const std::string& what) const;
 
  private:
-  std::vector<ModuleInfo> modules_;
+  mutable std::vector<ModuleInfo> modules_;
   std::vector<ModuleLoadFailure> failures_;
 };
 
