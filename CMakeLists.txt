@@ -32,6 +32,7 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
 
 add_subdirectory(core)
+add_subdirectory(silhouette)  # CGAL silhouettes and shadow volumes (vk-shadowvolume)
 add_subdirectory(backends)
 add_subdirectory(pipeline)
 add_subdirectory(tools)
