@@ -5,5 +5,5 @@
 find_package(CGAL REQUIRED)
 add_library(lmm_silhouette STATIC topology.cpp volume.cpp)
 target_include_directories(lmm_silhouette PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(lmm_silhouette PRIVATE CGAL::CGAL)
+target_link_libraries(lmm_silhouette PRIVATE CGAL::CGAL TBB::tbb)
 set_target_properties(lmm_silhouette PROPERTIES POSITION_INDEPENDENT_CODE ON)

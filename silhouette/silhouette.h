@@ -28,11 +28,11 @@ struct MeshView {
 };
 
 struct TopologyStats {
-  uint64_t triangles = 0;            // kept
-  uint64_t degenerate_dropped = 0;   // zero area or repeated vertex
-  uint64_t edges = 0;                // unique undirected edges
-  uint64_t boundary_edges = 0;       // edges with one triangle
-  uint64_t non_manifold_edges = 0;   // edges with three or more triangles
+  uint64_t triangles = 0;           // kept
+  uint64_t degenerate_dropped = 0;  // zero area or repeated vertex
+  uint64_t edges = 0;               // unique undirected edges
+  uint64_t boundary_edges = 0;      // edges with one triangle
+  uint64_t non_manifold_edges = 0;  // edges with three or more triangles
 };
 
 // Edge adjacency of every mesh, built once per scene. Immutable after build;
@@ -52,6 +52,10 @@ class Topology {
 
 // A silhouette edge for one light: the side quad over a -> b (extruded away
 // from the light) is counted `multiplicity` times (negative: flipped).
+// a -> b is the direction in which the triangles turned to face the light run
+// the edge, net (a, b are the endpoints in a fixed order; the sign says which
+// way): the quad is (b, a, a_inf, b_inf), CCW seen from outside, for m > 0.
+// A silhouette edge of a closed mesh has |m| = 2, a boundary edge |m| = 1.
 struct SilhouetteEdge {
   float a[3], b[3];
   int32_t multiplicity;
@@ -67,6 +71,8 @@ struct VolumeStats {
 // Closed shadow-volume surface for one light, ready to draw as a triangle
 // list with homogeneous positions: w = 1 for finite points, w = 0 for points
 // at infinity in direction (x, y, z) (away from the light).
+// Layout: the first half of `vertices` are the welded input points (w = 1),
+// the second half the same points at infinity, in the same order.
 struct Volume {
   std::vector<float> vertices;    // x, y, z, w per vertex
   std::vector<uint32_t> indices;  // 3 per triangle, CCW seen from outside
@@ -75,5 +81,8 @@ struct Volume {
 
 std::vector<SilhouetteEdge> silhouette_edges(const Topology& topo, const float light[3]);
 Volume shadow_volume(const Topology& topo, const float light[3]);
+// The same into `out`, reusing its buffers: per frame, keeping one Volume per
+// light avoids reallocating (and page-faulting) tens of MB on big scenes.
+void shadow_volume(const Topology& topo, const float light[3], Volume& out);
 
 }  // namespace lmm::silhouette

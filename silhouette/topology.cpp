@@ -54,7 +54,8 @@ void gather(std::span<const MeshView> meshes, std::vector<Point>& points,
     }
   }
   if (points.size() >= (size_t{1} << 31) || polys.size() >= (size_t{1} << 31))
-    throw std::invalid_argument("silhouette::Topology::build: more than 2^31 vertices or triangles");
+    throw std::invalid_argument(
+        "silhouette::Topology::build: more than 2^31 vertices or triangles");
 }
 
 void build_edges(Topology::Impl& im) {
@@ -109,8 +110,8 @@ std::unique_ptr<Topology> Topology::build(std::span<const MeshView> meshes) {
       ++im->stats.degenerate_dropped;
       continue;
     }
-    im->tris.push_back({static_cast<uint32_t>(p[0]), static_cast<uint32_t>(p[1]),
-                        static_cast<uint32_t>(p[2])});
+    im->tris.push_back(
+        {static_cast<uint32_t>(p[0]), static_cast<uint32_t>(p[1]), static_cast<uint32_t>(p[2])});
   }
   im->stats.triangles = im->tris.size();
   im->points_f.reserve(3 * im->points.size());
@@ -122,6 +123,8 @@ std::unique_ptr<Topology> Topology::build(std::span<const MeshView> meshes) {
 
 Topology::Topology(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 Topology::~Topology() = default;
-const TopologyStats& Topology::stats() const { return impl_->stats; }
+const TopologyStats& Topology::stats() const {
+  return impl_->stats;
+}
 
 }  // namespace lmm::silhouette

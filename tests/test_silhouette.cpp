@@ -14,11 +14,15 @@
 // face or of an input triangle, and segments passing within 1e-9 (barycentric)
 // of a triangle's edge; each test requires that at least 90% of its samples
 // were evaluated. The hard cases are named hard.silhouette.* (ctest -R '^hard\.').
+#include <tbb/global_control.h>
+#include <tbb/task_arena.h>
+
 #include <array>
 #include <catch2/catch.hpp>
 #include <chrono>
 #include <cmath>
 #include <map>
+#include <optional>
 #include <random>
 #include <set>
 #include <stdexcept>
@@ -32,17 +36,29 @@ namespace {
 
 using V3 = std::array<double, 3>;
 
-V3 sub(V3 a, V3 b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
-V3 add(V3 a, V3 b) { return {a[0] + b[0], a[1] + b[1], a[2] + b[2]}; }
-V3 mul(V3 a, double s) { return {a[0] * s, a[1] * s, a[2] * s}; }
-double dot(V3 a, V3 b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+V3 sub(V3 a, V3 b) {
+  return {a[0] - b[0], a[1] - b[1], a[2] - b[2]};
+}
+V3 add(V3 a, V3 b) {
+  return {a[0] + b[0], a[1] + b[1], a[2] + b[2]};
+}
+V3 mul(V3 a, double s) {
+  return {a[0] * s, a[1] * s, a[2] * s};
+}
+double dot(V3 a, V3 b) {
+  return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
 V3 cross(V3 a, V3 b) {
   return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
 }
-double len(V3 a) { return std::sqrt(dot(a, a)); }
+double len(V3 a) {
+  return std::sqrt(dot(a, a));
+}
 // Six times the signed volume of (a, b, c, d): > 0 when d is on the side the
 // normal (b - a) x (c - a) points to.
-double orient(V3 a, V3 b, V3 c, V3 d) { return dot(cross(sub(b, a), sub(c, a)), sub(d, a)); }
+double orient(V3 a, V3 b, V3 c, V3 d) {
+  return dot(cross(sub(b, a), sub(c, a)), sub(d, a));
+}
 
 using Tri = std::array<V3, 3>;
 
@@ -105,8 +121,8 @@ double dist_segment(V3 p, V3 a, V3 b) {
 double dist_triangle(V3 p, const Tri& t) {
   const V3 n = cross(sub(t[1], t[0]), sub(t[2], t[0]));
   const double nl = len(n);
-  double d = std::min({dist_segment(p, t[0], t[1]), dist_segment(p, t[1], t[2]),
-                       dist_segment(p, t[2], t[0])});
+  double d = std::min(
+      {dist_segment(p, t[0], t[1]), dist_segment(p, t[1], t[2]), dist_segment(p, t[2], t[0])});
   if (nl > 0) {
     const double h = dot(sub(p, t[0]), n) / nl;
     const V3 q = sub(p, mul(n, h / nl));  // projection onto the plane
@@ -176,8 +192,10 @@ bool closed(const Volume& vol) {
   for (size_t i = 0; i + 2 < vol.indices.size(); i += 3)
     for (int k = 0; k < 3; ++k) {
       const uint32_t a = vol.indices[i + k], b = vol.indices[i + (k + 1) % 3];
-      if (a < b) ++bal[{a, b}];
-      else --bal[{b, a}];
+      if (a < b)
+        ++bal[{a, b}];
+      else
+        --bal[{b, a}];
     }
   for (const auto& [e, n] : bal)
     if (n != 0) return false;
@@ -208,7 +226,8 @@ Result check_contract(const std::vector<Mesh>& meshes, V3 light, int samples = 2
   auto bounds = [](const std::vector<Tri>& tris, std::array<V3, 2> b) {
     for (const Tri& t : tris)
       for (const V3& p : t)
-        for (int k = 0; k < 3; ++k) b[0][k] = std::min(b[0][k], p[k]), b[1][k] = std::max(b[1][k], p[k]);
+        for (int k = 0; k < 3; ++k)
+          b[0][k] = std::min(b[0][k], p[k]), b[1][k] = std::max(b[1][k], p[k]);
     return b;
   };
   auto grown = [grow](std::array<V3, 2> b) {
@@ -227,7 +246,8 @@ Result check_contract(const std::vector<Mesh>& meshes, V3 light, int samples = 2
     }
   }
   // Far beyond every sample: the grown box of everything, a million times over.
-  const std::vector<Tri> vtris = finite_volume(vol, light, 1e6 * (1 + 2 * grow) * len(sub(all[1], all[0])));
+  const std::vector<Tri> vtris =
+      finite_volume(vol, light, 1e6 * (1 + 2 * grow) * len(sub(all[1], all[0])));
 
   std::mt19937_64 rng(12345);
   std::uniform_real_distribution<double> u(0.0, 1.0);
@@ -528,22 +548,36 @@ TEST_CASE("silhouette: garden timing", "[.silhouette-bench]") {
   WARN("garden: " << s.triangles << " triangles, " << s.edges << " edges, " << s.boundary_edges
                   << " boundary, " << s.non_manifold_edges << " non-manifold, "
                   << s.degenerate_dropped << " degenerate; build " << build_ms << " ms");
+  // Side by side, interleaved: one thread vs all, a fresh Volume per call vs
+  // one reused (no reallocation). Median and range over the repetitions.
+  auto ms_of = [](auto&& f) {
+    const auto start = Clock::now();
+    f();
+    return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+  };
   for (const lmm::PointLight& light : scene.lights) {
     const float L[3] = {light.position.x, light.position.y, light.position.z};
-    std::vector<double> ms;
-    Volume vol;
-    for (int rep = 0; rep < 7; ++rep) {
-      t0 = Clock::now();
-      vol = shadow_volume(*topo, L);
-      ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+    std::map<std::string, std::vector<double>> ms;
+    Volume reused = shadow_volume(*topo, L), vol;
+    for (int rep = 0; rep < 9; ++rep)
+      for (int threads : {1, 0}) {
+        std::optional<tbb::global_control> one;
+        if (threads == 1) one.emplace(tbb::global_control::max_allowed_parallelism, 1);
+        const std::string tag = threads == 1 ? "1 thread" : "all threads";
+        ms[tag + ", fresh"].push_back(ms_of([&] { vol = shadow_volume(*topo, L); }));
+        ms[tag + ", reused"].push_back(ms_of([&] { shadow_volume(*topo, L, reused); }));
+      }
+    for (auto& [tag, v] : ms) {
+      std::sort(v.begin(), v.end());
+      WARN("shadow_volume " << tag << ": median " << v[v.size() / 2] << " ms (min " << v.front()
+                            << ", max " << v.back() << ")");
     }
-    std::sort(ms.begin(), ms.end());
-    WARN("shadow_volume: median " << ms[3] << " ms (min " << ms[0] << ", max " << ms[6]
-                                  << "), " << vol.stats.silhouette_edges << " silhouette edges, "
-                                  << vol.stats.side_triangles << " side + "
-                                  << vol.stats.cap_triangles << " cap triangles, "
-                                  << vol.vertices.size() / 4 << " vertices, "
-                                  << vol.stats.coplanar_skipped << " coplanar");
+    WARN(vol.stats.silhouette_edges << " silhouette edges, " << vol.stats.side_triangles
+                                    << " side + " << vol.stats.cap_triangles << " cap triangles, "
+                                    << vol.vertices.size() / 4 << " vertices, "
+                                    << vol.stats.coplanar_skipped << " coplanar; "
+                                    << tbb::this_task_arena::max_concurrency() << " threads");
+    CHECK(vol.indices == reused.indices);
     CHECK(vol.indices.size() / 3 == vol.stats.side_triangles + vol.stats.cap_triangles);
   }
 }
