@@ -298,7 +298,7 @@ std::unique_ptr<Topology> topology_of(const std::vector<Mesh>& meshes) {
 
 }  // namespace
 
-TEST_CASE("silhouette: closed cube, counting contract", "[silhouette]") {
+TEST_CASE("silhouette.closed_cube: counting contract", "[silhouette]") {
   const std::vector<Mesh> m{box({-1, -1, -1}, {1, 1, 1})};
   const auto topo = topology_of(m);
   CHECK(topo->stats().triangles == 12);
@@ -308,7 +308,7 @@ TEST_CASE("silhouette: closed cube, counting contract", "[silhouette]") {
   require_contract(check_contract(m, {3.1, 2.3, 1.7}), 2);
 }
 
-TEST_CASE("silhouette: open box (top face missing)", "[silhouette]") {
+TEST_CASE("hard.silhouette.open_box: top face missing", "[silhouette]") {
   const std::vector<Mesh> m{box({-1, -1, -1}, {1, 1, 1}, {0, 0, 1})};
   CHECK(topology_of(m)->stats().boundary_edges == 4);
   // From above (looking into the box) and from the side.
@@ -316,7 +316,7 @@ TEST_CASE("silhouette: open box (top face missing)", "[silhouette]") {
   require_contract(check_contract(m, {3.1, 0.4, 0.7}), 2);
 }
 
-TEST_CASE("silhouette: a single triangle", "[silhouette]") {
+TEST_CASE("silhouette.single_triangle: lit from either side", "[silhouette]") {
   Mesh m;
   m.tri({0, 0, 0}, {1, 0, 0}, {0, 1, 0});
   const auto topo = topology_of({m});
@@ -451,7 +451,7 @@ TEST_CASE("hard.silhouette.overlapping_meshes", "[silhouette]") {
   }
 }
 
-TEST_CASE("silhouette: silhouette_edges of a cube from a generic light", "[silhouette]") {
+TEST_CASE("silhouette.cube_loop: silhouette_edges of a cube from a generic light", "[silhouette]") {
   const auto topo = topology_of({box({-1, -1, -1}, {1, 1, 1})});
   const float L[3] = {5.0f, 4.0f, 3.0f};  // sees the +x, +y and +z faces
   const std::vector<SilhouetteEdge> edges = silhouette_edges(*topo, L);
@@ -490,7 +490,7 @@ TEST_CASE("silhouette: silhouette_edges of a cube from a generic light", "[silho
   CHECK(shadow_volume(*topo, L).stats.side_triangles == 6 * 2 * 2);
 }
 
-TEST_CASE("silhouette: bad input is a clear error", "[silhouette]") {
+TEST_CASE("silhouette.bad_input: a clear error", "[silhouette]") {
   Mesh m;
   m.tri({0, 0, 0}, {1, 0, 0}, {0, 1, 0});
   m.idx.push_back(0);
@@ -514,7 +514,7 @@ TEST_CASE("silhouette: bad input is a clear error", "[silhouette]") {
 // benchmark scene's small objects (under 3000 triangles each, up to about 6000
 // in all; not the ground, whose size would thin out the samples), lit by its
 // first light, sampled in their bounding box.
-TEST_CASE("silhouette: garden meshes, counting contract", "[silhouette]") {
+TEST_CASE("silhouette.garden_meshes: counting contract on real meshes", "[silhouette]") {
   const lmm::Scene scene = lmm::load_scene(LMM_SCENES_DIR "/garden.json");
   REQUIRE(!scene.lights.empty());
   std::vector<Mesh> meshes;
@@ -534,7 +534,7 @@ TEST_CASE("silhouette: garden meshes, counting contract", "[silhouette]") {
 }
 
 // Timing on the whole garden scene (hidden: run with "[.silhouette-bench]").
-TEST_CASE("silhouette: garden timing", "[.silhouette-bench]") {
+TEST_CASE("silhouette.garden_timing", "[.silhouette-bench]") {
   const lmm::Scene scene = lmm::load_scene(LMM_SCENES_DIR "/garden.json");
   std::vector<MeshView> views;
   for (const lmm::Object& o : scene.objects)
