@@ -19,7 +19,9 @@
 #include <CGAL/enum.h>
 #include <tbb/parallel_for.h>
 
+#include <cmath>
 #include <cstdlib>
+#include <stdexcept>
 
 #include "silhouette/topology_impl.h"
 
@@ -58,6 +60,9 @@ struct LightPass {
 // the triangle's plane (exact). mult: the net number of times the
 // light-facing (re-oriented) triangles run each edge from lo to hi.
 LightPass light_pass(const Topology::Impl& im, const float light[3]) {
+  // A NaN would reach CGAL's exact fallback, which cannot order it.
+  if (!std::isfinite(light[0]) || !std::isfinite(light[1]) || !std::isfinite(light[2]))
+    throw std::invalid_argument("silhouette: the light position is not finite");
   const Point L(light[0], light[1], light[2]);
   LightPass lp;
   lp.side.resize(im.tris.size());

@@ -21,6 +21,7 @@
 #include <catch2/catch.hpp>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <optional>
 #include <random>
@@ -504,6 +505,11 @@ TEST_CASE("silhouette.bad_input: a clear error", "[silhouette]") {
   nan.pos[4] = std::nanf("");
   const std::vector<MeshView> nviews{{nan.pos, nan.idx}};
   CHECK_THROWS_WITH(Topology::build(nviews), Catch::Contains("vertex 1 is not finite"));
+  const auto topo = Topology::build(std::vector<MeshView>{{m.pos, std::span(m.idx).first(3)}});
+  const float bad_light[3] = {0, std::numeric_limits<float>::infinity(), 0};
+  CHECK_THROWS_WITH(shadow_volume(*topo, bad_light),
+                    Catch::Contains("light position is not finite"));
+  CHECK_THROWS_WITH(silhouette_edges(*topo, bad_light), Catch::Contains("not finite"));
   // No meshes at all: an empty volume, no crash.
   const auto empty = Topology::build({});
   const float L[3] = {0, 0, 0};
