@@ -137,11 +137,18 @@ double dist_triangle(V3 p, const Tri& t) {
 
 enum class Cross { No, Yes, Ambiguous };
 
+// det[a - q, b - q, c - q]: the side of plane abc that q is on (up to a fixed
+// sign). Taken relative to q, so q equal to a vertex gives exactly 0.
+double side_of(const Tri& t, V3 q) {
+  return dot(sub(t[0], q), cross(sub(t[1], q), sub(t[2], q)));
+}
+
 // Does the open segment p -> light cross triangle t? Triangles whose plane
-// holds the light (exactly, in double: the test inputs are exact there) are
-// left out, as the contract says.
+// holds the light (exactly, in double: the test inputs are exact there, and a
+// light on a vertex gives exactly 0) are left out, as the contract says.
 Cross crosses(V3 p, V3 light, const Tri& t) {
-  const double op = orient(t[0], t[1], t[2], p), ol = orient(t[0], t[1], t[2], light);
+  if (cross(sub(t[1], t[0]), sub(t[2], t[0])) == V3{0, 0, 0}) return Cross::No;  // zero area
+  const double op = side_of(t, p), ol = side_of(t, light);
   if (ol == 0 || op == 0 || (op > 0) == (ol > 0)) return Cross::No;
   const double w0 = orient(p, light, t[1], t[2]), w1 = orient(p, light, t[2], t[0]),
                w2 = orient(p, light, t[0], t[1]);
@@ -337,7 +344,7 @@ TEST_CASE("hard.silhouette.non_manifold_edge", "[silhouette]") {
     Mesh m;
     m.tri({0, 0, 0}, {0, 0, 1}, {1, 0, 0});
     m.tri({0, 0, 0}, {0, 0, 1}, {0, 1, 0});
-    m.tri({0, 0, 1}, {0, 0, 0}, {-0.7, -0.7, 0.2});
+    m.tri({0, 0, 1}, {-0.0, 0, -0.0}, {-0.7, -0.7, 0.2});  // -0 welds with +0
     CHECK(topology_of({m})->stats().non_manifold_edges == 1);
     require_contract(check_contract({m}, {2.3, 1.9, 0.45}), 2);
     require_contract(check_contract({m}, {-1.3, 2.9, 0.6}), 1);
@@ -376,6 +383,10 @@ TEST_CASE("hard.silhouette.inconsistent_orientation", "[silhouette]") {
     CHECK(topology_of({m})->stats().non_manifold_edges == 1);
     require_contract(check_contract({m}, {2.5, 0.3, -0.4}, 1500), 3);
     require_contract(check_contract({m}, {0.1, 0.2, 0.05}, 1500), 3);  // light inside the soup
+    // The light exactly on a vertex of the soup and on a fan triangle's vertex.
+    const float* v = &m.pos[3 * 7];
+    require_contract(check_contract({m}, {v[0], v[1], v[2]}, 1500), 3);
+    require_contract(check_contract({m}, {0.5, 0.5, 0.5}, 1500), 3);
   }
 }
 
