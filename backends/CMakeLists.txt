@@ -10,6 +10,7 @@ target_include_directories(lmm_embree_kernel PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(lmm_embree_kernel PUBLIC embree glm::glm fmt::fmt)
 
 add_subdirectory(embree)
+add_subdirectory(vk_shadowvolume)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/reference/CMakeLists.txt)
   add_subdirectory(reference)
 endif()

@@ -1,0 +1,76 @@
+// The Vulkan side of the stencil pass: one depth-stencil atlas page, two
+// pipelines (front face by the view sign), per-light volume vertex buffers,
+// and a pass per page that clears depth to the layer plane and stencil to
+// c(v), draws the volume once per tile (scissored), and copies the stencil
+// aspect to a host buffer.
+#pragma once
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "backends/vk_shadowvolume/layer_plan.h"
+#include "backends/vk_shadowvolume/sv_geometry.h"
+#include "backends/vk_shadowvolume/vk_device.h"
+
+namespace lmm::sv {
+
+struct RenderStats {
+  uint64_t passes = 0, tiles = 0, draws_triangles = 0;
+  double gpu_ms = 0, copy_ms = 0, submit_wait_ms = 0;
+};
+
+class Renderer {
+ public:
+  static std::unique_ptr<Renderer> create(std::unique_ptr<vk::Device> dev, std::string* why);
+  ~Renderer();
+  vk::Device& device() { return *dev_; }
+  int max_dim() const { return max_dim_; }
+
+  // Triangle-list vertices (x, y, z, w) for slot `slot`, replacing any.
+  bool upload(uint32_t slot, const std::vector<float>& xyzw, std::string* why);
+  void clear_slots();
+  // Renders every page of `plan` with the volume in `slot`; `page_done`
+  // gets each page's stencil bytes (row-major, the given row stride).
+  bool render(uint32_t slot, const Plan& plan, const ViewDir& view,
+              const std::function<void(int, const uint8_t*, int)>& page_done, std::string* why);
+  const RenderStats& stats() const { return stats_; }
+
+ private:
+  struct Buffer {
+    VkBuffer buf = VK_NULL_HANDLE;
+    VkDeviceMemory mem = VK_NULL_HANDLE;
+    void* map = nullptr;
+    VkDeviceSize size = 0;
+    uint32_t vertices = 0;
+  };
+  Renderer() = default;
+  bool init(std::string* why);
+  bool make_buffer(VkDeviceSize size, VkBufferUsageFlags usage, Buffer* b, std::string* why);
+  void free_buffer(Buffer& b);
+  bool ensure_target(int w, int h, std::string* why);
+  void free_target();
+
+  std::unique_ptr<vk::Device> dev_;
+  int max_dim_ = 4096;
+  VkRenderPass pass_ = VK_NULL_HANDLE;
+  VkPipelineLayout layout_ = VK_NULL_HANDLE;
+  VkPipeline pipe_[2] = {VK_NULL_HANDLE, VK_NULL_HANDLE};  // [0] view sign +1, [1] -1
+  VkCommandPool pool_ = VK_NULL_HANDLE;
+  VkCommandBuffer cmd_ = VK_NULL_HANDLE;
+  VkFence fence_ = VK_NULL_HANDLE;
+  VkQueryPool queries_ = VK_NULL_HANDLE;
+  // The atlas page and its readback buffer.
+  int tw_ = 0, th_ = 0;
+  VkImage image_ = VK_NULL_HANDLE;
+  VkDeviceMemory image_mem_ = VK_NULL_HANDLE;
+  VkImageView view_ = VK_NULL_HANDLE;
+  VkFramebuffer fb_ = VK_NULL_HANDLE;
+  Buffer readback_;
+  std::map<uint32_t, Buffer> volumes_;
+  RenderStats stats_;
+};
+
+}  // namespace lmm::sv

@@ -1,0 +1,460 @@
+/* Module `vk-shadowvolume`: node -> light visibility by stencil shadow
+ * volumes on a headless Vulkan device (paper §4, LMM-SV). See README.md for
+ * the method, the options and the limits. */
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "backends/lmm_module.h"
+#include "backends/vk_shadowvolume/layer_plan.h"
+#include "backends/vk_shadowvolume/sv_geometry.h"
+#include "backends/vk_shadowvolume/sv_renderer.h"
+#include "backends/vk_shadowvolume/vk_device.h"
+#ifdef LMM_VK_HAVE_SILHOUETTE
+#include "silhouette/silhouette.h"
+#endif
+
+namespace {
+
+using namespace lmm;
+
+struct Options {
+  vk::DeviceOptions device;
+  std::string volume = "auto";  // auto | silhouette | triangles
+  int axis = -1;                // -1 auto, else 0..2
+  int sign = 0;                 // 0 auto, +-1
+};
+
+struct LightState {
+  bool built = false;
+  std::vector<float> list;  // triangle list, x y z w per vertex, grid units
+  int uploaded_axis = -1, uploaded_sign = 0;
+  std::vector<double> keys;  // per uploaded triangle, descending: its farthest s * g_axis
+  uint64_t volume_triangles = 0, silhouette_edges = 0, coplanar_skipped = 0;
+  std::map<int, sv::ViewDir> views;  // per layer axis
+};
+
+struct Context {
+  std::string error, stats;
+  Options opt;
+  std::unique_ptr<sv::Renderer> gpu;
+  // Scene: opaque triangles in world space (for the silhouette library) and
+  // in grid units (for the volume fallback and c(v)).
+  std::vector<std::vector<float>> positions;
+  std::vector<std::vector<uint32_t>> indices;
+  sv::Triangles tris;
+  std::vector<sv::Vec3> lights;  // grid units
+  double origin[3] = {0, 0, 0}, h = 0;
+  uint32_t dims[3] = {0, 0, 0};
+  uint64_t transparent_ignored = 0;
+#ifdef LMM_VK_HAVE_SILHOUETTE
+  std::unique_ptr<silhouette::Topology> topo;
+#endif
+  std::vector<LightState> light_state;
+  // statistics
+  uint64_t nodes = 0, layers = 0, queries = 0, tiles_pixels = 0;
+  double volume_ms = 0, plan_ms = 0, readback_ms = 0;
+  std::string volume_kind;
+};
+
+thread_local std::string g_create_error;
+
+int fail(Context* c, std::string msg) {
+  c->error = "vk-shadowvolume: " + std::move(msg);
+  return 1;
+}
+
+double ms_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+std::string json_escape(const std::string& s) {
+  std::string o;
+  for (char ch : s) {
+    if (ch == '"' || ch == '\\') o += '\\', o += ch;
+    else if (static_cast<unsigned char>(ch) < 0x20) o += ' ';
+    else o += ch;
+  }
+  return o;
+}
+
+int probe(char* reason, size_t size) {
+  std::string text;
+  const bool ok = vk::probe(&text);
+  std::snprintf(reason, size, "%s", text.c_str());
+  return ok ? 1 : 0;
+}
+
+bool parse_options(const std::string& opts, Options* o, std::string* why) {
+  if (const char* env = std::getenv("LMM_VK_VALIDATION")) o->device.validation = env[0] == '1';
+  size_t pos = 0;
+  while (pos < opts.size()) {
+    size_t end = opts.find(',', pos);
+    if (end == std::string::npos) end = opts.size();
+    const std::string kv = opts.substr(pos, end - pos);
+    pos = end + 1;
+    if (kv.empty()) continue;
+    const size_t eq = kv.find('=');
+    const std::string k = kv.substr(0, eq), v = eq == std::string::npos ? "" : kv.substr(eq + 1);
+    if (k == "validation" && (v == "0" || v == "1")) {
+      o->device.validation = v == "1";
+    } else if (k == "device") {
+      o->device.device_filter = v;
+    } else if (k == "format" && (v == "auto" || v == "d32s8" || v == "d24s8")) {
+      o->device.format = v;
+    } else if (k == "volume" && (v == "auto" || v == "silhouette" || v == "triangles")) {
+      o->volume = v;
+    } else if (k == "axis" && (v == "auto" || v == "x" || v == "y" || v == "z")) {
+      o->axis = v == "auto" ? -1 : v[0] - 'x';
+    } else if (k == "sign" && (v == "auto" || v == "+" || v == "-")) {
+      o->sign = v == "auto" ? 0 : (v == "+" ? 1 : -1);
+    } else {
+      *why = "vk-shadowvolume: bad option \"" + kv +
+             "\"; options: validation=0|1, device=NAME-SUBSTRING, format=auto|d32s8|d24s8, "
+             "volume=auto|silhouette|triangles, axis=auto|x|y|z, sign=auto|+|-";
+      return false;
+    }
+  }
+#ifndef LMM_VK_HAVE_SILHOUETTE
+  if (o->volume == "silhouette") {
+    *why = "vk-shadowvolume: volume=silhouette, but this build has no silhouette library";
+    return false;
+  }
+#endif
+  return true;
+}
+
+void* create(const char* options) {
+  auto c = std::make_unique<Context>();
+  if (!parse_options(options ? options : "", &c->opt, &g_create_error)) return nullptr;
+  std::string why;
+  auto dev = vk::Device::create(c->opt.device, &why);
+  if (!dev) {
+    g_create_error = "vk-shadowvolume: " + why;
+    return nullptr;
+  }
+  c->gpu = sv::Renderer::create(std::move(dev), &why);
+  if (!c->gpu) {
+    g_create_error = why;
+    return nullptr;
+  }
+  return c.release();
+}
+
+void destroy(void* ctx) { delete static_cast<Context*>(ctx); }
+
+int set_scene(void* ctx, const lmm_scene_desc* s) {
+  auto* c = static_cast<Context*>(ctx);
+  if (!s || s->struct_size < LMM_SCENE_DESC_SIZE_V1_1)
+    return fail(c, "set_scene: the host is older than module ABI 1.1 (no light-mesh grid)");
+  if (!(s->grid_step > 0.0))
+    return fail(c, "set_scene: no light-mesh grid (grid_step = 0); this module renders node "
+                   "layers and answers only for grid nodes; use --visibility embree");
+  c->gpu->clear_slots();
+  c->h = s->grid_step;
+  for (int a = 0; a < 3; ++a) c->origin[a] = s->grid_origin[a], c->dims[a] = s->grid_dims[a];
+  c->positions.clear(), c->indices.clear();
+  c->tris = {};
+  c->transparent_ignored = 0;
+  for (uint32_t i = 0; i < s->object_count; ++i) {
+    const lmm_object_desc& o = s->objects[i];
+    if ((o.vertex_count && !o.positions) || (o.triangle_count && !o.indices))
+      return fail(c, "set_scene: object " + std::to_string(i) + " has a null array");
+    for (uint64_t k = 0; k < uint64_t(o.triangle_count) * 3; ++k)
+      if (o.indices[k] >= o.vertex_count)
+        return fail(c, "set_scene: object " + std::to_string(i) + " triangle " +
+                           std::to_string(k / 3) + " has a vertex index out of range");
+    // No LMM_CAP_TRANSPARENT_OCCLUDERS: glass is left to the host's kt pass.
+    if (o.kt > 0.0f) {
+      c->transparent_ignored += o.triangle_count;
+      continue;
+    }
+    c->positions.emplace_back(o.positions, o.positions + size_t(o.vertex_count) * 3);
+    c->indices.emplace_back(o.indices, o.indices + size_t(o.triangle_count) * 3);
+    auto grid = [&](uint32_t v) {
+      sv::Vec3 p;
+      for (int a = 0; a < 3; ++a) p[a] = (double(o.positions[3 * v + a]) - c->origin[a]) / c->h;
+      return p;
+    };
+    for (uint32_t t = 0; t < o.triangle_count; ++t) {
+      const uint32_t* f = &o.indices[3 * t];
+      if (f[0] == f[1] || f[1] == f[2] || f[0] == f[2]) {
+        ++c->tris.degenerate;
+        continue;
+      }
+      c->tris.a.push_back(grid(f[0])), c->tris.b.push_back(grid(f[1]));
+      c->tris.c.push_back(grid(f[2]));
+    }
+  }
+  c->lights.clear();
+  for (uint32_t l = 0; l < s->light_count; ++l) {
+    sv::Vec3 p;
+    for (int a = 0; a < 3; ++a) p[a] = (double(s->light_positions[3 * l + a]) - c->origin[a]) / c->h;
+    c->lights.push_back(p);
+  }
+  c->light_state.assign(s->light_count, {});
+#ifdef LMM_VK_HAVE_SILHOUETTE
+  c->topo.reset();
+  if (c->opt.volume != "triangles") {
+    std::vector<silhouette::MeshView> views;
+    for (size_t i = 0; i < c->positions.size(); ++i)
+      views.push_back({c->positions[i], c->indices[i]});
+    try {
+      c->topo = silhouette::Topology::build(views);
+    } catch (const std::exception& e) {
+      return fail(c, std::string("set_scene: silhouette topology: ") + e.what());
+    }
+  }
+#endif
+  return 0;
+}
+
+// The light's closed volume as a triangle list in grid units, far cap left
+// out (sv_geometry.h: the stencil clear value c(v) stands for it).
+bool build_volume(Context* c, uint32_t light, std::string* why) {
+  const auto t0 = std::chrono::steady_clock::now();
+  LightState& ls = c->light_state[light];
+  std::vector<float> v4;  // x, y, z, w per vertex in grid units
+  std::vector<uint32_t> idx;
+#ifdef LMM_VK_HAVE_SILHOUETTE
+  if (c->topo) {
+    float L[3];
+    for (int a = 0; a < 3; ++a) L[a] = float(c->lights[light][a] * c->h + c->origin[a]);
+    silhouette::Volume vol = silhouette::shadow_volume(*c->topo, L);
+    v4.resize(vol.vertices.size());
+    for (size_t i = 0; i < vol.vertices.size(); i += 4) {
+      const double w = vol.vertices[i + 3];
+      for (int a = 0; a < 3; ++a)
+        v4[i + a] = float(w != 0.0 ? (double(vol.vertices[i + a]) / w - c->origin[a]) / c->h
+                                   : double(vol.vertices[i + a]));
+      v4[i + 3] = w != 0.0 ? 1.0f : 0.0f;
+    }
+    idx = std::move(vol.indices);
+    ls.silhouette_edges = vol.stats.silhouette_edges;
+    ls.coplanar_skipped = vol.stats.coplanar_skipped;
+    c->volume_kind = "silhouette";
+  }
+#endif
+  if (idx.empty() && v4.empty()) {
+    sv::VolumeMesh m = sv::per_triangle_volume(c->tris, c->lights[light]);
+    v4 = std::move(m.vertices);
+    idx = std::move(m.indices);
+    ls.coplanar_skipped = m.coplanar_skipped;
+    if (c->volume_kind.empty()) c->volume_kind = "per-triangle";
+  }
+  std::vector<float> list;
+  list.reserve(idx.size() * 4);
+  uint64_t tris = 0;
+  for (size_t t = 0; t + 2 < idx.size(); t += 3) {
+    for (int k = 0; k < 3; ++k)
+      if (idx[t + k] * 4 + 3 >= v4.size()) {
+        *why = "internal: shadow-volume index out of range";
+        return false;
+      }
+    if (v4[idx[t] * 4 + 3] == 0.0f && v4[idx[t + 1] * 4 + 3] == 0.0f &&
+        v4[idx[t + 2] * 4 + 3] == 0.0f)
+      continue;  // the far cap: no finite image under an orthographic view
+    for (int k = 0; k < 3; ++k) list.insert(list.end(), &v4[idx[t + k] * 4], &v4[idx[t + k] * 4 + 4]);
+    ++tris;
+  }
+  ls.volume_triangles = tris;
+  ls.list = std::move(list);
+  ls.built = true;
+  c->volume_ms += ms_since(t0);
+  return true;
+}
+
+// Uploads the light's volume sorted by how far behind a layer plane (along
+// the view) each triangle reaches: a triangle wholly in front of a layer's
+// plane only has fragments that pass the depth test (no stencil change), so
+// layer k draws just the prefix of triangles reaching s * g_axis >= s * k.
+bool upload_sorted(Context* c, uint32_t light, int axis, int sign, std::string* why) {
+  LightState& ls = c->light_state[light];
+  if (ls.uploaded_axis == axis && ls.uploaded_sign == sign) return true;
+  const auto t0 = std::chrono::steady_clock::now();
+  const size_t n = ls.list.size() / 12;
+  std::vector<std::pair<double, uint32_t>> key(n);
+  for (size_t t = 0; t < n; ++t) {
+    double k = -HUGE_VAL;
+    for (int v = 0; v < 3; ++v) {
+      const float* p = &ls.list[12 * t + 4 * v];
+      if (p[3] != 0.0f) k = std::max(k, sign * double(p[axis]));
+      else if (sign * p[axis] > 0.0f) k = HUGE_VAL;  // reaches infinity behind every layer
+    }
+    key[t] = {k, uint32_t(t)};
+  }
+  std::sort(key.begin(), key.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+  std::vector<float> sorted(ls.list.size());
+  ls.keys.resize(n);
+  for (size_t t = 0; t < n; ++t) {
+    std::copy_n(&ls.list[12 * size_t(key[t].second)], 12, &sorted[12 * t]);
+    ls.keys[t] = key[t].first;
+  }
+  if (!c->gpu->upload(light, sorted, why)) return false;
+  ls.uploaded_axis = axis, ls.uploaded_sign = sign;
+  c->volume_ms += ms_since(t0);
+  return true;
+}
+
+int query(void* ctx, uint32_t light, const float* points, uint32_t count, float* out) {
+  auto* c = static_cast<Context*>(ctx);
+  if (c->h <= 0.0) return fail(c, "query before set_scene");
+  if (light >= c->lights.size())
+    return fail(c, "light " + std::to_string(light) + " does not exist (the scene has " +
+                       std::to_string(c->lights.size()) + ")");
+  ++c->queries;
+  if (count == 0) return 0;
+  const auto t_plan = std::chrono::steady_clock::now();
+  const sv::Vec3& L = c->lights[light];
+  std::vector<sv::Node> nodes;
+  std::vector<uint32_t> slot;  // query index of each node
+  nodes.reserve(count), slot.reserve(count);
+  for (uint32_t i = 0; i < count; ++i) {
+    sv::Node n;
+    double g[3];
+    for (int a = 0; a < 3; ++a) {
+      g[a] = (double(points[3 * i + a]) - c->origin[a]) / c->h;
+      n.n[a] = int32_t(std::lround(g[a]));
+      if (!(std::abs(g[a] - n.n[a]) < 1e-2))
+        return fail(c, "query point " + std::to_string(i) + " (" + std::to_string(points[3 * i]) +
+                           ", " + std::to_string(points[3 * i + 1]) + ", " +
+                           std::to_string(points[3 * i + 2]) +
+                           ") is not a light-mesh node; this module answers for grid nodes only");
+    }
+    if (std::abs(g[0] - L[0]) + std::abs(g[1] - L[1]) + std::abs(g[2] - L[2]) < 1e-9) {
+      out[i] = 1.0f;  // the light itself (as the embree module)
+      continue;
+    }
+    nodes.push_back(n), slot.push_back(i);
+  }
+  c->nodes += nodes.size();
+  if (nodes.empty()) return 0;
+  std::string why;
+  LightState& ls = c->light_state[light];
+  if (!ls.built && !build_volume(c, light, &why)) return fail(c, why);
+  sv::Plan plan = sv::plan_layers(nodes, c->gpu->max_dim(), c->opt.axis,
+                                        0.5 * double(ls.volume_triangles));
+  auto view_it = ls.views.find(plan.axis);
+  if (view_it == ls.views.end()) {
+    // Prefer looking towards the light: the side faces then end behind few
+    // layers (upload_sorted), instead of reaching infinity behind all.
+    double mean = 0;
+    for (const sv::Node& n : nodes) mean += n.n[plan.axis];
+    mean /= double(nodes.size());
+    const int toward = L[plan.axis] >= mean ? 1 : -1;
+    view_it = ls.views
+                  .emplace(plan.axis,
+                           sv::choose_view(c->tris, L, plan.axis, c->opt.sign, toward))
+                  .first;
+  }
+  const sv::ViewDir& view = view_it->second;
+  if (!view.ok)
+    return fail(c, "no view direction along axis " + std::string(1, char('x' + plan.axis)) +
+                       " passes clear of the scene's edges from light " + std::to_string(light) +
+                       " (tried " + std::to_string(view.tried) + "); use --visibility embree");
+  if (!upload_sorted(c, light, plan.axis, view.sign, &why)) return fail(c, why);
+  for (sv::Tile& t : plan.tiles) {
+    const double s_k = view.sign * double(t.layer) - 1e-3;
+    t.triangles = uint32_t(std::upper_bound(ls.keys.begin(), ls.keys.end(), s_k,
+                                            [](double a, double b) { return a > b; }) -
+                           ls.keys.begin());
+  }
+  c->plan_ms += ms_since(t_plan);
+  c->layers += uint64_t(plan.layers);
+  c->tiles_pixels += plan.pixels;
+  // Nodes by page, to decode each page as it comes back.
+  std::vector<std::vector<uint32_t>> by_page(size_t(plan.pages));
+  for (uint32_t i = 0; i < nodes.size(); ++i) by_page[size_t(plan.tiles[plan.tile_of[i]].page)].push_back(i);
+  const int B = sv::axis_b(plan.axis), C = sv::axis_c(plan.axis);
+  const bool ok = c->gpu->render(
+      light, plan, view,
+      [&](int page, const uint8_t* stencil, int stride) {
+        const auto t0 = std::chrono::steady_clock::now();
+        for (uint32_t i : by_page[size_t(page)]) {
+          const sv::Tile& t = plan.tiles[plan.tile_of[i]];
+          const int x = t.px + nodes[i].n[B] - t.x0, y = t.py + nodes[i].n[C] - t.y0;
+          // stencil = winding number mod 256: 0 = no opaque triangle between.
+          out[slot[i]] = stencil[size_t(y) * stride + x] == 0 ? 1.0f : 0.0f;
+        }
+        c->readback_ms += ms_since(t0);
+      },
+      &why);
+  if (!ok) return fail(c, why);
+  return 0;
+}
+
+const char* last_error(void* ctx) {
+  return ctx ? static_cast<Context*>(ctx)->error.c_str() : g_create_error.c_str();
+}
+
+const char* stats_json(void* ctx) {
+  auto* c = static_cast<Context*>(ctx);
+  const sv::RenderStats& r = c->gpu->stats();
+  const vk::Device& d = c->gpu->device();
+  uint64_t vt = 0, se = 0, cop = 0;
+  std::string views;
+  for (size_t l = 0; l < c->light_state.size(); ++l) {
+    const LightState& ls = c->light_state[l];
+    vt += ls.volume_triangles, se += ls.silhouette_edges, cop += ls.coplanar_skipped;
+    for (const auto& [axis, v] : ls.views) {
+      char buf[160];
+      std::snprintf(buf, sizeof buf,
+                    "%s{\"light\": %zu, \"axis\": \"%c\", \"sign\": %d, \"shear\": [%g, %g], "
+                    "\"far_count\": %d}",
+                    views.empty() ? "" : ", ", l, char('x' + axis), v.sign, v.shear[0],
+                    v.shear[1], v.far_count);
+      views += buf;
+    }
+  }
+  char buf[1024];
+  std::snprintf(
+      buf, sizeof buf,
+      "{\"device\": \"%s\", \"depth_format\": \"%s\", \"volume\": \"%s\", \"queries\": %llu, "
+      "\"nodes\": %llu, \"layers_rendered\": %llu, \"tiles\": %llu, \"tile_pixels\": %llu, "
+      "\"passes\": %llu, \"volume_triangles\": %llu, \"silhouette_edges\": %llu, "
+      "\"coplanar_skipped\": %llu, \"transparent_triangles_ignored\": %llu, "
+      "\"triangles_drawn\": %llu, \"gpu_ms\": %.3f, \"gpu_timestamps\": %s, \"copy_ms\": %.3f, "
+      "\"readback_ms\": %.3f, \"submit_wait_ms\": %.3f, \"volume_build_ms\": %.3f, "
+      "\"plan_ms\": %.3f, \"validation\": %s, \"validation_messages\": %llu, ",
+      json_escape(d.name).c_str(), vk::format_name(d.depth_format), c->volume_kind.c_str(),
+      (unsigned long long)c->queries, (unsigned long long)c->nodes,
+      (unsigned long long)c->layers, (unsigned long long)r.tiles,
+      (unsigned long long)c->tiles_pixels, (unsigned long long)r.passes,
+      (unsigned long long)vt, (unsigned long long)se, (unsigned long long)cop,
+      (unsigned long long)c->transparent_ignored, (unsigned long long)r.draws_triangles,
+      r.gpu_ms, d.timestamps ? "true" : "false", r.copy_ms, c->readback_ms, r.submit_wait_ms,
+      c->volume_ms, c->plan_ms, d.validation ? "true" : "false",
+      (unsigned long long)d.validation_messages());
+  c->stats = std::string(buf) + "\"first_validation_messages\": \"" +
+             json_escape(d.first_messages()) + "\", \"views\": [" + views + "]}";
+  return c->stats.c_str();
+}
+
+const lmm_module_v1 kModule = {
+    LMM_MODULE_ABI_VERSION,
+    sizeof(lmm_module_v1),
+    "vk-shadowvolume",
+    "1.0.0",
+    "Stencil shadow volumes (z-fail, capped) per node layer on a headless Vulkan device",
+    0,  // serial; opaque only (the host applies kt); see README.md
+    probe,
+    create,
+    destroy,
+    set_scene,
+    query,
+    last_error,
+    stats_json,
+};
+
+}  // namespace
+
+extern "C" __attribute__((visibility("default"))) const lmm_module_v1* lmm_module_entry_v1(void) {
+  return &kModule;
+}
