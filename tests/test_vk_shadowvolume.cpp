@@ -201,8 +201,8 @@ TEST_CASE("hard.vk.apex_inside_volume: the camera end of every node ray is in a 
   REQUIRE_VK();
   // A roof above the light and a floor below: looking down (axis y, sign -)
   // the camera at +infinity is inside the roof's volume and the far end of
-  // the view (the ray from the light straight down) crosses the floor, so
-  // c(v) = 1; z-pass would be off by one everywhere.
+  // the view (the ray from the light straight down) crosses the box's top and
+  // bottom and the floor, so c(v) = 3; z-pass would be off everywhere.
   TempDir d("vkapex");
   write_quad_obj(d / "floor.obj", 6.0);
   write_quad_obj(d / "roof.obj", 9.0, 8.0);
@@ -214,7 +214,7 @@ TEST_CASE("hard.vk.apex_inside_volume: the camera end of every node ray is in a 
     INFO("options " << opt);
     Agreement a = compare_scene(d, j, 0.41, opt);
     require_agreement(a);
-    if (std::string(opt) == "axis=y,sign=-") REQUIRE(a.stats["views"][0]["far_count"] == 1);
+    if (std::string(opt) == "axis=y,sign=-") REQUIRE(a.stats["views"][0]["far_count"] == 3);
   }
 }
 
@@ -290,7 +290,8 @@ TEST_CASE("hard.vk.node_inside_occluder: nodes inside closed boxes are in shadow
   Scene s = load_scene(d / "scene.json");
   const LightMeshGrid g = lightmesh_grid_for(s, 0.35, 0.35 * 2.1);
   std::vector<glm::ivec3> inside;
-  for (const auto& n : all_nodes(s, g)[0]) {
+  const auto every = all_nodes(s, g);
+  for (const auto& n : every[0]) {
     const glm::dvec3 p = g.position(n);
     if (std::abs(p.x) < 2 && p.y > 0 && p.y < 3 && std::abs(p.z) < 2) inside.push_back(n);
   }

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 
 namespace lmm::sv {
 
@@ -53,6 +54,21 @@ bool plane_holds(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& p) {
 
 VolumeMesh per_triangle_volume(const Triangles& tris, const Vec3& L) {
   VolumeMesh m;
+  // Vertices by position, so that equal points (from any object) are one
+  // vertex and their far copies one direction.
+  std::map<Vec3, uint32_t> ids;
+  auto vertex = [&](const Vec3& p) {
+    auto [it, fresh] = ids.emplace(p, uint32_t(ids.size()));
+    if (fresh) {
+      push(m, p, 1.0);
+      const Vec3 d = sub(p, L);
+      const double n = norm(d);
+      push(m, {d[0] / n, d[1] / n, d[2] / n}, 0.0);
+    }
+    return 2 * it->second;  // the finite vertex; +1 is its point at infinity
+  };
+  // Net multiplicity of each undirected edge over the caps' directed edges.
+  std::map<std::pair<uint32_t, uint32_t>, int> edges;
   for (size_t i = 0; i < tris.a.size(); ++i) {
     Vec3 a = tris.a[i], b = tris.b[i], c = tris.c[i];
     if (plane_holds(a, b, c, L)) {
@@ -61,21 +77,22 @@ VolumeMesh per_triangle_volume(const Triangles& tris, const Vec3& L) {
     }
     // Near cap wound counter-clockwise seen from the light (= from outside).
     if (dot(cross(sub(b, a), sub(c, a)), sub(L, a)) < 0.0) std::swap(b, c);
-    const Vec3 v[3] = {a, b, c};
-    const uint32_t base = uint32_t(m.vertices.size() / 4);
-    for (const Vec3& p : v) push(m, p, 1.0);
-    for (const Vec3& p : v) {
-      Vec3 d = sub(p, L);
-      const double n = norm(d);
-      push(m, {d[0] / n, d[1] / n, d[2] / n}, 0.0);
+    const uint32_t v[3] = {vertex(a), vertex(b), vertex(c)};
+    m.indices.insert(m.indices.end(), {v[0], v[1], v[2], v[2] + 1, v[1] + 1, v[0] + 1});
+    for (int e = 0; e < 3; ++e) {
+      const uint32_t p = v[e], q = v[(e + 1) % 3];
+      if (p < q) ++edges[{p, q}];
+      else --edges[{q, p}];
     }
-    // near cap, far cap (reversed), and per directed edge p->q of the near
-    // cap the side quad (p, p', q') + (p, q', q), outward.
-    m.indices.insert(m.indices.end(), {base, base + 1, base + 2, base + 5, base + 4, base + 3});
-    for (uint32_t e = 0; e < 3; ++e) {
-      const uint32_t p = base + e, q = base + (e + 1) % 3;
-      m.indices.insert(m.indices.end(), {p, p + 3, q + 3, p, q + 3, q});
-    }
+  }
+  // The side quads of the per-triangle volumes: those over an edge shared
+  // with opposite directions cancel exactly (as chains), so only the net
+  // edges are drawn: the silhouette, with multiplicity. (Drawing both copies
+  // of a cancelling pair would make their rounding decide nodes on them.)
+  for (const auto& [e, mult] : edges) {
+    const uint32_t p = mult > 0 ? e.first : e.second, q = mult > 0 ? e.second : e.first;
+    for (int k = 0; k < std::abs(mult); ++k)
+      m.indices.insert(m.indices.end(), {p, p + 1, q + 1, p, q + 1, q});
   }
   return m;
 }

@@ -35,8 +35,11 @@ struct VolumeMesh {
   uint64_t coplanar_skipped = 0;
 };
 
-// One capped volume per triangle that does not hold the light in its plane:
-// near cap, three side quads to infinity, far cap at infinity.
+// The sum of one capped volume per triangle that does not hold the light in
+// its plane (near cap, three side quads to infinity, far cap at infinity),
+// with the side quads that cancel left out: the fallback when silhouette/ is
+// not built (volume=triangles), and its cross-check. Meets the counting
+// contract of silhouette.h by construction.
 VolumeMesh per_triangle_volume(const Triangles& tris, const Vec3& light);
 
 // True if the plane of (a, b, c) holds p (relative test, the same rule the
