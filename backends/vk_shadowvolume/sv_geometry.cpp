@@ -103,6 +103,7 @@ ViewDir choose_view(const Triangles& tris, const Vec3& L, int axis, int sign, in
                                      {-0.2311, 0.1879}, {0.0291, -0.2473}};
   ViewDir best;
   best.axis = axis;
+  for (bool strict : {true, false})
   for (const auto& sh : shears)
     for (int s : {prefer, -prefer}) {
       if (sign != 0 && s != sign) continue;
@@ -113,9 +114,15 @@ ViewDir choose_view(const Triangles& tris, const Vec3& L, int axis, int sign, in
       int count = 0;
       bool clear = true;
       for (size_t i = 0; i < tris.a.size() && clear; ++i) {
-        if (plane_holds(tris.a[i], tris.b[i], tris.c[i], L)) continue;  // left out (contract)
         const int f = crossing(L, d, tris.a[i], tris.b[i], tris.c[i]);
         const int r = crossing(L, nd, tris.a[i], tris.b[i], tris.c[i]);
+        if (plane_holds(tris.a[i], tris.b[i], tris.c[i], L)) {
+          // Left out by the contract only if exactly coplanar, which the
+          // grid-unit doubles cannot tell: a direction that meets such a
+          // triangle is refused, unless every direction does (pass 2).
+          if (strict && (f != 0 || r != 0)) clear = false;
+          continue;
+        }
         if (f < 0 || r < 0) clear = false;
         count += f > 0;
       }

@@ -306,20 +306,32 @@ void Renderer::free_target() {
   tw_ = th_ = 0;
 }
 
-bool Renderer::upload(uint32_t slot, const std::vector<float>& xyzw, std::string* why) {
+bool Renderer::upload(uint32_t slot, const std::vector<float>& xyzw,
+                      const std::vector<uint32_t>& indices, const std::vector<uint32_t>& order,
+                      std::string* why) {
   auto it = volumes_.find(slot);
-  if (it != volumes_.end()) free_buffer(it->second), volumes_.erase(it);
-  Buffer b;
-  if (!make_buffer(xyzw.size() * sizeof(float), VK_BUFFER_USAGE_VERTEX_BUFFER_BIT, &b, why))
+  if (it != volumes_.end()) {
+    free_buffer(it->second.vertices), free_buffer(it->second.indices);
+    volumes_.erase(it);
+  }
+  Volume v;
+  // Written straight into the mapped memory: no second copy of the volume.
+  if (!make_buffer(xyzw.size() * sizeof(float), VK_BUFFER_USAGE_VERTEX_BUFFER_BIT, &v.vertices,
+                   why) ||
+      !make_buffer(order.size() * 3 * sizeof(uint32_t), VK_BUFFER_USAGE_INDEX_BUFFER_BIT,
+                   &v.indices, why))
     return false;
-  if (!xyzw.empty()) std::memcpy(b.map, xyzw.data(), xyzw.size() * sizeof(float));
-  b.vertices = uint32_t(xyzw.size() / 4);
-  volumes_[slot] = b;
+  if (!xyzw.empty()) std::memcpy(v.vertices.map, xyzw.data(), xyzw.size() * sizeof(float));
+  auto* dst = static_cast<uint32_t*>(v.indices.map);
+  for (size_t t = 0; t < order.size(); ++t)
+    std::memcpy(dst + 3 * t, &indices[3 * size_t(order[t])], 3 * sizeof(uint32_t));
+  v.triangles = uint32_t(order.size());
+  volumes_[slot] = v;
   return true;
 }
 
 void Renderer::clear_slots() {
-  for (auto& [k, b] : volumes_) free_buffer(b);
+  for (auto& [k, v] : volumes_) free_buffer(v.vertices), free_buffer(v.indices);
   volumes_.clear();
 }
 
@@ -358,7 +370,8 @@ bool Renderer::render(uint32_t slot, const Plan& plan, const ViewDir& view,
     VkViewport viewport{0, 0, float(W), float(H), 0.0f, 1.0f};
     vkCmdSetViewport(cmd_, 0, 1, &viewport);
     VkDeviceSize offset = 0;
-    vkCmdBindVertexBuffers(cmd_, 0, 1, &vol->second.buf, &offset);
+    vkCmdBindVertexBuffers(cmd_, 0, 1, &vol->second.vertices.buf, &offset);
+    vkCmdBindIndexBuffer(cmd_, vol->second.indices.buf, 0, VK_INDEX_TYPE_UINT32);
     for (const Tile& t : plan.tiles) {
       if (t.page != page) continue;
       VkRect2D sc{{t.px, t.py}, {uint32_t(t.w), uint32_t(t.h)}};
@@ -366,8 +379,8 @@ bool Renderer::render(uint32_t slot, const Plan& plan, const ViewDir& view,
       float m[16];
       tile_matrix(t, view, W, H, m);
       vkCmdPushConstants(cmd_, layout_, VK_SHADER_STAGE_VERTEX_BIT, 0, 64, m);
-      const uint32_t n = std::min(t.triangles, vol->second.vertices / 3);
-      if (n) vkCmdDraw(cmd_, 3 * n, 1, 0, 0);
+      const uint32_t n = std::min(t.triangles, vol->second.triangles);
+      if (n) vkCmdDrawIndexed(cmd_, 3 * n, 1, 0, 0, 0);
       ++stats_.tiles;
       stats_.draws_triangles += n;
     }

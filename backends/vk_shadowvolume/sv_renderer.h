@@ -29,8 +29,11 @@ class Renderer {
   vk::Device& device() { return *dev_; }
   int max_dim() const { return max_dim_; }
 
-  // Triangle-list vertices (x, y, z, w) for slot `slot`, replacing any.
-  bool upload(uint32_t slot, const std::vector<float>& xyzw, std::string* why);
+  // Vertices (x, y, z, w) and a triangle list over them for slot `slot`,
+  // replacing any. `triangles` may list a subset of `indices` in any order:
+  // triangle t of the upload is indices[3 * order[t] ..].
+  bool upload(uint32_t slot, const std::vector<float>& xyzw, const std::vector<uint32_t>& indices,
+              const std::vector<uint32_t>& order, std::string* why);
   void clear_slots();
   // Renders every page of `plan` with the volume in `slot`; `page_done`
   // gets each page's stencil bytes (row-major, the given row stride).
@@ -45,6 +48,10 @@ class Renderer {
     void* map = nullptr;
     VkDeviceSize size = 0;
     uint32_t vertices = 0;
+  };
+  struct Volume {
+    Buffer vertices, indices;
+    uint32_t triangles = 0;
   };
   Renderer() = default;
   bool init(std::string* why);
@@ -69,7 +76,7 @@ class Renderer {
   VkImageView view_ = VK_NULL_HANDLE;
   VkFramebuffer fb_ = VK_NULL_HANDLE;
   Buffer readback_;
-  std::map<uint32_t, Buffer> volumes_;
+  std::map<uint32_t, Volume> volumes_;
   RenderStats stats_;
 };
 

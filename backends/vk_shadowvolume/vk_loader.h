@@ -77,6 +77,8 @@ namespace lmm::vk {
   X(vkCmdSetScissor)               \
   X(vkCmdSetViewport)              \
   X(vkCmdDraw)                     \
+  X(vkCmdDrawIndexed)              \
+  X(vkCmdBindIndexBuffer)          \
   X(vkCmdCopyImageToBuffer)        \
   X(vkCmdPipelineBarrier)
 

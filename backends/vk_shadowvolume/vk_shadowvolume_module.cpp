@@ -34,11 +34,28 @@ struct Options {
 
 struct LightState {
   bool built = false;
-  std::vector<float> list;  // triangle list, x y z w per vertex, grid units
+  std::vector<float> vertices;    // x y z w per vertex, grid units
+  std::vector<uint32_t> indices;  // triangle list, far cap left out
   int uploaded_axis = -1, uploaded_sign = 0;
   std::vector<double> keys;  // per uploaded triangle, descending: its farthest s * g_axis
   uint64_t volume_triangles = 0, silhouette_edges = 0, coplanar_skipped = 0;
   std::map<int, sv::ViewDir> views;  // per layer axis
+  // The stencil of every tile rendered so far, by (axis, layer): later
+  // (lazy) queries for nodes inside them are answered without a pass.
+  struct Kept {
+    int x0, y0, w, h;
+    std::vector<uint8_t> stencil;
+  };
+  std::map<std::pair<int, int>, std::vector<Kept>> kept;
+  const uint8_t* lookup(int axis, const sv::Node& n) const {
+    auto it = kept.find({axis, n.n[axis]});
+    if (it == kept.end()) return nullptr;
+    const int b = n.n[sv::axis_b(axis)], c = n.n[sv::axis_c(axis)];
+    for (const Kept& k : it->second)
+      if (b >= k.x0 && b < k.x0 + k.w && c >= k.y0 && c < k.y0 + k.h)
+        return &k.stencil[size_t(c - k.y0) * k.w + (b - k.x0)];
+    return nullptr;
+  }
 };
 
 struct Context {
@@ -59,8 +76,8 @@ struct Context {
 #endif
   std::vector<LightState> light_state;
   // statistics
-  uint64_t nodes = 0, layers = 0, queries = 0, tiles_pixels = 0;
-  double volume_ms = 0, plan_ms = 0, readback_ms = 0;
+  uint64_t nodes = 0, layers = 0, queries = 0, tiles_pixels = 0, kept_hits = 0;
+  double volume_ms = 0, silhouette_ms = 0, plan_ms = 0, readback_ms = 0;
   std::string volume_kind;
 };
 
@@ -227,7 +244,9 @@ bool build_volume(Context* c, uint32_t light, std::string* why) {
   if (c->topo) {
     float L[3];
     for (int a = 0; a < 3; ++a) L[a] = float(c->lights[light][a] * c->h + c->origin[a]);
+    const auto ts = std::chrono::steady_clock::now();
     silhouette::Volume vol = silhouette::shadow_volume(*c->topo, L);
+    c->silhouette_ms += ms_since(ts);
     v4.resize(vol.vertices.size());
     for (size_t i = 0; i < vol.vertices.size(); i += 4) {
       const double w = vol.vertices[i + 3];
@@ -249,23 +268,26 @@ bool build_volume(Context* c, uint32_t light, std::string* why) {
     ls.coplanar_skipped = m.coplanar_skipped;
     if (c->volume_kind.empty()) c->volume_kind = "per-triangle";
   }
-  std::vector<float> list;
-  list.reserve(idx.size() * 4);
-  uint64_t tris = 0;
+  // The far cap has no finite image under an orthographic view: left out.
+  size_t kept = 0;
   for (size_t t = 0; t + 2 < idx.size(); t += 3) {
-    for (int k = 0; k < 3; ++k)
-      if (idx[t + k] * 4 + 3 >= v4.size()) {
+    bool finite = false;
+    for (int k = 0; k < 3; ++k) {
+      if (size_t(idx[t + k]) * 4 + 3 >= v4.size()) {
         *why = "internal: shadow-volume index out of range";
         return false;
       }
-    if (v4[idx[t] * 4 + 3] == 0.0f && v4[idx[t + 1] * 4 + 3] == 0.0f &&
-        v4[idx[t + 2] * 4 + 3] == 0.0f)
-      continue;  // the far cap: no finite image under an orthographic view
-    for (int k = 0; k < 3; ++k) list.insert(list.end(), &v4[idx[t + k] * 4], &v4[idx[t + k] * 4 + 4]);
-    ++tris;
+      finite |= v4[size_t(idx[t + k]) * 4 + 3] != 0.0f;
+    }
+    if (!finite) continue;
+    std::copy_n(&idx[t], 3, &idx[kept]);
+    kept += 3;
   }
+  idx.resize(kept);
+  const uint64_t tris = kept / 3;
   ls.volume_triangles = tris;
-  ls.list = std::move(list);
+  ls.vertices = std::move(v4);
+  ls.indices = std::move(idx);
   ls.built = true;
   c->volume_ms += ms_since(t0);
   return true;
@@ -279,25 +301,22 @@ bool upload_sorted(Context* c, uint32_t light, int axis, int sign, std::string* 
   LightState& ls = c->light_state[light];
   if (ls.uploaded_axis == axis && ls.uploaded_sign == sign) return true;
   const auto t0 = std::chrono::steady_clock::now();
-  const size_t n = ls.list.size() / 12;
+  const size_t n = ls.indices.size() / 3;
   std::vector<std::pair<double, uint32_t>> key(n);
   for (size_t t = 0; t < n; ++t) {
     double k = -HUGE_VAL;
     for (int v = 0; v < 3; ++v) {
-      const float* p = &ls.list[12 * t + 4 * v];
+      const float* p = &ls.vertices[size_t(ls.indices[3 * t + v]) * 4];
       if (p[3] != 0.0f) k = std::max(k, sign * double(p[axis]));
       else if (sign * p[axis] > 0.0f) k = HUGE_VAL;  // reaches infinity behind every layer
     }
     key[t] = {k, uint32_t(t)};
   }
   std::sort(key.begin(), key.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
-  std::vector<float> sorted(ls.list.size());
+  std::vector<uint32_t> order(n);
   ls.keys.resize(n);
-  for (size_t t = 0; t < n; ++t) {
-    std::copy_n(&ls.list[12 * size_t(key[t].second)], 12, &sorted[12 * t]);
-    ls.keys[t] = key[t].first;
-  }
-  if (!c->gpu->upload(light, sorted, why)) return false;
+  for (size_t t = 0; t < n; ++t) order[t] = key[t].second, ls.keys[t] = key[t].first;
+  if (!c->gpu->upload(light, ls.vertices, ls.indices, order, why)) return false;
   ls.uploaded_axis = axis, ls.uploaded_sign = sign;
   c->volume_ms += ms_since(t0);
   return true;
@@ -312,6 +331,7 @@ int query(void* ctx, uint32_t light, const float* points, uint32_t count, float*
   ++c->queries;
   if (count == 0) return 0;
   const auto t_plan = std::chrono::steady_clock::now();
+  const double volume_before = c->volume_ms;
   const sv::Vec3& L = c->lights[light];
   std::vector<sv::Node> nodes;
   std::vector<uint32_t> slot;  // query index of each node
@@ -335,12 +355,26 @@ int query(void* ctx, uint32_t light, const float* points, uint32_t count, float*
     nodes.push_back(n), slot.push_back(i);
   }
   c->nodes += nodes.size();
+  LightState& ls = c->light_state[light];
+  // Stay on the axis the volume is uploaded for (re-sorting costs a pass).
+  const int axis = c->opt.axis >= 0 ? c->opt.axis : ls.uploaded_axis;
+  if (axis >= 0 && !ls.kept.empty()) {
+    size_t k = 0;
+    for (size_t i = 0; i < nodes.size(); ++i) {
+      if (const uint8_t* v = ls.lookup(axis, nodes[i])) {
+        out[slot[i]] = *v == 0 ? 1.0f : 0.0f;
+        ++c->kept_hits;
+      } else {
+        nodes[k] = nodes[i], slot[k++] = slot[i];
+      }
+    }
+    nodes.resize(k), slot.resize(k);
+  }
   if (nodes.empty()) return 0;
   std::string why;
-  LightState& ls = c->light_state[light];
   if (!ls.built && !build_volume(c, light, &why)) return fail(c, why);
-  sv::Plan plan = sv::plan_layers(nodes, c->gpu->max_dim(), c->opt.axis,
-                                        0.5 * double(ls.volume_triangles));
+  sv::Plan plan = sv::plan_layers(nodes, c->gpu->max_dim(), axis,
+                                  0.5 * double(ls.volume_triangles));
   auto view_it = ls.views.find(plan.axis);
   if (view_it == ls.views.end()) {
     // Prefer looking towards the light: the side faces then end behind few
@@ -366,7 +400,7 @@ int query(void* ctx, uint32_t light, const float* points, uint32_t count, float*
                                             [](double a, double b) { return a > b; }) -
                            ls.keys.begin());
   }
-  c->plan_ms += ms_since(t_plan);
+  c->plan_ms += ms_since(t_plan) - (c->volume_ms - volume_before);
   c->layers += uint64_t(plan.layers);
   c->tiles_pixels += plan.pixels;
   // Nodes by page, to decode each page as it comes back.
@@ -382,6 +416,14 @@ int query(void* ctx, uint32_t light, const float* points, uint32_t count, float*
           const int x = t.px + nodes[i].n[B] - t.x0, y = t.py + nodes[i].n[C] - t.y0;
           // stencil = winding number mod 256: 0 = no opaque triangle between.
           out[slot[i]] = stencil[size_t(y) * stride + x] == 0 ? 1.0f : 0.0f;
+        }
+        for (const sv::Tile& t : plan.tiles) {
+          if (t.page != page) continue;
+          LightState::Kept k{t.x0, t.y0, t.w, t.h, std::vector<uint8_t>(size_t(t.w) * t.h)};
+          for (int row = 0; row < t.h; ++row)
+            std::copy_n(stencil + size_t(t.py + row) * stride + t.px, t.w,
+                        &k.stencil[size_t(row) * t.w]);
+          ls.kept[{plan.axis, t.layer}].push_back(std::move(k));
         }
         c->readback_ms += ms_since(t0);
       },
@@ -413,7 +455,7 @@ const char* stats_json(void* ctx) {
       views += buf;
     }
   }
-  char buf[1024];
+  char buf[1536];
   std::snprintf(
       buf, sizeof buf,
       "{\"device\": \"%s\", \"depth_format\": \"%s\", \"volume\": \"%s\", \"queries\": %llu, "
@@ -422,6 +464,7 @@ const char* stats_json(void* ctx) {
       "\"coplanar_skipped\": %llu, \"transparent_triangles_ignored\": %llu, "
       "\"triangles_drawn\": %llu, \"gpu_ms\": %.3f, \"gpu_timestamps\": %s, \"copy_ms\": %.3f, "
       "\"readback_ms\": %.3f, \"submit_wait_ms\": %.3f, \"volume_build_ms\": %.3f, "
+      "\"silhouette_ms\": %.3f, \"kept_hits\": %llu, "
       "\"plan_ms\": %.3f, \"validation\": %s, \"validation_messages\": %llu, ",
       json_escape(d.name).c_str(), vk::format_name(d.depth_format), c->volume_kind.c_str(),
       (unsigned long long)c->queries, (unsigned long long)c->nodes,
@@ -430,7 +473,7 @@ const char* stats_json(void* ctx) {
       (unsigned long long)vt, (unsigned long long)se, (unsigned long long)cop,
       (unsigned long long)c->transparent_ignored, (unsigned long long)r.draws_triangles,
       r.gpu_ms, d.timestamps ? "true" : "false", r.copy_ms, c->readback_ms, r.submit_wait_ms,
-      c->volume_ms, c->plan_ms, d.validation ? "true" : "false",
+      c->volume_ms, c->silhouette_ms, (unsigned long long)c->kept_hits, c->plan_ms, d.validation ? "true" : "false",
       (unsigned long long)d.validation_messages());
   c->stats = std::string(buf) + "\"first_validation_messages\": \"" +
              json_escape(d.first_messages()) + "\", \"views\": [" + views + "]}";
