@@ -349,61 +349,112 @@ Scene benchmark_scene(const std::string& name, int size) {
 
 }  // namespace
 
-TEST_CASE("vk: the benchmark scenes' used nodes agree with embree on >= 99.9%", "[vk][scenes]") {
-  REQUIRE_VK();
-  for (const char* name : {"gazebo", "park", "garden"}) {
-    Scene s = benchmark_scene(name, 64);
-    const double h = *s.render.lightmesh.h, q = s.render.lightmesh.r_over_h;
-    const LightMeshGrid g = lightmesh_grid_for(s, h, h * q);
-    const auto nodes = used_nodes(s, g, q);
-    Agreement a = compare(s, g, nodes, "", 1e-4 * h);
-    INFO(name << ": nodes " << a.nodes << " shadowed " << a.shadowed << " disagree " << a.disagree
-              << " unexplained " << a.unexplained << " stats " << a.stats.dump());
-    REQUIRE(a.nodes > 1000);
-    REQUIRE(a.shadowed > 0);
-    REQUIRE(double(a.disagree) <= 1e-3 * double(a.nodes));
-  }
+namespace {
+
+// The rasterizer works in fixed point (subPixelPrecisionBits, 8 on lavapipe;
+// a pixel is h here), so nodes very near a face may flip. Measured on the
+// garden (2 of 4408 nodes, views along x and y): every disagreement lies
+// within h/64 of a shadow boundary (some farther than h/128), not the 1e-4 h
+// of exact geometry; the analytic scenes meet 1e-4 h. Disagreements farther
+// than h/64 from every boundary are errors.
+void benchmark_nodes(const char* name) {
+  Scene s = benchmark_scene(name, 64);
+  const double h = *s.render.lightmesh.h, q = s.render.lightmesh.r_over_h;
+  const LightMeshGrid g = lightmesh_grid_for(s, h, h * q);
+  const auto nodes = used_nodes(s, g, q);
+  Agreement a = compare(s, g, nodes, "", h / 64.0);
+  INFO(name << ": nodes " << a.nodes << " shadowed " << a.shadowed << " disagree " << a.disagree
+            << " unexplained " << a.unexplained << " stats " << a.stats.dump());
+  REQUIRE(a.stats["subpixel_bits"] >= 8);
+  REQUIRE(a.nodes > 1000);
+  REQUIRE(a.shadowed > 0);
+  REQUIRE(double(a.disagree) <= 1e-3 * double(a.nodes));
+  REQUIRE(a.unexplained == 0);
 }
 
-TEST_CASE("vk: LMM images equal LMM-embree to >= 40 dB (benchmark scenes, glass)",
+}  // namespace
+
+TEST_CASE("vk: gazebo's used nodes agree with embree on >= 99.9%", "[vk][scenes]") {
+  REQUIRE_VK();
+  benchmark_nodes("gazebo");
+}
+
+TEST_CASE("vk: park's used nodes agree with embree on >= 99.9%", "[vk][scenes]") {
+  REQUIRE_VK();
+  benchmark_nodes("park");
+}
+
+TEST_CASE("vk: garden's used nodes agree with embree on >= 99.9%", "[vk][scenes]") {
+  REQUIRE_VK();
+  benchmark_nodes("garden");
+}
+
+namespace {
+
+RenderResult render_with(Scene s, const std::string& module) {
+  s.render.method = "lmm";
+  s.render.visibility = module;
+  RenderOptions opt;
+  opt.threads = 2;
+  opt.module_search = {LMM_MODULE_DIR};
+  opt.module_options = module == kModule ? vk_options() : "";
+  return render(s, opt);
+}
+
+void require_same_image(const Scene& s, const std::string& name) {
+  RenderResult a = render_with(s, "embree");
+  RenderResult b = render_with(s, kModule);
+  const ImageErrors e = compare_images(a.image, b.image);
+  INFO(name << ": psnr " << e.psnr << " rmse " << e.rmse << " stats "
+            << b.stats.extra["lightmesh"].dump());
+  REQUIRE(b.stats.extra["lightmesh"]["module"] == kModule);
+  REQUIRE(b.stats.extra["lightmesh"]["module_stats"]["validation_messages"] == 0);
+  REQUIRE(e.psnr >= 40.0);
+}
+
+}  // namespace
+
+TEST_CASE("vk: LMM image of gazebo equals LMM-embree to >= 40 dB", "[vk][scenes]") {
+  REQUIRE_VK();
+  require_same_image(benchmark_scene("gazebo", 96), "gazebo");
+}
+
+TEST_CASE("vk: LMM image of park equals LMM-embree to >= 40 dB", "[vk][scenes]") {
+  REQUIRE_VK();
+  require_same_image(benchmark_scene("park", 96), "park");
+}
+
+TEST_CASE("vk: LMM image of garden equals LMM-embree to >= 40 dB", "[vk][scenes]") {
+  REQUIRE_VK();
+  require_same_image(benchmark_scene("garden", 96), "garden");
+}
+
+TEST_CASE("vk: glass is left to the host's kt pass: the LMM image equals LMM-embree",
           "[vk][scenes]") {
   REQUIRE_VK();
-  auto render_with = [](Scene s, const std::string& module) {
-    s.render.method = "lmm";
-    s.render.visibility = module;
-    RenderOptions opt;
-    opt.threads = 2;
-    opt.module_search = {LMM_MODULE_DIR};
-    opt.module_options = module == kModule ? vk_options() : "";
-    return render(s, opt);
-  };
-  for (const char* name : {"gazebo", "park", "garden", "glass"}) {
-    Scene s;
-    if (std::string(name) == "glass") {
-      TempDir d("vkglass");
-      write_quad_obj(d / "floor.obj", 12.0);
-      write_box_obj(d / "box.obj", {-1.5, 0.0, -1.2}, {1.2, 2.0, 1.5});
-      write_box_obj(d / "glass.obj", {2.0, 0.2, 1.5}, {3.0, 1.2, 2.5});
-      Json j = scene_json(
-          Json::array({{{"mesh", "floor.obj"}, {"material", {{"kd", 0.8}}}},
-                       {{"mesh", "box.obj"}, {"material", {{"kd", 0.6}}}},
-                       {{"mesh", "glass.obj"},
-                        {"material", {{"kd", 0.0}, {"kt", 0.8}, {"ior", 1.5}}}}}),
-          Json::array({light_at({3, 7, 1}), light_at({-4, 6, -2})}));
-      j["camera"]["width"] = j["camera"]["height"] = 64;
-      write_text(d / "scene.json", j.dump());
-      s = load_scene(d / "scene.json");
-    } else {
-      s = benchmark_scene(name, 96);
-    }
-    RenderResult a = render_with(s, "embree");
-    RenderResult b = render_with(s, kModule);
-    const ImageErrors e = compare_images(a.image, b.image);
-    INFO(name << ": psnr " << e.psnr << " rmse " << e.rmse << " stats "
-              << b.stats.extra["lightmesh"].dump());
-    REQUIRE(b.stats.extra["lightmesh"]["module"] == kModule);
-    REQUIRE(e.psnr >= 40.0);
-  }
+  TempDir d("vkglass");
+  write_quad_obj(d / "floor.obj", 12.0);
+  write_box_obj(d / "box.obj", {-1.5, 0.0, -1.2}, {1.2, 2.0, 1.5});
+  write_box_obj(d / "glass.obj", {2.0, 0.2, 1.5}, {3.0, 1.2, 2.5});
+  Json j = scene_json(Json::array({{{"mesh", "floor.obj"}, {"material", {{"kd", 0.8}}}},
+                                   {{"mesh", "box.obj"}, {"material", {{"kd", 0.6}}}},
+                                   {{"mesh", "glass.obj"},
+                                    {"material", {{"kd", 0.0}, {"kt", 0.8}, {"ior", 1.5}}}}}),
+                      Json::array({light_at({3, 7, 1}), light_at({-4, 6, -2})}));
+  j["camera"]["width"] = j["camera"]["height"] = 64;
+  write_text(d / "scene.json", j.dump());
+  Scene s = load_scene(d / "scene.json");
+  RenderResult b = render_with(s, kModule);
+  REQUIRE(b.stats.extra["lightmesh"]["module_stats"]["transparent_triangles_ignored"] == 12);
+  require_same_image(s, "glass");
+  // The glass box's shadow reaches the floor: some nodes see kt-attenuated
+  // light, so the host's pass is exercised, not bypassed.
+  std::vector<KernelObject> objs = kernel_objects(s);
+  EmbreeKernel k(objs, 1);
+  int attenuated = 0;
+  for (double x = 2.0; x < 4.5; x += 0.1)
+    attenuated += k.transparent_transmittance({float(x), 0.05f, 2.0f}, s.lights[0].position) < 1.0f;
+  REQUIRE(attenuated > 3);
 }
 
 TEST_CASE("vk: a failing probe gives a clear error naming embree and a non-zero exit",

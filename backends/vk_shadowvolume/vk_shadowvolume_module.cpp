@@ -458,7 +458,7 @@ const char* stats_json(void* ctx) {
   char buf[1536];
   std::snprintf(
       buf, sizeof buf,
-      "{\"device\": \"%s\", \"depth_format\": \"%s\", \"volume\": \"%s\", \"queries\": %llu, "
+      "{\"device\": \"%s\", \"subpixel_bits\": %u, \"depth_format\": \"%s\", \"volume\": \"%s\", \"queries\": %llu, "
       "\"nodes\": %llu, \"layers_rendered\": %llu, \"tiles\": %llu, \"tile_pixels\": %llu, "
       "\"passes\": %llu, \"volume_triangles\": %llu, \"silhouette_edges\": %llu, "
       "\"coplanar_skipped\": %llu, \"transparent_triangles_ignored\": %llu, "
@@ -466,7 +466,7 @@ const char* stats_json(void* ctx) {
       "\"readback_ms\": %.3f, \"submit_wait_ms\": %.3f, \"volume_build_ms\": %.3f, "
       "\"silhouette_ms\": %.3f, \"kept_hits\": %llu, "
       "\"plan_ms\": %.3f, \"validation\": %s, \"validation_messages\": %llu, ",
-      json_escape(d.name).c_str(), vk::format_name(d.depth_format), c->volume_kind.c_str(),
+      json_escape(d.name).c_str(), d.props.limits.subPixelPrecisionBits, vk::format_name(d.depth_format), c->volume_kind.c_str(),
       (unsigned long long)c->queries, (unsigned long long)c->nodes,
       (unsigned long long)c->layers, (unsigned long long)r.tiles,
       (unsigned long long)c->tiles_pixels, (unsigned long long)r.passes,
