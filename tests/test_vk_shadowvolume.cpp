@@ -246,7 +246,10 @@ TEST_CASE("hard.vk.open_mesh: a box without its top as occluder", "[vk][hard]") 
   write_obj(d / "open.obj", v, f);
   const Json j = scene_json(Json::array({{{"mesh", "floor.obj"}}, {{"mesh", "open.obj"}}}),
                             Json::array({light_at({0.6, 6, 0.2}), light_at({-3, 3, 2})}));
-  require_agreement(compare_scene(d, j, 0.29, ""));
+  for (const char* opt : {"", "volume=triangles"}) {
+    INFO("options " << opt);
+    require_agreement(compare_scene(d, j, 0.29, opt));
+  }
 }
 
 TEST_CASE("hard.vk.non_manifold_edge: three fins on one edge", "[vk][hard]") {
@@ -260,7 +263,10 @@ TEST_CASE("hard.vk.non_manifold_edge: three fins on one edge", "[vk][hard]") {
   write_obj(d / "fins.obj", v, f);
   const Json j = scene_json(Json::array({{{"mesh", "floor.obj"}}, {{"mesh", "fins.obj"}}}),
                             Json::array({light_at({0.7, 6, 0.4}), light_at({-3, 4, -2})}));
-  require_agreement(compare_scene(d, j, 0.31, ""));
+  for (const char* opt : {"", "volume=triangles"}) {
+    INFO("options " << opt);
+    require_agreement(compare_scene(d, j, 0.31, opt));
+  }
 }
 
 TEST_CASE("hard.vk.light_coplanar_face: the light in the plane of a box's top and side",
@@ -272,9 +278,12 @@ TEST_CASE("hard.vk.light_coplanar_face: the light in the plane of a box's top an
   // y = 2 holds the top face, x = 1 the +x face.
   const Json j = scene_json(Json::array({{{"mesh", "floor.obj"}}, {{"mesh", "box.obj"}}}),
                             Json::array({light_at({1.0, 2.0, 3.0}), light_at({-3.0, 2.0, 0.5})}));
-  Agreement a = compare_scene(d, j, 0.37, "");
-  require_agreement(a);
-  REQUIRE(a.stats["coplanar_skipped"] > 0);
+  for (const char* opt : {"", "volume=triangles"}) {
+    INFO("options " << opt);
+    Agreement a = compare_scene(d, j, 0.37, opt);
+    require_agreement(a);
+    REQUIRE(a.stats["coplanar_skipped"] > 0);
+  }
 }
 
 TEST_CASE("hard.vk.node_inside_occluder: nodes inside closed boxes are in shadow", "[vk][hard]") {
@@ -296,10 +305,13 @@ TEST_CASE("hard.vk.node_inside_occluder: nodes inside closed boxes are in shadow
     if (std::abs(p.x) < 2 && p.y > 0 && p.y < 3 && std::abs(p.z) < 2) inside.push_back(n);
   }
   REQUIRE(inside.size() > 500);
-  Agreement a = compare(s, g, {inside}, "", 1e-4 * 0.35);
-  REQUIRE(a.shadowed == a.nodes);  // embree: all in shadow
-  REQUIRE(a.unexplained == 0);
-  REQUIRE(a.disagree == 0);
+  for (const char* opt : {"", "volume=triangles"}) {
+    INFO("options " << opt);
+    Agreement a = compare(s, g, {inside}, opt, 1e-4 * 0.35);
+    REQUIRE(a.shadowed == a.nodes);  // embree: all in shadow
+    REQUIRE(a.unexplained == 0);
+    REQUIRE(a.disagree == 0);
+  }
 }
 
 namespace {
