@@ -66,8 +66,10 @@ std::vector<glm::vec3> probe_points() {
 
 TEST_CASE("modules: the build's folder holds embree and reference, both usable", "[modules]") {
   ModuleRegistry reg({LMM_MODULE_DIR});
+  // Other modules (GPU ones) may sit beside them; those are tested elsewhere.
   std::vector<std::string> names;
   for (const ModuleInfo& m : reg.modules()) {
+    if (m.name != "embree" && m.name != "reference") continue;
     names.push_back(m.name);
     REQUIRE(m.usable);
     REQUIRE(m.capabilities & LMM_CAP_TRANSPARENT_OCCLUDERS);
@@ -101,10 +103,12 @@ TEST_CASE("modules: LMM_DISABLE_MODULES switches a module off", "[modules]") {
   ::setenv("LMM_DISABLE_MODULES", "reference,other", 1);
   ModuleRegistry reg({LMM_MODULE_DIR});
   ::unsetenv("LMM_DISABLE_MODULES");
-  REQUIRE(reg.modules().size() == 2);
-  REQUIRE(reg.modules()[1].name == "reference");
+  REQUIRE(reg.modules().size() >= 2);
+  REQUIRE(reg.modules()[1].name == "reference");  // files in name order: embree, reference, ...
   REQUIRE(reg.modules()[1].disabled);
   REQUIRE_FALSE(reg.modules()[1].usable);
+  for (const ModuleInfo& m : reg.modules())
+    if (m.name != "reference") REQUIRE_FALSE(m.disabled);
   REQUIRE_THROWS_WITH(reg.select("reference", "--visibility"),
                       Contains("disabled by LMM_DISABLE_MODULES"));
 }

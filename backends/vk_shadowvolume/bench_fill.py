@@ -16,12 +16,13 @@ ap.add_argument("--h", default="1,2")
 ap.add_argument("--r-over-h", default="2.1")
 ap.add_argument("--repeats", type=int, default=3)
 ap.add_argument("--threads", type=int, default=2)
-ap.add_argument("--json")
+ap.add_argument("--json", help="write the raw runs here")
+ap.add_argument("--from-json", help="print the tables of earlier raw runs; run nothing")
 a = ap.parse_args()
 
-runs = []
+runs = json.load(open(a.from_json)) if a.from_json else []
 tmp = tempfile.mkdtemp(prefix="lmm_bench_fill_")
-for scene in ["gazebo", "park", "garden"]:
+for scene in [] if a.from_json else ["gazebo", "park", "garden"]:
     for h in a.h.split(","):
         for rep in range(a.repeats):
             for module in ["embree", "vk-shadowvolume"]:
@@ -40,8 +41,10 @@ for scene in ["gazebo", "park", "garden"]:
                 print(f"{scene} h={h} {module} rep {rep}: fill {runs[-1]['fill_s']:.3f} s, "
                       f"nodes {lm['node_rays']}", file=sys.stderr, flush=True)
 
-if a.json:
+if a.json and not a.from_json:
     json.dump(runs, open(a.json, "w"), indent=1)
+
+hs = sorted({r["h"] for r in runs})
 
 def pick(scene, h, module, key):
     return [r[key] for r in runs if r["scene"] == scene and r["h"] == h and r["module"] == module]
@@ -50,7 +53,7 @@ print("| scene | h | nodes | fill embree s (median, min-max) | fill vk-shadowvol
       "| vk module s (median) | vk: layers, volume tris/light, gpu s, volume build s |")
 print("|---|---|---|---|---|---|---|---|")
 for scene in ["gazebo", "park", "garden"]:
-    for h in [float(x) for x in a.h.split(",")]:
+    for h in hs:
         e, v = pick(scene, h, "embree", "fill_s"), pick(scene, h, "vk-shadowvolume", "fill_s")
         n = pick(scene, h, "embree", "node_rays")[0]
         ms = pick(scene, h, "vk-shadowvolume", "module_stats")[-1]
@@ -66,3 +69,12 @@ for scene in ["gazebo", "park", "garden"]:
               f"| {ms.get('layers_rendered')}, "
               f"{ms.get('volume_triangles', 0) // nl}, {ms.get('gpu_ms', 0) / 1000:.2f}, "
               f"{ms.get('volume_build_ms', 0) / 1000:.2f} |")
+
+print()
+print("| scene | h | render LMM (embree) s, median (min-max) | render LMM-SV (vk-shadowvolume) s |")
+print("|---|---|---|---|")
+for scene in ["gazebo", "park", "garden"]:
+    for h in hs:
+        e, v = pick(scene, h, "embree", "render_s"), pick(scene, h, "vk-shadowvolume", "render_s")
+        print(f"| {scene} | {h:g} | {statistics.median(e):.2f} ({min(e):.2f}-{max(e):.2f}) "
+              f"| {statistics.median(v):.2f} ({min(v):.2f}-{max(v):.2f}) |")

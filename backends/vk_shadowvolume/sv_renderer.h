@@ -2,7 +2,8 @@
 // pipelines (front face by the view sign), per-light volume vertex buffers,
 // and a pass per page that clears depth to the layer plane and stencil to
 // c(v), draws the volume once per tile (scissored), and copies the stencil
-// aspect to a host buffer.
+// aspect to a host buffer. The 8-bit stencil wraps: it ends as the winding
+// number mod 256 (a multiple of 256 crossings reads as 0, "lit").
 #pragma once
 #include <cstdint>
 #include <functional>

@@ -1,6 +1,13 @@
 /* Module `vk-shadowvolume`: node -> light visibility by stencil shadow
- * volumes on a headless Vulkan device (paper §4, LMM-SV). See README.md for
- * the method, the options and the limits. */
+ * volumes on a headless Vulkan device (paper §4, LMM-SV): per node layer an
+ * orthographic view whose pixel centres are the nodes, depth cleared to the
+ * layer plane, z-fail two-sided counting of the capped volume (silhouette/),
+ * the stencil cleared to c(v) for the far caps at infinity (sv_geometry.h),
+ * the stencil read back: 0 = lit. See README.md for options and limits.
+ *
+ * The stencil is 8 bits and wraps (INCREMENT/DECREMENT_AND_WRAP): it holds
+ * the crossing count mod 256, so a node behind exactly 256, 512, ...
+ * crossings reads 0 and is called lit; any other count != 0 is shadow. */
 #include <algorithm>
 #include <chrono>
 #include <cmath>
