@@ -162,9 +162,14 @@ TEST_CASE("vk: the analytic scene (floor, box, plate, two lights) agrees with em
   const Json j = scene_json(
       Json::array({{{"mesh", "floor.obj"}}, {{"mesh", "box.obj"}}, {{"mesh", "plate.obj"}}}),
       Json::array({light_at({3, 7, 1}), light_at({-4, 6, -2})}));
-  for (const char* opt : {"", "format=d24s8", "volume=triangles", "axis=x", "axis=z,sign=-"}) {
+  for (const char* opt : {"", "format=d24s8", "volume=triangles", "axis=x", "axis=z,sign=-",
+                          "max_page=7"}) {
     INFO("options " << opt);
-    require_agreement(compare_scene(d, j, 0.37, opt));
+    Agreement a = compare_scene(d, j, 0.37, opt);
+    require_agreement(a);
+    // Small pages: layers cut into several tiles, spread over several passes.
+    if (std::string(opt) == "max_page=7")
+      REQUIRE(a.stats["passes"] > 2 * a.stats["layers_rendered"].get<int>() / 3);
   }
 }
 

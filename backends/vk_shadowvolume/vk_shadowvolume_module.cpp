@@ -37,6 +37,7 @@ struct Options {
   std::string volume = "auto";  // auto | silhouette | triangles
   int axis = -1;                // -1 auto, else 0..2
   int sign = 0;                 // 0 auto, +-1
+  int max_page = 0;             // > 0: pages (and tiles) at most this many pixels wide (tests)
 };
 
 struct LightState {
@@ -139,10 +140,13 @@ bool parse_options(const std::string& opts, Options* o, std::string* why) {
       o->axis = v == "auto" ? -1 : v[0] - 'x';
     } else if (k == "sign" && (v == "auto" || v == "+" || v == "-")) {
       o->sign = v == "auto" ? 0 : (v == "+" ? 1 : -1);
+    } else if (k == "max_page" && !v.empty() && v.size() < 6 &&
+               v.find_first_not_of("0123456789") == std::string::npos && std::stoi(v) >= 1) {
+      o->max_page = std::stoi(v);
     } else {
       *why = "vk-shadowvolume: bad option \"" + kv +
              "\"; options: validation=0|1, device=NAME-SUBSTRING, format=auto|d32s8|d24s8, "
-             "volume=auto|silhouette|triangles, axis=auto|x|y|z, sign=auto|+|-";
+             "volume=auto|silhouette|triangles, axis=auto|x|y|z, sign=auto|+|-, max_page=PIXELS";
       return false;
     }
   }
@@ -380,7 +384,9 @@ int query(void* ctx, uint32_t light, const float* points, uint32_t count, float*
   if (nodes.empty()) return 0;
   std::string why;
   if (!ls.built && !build_volume(c, light, &why)) return fail(c, why);
-  sv::Plan plan = sv::plan_layers(nodes, c->gpu->max_dim(), axis,
+  const int max_dim =
+      c->opt.max_page > 0 ? std::min(c->opt.max_page, c->gpu->max_dim()) : c->gpu->max_dim();
+  sv::Plan plan = sv::plan_layers(nodes, max_dim, axis,
                                   0.5 * double(ls.volume_triangles));
   auto view_it = ls.views.find(plan.axis);
   if (view_it == ls.views.end()) {
