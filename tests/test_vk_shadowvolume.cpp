@@ -524,3 +524,52 @@ TEST_CASE("vk: bad options and points off the grid are errors with a message", "
   REQUIRE_THROWS_WITH(vk.query(0, &p, 1, &out), Catch::Contains("not a light-mesh node"));
   require_clean(vk);
 }
+
+TEST_CASE("vk: the 8-bit stencil wraps: 256 crossings read as lit (the documented limit)",
+          "[vk]") {
+  REQUIRE_VK();
+  // n horizontal squares stacked between the light and a column of nodes:
+  // the segment node -> light crosses n triangles. 255 and 257 are shadow,
+  // 256 wraps to 0 and reads as lit (README: Limits); embree says shadow.
+  for (int n : {255, 256, 257}) {
+    TempDir d("vkwrap");
+    std::vector<glm::dvec3> v;
+    std::vector<glm::u32vec3> f;
+    for (int i = 0; i < n; ++i) {
+      const double y = 3.0 + 2.0 * i / n;
+      const unsigned b = unsigned(v.size());
+      v.insert(v.end(), {{-1, y, -1}, {1, y, -1}, {1, y, 1}, {-1, y, 1}});
+      f.push_back({b, b + 2, b + 1});
+      f.push_back({b, b + 3, b + 2});
+    }
+    write_obj(d / "stack.obj", v, f);
+    write_quad_obj(d / "floor.obj", 3.0);
+    const Json j = scene_json(Json::array({{{"mesh", "floor.obj"}}, {{"mesh", "stack.obj"}}}),
+                              Json::array({light_at({0.05, 8, 0.07})}));
+    write_text(d / "scene.json", j.dump());
+    Scene s = load_scene(d / "scene.json");
+    const LightMeshGrid g = lightmesh_grid_for(s, 0.5, 1.05);
+    // Nodes right under the stack's centre, between the floor and the stack:
+    // their segments to the light cross each square once (one triangle).
+    std::vector<glm::ivec3> under;
+    const auto every = all_nodes(s, g);
+    for (const auto& node : every[0]) {
+      const glm::dvec3 p = g.position(node);
+      if (std::abs(p.x) < 0.3 && std::abs(p.z) < 0.3 && p.y > 0.2 && p.y < 2.5)
+        under.push_back(node);
+    }
+    REQUIRE(under.size() >= 4);
+    ModuleRegistry reg({LMM_MODULE_DIR});
+    VisibilityModule vk(reg.select(kModule, "test"), vk_options());
+    vk.set_scene(s, 1e-6f, &g);
+    std::vector<glm::vec3> pts;
+    for (glm::ivec3 node : under) pts.push_back(glm::vec3(g.position(node)));
+    std::vector<float> out(pts.size());
+    vk.query(0, pts.data(), pts.size(), out.data());
+    for (float o : out) {
+      INFO("n = " << n);
+      REQUIRE(o == (n == 256 ? 1.0f : 0.0f));
+    }
+    require_clean(vk);
+  }
+}
