@@ -245,6 +245,8 @@ std::unique_ptr<Device> Device::create(const DeviceOptions& opt, std::string* wh
   std::vector<VkQueueFamilyProperties> q(nq);
   vkGetPhysicalDeviceQueueFamilyProperties(c.pd, &nq, q.data());
   d->timestamps = q[c.family].timestampValidBits > 0 && c.props.limits.timestampPeriod > 0.0f;
+  d->name = std::string(c.props.deviceName) + " (" + type_name(c.props.deviceType) + ")";
+  if (opt.probe_only) return d;
 
   const float prio = 1.0f;
   VkDeviceQueueCreateInfo qi{VK_STRUCTURE_TYPE_DEVICE_QUEUE_CREATE_INFO};
@@ -265,7 +267,6 @@ std::unique_ptr<Device> Device::create(const DeviceOptions& opt, std::string* wh
     return nullptr;
   }
   vkGetDeviceQueue(d->device, c.family, 0, &d->queue);
-  d->name = std::string(c.props.deviceName) + " (" + type_name(c.props.deviceType) + ")";
   return d;
 }
 
@@ -278,7 +279,9 @@ Device::~Device() {
 
 bool probe(std::string* text) {
   std::string why;
-  auto d = Device::create(DeviceOptions{}, &why);
+  DeviceOptions opt;
+  opt.probe_only = true;  // cheap: instance, devices, features, formats; no VkDevice
+  auto d = Device::create(opt, &why);
   if (!d) {
     *text = why;
     return false;

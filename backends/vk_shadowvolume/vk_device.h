@@ -19,6 +19,7 @@ struct DeviceOptions {
   bool validation = false;    // enable VK_LAYER_KHRONOS_validation (must be installed)
   std::string device_filter;  // substring of the device name to prefer; "" = by type
   std::string format = "auto";  // auto | d32s8 | d24s8
+  bool probe_only = false;      // stop after choosing the device (no VkDevice)
 };
 
 class Device {
