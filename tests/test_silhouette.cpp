@@ -14,11 +14,16 @@
 // face or of an input triangle, and segments passing within 1e-9 (barycentric)
 // of a triangle's edge; each test requires that at least 90% of its samples
 // were evaluated. The hard cases are named hard.silhouette.* (ctest -R '^hard\.').
+#include <tbb/global_control.h>
+#include <tbb/task_arena.h>
+
 #include <array>
 #include <catch2/catch.hpp>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <map>
+#include <optional>
 #include <random>
 #include <set>
 #include <stdexcept>
@@ -32,17 +37,29 @@ namespace {
 
 using V3 = std::array<double, 3>;
 
-V3 sub(V3 a, V3 b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
-V3 add(V3 a, V3 b) { return {a[0] + b[0], a[1] + b[1], a[2] + b[2]}; }
-V3 mul(V3 a, double s) { return {a[0] * s, a[1] * s, a[2] * s}; }
-double dot(V3 a, V3 b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+V3 sub(V3 a, V3 b) {
+  return {a[0] - b[0], a[1] - b[1], a[2] - b[2]};
+}
+V3 add(V3 a, V3 b) {
+  return {a[0] + b[0], a[1] + b[1], a[2] + b[2]};
+}
+V3 mul(V3 a, double s) {
+  return {a[0] * s, a[1] * s, a[2] * s};
+}
+double dot(V3 a, V3 b) {
+  return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
 V3 cross(V3 a, V3 b) {
   return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
 }
-double len(V3 a) { return std::sqrt(dot(a, a)); }
+double len(V3 a) {
+  return std::sqrt(dot(a, a));
+}
 // Six times the signed volume of (a, b, c, d): > 0 when d is on the side the
 // normal (b - a) x (c - a) points to.
-double orient(V3 a, V3 b, V3 c, V3 d) { return dot(cross(sub(b, a), sub(c, a)), sub(d, a)); }
+double orient(V3 a, V3 b, V3 c, V3 d) {
+  return dot(cross(sub(b, a), sub(c, a)), sub(d, a));
+}
 
 using Tri = std::array<V3, 3>;
 
@@ -105,8 +122,8 @@ double dist_segment(V3 p, V3 a, V3 b) {
 double dist_triangle(V3 p, const Tri& t) {
   const V3 n = cross(sub(t[1], t[0]), sub(t[2], t[0]));
   const double nl = len(n);
-  double d = std::min({dist_segment(p, t[0], t[1]), dist_segment(p, t[1], t[2]),
-                       dist_segment(p, t[2], t[0])});
+  double d = std::min(
+      {dist_segment(p, t[0], t[1]), dist_segment(p, t[1], t[2]), dist_segment(p, t[2], t[0])});
   if (nl > 0) {
     const double h = dot(sub(p, t[0]), n) / nl;
     const V3 q = sub(p, mul(n, h / nl));  // projection onto the plane
@@ -120,11 +137,18 @@ double dist_triangle(V3 p, const Tri& t) {
 
 enum class Cross { No, Yes, Ambiguous };
 
+// det[a - q, b - q, c - q]: the side of plane abc that q is on (up to a fixed
+// sign). Taken relative to q, so q equal to a vertex gives exactly 0.
+double side_of(const Tri& t, V3 q) {
+  return dot(sub(t[0], q), cross(sub(t[1], q), sub(t[2], q)));
+}
+
 // Does the open segment p -> light cross triangle t? Triangles whose plane
-// holds the light (exactly, in double: the test inputs are exact there) are
-// left out, as the contract says.
+// holds the light (exactly, in double: the test inputs are exact there, and a
+// light on a vertex gives exactly 0) are left out, as the contract says.
 Cross crosses(V3 p, V3 light, const Tri& t) {
-  const double op = orient(t[0], t[1], t[2], p), ol = orient(t[0], t[1], t[2], light);
+  if (cross(sub(t[1], t[0]), sub(t[2], t[0])) == V3{0, 0, 0}) return Cross::No;  // zero area
+  const double op = side_of(t, p), ol = side_of(t, light);
   if (ol == 0 || op == 0 || (op > 0) == (ol > 0)) return Cross::No;
   const double w0 = orient(p, light, t[1], t[2]), w1 = orient(p, light, t[2], t[0]),
                w2 = orient(p, light, t[0], t[1]);
@@ -176,8 +200,10 @@ bool closed(const Volume& vol) {
   for (size_t i = 0; i + 2 < vol.indices.size(); i += 3)
     for (int k = 0; k < 3; ++k) {
       const uint32_t a = vol.indices[i + k], b = vol.indices[i + (k + 1) % 3];
-      if (a < b) ++bal[{a, b}];
-      else --bal[{b, a}];
+      if (a < b)
+        ++bal[{a, b}];
+      else
+        --bal[{b, a}];
     }
   for (const auto& [e, n] : bal)
     if (n != 0) return false;
@@ -208,7 +234,8 @@ Result check_contract(const std::vector<Mesh>& meshes, V3 light, int samples = 2
   auto bounds = [](const std::vector<Tri>& tris, std::array<V3, 2> b) {
     for (const Tri& t : tris)
       for (const V3& p : t)
-        for (int k = 0; k < 3; ++k) b[0][k] = std::min(b[0][k], p[k]), b[1][k] = std::max(b[1][k], p[k]);
+        for (int k = 0; k < 3; ++k)
+          b[0][k] = std::min(b[0][k], p[k]), b[1][k] = std::max(b[1][k], p[k]);
     return b;
   };
   auto grown = [grow](std::array<V3, 2> b) {
@@ -227,7 +254,8 @@ Result check_contract(const std::vector<Mesh>& meshes, V3 light, int samples = 2
     }
   }
   // Far beyond every sample: the grown box of everything, a million times over.
-  const std::vector<Tri> vtris = finite_volume(vol, light, 1e6 * (1 + 2 * grow) * len(sub(all[1], all[0])));
+  const std::vector<Tri> vtris =
+      finite_volume(vol, light, 1e6 * (1 + 2 * grow) * len(sub(all[1], all[0])));
 
   std::mt19937_64 rng(12345);
   std::uniform_real_distribution<double> u(0.0, 1.0);
@@ -278,7 +306,7 @@ std::unique_ptr<Topology> topology_of(const std::vector<Mesh>& meshes) {
 
 }  // namespace
 
-TEST_CASE("silhouette: closed cube, counting contract", "[silhouette]") {
+TEST_CASE("silhouette.closed_cube: counting contract", "[silhouette]") {
   const std::vector<Mesh> m{box({-1, -1, -1}, {1, 1, 1})};
   const auto topo = topology_of(m);
   CHECK(topo->stats().triangles == 12);
@@ -288,7 +316,7 @@ TEST_CASE("silhouette: closed cube, counting contract", "[silhouette]") {
   require_contract(check_contract(m, {3.1, 2.3, 1.7}), 2);
 }
 
-TEST_CASE("silhouette: open box (top face missing)", "[silhouette]") {
+TEST_CASE("hard.silhouette.open_box: top face missing", "[silhouette]") {
   const std::vector<Mesh> m{box({-1, -1, -1}, {1, 1, 1}, {0, 0, 1})};
   CHECK(topology_of(m)->stats().boundary_edges == 4);
   // From above (looking into the box) and from the side.
@@ -296,7 +324,7 @@ TEST_CASE("silhouette: open box (top face missing)", "[silhouette]") {
   require_contract(check_contract(m, {3.1, 0.4, 0.7}), 2);
 }
 
-TEST_CASE("silhouette: a single triangle", "[silhouette]") {
+TEST_CASE("silhouette.single_triangle: lit from either side", "[silhouette]") {
   Mesh m;
   m.tri({0, 0, 0}, {1, 0, 0}, {0, 1, 0});
   const auto topo = topology_of({m});
@@ -316,7 +344,7 @@ TEST_CASE("hard.silhouette.non_manifold_edge", "[silhouette]") {
     Mesh m;
     m.tri({0, 0, 0}, {0, 0, 1}, {1, 0, 0});
     m.tri({0, 0, 0}, {0, 0, 1}, {0, 1, 0});
-    m.tri({0, 0, 1}, {0, 0, 0}, {-0.7, -0.7, 0.2});
+    m.tri({0, 0, 1}, {-0.0, 0, -0.0}, {-0.7, -0.7, 0.2});  // -0 welds with +0
     CHECK(topology_of({m})->stats().non_manifold_edges == 1);
     require_contract(check_contract({m}, {2.3, 1.9, 0.45}), 2);
     require_contract(check_contract({m}, {-1.3, 2.9, 0.6}), 1);
@@ -355,6 +383,10 @@ TEST_CASE("hard.silhouette.inconsistent_orientation", "[silhouette]") {
     CHECK(topology_of({m})->stats().non_manifold_edges == 1);
     require_contract(check_contract({m}, {2.5, 0.3, -0.4}, 1500), 3);
     require_contract(check_contract({m}, {0.1, 0.2, 0.05}, 1500), 3);  // light inside the soup
+    // The light exactly on a vertex of the soup and on a fan triangle's vertex.
+    const float* v = &m.pos[3 * 7];
+    require_contract(check_contract({m}, {v[0], v[1], v[2]}, 1500), 3);
+    require_contract(check_contract({m}, {0.5, 0.5, 0.5}, 1500), 3);
   }
 }
 
@@ -431,7 +463,7 @@ TEST_CASE("hard.silhouette.overlapping_meshes", "[silhouette]") {
   }
 }
 
-TEST_CASE("silhouette: silhouette_edges of a cube from a generic light", "[silhouette]") {
+TEST_CASE("silhouette.cube_loop: silhouette_edges of a cube from a generic light", "[silhouette]") {
   const auto topo = topology_of({box({-1, -1, -1}, {1, 1, 1})});
   const float L[3] = {5.0f, 4.0f, 3.0f};  // sees the +x, +y and +z faces
   const std::vector<SilhouetteEdge> edges = silhouette_edges(*topo, L);
@@ -470,7 +502,7 @@ TEST_CASE("silhouette: silhouette_edges of a cube from a generic light", "[silho
   CHECK(shadow_volume(*topo, L).stats.side_triangles == 6 * 2 * 2);
 }
 
-TEST_CASE("silhouette: bad input is a clear error", "[silhouette]") {
+TEST_CASE("silhouette.bad_input: a clear error", "[silhouette]") {
   Mesh m;
   m.tri({0, 0, 0}, {1, 0, 0}, {0, 1, 0});
   m.idx.push_back(0);
@@ -484,6 +516,11 @@ TEST_CASE("silhouette: bad input is a clear error", "[silhouette]") {
   nan.pos[4] = std::nanf("");
   const std::vector<MeshView> nviews{{nan.pos, nan.idx}};
   CHECK_THROWS_WITH(Topology::build(nviews), Catch::Contains("vertex 1 is not finite"));
+  const auto topo = Topology::build(std::vector<MeshView>{{m.pos, std::span(m.idx).first(3)}});
+  const float bad_light[3] = {0, std::numeric_limits<float>::infinity(), 0};
+  CHECK_THROWS_WITH(shadow_volume(*topo, bad_light),
+                    Catch::Contains("light position is not finite"));
+  CHECK_THROWS_WITH(silhouette_edges(*topo, bad_light), Catch::Contains("not finite"));
   // No meshes at all: an empty volume, no crash.
   const auto empty = Topology::build({});
   const float L[3] = {0, 0, 0};
@@ -494,7 +531,7 @@ TEST_CASE("silhouette: bad input is a clear error", "[silhouette]") {
 // benchmark scene's small objects (under 3000 triangles each, up to about 6000
 // in all; not the ground, whose size would thin out the samples), lit by its
 // first light, sampled in their bounding box.
-TEST_CASE("silhouette: garden meshes, counting contract", "[silhouette]") {
+TEST_CASE("silhouette.garden_meshes: counting contract on real meshes", "[silhouette]") {
   const lmm::Scene scene = lmm::load_scene(LMM_SCENES_DIR "/garden.json");
   REQUIRE(!scene.lights.empty());
   std::vector<Mesh> meshes;
@@ -514,7 +551,7 @@ TEST_CASE("silhouette: garden meshes, counting contract", "[silhouette]") {
 }
 
 // Timing on the whole garden scene (hidden: run with "[.silhouette-bench]").
-TEST_CASE("silhouette: garden timing", "[.silhouette-bench]") {
+TEST_CASE("silhouette.garden_timing", "[.silhouette-bench]") {
   const lmm::Scene scene = lmm::load_scene(LMM_SCENES_DIR "/garden.json");
   std::vector<MeshView> views;
   for (const lmm::Object& o : scene.objects)
@@ -528,22 +565,36 @@ TEST_CASE("silhouette: garden timing", "[.silhouette-bench]") {
   WARN("garden: " << s.triangles << " triangles, " << s.edges << " edges, " << s.boundary_edges
                   << " boundary, " << s.non_manifold_edges << " non-manifold, "
                   << s.degenerate_dropped << " degenerate; build " << build_ms << " ms");
+  // Side by side, interleaved: one thread vs all, a fresh Volume per call vs
+  // one reused (no reallocation). Median and range over the repetitions.
+  auto ms_of = [](auto&& f) {
+    const auto start = Clock::now();
+    f();
+    return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+  };
   for (const lmm::PointLight& light : scene.lights) {
     const float L[3] = {light.position.x, light.position.y, light.position.z};
-    std::vector<double> ms;
-    Volume vol;
-    for (int rep = 0; rep < 7; ++rep) {
-      t0 = Clock::now();
-      vol = shadow_volume(*topo, L);
-      ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+    std::map<std::string, std::vector<double>> ms;
+    Volume reused = shadow_volume(*topo, L), vol;
+    for (int rep = 0; rep < 9; ++rep)
+      for (int threads : {1, 0}) {
+        std::optional<tbb::global_control> one;
+        if (threads == 1) one.emplace(tbb::global_control::max_allowed_parallelism, 1);
+        const std::string tag = threads == 1 ? "1 thread" : "all threads";
+        ms[tag + ", fresh"].push_back(ms_of([&] { vol = shadow_volume(*topo, L); }));
+        ms[tag + ", reused"].push_back(ms_of([&] { shadow_volume(*topo, L, reused); }));
+      }
+    for (auto& [tag, v] : ms) {
+      std::sort(v.begin(), v.end());
+      WARN("shadow_volume " << tag << ": median " << v[v.size() / 2] << " ms (min " << v.front()
+                            << ", max " << v.back() << ")");
     }
-    std::sort(ms.begin(), ms.end());
-    WARN("shadow_volume: median " << ms[3] << " ms (min " << ms[0] << ", max " << ms[6]
-                                  << "), " << vol.stats.silhouette_edges << " silhouette edges, "
-                                  << vol.stats.side_triangles << " side + "
-                                  << vol.stats.cap_triangles << " cap triangles, "
-                                  << vol.vertices.size() / 4 << " vertices, "
-                                  << vol.stats.coplanar_skipped << " coplanar");
+    WARN(vol.stats.silhouette_edges << " silhouette edges, " << vol.stats.side_triangles
+                                    << " side + " << vol.stats.cap_triangles << " cap triangles, "
+                                    << vol.vertices.size() / 4 << " vertices, "
+                                    << vol.stats.coplanar_skipped << " coplanar; "
+                                    << tbb::this_task_arena::max_concurrency() << " threads");
+    CHECK(vol.indices == reused.indices);
     CHECK(vol.indices.size() / 3 == vol.stats.side_triangles + vol.stats.cap_triangles);
   }
 }
