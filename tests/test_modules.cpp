@@ -66,13 +66,11 @@ std::vector<glm::vec3> probe_points() {
 
 TEST_CASE("modules: the build's folder holds embree and reference, both usable", "[modules]") {
   ModuleRegistry reg({LMM_MODULE_DIR});
+  // Other modules (GPU ones) may sit beside them; those are tested elsewhere.
   std::vector<std::string> names;
   for (const ModuleInfo& m : reg.modules()) {
+    if (m.name != "embree" && m.name != "reference") continue;
     names.push_back(m.name);
-    if (m.name == "gl-shadowmap") {  // GL: usable only where its probe succeeds ([gl] tests)
-      REQUIRE_FALSE(m.capabilities & LMM_CAP_TRANSPARENT_OCCLUDERS);
-      continue;
-    }
     REQUIRE(m.usable);
     REQUIRE(m.capabilities & LMM_CAP_TRANSPARENT_OCCLUDERS);
   }
@@ -112,7 +110,8 @@ TEST_CASE("modules: LMM_DISABLE_MODULES switches a module off", "[modules]") {
   REQUIRE(ref);
   REQUIRE(ref->disabled);
   REQUIRE_FALSE(ref->usable);
-  REQUIRE_FALSE(reg.modules()[0].disabled);  // embree
+  for (const ModuleInfo& m : reg.modules())
+    if (m.name != "reference") REQUIRE_FALSE(m.disabled);
   REQUIRE_THROWS_WITH(reg.select("reference", "--visibility"),
                       Contains("disabled by LMM_DISABLE_MODULES"));
 }
