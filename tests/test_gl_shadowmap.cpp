@@ -175,11 +175,15 @@ Agreement compare_nodes(const Scene& scene, VisibilityModule& gl, VisibilityModu
   return a;
 }
 
-void check_node_agreement(const Scene& scene, double min_share = 0.995, int map_size = kMapSize) {
+// Returns the gl module's statistics. `options` are appended to size=N
+// (edge_rays is on by default: exact rays for nodes beside a shadow edge).
+Json check_node_agreement(const Scene& scene, double min_share = 0.995, int map_size = kMapSize,
+                          const std::string& options = "") {
   const auto nodes = used_nodes(scene);
   std::string why;
   ModuleRegistry reg({LMM_MODULE_DIR});
-  VisibilityModule gl(reg.select("gl-shadowmap", "test"), fmt::format("size={}", map_size));
+  VisibilityModule gl(reg.select("gl-shadowmap", "test"),
+                      fmt::format("size={}{}", map_size, options.empty() ? "" : "," + options));
   VisibilityModule em(reg.select("embree", "test"), "");
   const double h = *scene.render.lightmesh.h;
   const LightMeshGrid grid = lightmesh_grid_for(scene, h, h * scene.render.lightmesh.r_over_h);
@@ -198,6 +202,7 @@ void check_node_agreement(const Scene& scene, double min_share = 0.995, int map_
     REQUIRE(a.explained == a.nodes - a.agree);
   }
   REQUIRE(total > 0);
+  return gl.stats();
 }
 
 RenderResult render_with(Scene s, const std::string& visibility,
@@ -363,24 +368,31 @@ TEST_CASE("gl: node visibility equals embree's on a small scene with glass", "[g
   check_node_agreement(load_scene(small_scene(d, glm::dvec3(0.0), 64)));
 }
 
+// Gazebo and park: the issue asks >= 99.5%; with the edge rays all nodes
+// agree here, so the tests ask 99.9% (the map alone, edge_rays=0, gives
+// 99.52-99.61% and fails them).
 TEST_CASE("gl: node visibility equals embree's on gazebo", "[gl]") {
   REQUIRE_GL();
-  check_node_agreement(benchmark("gazebo", 96, 1.0));
+  check_node_agreement(benchmark("gazebo", 96, 1.0), 0.999);
 }
 
 TEST_CASE("gl: node visibility equals embree's on park", "[gl]") {
   REQUIRE_GL();
-  check_node_agreement(benchmark("park", 96, 1.0));
+  check_node_agreement(benchmark("park", 96, 1.0), 0.999);
 }
 
-// Garden misses the 99.5% target: its foliage is made of leaves smaller than
-// a texel footprint (0.1 at the light's distance with 1024^2 faces), which the
-// map samples only at texel centres. Measured: 96.6% equal at size=1024,
-// 97.8% at 2048, 98.8% at 4096 (light 0); every other node beside a shadow
-// edge. Checked at 1024 (the default) with the measured share less a margin.
-TEST_CASE("gl: node visibility on garden: 96% equal, the rest beside a shadow edge", "[gl]") {
+// Garden's foliage is made of leaves smaller than a texel footprint (0.1 at
+// the light's distance with 1024^2 faces), which the map samples only at
+// texel centres: the map alone (edge_rays=0) gives ~96.3-96.6% equal. The
+// edge rays (default) re-test the nodes beside a shadow edge in the map.
+TEST_CASE("gl: node visibility equals embree's on garden (edge rays)", "[gl]") {
   REQUIRE_GL();
-  check_node_agreement(benchmark("garden", 96, 1.0), 0.96);
+  const Json st = check_node_agreement(benchmark("garden", 96, 1.0));
+  INFO(st.dump());
+  REQUIRE(st["edge_rays_enabled"] == true);
+  REQUIRE(st["shadow"]["edge_rays"].get<uint64_t>() > 0);
+  REQUIRE(st["shadow"]["edge_rays"].get<uint64_t>() <
+          st["shadow"]["nodes_looked_up"].get<uint64_t>() / 2);
 }
 
 TEST_CASE("gl: the module ignores glass and the host's pass brings it back", "[gl]") {
@@ -427,7 +439,8 @@ TEST_CASE("gl: lookup=gpu gives the lookup=cpu answers", "[gl]") {
   const Scene s = benchmark("gazebo", 64, 1.0);
   const auto nodes = used_nodes(s);
   ModuleRegistry reg({LMM_MODULE_DIR});
-  VisibilityModule cpu(reg.select("gl-shadowmap", "test"), "lookup=cpu");
+  // edge_rays=0: the map's answer on both sides (the GPU lookup has no edge rays).
+  VisibilityModule cpu(reg.select("gl-shadowmap", "test"), "lookup=cpu,edge_rays=0");
   VisibilityModule gpu(reg.select("gl-shadowmap", "test"), "lookup=gpu");
   cpu.set_scene(s, 1e-4f);
   gpu.set_scene(s, 1e-4f);
@@ -443,6 +456,8 @@ TEST_CASE("gl: lookup=gpu gives the lookup=cpu answers", "[gl]") {
     REQUIRE(double(same) >= 0.9995 * double(a.size()));
   }
   REQUIRE(gpu.stats()["lookup"] == "gpu");
+  REQUIRE(cpu.stats()["shadow"]["edge_rays"] == 0);
+  REQUIRE(gpu.stats()["edge_rays_enabled"] == false);
 }
 
 TEST_CASE("gl: camera depth equals Embree's primary hits on the benchmark scenes", "[gl]") {
@@ -478,6 +493,7 @@ TEST_CASE("gl: --camera-depth gl renders the embree image and statistics name th
   REQUIRE(ms["shadow"]["nodes_looked_up"].get<int>() > 100);
   REQUIRE(ms["shadow"]["gpu_ms"].get<double>() > 0.0);
   REQUIRE(ms["shadow"].contains("readback_ms"));
+  REQUIRE(ms["shadow"].contains("edge_rays"));
   REQUIRE(ms["shadow"]["passes"].size() >= 1);
   REQUIRE(ms["camera"]["frames"] == 1);
   REQUIRE(st["camera_depth"]["module"] == "gl-shadowmap");
@@ -588,14 +604,12 @@ TEST_CASE("gl: --camera-depth with a module lacking the capability is a clear er
   TempDir d("glnocap");
   const fs::path scene = small_scene(d, glm::dvec3(0.0), 16);
   std::string err;
-  const int rc = run_lmm(
-      fmt::format("render {} -o {} --camera-depth reference -q", scene.string(),
-                  (d / "out.png").string()),
-      &err);
+  const int rc = run_lmm(fmt::format("render {} -o {} --camera-depth reference -q", scene.string(),
+                                     (d / "out.png").string()),
+                         &err);
   INFO(err);
   REQUIRE(rc != 0);
-  REQUIRE_THAT(err, Contains("--camera-depth reference") &&
-                        Contains("has no camera-depth stage") &&
+  REQUIRE_THAT(err, Contains("--camera-depth reference") && Contains("has no camera-depth stage") &&
                         Contains("--camera-depth embree"));
   REQUIRE_FALSE(fs::exists(d / "out.png"));
 }

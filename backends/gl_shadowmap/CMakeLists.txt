@@ -10,8 +10,9 @@ add_library(lmm_module_gl_shadowmap MODULE
   gl_shadowmap_module.cpp egl_context.cpp gl_program.cpp gl_scene.cpp shadow_maps.cpp
   visibility_buffer.cpp)
 target_include_directories(lmm_module_gl_shadowmap PRIVATE ${CMAKE_SOURCE_DIR})
+# lmm_embree_kernel: the exact rays for nodes beside a shadow edge (edge_rays=1).
 target_link_libraries(lmm_module_gl_shadowmap PRIVATE PkgConfig::EPOXY glm::glm
-  nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS})
+  nlohmann_json::nlohmann_json lmm_embree_kernel ${CMAKE_DL_LIBS})
 set_target_properties(lmm_module_gl_shadowmap PROPERTIES
   PREFIX ""
   CXX_VISIBILITY_PRESET hidden

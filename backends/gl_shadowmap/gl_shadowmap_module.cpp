@@ -14,7 +14,8 @@
  * (cpu: read the rendered rectangles back, default; gpu: a compute shader);
  * cull=0|1 draw only the triangles that can reach each pass's rectangle
  * (CPU culling against its pyramid, default 1); cache_mb=M CPU copies of
- * faces kept (1024).
+ * faces kept (1024); edge_rays=0|1 (default 1, lookup=cpu only): re-test
+ * the nodes the map is unsure of with exact Embree rays (below).
  *
  * Precision and what error remains: each map is rendered from the light
  * with vertices uploaded as float(p - L) computed in double and stores the
@@ -32,6 +33,18 @@
  * as seen from L, or within the bias in front of / behind a surface.
  * Occluders nearer to L than 1e-7 of the scene's radius are clipped away.
  *
+ * Edge rays (edge_rays=1, the default, with lookup=cpu): a node whose
+ * comparison differs from that against any texel of its 3x3 neighbourhood
+ * (a shadow edge or depth step in the map within a texel footprint), or
+ * whose neighbourhood leaves the face, is re-tested with an Embree occlusion
+ * ray to L over the opaque triangles (BVH built with the maps, in
+ * lightmesh.setup), with the embree module's rules: no hit within
+ * `tolerance` of the node or at the light. What remains is an occluder that
+ * no texel centre of the 3x3 neighbourhood sees (smaller than a texel,
+ * wholly between centres): the map gives no sign of it. stats_json counts
+ * the re-tested nodes (shadow.edge_rays) and their time (edge_ms). The GPU
+ * lookup (lookup=gpu) has no such fallback: its answers are the map's.
+ *
  * Limits: one GL context per module context, not thread-safe (the host
  * serialises queries and sends all of a light's nodes in one call); map
  * memory 6 N^2 floats on the GPU plus the read-back rectangles.
@@ -42,6 +55,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "backends/embree/embree_kernel.h"
 #include "backends/gl_shadowmap/egl_context.h"
 #include "backends/gl_shadowmap/gl_scene.h"
 #include "backends/gl_shadowmap/shadow_maps.h"
@@ -57,6 +71,10 @@ struct Context {
   ShadowOptions opt;
   std::unique_ptr<EglContext> egl;
   SceneGeometry geometry;
+  // edge_rays: Embree over the opaque triangles (the arrays it points into).
+  std::vector<glm::vec3> exact_positions;
+  std::vector<glm::u32vec3> exact_triangles;
+  std::unique_ptr<lmm::EmbreeKernel> exact;
   std::unique_ptr<GlGeometry> geo;
   std::unique_ptr<ShadowMaps> maps;
   std::unique_ptr<VisibilityBuffer> camera;
@@ -108,13 +126,15 @@ void* create(const char* options) {
       c->opt.cull = val == "1";
     } else if (key == "lookup" && (val == "cpu" || val == "gpu")) {
       c->opt.gpu_lookup = val == "gpu";
+    } else if (key == "edge_rays" && (val == "0" || val == "1")) {
+      c->opt.edge_rays = val == "1";
     } else if (key == "threads") {
       // The host passes the embree module's options to others only when asked;
       // accept and ignore so a shared --module-options string works.
     } else {
       g_create_error = "gl-shadowmap: bad option \"" + kv +
                        "\"; options are size=N (texels per cube face edge), slope=F, "
-                       "lookup=cpu|gpu, cull=0|1, cache_mb=M";
+                       "lookup=cpu|gpu, cull=0|1, cache_mb=M, edge_rays=0|1";
       return nullptr;
     }
   }
@@ -148,6 +168,27 @@ void destroy(void* ctx) {
   delete c;
 }
 
+// The Embree kernel of the edge rays (lookup=cpu, edge_rays=1), made with
+// the maps: one object, the opaque triangles of the merged geometry (the
+// maps' triangles; float positions as the host gave them); none when nothing
+// is opaque.
+void make_maps(Context* c) {
+  c->exact.reset();
+  if (c->opt.edge_rays && !c->opt.gpu_lookup && c->geometry.opaque_triangles > 0) {
+    const SceneGeometry& g = c->geometry;
+    c->exact_positions.assign(g.positions.begin(), g.positions.end());
+    c->exact_triangles.resize(g.opaque_triangles);
+    std::memcpy(c->exact_triangles.data(), g.indices.data(),
+                size_t(g.opaque_triangles) * sizeof(glm::u32vec3));
+    c->exact = std::make_unique<lmm::EmbreeKernel>(
+        std::vector<lmm::KernelObject>{{c->exact_positions.data(), c->exact_positions.size(),
+                                        c->exact_triangles.data(), c->exact_triangles.size(),
+                                        0.0f}},
+        0);
+  }
+  c->maps = std::make_unique<ShadowMaps>(c->geometry, *c->geo, c->opt, c->exact.get());
+}
+
 int set_scene(void* ctx, const lmm_scene_desc* s) {
   auto* c = static_cast<Context*>(ctx);
   if (!s || s->struct_size < LMM_SCENE_DESC_SIZE_V1_0)
@@ -161,10 +202,9 @@ int set_scene(void* ctx, const lmm_scene_desc* s) {
     if (!err.empty()) return fail(c, "set_scene: " + err);
     c->geo = std::make_unique<GlGeometry>(c->geometry);
     // With a light-mesh grid the host will ask for nodes: make the maps (and
-    // compile their shaders) now, in lightmesh.setup. A context used only
-    // for camera depth never makes them.
-    if (s->struct_size >= LMM_SCENE_DESC_SIZE_V1_1 && s->grid_step > 0)
-      c->maps = std::make_unique<ShadowMaps>(c->geometry, *c->geo, c->opt);
+    // compile their shaders) and the edge rays' BVH now, in lightmesh.setup.
+    // A context used only for camera depth never makes them.
+    if (s->struct_size >= LMM_SCENE_DESC_SIZE_V1_1 && s->grid_step > 0) make_maps(c);
   } catch (const std::exception& e) {
     return fail(c, std::string("set_scene: ") + e.what());
   }
@@ -179,7 +219,7 @@ int query(void* ctx, uint32_t light, const float* points, uint32_t count, float*
                        std::to_string(c->geometry.lights.size()) + ")");
   try {
     EglContext::Current cur(*c->egl);
-    if (!c->maps) c->maps = std::make_unique<ShadowMaps>(c->geometry, *c->geo, c->opt);
+    if (!c->maps) make_maps(c);
     c->maps->query(light, points, count, out);
   } catch (const std::exception& e) {
     return fail(c, std::string("query: ") + e.what());
@@ -211,7 +251,8 @@ const char* stats_json(void* ctx) {
   auto* c = static_cast<Context*>(ctx);
   nlohmann::json j{{"renderer", c->renderer},
                    {"map_size", c->opt.size},
-                   {"lookup", c->opt.gpu_lookup ? "gpu" : "cpu"}};
+                   {"lookup", c->opt.gpu_lookup ? "gpu" : "cpu"},
+                   {"edge_rays_enabled", c->exact != nullptr}};
   if (c->maps) {
     const ShadowStats& s = c->maps->stats();
     nlohmann::json passes = nlohmann::json::array();
@@ -230,6 +271,8 @@ const char* stats_json(void* ctx) {
                    {"lookup_ms", s.lookup_ms},
                    {"lookup_gpu_ms", s.lookup_gpu_ms},
                    {"query_ms", s.query_ms},
+                   {"edge_rays", s.edge_rays},
+                   {"edge_ms", s.edge_ms},
                    {"nodes_looked_up", s.nodes},
                    {"queries", s.queries},
                    {"passes", passes}};

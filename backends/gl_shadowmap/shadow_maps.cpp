@@ -10,7 +10,9 @@
 #include <stdexcept>
 #include <thread>
 
+#include "backends/embree/embree_kernel.h"
 #include "backends/gl_shadowmap/gl_program.h"
+#include "core/ray_offset.h"
 
 namespace lmm::gl {
 
@@ -105,8 +107,9 @@ const double ShadowMaps::kUp[6][3] = {{0, 1, 0}, {0, 1, 0}, {0, 0, 1},
 const double ShadowMaps::kRight[6][3] = {{0, 0, -1}, {0, 0, 1}, {1, 0, 0},
                                          {-1, 0, 0}, {1, 0, 0}, {-1, 0, 0}};
 
-ShadowMaps::ShadowMaps(const SceneGeometry& g, GlGeometry& geo, const ShadowOptions& opt)
-    : g_(g), geo_(geo), opt_(opt), N_(opt.size) {
+ShadowMaps::ShadowMaps(const SceneGeometry& g, GlGeometry& geo, const ShadowOptions& opt,
+                       const EmbreeKernel* exact)
+    : g_(g), geo_(geo), opt_(opt), exact_(opt.edge_rays ? exact : nullptr), N_(opt.size) {
   GLint max_tex = 0, max_rb = 0, max_layers = 0;
   glGetIntegerv(GL_MAX_TEXTURE_SIZE, &max_tex);
   glGetIntegerv(GL_MAX_RENDERBUFFER_SIZE, &max_rb);
@@ -278,6 +281,43 @@ void ShadowMaps::evict_other_lights(uint32_t light) {
       }
 }
 
+void ShadowMaps::edge_rays(uint32_t light, const float* points, const std::vector<uint32_t>& idx,
+                           float* out) {
+  // As the embree module: the segment x -> L in float, surfaces within the
+  // tolerance of x and at the light itself do not count.
+  const glm::vec3 L(g_.lights[light]);
+  const float tol = float(g_.tolerance);
+  const uint32_t n_all = uint32_t(idx.size());
+  parallel_chunks((n_all + 15) / 16, [&](uint32_t begin, uint32_t end) {
+    for (uint32_t p = begin; p < end; ++p) {
+      const uint32_t base = 16 * p, n = std::min<uint32_t>(16, n_all - base);
+      alignas(64) int valid[16];
+      alignas(64) RTCRay16 r;
+      for (uint32_t k = 0; k < 16; ++k) {
+        // Masked-off lanes repeat lane 0 (Debian's Embree asserts on garbage).
+        const uint32_t src = idx[base + (k < n ? k : 0)];
+        const glm::vec3 x(points[3 * src], points[3 * src + 1], points[3 * src + 2]);
+        glm::vec3 d = L - x;
+        const float dist = glm::length(d);
+        valid[k] = (k < n && dist > 0.0f) ? -1 : 0;
+        d = dist > 0.0f ? d / dist : glm::vec3(0, 0, 1);
+        r.org_x[k] = x.x, r.org_y[k] = x.y, r.org_z[k] = x.z;
+        r.dir_x[k] = d.x, r.dir_y[k] = d.y, r.dir_z[k] = d.z;
+        r.tfar[k] = dist > 0.0f ? lmm::shadow_tfar(x, L, dist) : 0.0f;
+        r.tnear[k] = r.tfar[k] > tol ? tol : 0.0f;
+        r.time[k] = 0.0f;
+        r.mask[k] = 0xFFFFFFFFu;
+        r.id[k] = k;
+        r.flags[k] = 0;
+      }
+      // Only opaque objects are in the kernel: every hit blocks.
+      exact_->occluded16(valid, r, /*see_transparent=*/true, /*coherent=*/false);
+      for (uint32_t k = 0; k < n; ++k)
+        out[idx[base + k]] = valid[k] && r.tfar[k] < 0.0f ? 0.0f : 1.0f;
+    }
+  });
+}
+
 void ShadowMaps::query(uint32_t light, const float* points, uint32_t count, float* out) {
   auto tq = Clock::now();
   ++st_.queries;
@@ -349,6 +389,11 @@ void ShadowMaps::query(uint32_t light, const float* points, uint32_t count, floa
     // 7.4-7.5 on the CPU over the read-back rectangles.
     auto t0 = Clock::now();
     const auto& faces = copies_[light];
+    // With edge rays: uncertain[i] = 1 where node i's comparison differs from
+    // that against a texel of its 3x3 neighbourhood (a shadow edge in the map
+    // within a texel footprint) or the neighbourhood leaves the read-back
+    // rectangle (only at a face's border: the rectangle has a margin).
+    std::vector<uint8_t> uncertain(exact_ ? count : 0);
     parallel_chunks(count, [&](uint32_t begin, uint32_t end) {
       for (uint32_t i = begin; i < end; ++i) {
         const Ref& r = refs[i];
@@ -357,12 +402,34 @@ void ShadowMaps::query(uint32_t light, const float* points, uint32_t count, floa
           continue;
         }
         const FaceCopy& c = faces[r.face];
-        const float m = c.texels[size_t(r.y - uint32_t(c.rect.y0)) * size_t(c.rect.x1 - c.rect.x0) +
-                                 (r.x - uint32_t(c.rect.x0))];
-        out[i] = r.d <= m + tol + 2e-6f * r.d ? 1.0f : 0.0f;
+        const size_t w = size_t(c.rect.x1 - c.rect.x0);
+        auto lit_by = [&](float m) { return r.d <= m + tol + 2e-6f * r.d; };
+        const bool lit =
+            lit_by(c.texels[size_t(r.y - uint32_t(c.rect.y0)) * w + (r.x - uint32_t(c.rect.x0))]);
+        out[i] = lit ? 1.0f : 0.0f;
+        if (!exact_) continue;
+        const int x = int(r.x), y = int(r.y);
+        if (x - 1 < c.rect.x0 || x + 1 >= c.rect.x1 || y - 1 < c.rect.y0 || y + 1 >= c.rect.y1) {
+          uncertain[i] = 1;
+          continue;
+        }
+        const float* row = &c.texels[size_t(y - 1 - c.rect.y0) * w + size_t(x - 1 - c.rect.x0)];
+        bool differs = false;
+        for (int dy = 0; dy < 3; ++dy, row += w)
+          for (int dx = 0; dx < 3; ++dx) differs |= lit_by(row[dx]) != lit;
+        uncertain[i] = differs;
       }
     });
     st_.lookup_ms += ms_since(t0);
+    if (exact_) {
+      auto te = Clock::now();
+      std::vector<uint32_t> idx;
+      for (uint32_t i = 0; i < count; ++i)
+        if (uncertain[i]) idx.push_back(i);
+      edge_rays(light, points, idx, out);
+      st_.edge_rays += idx.size();
+      st_.edge_ms += ms_since(te);
+    }
   } else {
     auto t0 = Clock::now();
     std::vector<float> nodes(size_t(count) * 4);

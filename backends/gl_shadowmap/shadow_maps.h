@@ -15,6 +15,14 @@
 // rendered rectangles back (lookup=cpu, kept per light and face so later
 // lazy queries reuse them), or by a compute shader over the nodes
 // (lookup=gpu: no map readback, nodes up and results down).
+//
+// Edge rays (lookup=cpu with an exact kernel given, option edge_rays=1): a
+// node whose comparison differs from that against any texel of its 3x3
+// neighbourhood (or whose neighbourhood leaves the face) lies within about a
+// texel footprint of a shadow edge in the map, where the map's answer is
+// uncertain; such nodes are re-tested with an exact Embree occlusion ray to
+// the light over the opaque objects (the embree module's tolerance rules).
+// The GPU lookup has no such fallback.
 #pragma once
 #include <epoxy/gl.h>
 
@@ -27,6 +35,10 @@
 #include "backends/gl_shadowmap/gl_program.h"
 #include "backends/gl_shadowmap/gl_scene.h"
 
+namespace lmm {
+class EmbreeKernel;
+}
+
 namespace lmm::gl {
 
 struct ShadowOptions {
@@ -36,6 +48,7 @@ struct ShadowOptions {
   bool gpu_lookup = false;
   double cache_mb = 1024;  // CPU copies of rendered faces kept at most
   bool cull = true;        // draw only triangles that can reach the rendered rectangle
+  bool edge_rays = true;   // lookup=cpu: exact rays for nodes beside a shadow edge in the map
 };
 
 struct PassRecord {
@@ -49,6 +62,8 @@ struct ShadowStats {
   double cull_ms = 0;
   double gpu_ms = 0, readback_ms = 0, upload_ms = 0, lookup_ms = 0, lookup_gpu_ms = 0;
   double query_ms = 0;             // wall time inside query(), all of it
+  uint64_t edge_rays = 0;          // nodes re-tested by an exact ray (edge_rays=1)
+  double edge_ms = 0;              // finding them and tracing their rays
   std::vector<PassRecord> passes;  // the first kMaxPassRecords
   static constexpr size_t kMaxPassRecords = 48;
 };
@@ -56,7 +71,10 @@ struct ShadowStats {
 class ShadowMaps {
  public:
   // The context must be current; throws std::runtime_error naming the limit hit.
-  ShadowMaps(const SceneGeometry& g, GlGeometry& geo, const ShadowOptions& opt);
+  // `exact`: Embree over the opaque objects, for the edge rays (lookup=cpu);
+  // nullptr: the map's answer everywhere. It must outlive the maps.
+  ShadowMaps(const SceneGeometry& g, GlGeometry& geo, const ShadowOptions& opt,
+             const EmbreeKernel* exact = nullptr);
   ~ShadowMaps();
   ShadowMaps(const ShadowMaps&) = delete;
   ShadowMaps& operator=(const ShadowMaps&) = delete;
@@ -87,10 +105,13 @@ class ShadowMaps {
   uint32_t cull(uint32_t light, int face, const Rect& r);
   void read_back(uint32_t light, int face, const Rect& r);
   void evict_other_lights(uint32_t light);
+  // Exact occlusion rays from the nodes idx to the light: out[i] = 1 or 0.
+  void edge_rays(uint32_t light, const float* points, const std::vector<uint32_t>& idx, float* out);
 
   const SceneGeometry& g_;
   GlGeometry& geo_;
   ShadowOptions opt_;
+  const EmbreeKernel* exact_;
   int N_;
   double near_;
   GLuint tex_ = 0, depth_ = 0, fbo_ = 0, prog_ = 0, lookup_prog_ = 0;
