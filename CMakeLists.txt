@@ -13,6 +13,9 @@ endif()
 
 option(LMM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(LMM_BUILD_TESTS "Build the test suite" ON)
+# libFuzzer targets for the scene and mesh loaders (tests/fuzz); needs clang.
+# A fuzz build holds only lmm_core and the targets, all instrumented.
+option(LMM_FUZZ "Build only lmm_core and the libFuzzer targets (clang, ASan + UBSan)" OFF)
 
 add_compile_options(-Wall -Wextra -Wpedantic -Wshadow -Wno-missing-field-initializers)
 if(LMM_SANITIZE)
@@ -31,6 +34,14 @@ find_package(tinyexr REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
 
+if(LMM_FUZZ)
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+  add_subdirectory(core)
+  add_subdirectory(tests/fuzz)
+  return()
+endif()
 add_subdirectory(core)
 add_subdirectory(backends)
 add_subdirectory(pipeline)

@@ -1,0 +1,28 @@
+#!/usr/bin/env bash
+# The sanitizer and fuzzing half of CI (.ci/run runs tools/setup.sh test first):
+#   1. the `asan` preset (AddressSanitizer + UndefinedBehaviorSanitizer, leak
+#      checking on) builds everything and runs the whole test suite: any
+#      error or leak fails the test that caused it;
+#   2. tests/fuzz/run.sh runs each libFuzzer target (scene, obj, off, ply) for
+#      LMM_CI_FUZZ_SECONDS (default 20) over its committed corpus.
+# LMM_ASAN_TESTS=REGEX limits step 1 to the matching CTest names (default:
+# all). GPU-emulating tests (llvmpipe, lavapipe) see LMM_TEST_SMALL=1 and are
+# expected to shrink their images under it: the sanitizers slow code ~3-10x.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+t0=$SECONDS
+
+cmake --preset asan
+cmake --build --preset asan -j2
+export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:strict_string_checks=1:detect_stack_use_after_return=0
+export LSAN_OPTIONS=suppressions=$PWD/tests/asan/lsan.supp:print_suppressions=0
+export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+export LMM_TEST_SMALL=1
+filter=()
+[ -n "${LMM_ASAN_TESTS:-}" ] && filter=(-R "$LMM_ASAN_TESTS")
+ctest --preset asan -j2 "${filter[@]}"
+echo "ci: asan build and tests took $((SECONDS - t0)) s"
+
+t1=$SECONDS
+bash tests/fuzz/run.sh "${LMM_CI_FUZZ_SECONDS:-20}"
+echo "ci: fuzzing took $((SECONDS - t1)) s"
