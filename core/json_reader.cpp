@@ -35,7 +35,8 @@ std::string json_type_name(const Json& v) {
 double read_number(const Json& v, const JsonAt& at) {
   if (!v.is_number()) at.fail("expected a number, got " + json_type_name(v));
   double d = v.get<double>();
-  if (!std::isfinite(d)) at.fail("the number is not finite");
+  if (!std::isfinite(d))
+    at.fail("the number is too large for a double (beyond 1.8e308); give a finite value");
   return d;
 }
 
@@ -43,7 +44,8 @@ int read_int(const Json& v, const JsonAt& at) {
   double d = read_number(v, at);
   if (d != std::floor(d)) at.fail(fmt::format("expected an integer, got {}", d));
   if (d < std::numeric_limits<int>::min() || d > std::numeric_limits<int>::max())
-    at.fail(fmt::format("integer {} is out of range", d));
+    at.fail(fmt::format("integer {} is out of range (at most {} in magnitude)", d,
+                        std::numeric_limits<int>::max()));
   return int(d);
 }
 
@@ -119,7 +121,9 @@ void expand_dotted_keys(Json& v, const JsonAt& at) {
   for (const std::string& key : dotted) {
     size_t dot = key.find('.');
     std::string head = key.substr(0, dot), rest = key.substr(dot + 1);
-    if (head.empty() || rest.empty()) at.child(key).fail("malformed dotted key");
+    if (head.empty() || rest.empty())
+      at.child(key).fail(
+          "malformed dotted key: each dot needs a key name on both sides, e.g. \"render.method\"");
     Json value = std::move(v[key]);
     v.erase(key);
     Json& parent = v[head];

@@ -77,7 +77,10 @@ using mesh_detail::fail;
 
 std::string read_whole_file(const std::filesystem::path& file) {
   std::unique_ptr<std::FILE, int (*)(std::FILE*)> f(std::fopen(file.c_str(), "rb"), &std::fclose);
-  if (!f) fail(file, fmt::format("cannot open mesh file: {}", std::strerror(errno)));
+  if (!f)
+    fail(file, fmt::format("cannot open mesh file: {}; check the path (a relative mesh path is "
+                           "taken from the scene file's folder)",
+                           std::strerror(errno)));
 
   // Read straight into a buffer of the expected size; the loop still copes
   // with a file that grows meanwhile or is not a regular file.

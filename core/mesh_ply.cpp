@@ -187,7 +187,9 @@ void assign_roles(const Path& file, Header& header) {
          "'face' element");
   }
   if (header.vertex_count > UINT32_MAX) {
-    fail(file, fmt::format("{} vertices is more than this reader supports", header.vertex_count));
+    fail(file, fmt::format("{} vertices is more than this reader supports (at most {} per mesh); "
+                           "split the mesh into several objects",
+                           header.vertex_count, UINT32_MAX));
   }
 }
 
@@ -218,7 +220,10 @@ Header parse_header(const Path& file, std::string_view data) {
     if (!tokens.next(keyword) || keyword == "comment" || keyword == "obj_info") continue;
 
     if (keyword == "end_header") {
-      if (!have_format) fail_at_line(file, line_no, "the PLY header has no 'format' line");
+      if (!have_format)
+        fail_at_line(file, line_no,
+                     "the PLY header has no 'format' line; add 'format ascii 1.0' (or "
+                     "binary_little_endian / binary_big_endian) after 'ply'");
       header.data_offset = pos;
       header.lines = line_no;
       assign_roles(file, header);
@@ -257,11 +262,15 @@ Header parse_header(const Path& file, std::string_view data) {
           {std::string(name), static_cast<std::uint64_t>(n), line_no, Kind::other, {}});
     } else if (keyword == "property") {
       if (header.elements.empty())
-        fail_at_line(file, line_no, "'property' before any 'element' line");
+        fail_at_line(file, line_no,
+                     "'property' before any 'element' line; declare the element (e.g. "
+                     "'element vertex 8') first");
       parse_property(file, line_no, tokens, header.elements.back());
     } else {
       fail_at_line(file, line_no,
-                   fmt::format("unknown PLY header line starting with {}", quoted(keyword)));
+                   fmt::format("unknown PLY header line starting with {}; a header line is one of "
+                               "format, element, property, comment, obj_info or end_header",
+                               quoted(keyword)));
     }
   }
 }

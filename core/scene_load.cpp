@@ -61,13 +61,18 @@ Camera read_camera(JsonObject o) {
   o.finish();
   if (!(c.fov_y_deg > 0 && c.fov_y_deg < 180))
     o.at("fov_y_deg").fail(fmt::format("must be in (0, 180) degrees, got {}", c.fov_y_deg));
-  if (c.width <= 0 || c.width > 65536) o.at("width").fail("must be in 1..65536");
-  if (c.height <= 0 || c.height > 65536) o.at("height").fail("must be in 1..65536");
+  if (c.width <= 0 || c.width > 65536)
+    o.at("width").fail(fmt::format("must be in 1..65536 pixels, got {}", c.width));
+  if (c.height <= 0 || c.height > 65536)
+    o.at("height").fail(fmt::format("must be in 1..65536 pixels, got {}", c.height));
   glm::dvec3 f = c.look_at - c.eye;
   double fl = glm::length(f);
   if (!(fl > 0) || fl <= 1e-12 * std::max(glm::length(c.eye), 1.0))
-    o.where().fail("eye and look_at are the same point; the view direction is undefined");
-  if (glm::length(c.up) == 0) o.at("up").fail("up is the zero vector");
+    o.where().fail(
+        "eye and look_at are the same point; the view direction is undefined: move look_at to "
+        "the point the camera should look at");
+  if (glm::length(c.up) == 0)
+    o.at("up").fail("up is the zero vector; give the image's up direction, e.g. [0, 1, 0]");
   double s = glm::length(glm::cross(f / fl, glm::normalize(c.up)));
   if (s < 1e-9)
     o.at("up").fail("up is parallel to the view direction (look_at - eye); choose another up");
@@ -122,7 +127,9 @@ void read_render(JsonObject o, RenderSettings& r) {
     }
     if (const Json* q = lm.find("r_over_h")) {
       r.lightmesh.r_over_h = read_number(*q, lm.at("r_over_h"));
-      if (!(r.lightmesh.r_over_h > 0)) lm.at("r_over_h").fail("must be > 0");
+      if (!(r.lightmesh.r_over_h > 0))
+        lm.at("r_over_h").fail(
+            fmt::format("must be > 0 (the default is 2.1), got {}", r.lightmesh.r_over_h));
     }
     if (const Json* q = lm.find("origin")) r.lightmesh.origin = read_vec3(*q, lm.at("origin"));
     if (const Json* q = lm.find("secondary"))
@@ -169,7 +176,8 @@ Scene load_scene(const std::filesystem::path& file) {
   std::ifstream in(file, std::ios::binary);
   if (!in)
     throw InputError(
-        fmt::format("{}: cannot open the scene file: {}", fname, std::strerror(errno)));
+        fmt::format("{}: cannot open the scene file: {}; check the path", fname,
+                    std::strerror(errno)));
   std::stringstream ss;
   ss << in.rdbuf();
   const std::string text = ss.str();
@@ -189,6 +197,28 @@ Scene load_scene(const std::filesystem::path& file) {
     std::string what = e.what();
     if (auto p = what.find("parse error"); p != std::string::npos) what = what.substr(p);
     throw InputError(fmt::format("{}:{}:{}: malformed JSON: {}", fname, line, col, what));
+  } catch (const Json::out_of_range& e) {
+    // A number beyond double's range (e.g. 1e999): nlohmann reports no
+    // position, so the number it quotes is looked up in the text.
+    std::string what = e.what();
+    if (auto p = what.find("number overflow"); p != std::string::npos) what = what.substr(p);
+    size_t line = 1, col = 1;
+    const size_t q = what.find('\''), q2 = what.rfind('\'');
+    if (q != std::string::npos && q2 > q) {
+      const size_t at = text.find(what.substr(q + 1, q2 - q - 1));
+      for (size_t i = 0; i < std::min(at, text.size()); ++i) {
+        if (text[i] == '\n')
+          ++line, col = 1;
+        else
+          ++col;
+      }
+    }
+    throw InputError(fmt::format(
+        "{}:{}:{}: malformed JSON: {}: the number is beyond double's range (1.8e308); give a "
+        "finite value",
+        fname, line, col, what));
+  } catch (const Json::exception& e) {
+    throw InputError(fmt::format("{}: malformed JSON: {}", fname, e.what()));
   }
 
   JsonAt at{&fname, ""};
@@ -258,7 +288,10 @@ Scene load_scene(const std::filesystem::path& file) {
         std::string m = v->get<std::string>();
         auto it = by_name.find(m);
         if (it == by_name.end())
-          o.at("material").fail(fmt::format("no material named \"{}\" in /materials", m));
+          o.at("material").fail(fmt::format(
+              "no material named \"{}\" in /materials; define it there or give the material "
+              "inline as an object",
+              m));
         obj.material = it->second;
       } else if (v->is_object()) {
         obj.material = uint32_t(scene.materials.size());
@@ -293,8 +326,10 @@ Scene load_scene(const std::filesystem::path& file) {
       glm::vec3 p = glm::vec3(pos[k]);
       if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
         o.at("transform")
-            .fail(fmt::format("vertex {} of {} is not finite after the transform", k,
-                              mpath.string()));
+            .fail(fmt::format(
+                "vertex {} of {} is not finite after the transform (beyond float's 3.4e38); use "
+                "a smaller scale or translation",
+                k, mpath.string()));
       obj.positions.push_back(p);
     }
     obj.triangles = cached->second.triangles;
@@ -309,7 +344,8 @@ Scene load_scene(const std::filesystem::path& file) {
 
   if (scene.triangle_count() == 0)
     top.at("objects").fail(
-        "the scene has no triangles to render (no objects, or only zero-area triangles)");
+        "the scene has no triangles to render (no objects, or only zero-area triangles); add an "
+        "object whose mesh has faces of non-zero area");
   return scene;
 }
 

@@ -27,6 +27,14 @@ uint64_t brick_order(glm::ivec3 n) {
 
 constexpr size_t kBatch = 4096;
 
+// Nodes within kOnPlane * h of a surface (the tolerance render() gives the
+// module too) are treated alike whichever side of it they lie on, so a node
+// layer exactly in a surface's plane gives the image of the lattice shifted
+// by a hair either way (tests/test_hard_lattice.cpp): rule (2)'s half-space
+// test drops nodes within it of P's tangent plane, and the segment P -> x
+// ignores surfaces within it of x.
+constexpr double kOnPlane = 1e-4;
+
 }  // namespace
 
 LightMeshGrid lightmesh_grid_for(const Scene& scene, double h, double r) {
@@ -119,6 +127,7 @@ void LightMeshMethod::interpolation_sets(const SurfacePoint* sp, int count, glm:
   // and half-space tests are sums built up axis by axis, so the inner loop
   // costs a few flops per candidate.
   const double q2 = r2 / (grid_.h * grid_.h);
+  const float end_tol = float(kOnPlane * grid_.h);
   glm::dvec3 f[16];
   double tz[16], nz[16], tyz[16], nyz[16];
   for (int i = 0; i < count; ++i) f[i] = (P[i] - grid_.origin) / grid_.h - glm::dvec3(base[i]);
@@ -141,7 +150,7 @@ void LightMeshMethod::interpolation_sets(const SurfacePoint* sp, int count, glm:
       for (int dx = 0; dx < K_; ++dx)
         for (int i = 0; i < count; ++i) {
           const double e = dx - f[i].x;
-          if (tyz[i] + e * e >= q2 || nyz[i] + N[i].x * e <= 0.0) continue;
+          if (tyz[i] + e * e >= q2 || nyz[i] + N[i].x * e <= kOnPlane) continue;
           const glm::ivec3 n = base[i] + glm::ivec3(dx, dy, dz);
           if (glm::any(glm::lessThan(n, glm::ivec3(0))) ||
               glm::any(glm::greaterThanEqual(n, grid_.dims)))
@@ -153,7 +162,8 @@ void LightMeshMethod::interpolation_sets(const SurfacePoint* sp, int count, glm:
           dir /= dist;
           rays.org_x[lanes] = org[i].x, rays.org_y[lanes] = org[i].y, rays.org_z[lanes] = org[i].z;
           rays.dir_x[lanes] = dir.x, rays.dir_y[lanes] = dir.y, rays.dir_z[lanes] = dir.z;
-          rays.tnear[lanes] = 0.0f, rays.tfar[lanes] = dist, rays.time[lanes] = 0.0f;
+          rays.tnear[lanes] = 0.0f, rays.tfar[lanes] = std::max(0.0f, dist - end_tol);
+          rays.time[lanes] = 0.0f;
           rays.mask[lanes] = 0xFFFFFFFFu, rays.flags[lanes] = 0;
           valid[lanes] = -1;
           lane_point[lanes] = i;

@@ -96,7 +96,9 @@ TEST_CASE("hard.degenerate: zero-area triangles are dropped, counted, and change
   REQUIRE(s.triangle_count() == 2 + 12);
   for (const Backend& b : hard_backends(true)) {
     INFO(b.label());
-    REQUIRE(same_bits(render_with(d, clean, b), render_with(d, dirty, b)));
+    const Image a = render_with(d, clean, b);
+    const Image c = render_with(d, dirty, b);  // leaves the dirty scene in scene.json
+    REQUIRE(same_bits(a, c));
   }
   // The CLI says how many it dropped.
   std::string err;

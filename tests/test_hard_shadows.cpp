@@ -136,7 +136,10 @@ TEST_CASE("hard.light_on_surface: a light on a wall's face lights one side only"
         const glm::vec3 c = img.at(x, y);
         if (!std::isfinite(c.x) || !std::isfinite(c.y) || !std::isfinite(c.z)) ++not_finite;
         const glm::dvec3 p = floor_point(s.camera, rays, x, y);
-        if (segment_hits_box(s.camera.eye, p, lo, hi) || std::fabs(p.z) > 1.9) continue;
+        // Floor (|x|, |z| < 3) not hidden by the wall, away from its ends (|z| = 2).
+        if (segment_hits_box(s.camera.eye, p, lo, hi) || std::fabs(p.z) > 1.9 ||
+            std::fabs(p.x) > 2.9)
+          continue;
         if (p.x < lo.x - 1e-9) {
           ++behind;
           if (c.x != amb) ++bad_behind;  // exactly ambient: nothing beyond it

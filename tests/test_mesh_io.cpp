@@ -412,8 +412,9 @@ TEST_CASE("mesh_io: unknown extension, missing file, directory", "[mesh_io]") {
   CHECK_THAT(error_of(bare), Contains(bare.string() + ": unknown mesh format (no file extension)"));
 
   const fs::path missing = dir.path() / "missing.obj";
-  CHECK(error_of(missing) ==
-        missing.string() + ": cannot open mesh file: No such file or directory");
+  CHECK_THAT(error_of(missing),
+             Contains(missing.string() + ": cannot open mesh file: No such file or directory") &&
+                 Contains("check the path"));
 
   const fs::path folder = dir.path() / "folder.ply";
   fs::create_directory(folder);

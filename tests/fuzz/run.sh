@@ -3,7 +3,8 @@
 # each for a bounded time over its committed seed corpus. Fails (exit 1) on any
 # crash, sanitizer report, escaped exception, timeout or memory blow-up; the
 # input that did it is left in build/fuzz/artifacts/ (add it as a regression
-# test in tests/test_hard_fuzz_regressions.cpp, and to the corpus).
+# test in tests/test_hard_fuzz_regressions.cpp, and copy it to
+# tests/fuzz/regressions/<target>/, which seeds every later run).
 #   tests/fuzz/run.sh [SECONDS_PER_TARGET] [TARGET...]   (default 30 s; scene obj off ply)
 # LMM_FUZZ_JOBS=N runs N targets side by side (default 1: CI machines are small).
 set -euo pipefail
@@ -20,18 +21,20 @@ mkdir -p "$out/artifacts"
 fail=0
 run_one() {
   local t=$1 work=$out/work/$1
-  mkdir -p "$work"
+  mkdir -p "$work" "tests/fuzz/regressions/$t"
   local dict=()
   [ -f "tests/fuzz/$t.dict" ] && dict=(-dict="tests/fuzz/$t.dict")
   # New inputs go to the work folder (first), the committed seeds stay as they are.
   # -timeout: one input taking longer than 10 s is a hang; -rss_limit_mb: a blow-up.
-  if "$out/tests/fuzz/fuzz_$t" "$work" "tests/fuzz/corpus/$t" "${dict[@]}" \
+  # Seeds: the committed corpus and every input that once crashed a loader.
+  if "$out/tests/fuzz/fuzz_$t" "$work" "tests/fuzz/corpus/$t" "tests/fuzz/regressions/$t" "${dict[@]}" \
       -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -max_len=8192 \
       -artifact_prefix="$out/artifacts/$t-" -print_final_stats=1 >"$out/$t.log" 2>&1; then
     echo "fuzz $t: ok ($(grep -m1 -o 'stat::number_of_executed_units: *[0-9]*' "$out/$t.log" | grep -o '[0-9]*$') runs in ${seconds} s)"
   else
     echo "fuzz $t: FAILED, see $out/$t.log and $out/artifacts/"
-    tail -n 40 "$out/$t.log"
+    grep -E "ERROR|SUMMARY|what\(\)|terminate called|runtime error|Test unit written|#1[0-9] " \
+      "$out/$t.log" | head -n 30
     return 1
   fi
 }
