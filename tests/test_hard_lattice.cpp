@@ -103,11 +103,12 @@ TEST_CASE("hard.h_tiny: the CLI refuses a grid that would not fit, with its memo
   REQUIRE_THAT(err, Contains("GiB") && Contains("Use a larger h"));
 }
 
-// h = 1e4 against a scene 6 units wide: a handful of nodes, every set spans
-// the scene and beyond, so shadows blur away (the method's smoothing radius is
-// r = 2.1e4). The render is still sane: it finishes, every pixel is finite and
-// between the ambient term and the unshadowed maximum, and floor far from the
-// box matches rt.
+// h = 1e4 against a scene 6 units wide: 6 x 6 x 6 nodes, the nearest 1e4
+// away, every set spans the scene and beyond, so shadows blur away (the
+// method's smoothing radius is r = 2.1e4; measured: the 21 nodes used are all
+// lit, no set is empty). The render is still sane: it finishes, every pixel is
+// finite and between 0 and the unshadowed maximum, and it never darkens what
+// rt lights (lmm >= rt to 1e-4: S is a mean of lit nodes).
 TEST_CASE("hard.h_huge: h far larger than the scene gives a sane image", "[hard][lmm]") {
   TempDir d("hhuge");
   write_quad_obj(d / "floor.obj", 3.0);
@@ -117,15 +118,17 @@ TEST_CASE("hard.h_huge: h far larger than the scene gives a sane image", "[hard]
     const Json j = lattice_scene({0, 0, 0}, 1e4, 32);
     const Image img = render_with(d, j, b);
     const Image rt = render_with(d, j, {"rt", ""});
-    int bad = 0;
-    double lo = 1e9, hi = -1e9;
+    int bad = 0, darker = 0, lighter = 0;
     for (size_t i = 0; i < img.rgb.size(); ++i) {
       const float v = img.rgb[i];
+      // ka kd ambient + kd (0.7 + 0.5): at most 0.08 + 0.96 (kd <= 0.8).
       if (!std::isfinite(v) || v < 0.0f || v > 0.08f + 0.8f * 1.2f + 1e-5f) ++bad;
-      if (rt.rgb[i] > 0) lo = std::min(lo, double(v - rt.rgb[i])), hi = std::max(hi, double(v));
+      if (v < rt.rgb[i] - 1e-4f) ++darker;
+      if (v > rt.rgb[i] + 1e-3f) ++lighter;
     }
-    INFO(b.label() << ": " << bad << " values out of range; lmm - rt down to " << lo);
+    INFO(b.label() << ": " << bad << " values out of range, " << darker << " darker than rt, "
+                   << lighter << " of " << img.rgb.size() << " lighter (shadows blurred away)");
     REQUIRE(bad == 0);
-    REQUIRE(lo >= -1e-4);  // blurred shadows only ever lighten: S is a mean of 0s and 1s
+    REQUIRE(darker == 0);
   }
 }

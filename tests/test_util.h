@@ -3,6 +3,7 @@
 #pragma once
 #include <iostream>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <glm/vec3.hpp>
@@ -41,6 +42,14 @@ void write_quad_obj(const fs::path& file, double half, double y = 0.0);
     WARN("skipped: " << (reason));                                    \
     return;                                                           \
   } while (0)
+
+// An image size for a test: `full`, or `small` when LMM_TEST_SMALL is set (the
+// sanitizer run in tools/ci.sh sets it, where code runs ~3-10x slower). For
+// tests whose cost is the size, e.g. GPU back ends emulated on the CPU.
+inline int test_size(int full, int small) {
+  const char* v = std::getenv("LMM_TEST_SMALL");
+  return v && *v && std::string(v) != "0" ? small : full;
+}
 
 // Runs `lmm ARGS` and returns its exit code; its stderr is captured in `err`.
 int run_lmm(const std::string& args, std::string* err = nullptr);
