@@ -36,7 +36,7 @@ double read_number(const Json& v, const JsonAt& at) {
   if (!v.is_number()) at.fail("expected a number, got " + json_type_name(v));
   double d = v.get<double>();
   if (!std::isfinite(d))
-    at.fail("the number is too large for a double (beyond 1.8e308); give a finite value");
+    at.fail("the number is not finite (NaN, or beyond 1.8e308); give a finite value");
   return d;
 }
 

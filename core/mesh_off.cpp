@@ -77,10 +77,11 @@ Counts parse_counts(const std::filesystem::path& file, std::uint64_t line, Token
                  "expected the counts line 'vertices faces edges' after the OFF header");
   }
   if (values[0] > std::int64_t{UINT32_MAX}) {
-    fail_at_line(file, line,
-                 fmt::format("{} vertices is more than this reader supports (at most {} per mesh); split "
-                             "the mesh into several objects",
-                             values[0], UINT32_MAX));
+    fail_at_line(
+        file, line,
+        fmt::format("{} vertices is more than this reader supports (at most {} per mesh); split "
+                    "the mesh into several objects",
+                    values[0], UINT32_MAX));
   }
   counts.vertices = values[0];
   counts.faces = values[1];

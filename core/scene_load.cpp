@@ -128,8 +128,8 @@ void read_render(JsonObject o, RenderSettings& r) {
     if (const Json* q = lm.find("r_over_h")) {
       r.lightmesh.r_over_h = read_number(*q, lm.at("r_over_h"));
       if (!(r.lightmesh.r_over_h > 0))
-        lm.at("r_over_h").fail(
-            fmt::format("must be > 0 (the default is 2.1), got {}", r.lightmesh.r_over_h));
+        lm.at("r_over_h")
+            .fail(fmt::format("must be > 0 (the default is 2.1), got {}", r.lightmesh.r_over_h));
     }
     if (const Json* q = lm.find("origin")) r.lightmesh.origin = read_vec3(*q, lm.at("origin"));
     if (const Json* q = lm.find("secondary"))
@@ -175,9 +175,8 @@ Scene load_scene(const std::filesystem::path& file) {
   const std::string fname = file.string();
   std::ifstream in(file, std::ios::binary);
   if (!in)
-    throw InputError(
-        fmt::format("{}: cannot open the scene file: {}; check the path", fname,
-                    std::strerror(errno)));
+    throw InputError(fmt::format("{}: cannot open the scene file: {}; check the path", fname,
+                                 std::strerror(errno)));
   std::stringstream ss;
   ss << in.rdbuf();
   const std::string text = ss.str();
@@ -288,10 +287,11 @@ Scene load_scene(const std::filesystem::path& file) {
         std::string m = v->get<std::string>();
         auto it = by_name.find(m);
         if (it == by_name.end())
-          o.at("material").fail(fmt::format(
-              "no material named \"{}\" in /materials; define it there or give the material "
-              "inline as an object",
-              m));
+          o.at("material")
+              .fail(fmt::format(
+                  "no material named \"{}\" in /materials; define it there or give the material "
+                  "inline as an object",
+                  m));
         obj.material = it->second;
       } else if (v->is_object()) {
         obj.material = uint32_t(scene.materials.size());

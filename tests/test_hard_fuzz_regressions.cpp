@@ -57,7 +57,8 @@ TEST_CASE("hard.fuzz: a number beyond double's range in the scene JSON", "[hard]
   // nlohmann throws out_of_range.406 for 11e308, not parse_error: it escaped
   // load_scene as a bare library exception without the file or the line.
   const std::string msg = regression_error("scene", "number_overflow.json");
-  REQUIRE_THAT(msg, Contains("scene.json:1:190: malformed JSON") && Contains("number overflow parsing '11e308'") &&
+  REQUIRE_THAT(msg, Contains("scene.json:1:190: malformed JSON") &&
+                        Contains("number overflow parsing '11e308'") &&
                         Contains("give a finite value"));
 }
 

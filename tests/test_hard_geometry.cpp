@@ -102,9 +102,9 @@ TEST_CASE("hard.degenerate: zero-area triangles are dropped, counted, and change
   }
   // The CLI says how many it dropped.
   std::string err;
-  REQUIRE(run_lmm("render " + (d / "scene.json").string() + " --method rt -o " +
-                      (d / "o.png").string(),
-                  &err) == 0);
+  REQUIRE(
+      run_lmm("render " + (d / "scene.json").string() + " --method rt -o " + (d / "o.png").string(),
+              &err) == 0);
   REQUIRE_THAT(err, Contains("dropped 4 zero-area triangles"));
 }
 
@@ -116,7 +116,8 @@ TEST_CASE("hard.nonfinite: NaN and infinite vertices are rejected with a message
   TempDir d("nonfinite");
   const Json j = base_scene({{{"mesh", "m.obj"}}}, 8);
   write_text(d / "scene.json", j.dump());
-  const std::string cmd = "render -q " + (d / "scene.json").string() + " -o " + (d / "o.png").string();
+  const std::string cmd =
+      "render -q " + (d / "scene.json").string() + " -o " + (d / "o.png").string();
   std::string err;
   for (const char* coord : {"nan", "inf", "-inf", "1e999"}) {
     write_text(d / "m.obj", fmt::format("v 0 0 0\nv 1 0 0\nv 0 {} 1\nf 1 2 3\n", coord));
@@ -163,19 +164,44 @@ TEST_CASE("hard.open_meshes: open and non-manifold occluders, every module agree
   write_quad_obj(d / "floor.obj", 3.0);
   // Open box: 5 faces of [-1,-0.2] x [0,0.8] x [-0.5,0.5], no top.
   write_obj(d / "openbox.obj",
-            {{-1, 0, -0.5}, {-0.2, 0, -0.5}, {-0.2, 0, 0.5}, {-1, 0, 0.5},
-             {-1, 0.8, -0.5}, {-0.2, 0.8, -0.5}, {-0.2, 0.8, 0.5}, {-1, 0.8, 0.5}},
-            {{0, 1, 2}, {0, 2, 3}, {0, 4, 5}, {0, 5, 1}, {1, 5, 6}, {1, 6, 2},
-             {2, 6, 7}, {2, 7, 3}, {3, 7, 4}, {3, 4, 0}});
+            {{-1, 0, -0.5},
+             {-0.2, 0, -0.5},
+             {-0.2, 0, 0.5},
+             {-1, 0, 0.5},
+             {-1, 0.8, -0.5},
+             {-0.2, 0.8, -0.5},
+             {-0.2, 0.8, 0.5},
+             {-1, 0.8, 0.5}},
+            {{0, 1, 2},
+             {0, 2, 3},
+             {0, 4, 5},
+             {0, 5, 1},
+             {1, 5, 6},
+             {1, 6, 2},
+             {2, 6, 7},
+             {2, 7, 3},
+             {3, 7, 4},
+             {3, 4, 0}});
   // Fin: three quads on the edge x = 0.8, z = 0, y in [0.3, 1.3].
   write_obj(d / "fin.obj",
-            {{0.8, 0.3, 0}, {0.8, 1.3, 0}, {1.5, 0.3, 0}, {1.5, 1.3, 0}, {0.3, 0.3, 0.5},
-             {0.3, 1.3, 0.5}, {0.4, 0.3, -0.6}, {0.4, 1.3, -0.6}},
+            {{0.8, 0.3, 0},
+             {0.8, 1.3, 0},
+             {1.5, 0.3, 0},
+             {1.5, 1.3, 0},
+             {0.3, 0.3, 0.5},
+             {0.3, 1.3, 0.5},
+             {0.4, 0.3, -0.6},
+             {0.4, 1.3, -0.6}},
             {{0, 2, 3}, {0, 3, 1}, {0, 1, 5}, {0, 5, 4}, {0, 6, 7}, {0, 7, 1}});
   // Mixed winding across an edge, and a bow-tie at one vertex.
   write_obj(d / "odd.obj",
-            {{0.2, 1.6, 0.8}, {1.0, 1.6, 0.8}, {0.6, 1.6, 1.5}, {0.6, 1.9, 0.1}, {-0.5, 1.4, 1.2},
-             {-0.2, 1.8, 1.6}, {-0.9, 1.2, 1.7}},
+            {{0.2, 1.6, 0.8},
+             {1.0, 1.6, 0.8},
+             {0.6, 1.6, 1.5},
+             {0.6, 1.9, 0.1},
+             {-0.5, 1.4, 1.2},
+             {-0.2, 1.8, 1.6},
+             {-0.9, 1.2, 1.7}},
             {{0, 1, 2}, {0, 3, 1}, {0, 4, 5}, {0, 6, 4}});
   const Json j = base_scene({{{"mesh", "floor.obj"}},
                              {{"mesh", "openbox.obj"}},

@@ -17,23 +17,23 @@ namespace {
 // A floor, a unit box on it, two lights; the lattice origin is set by the
 // caller (lightmesh.origin).
 Json lattice_scene(glm::dvec3 origin, double h, int size) {
-  return Json{{"format", "whitted-scene-1"},
-              {"camera",
-               {{"eye", {3, 4, 5}},
-                {"look_at", {0, 0.5, 0}},
-                {"fov_y_deg", 50},
-                {"width", size},
-                {"height", size}}},
-              {"ambient", 0.1},
-              {"lights",
-               {{{"type", "point"}, {"position", {2.1, 5.3, 1.2}}, {"intensity", 0.7}},
-                {{"type", "point"}, {"position", {-3.2, 4.1, 2.3}}, {"intensity", 0.5}}}},
-              {"objects",
-               {{{"mesh", "floor.obj"}, {"material", {{"kd", 0.8}}}},
-                {{"mesh", "box.obj"}, {"material", {{"kd", {0.8, 0.4, 0.2}}}}}}},
-              {"render",
-               {{"method", "lmm"},
-                {"lightmesh", {{"h", h}, {"origin", {origin.x, origin.y, origin.z}}}}}}};
+  return Json{
+      {"format", "whitted-scene-1"},
+      {"camera",
+       {{"eye", {3, 4, 5}},
+        {"look_at", {0, 0.5, 0}},
+        {"fov_y_deg", 50},
+        {"width", size},
+        {"height", size}}},
+      {"ambient", 0.1},
+      {"lights",
+       {{{"type", "point"}, {"position", {2.1, 5.3, 1.2}}, {"intensity", 0.7}},
+        {{"type", "point"}, {"position", {-3.2, 4.1, 2.3}}, {"intensity", 0.5}}}},
+      {"objects",
+       {{{"mesh", "floor.obj"}, {"material", {{"kd", 0.8}}}},
+        {{"mesh", "box.obj"}, {"material", {{"kd", {0.8, 0.4, 0.2}}}}}}},
+      {"render",
+       {{"method", "lmm"}, {"lightmesh", {{"h", h}, {"origin", {origin.x, origin.y, origin.z}}}}}}};
 }
 
 struct Diff {
@@ -75,8 +75,8 @@ TEST_CASE("hard.nodes_on_surface: nodes in the surface planes give the hair-shif
     for (double s : {hair, -hair}) {
       const Image shifted = render_with(d, lattice_scene({s, s, s}, h, 48), b);
       const Diff e = diff(exact, shifted);
-      INFO(b.label() << ", lattice shifted by " << s << ": max abs " << e.max_abs << ", "
-                     << e.over << " pixels off by more than 1e-3");
+      INFO(b.label() << ", lattice shifted by " << s << ": max abs " << e.max_abs << ", " << e.over
+                     << " pixels off by more than 1e-3");
       REQUIRE(e.max_abs < 1e-3);
     }
   }

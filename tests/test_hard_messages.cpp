@@ -60,12 +60,12 @@ TEST_CASE("hard.messages: scene errors say what to do", "[hard][errors]") {
   CHECK_THAT(error_of(j), Contains("/camera/height: must be in 1..65536 pixels, got 70000"));
   j = minimal();
   j["camera"]["look_at"] = {0, 2, 5};
-  CHECK_THAT(error_of(j), Contains("/camera: eye and look_at are the same point") &&
-                              Contains("move look_at"));
+  CHECK_THAT(error_of(j),
+             Contains("/camera: eye and look_at are the same point") && Contains("move look_at"));
   j = minimal();
   j["camera"]["up"] = {0, 0, 0};
-  CHECK_THAT(error_of(j), Contains("/camera/up: up is the zero vector; give") &&
-                              Contains("[0, 1, 0]"));
+  CHECK_THAT(error_of(j),
+             Contains("/camera/up: up is the zero vector; give") && Contains("[0, 1, 0]"));
   j = minimal();
   j["render"] = {{"lightmesh", {{"r_over_h", -1}}}};
   CHECK_THAT(error_of(j), Contains("/render/lightmesh/r_over_h: must be > 0 (the default is 2.1)"));
@@ -91,7 +91,7 @@ TEST_CASE("hard.messages: scene errors say what to do", "[hard][errors]") {
   // out-of-range integer.
   write_text(f, minimal().dump().replace(0, 1, "{\"ambient\": 1e999, "));
   CHECK_THAT(load_error(f), Contains(file + ":1:13: malformed JSON: number overflow parsing "
-                                           "'1e999'") &&
+                                            "'1e999'") &&
                                 Contains("give a finite value"));
   write_text(f, minimal().dump().replace(0, 1, "{\"render.\": 1, "));
   CHECK_THAT(load_error(f), Contains("malformed dotted key: each dot needs a key name"));

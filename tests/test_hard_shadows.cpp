@@ -39,12 +39,10 @@ glm::dvec3 floor_point(const Camera& c, const CameraRays& rays, int x, int y) {
 }
 
 Json scene_json(Json camera, Json lights, Json objects, double h, double ambient = 0.0) {
-  return Json{{"format", "whitted-scene-1"},
-              {"camera", camera},
-              {"ambient", ambient},
-              {"lights", lights},
-              {"objects", objects},
-              {"render", {{"method", "lmm"}, {"lightmesh", {{"h", h}}}}}};
+  return Json{
+      {"format", "whitted-scene-1"}, {"camera", camera},
+      {"ambient", ambient},          {"lights", lights},
+      {"objects", objects},          {"render", {{"method", "lmm"}, {"lightmesh", {{"h", h}}}}}};
 }
 
 Json point_light(glm::dvec3 p, double intensity = 1.0) {
@@ -66,9 +64,12 @@ TEST_CASE("hard.contact: the shadow of a plate 0.02 above the floor stays attach
   write_box_obj(d / "plate.obj", lo, hi);
   const glm::dvec3 L(xh - 1000.0, 1000.0, 0.0);
   // Looking straight down at the strip x in [xh - 0.02, xh + 0.18], 64 x 16.
-  const Json cam{{"eye", {xh + 0.08, 1.0, 0.0}}, {"look_at", {xh + 0.08, 0.0, 0.0}},
-                 {"up", {0, 0, -1}},           {"fov_y_deg", 2.0 * std::atan(0.025) * 180 / M_PI},
-                 {"width", 64},                {"height", 16}};
+  const Json cam{{"eye", {xh + 0.08, 1.0, 0.0}},
+                 {"look_at", {xh + 0.08, 0.0, 0.0}},
+                 {"up", {0, 0, -1}},
+                 {"fov_y_deg", 2.0 * std::atan(0.025) * 180 / M_PI},
+                 {"width", 64},
+                 {"height", 16}};
   // h = 0.01: r = 0.021 resolves a 0.07 wide shadow.
   const Json j = scene_json(cam, {point_light(L)},
                             {{{"mesh", "floor.obj"}, {"material", {{"kd", 1.0}}}},
@@ -119,10 +120,11 @@ TEST_CASE("hard.light_on_surface: a light on a wall's face lights one side only"
   write_quad_obj(d / "floor.obj", 3.0);
   write_box_obj(d / "wall.obj", lo, hi);
   const Json cam{{"eye", {0.4, 9, 0.5}}, {"look_at", {0, 0, 0}}, {"up", {0, 0, -1}},
-                 {"fov_y_deg", 40},      {"width", 48},         {"height", 48}};
+                 {"fov_y_deg", 40},      {"width", 48},          {"height", 48}};
   const double ambient = 0.1, kd = 0.8;
-  const Json j = scene_json(cam, {point_light(L)}, {{{"mesh", "floor.obj"}, {"material", {{"kd", kd}}}},
-                                                   {{"mesh", "wall.obj"}, {"material", {{"kd", kd}}}}},
+  const Json j = scene_json(cam, {point_light(L)},
+                            {{{"mesh", "floor.obj"}, {"material", {{"kd", kd}}}},
+                             {{"mesh", "wall.obj"}, {"material", {{"kd", kd}}}}},
                             0.1, ambient);
   write_text(d / "scene.json", j.dump());
   const Scene s = load_scene(d / "scene.json");
@@ -143,7 +145,7 @@ TEST_CASE("hard.light_on_surface: a light on a wall's face lights one side only"
         if (p.x < lo.x - 1e-9) {
           ++behind;
           if (c.x != amb) ++bad_behind;  // exactly ambient: nothing beyond it
-        } else if (p.x > 0.25) {  // beyond r = 0.21 of the wall (lmm's reach)
+        } else if (p.x > 0.25) {         // beyond r = 0.21 of the wall (lmm's reach)
           ++front;
           const double expect = amb + kd * glm::normalize(L - p).y;
           if (std::fabs(c.x - expect) > 1e-4) ++bad_front;
@@ -169,8 +171,11 @@ TEST_CASE("hard.light_in_box: nothing outside a closed box around the light is l
   write_quad_obj(d / "floor.obj", 4.0);
   write_box_obj(d / "box.obj", {-0.5, 0.5, -0.5}, {0.5, 1.5, 0.5});
   write_box_obj(d / "other.obj", {1.0, 0.0, 1.0}, {1.5, 0.5, 1.5});
-  const Json cam{{"eye", {3, 4, 5}}, {"look_at", {0, 0.5, 0}}, {"fov_y_deg", 50},
-                 {"width", 48},      {"height", 48}};
+  const Json cam{{"eye", {3, 4, 5}},
+                 {"look_at", {0, 0.5, 0}},
+                 {"fov_y_deg", 50},
+                 {"width", 48},
+                 {"height", 48}};
   const double ambient = 0.1, kd = 0.8;
   Json lights = {point_light({0.1, 1.0, -0.2}, 5.0), point_light({0.49, 1.49, 0.49}, 5.0)};
   const Json j = scene_json(cam, lights,
@@ -207,8 +212,9 @@ TEST_CASE("hard.thin_wall: the leak through a wall thinner than h", "[hard][shad
   const glm::dvec3 lo(0.0, 0.0, -1.5), hi(t, 1.5, 1.5), L(-2.0, 2.5, 0.3);
   write_quad_obj(d / "floor.obj", 2.0);
   write_box_obj(d / "wall.obj", lo, hi);
-  const Json cam{{"eye", {0.8, 5, 0.0}}, {"look_at", {0.8, 0, 0}}, {"up", {0, 0, -1}},
-                 {"fov_y_deg", 30},      {"width", 48},           {"height", 48}};
+  const Json cam{{"eye", {0.8, 5, 0.0}}, {"look_at", {0.8, 0, 0}},
+                 {"up", {0, 0, -1}},     {"fov_y_deg", 30},
+                 {"width", 48},          {"height", 48}};
   for (double h : {0.25, 0.01}) {
     const Json j = scene_json(cam, {point_light(L)},
                               {{{"mesh", "floor.obj"}, {"material", {{"kd", 1.0}}}},
