@@ -212,18 +212,23 @@ TEST_CASE("hard.open_meshes: open and non-manifold occluders, every module agree
   const Scene scene = load_scene(d / "scene.json");
   const std::vector<KernelObject> objs = kernel_objects(scene);
   const EmbreeKernel kernel(objs, 2);
-  std::vector<glm::vec3> pts;  // 12 x 8 x 12 points, steps generic to the planes
+  // The points are the nodes of a 12 x 8 x 12 lattice (GPU modules render node
+  // layers and need the grid), its step and origin generic to the planes.
+  LightMeshGrid grid;
+  grid.origin = {-1.93, 0.071, -1.87};
+  grid.h = 0.283;
+  grid.dims = {12, 8, 12};
+  std::vector<glm::vec3> pts;
   for (int k = 0; k < 12; ++k)
     for (int jj = 0; jj < 8; ++jj)
-      for (int i = 0; i < 12; ++i)
-        pts.push_back({-1.93f + 0.283f * i, 0.071f + 0.237f * jj, -1.87f + 0.291f * k});
+      for (int i = 0; i < 12; ++i) pts.push_back(glm::vec3(grid.position({i, jj, k})));
   ModuleRegistry reg({LMM_MODULE_DIR});
   int modules = 0;
   for (const Backend& b : hard_backends(true)) {
     if (b.method != "lmm") continue;
     ++modules;
     VisibilityModule m(reg.select(b.module, "test"), "");
-    m.set_scene(scene, 1e-5f);
+    m.set_scene(scene, 1e-5f, &grid);
     size_t mismatch = 0, shadowed = 0;
     for (uint32_t l = 0; l < scene.lights.size(); ++l) {
       std::vector<float> got(pts.size());

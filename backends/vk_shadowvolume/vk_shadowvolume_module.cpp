@@ -77,6 +77,7 @@ struct Context {
   sv::Triangles tris;
   std::vector<sv::Vec3> lights;  // grid units
   double origin[3] = {0, 0, 0}, h = 0;
+  double tolerance = 0;  // scene units: hits this close to a node do not block
   uint32_t dims[3] = {0, 0, 0};
   uint64_t transparent_ignored = 0;
 #ifdef LMM_VK_HAVE_SILHOUETTE
@@ -187,6 +188,7 @@ int set_scene(void* ctx, const lmm_scene_desc* s) {
                    "layers and answers only for grid nodes; use --visibility embree");
   c->gpu->clear_slots();
   c->h = s->grid_step;
+  c->tolerance = std::isfinite(s->tolerance) && s->tolerance > 0 ? double(s->tolerance) : 0.0;
   for (int a = 0; a < 3; ++a) c->origin[a] = s->grid_origin[a], c->dims[a] = s->grid_dims[a];
   c->positions.clear(), c->indices.clear();
   c->tris = {};
@@ -278,6 +280,23 @@ bool build_volume(Context* c, uint32_t light, std::string* why) {
     idx = std::move(m.indices);
     ls.coplanar_skipped = m.coplanar_skipped;
     if (c->volume_kind.empty()) c->volume_kind = "per-triangle";
+  }
+  // The contract's tolerance (no hit within `tolerance` of the query point
+  // blocks): every finite vertex moves away from the light along its light
+  // ray by the tolerance. Side faces stay in their planes (those hold the
+  // light); caps move by the tolerance, so a node lying on an occluder's
+  // face is outside that face's volume, as with rays (hard.nodes_on_surface).
+  if (c->tolerance > 0) {
+    const double t = c->tolerance / c->h;
+    const sv::Vec3& Lg = c->lights[light];
+    for (size_t i = 0; i + 3 < v4.size(); i += 4) {
+      if (v4[i + 3] == 0.0f) continue;
+      double d[3], len = 0;
+      for (int a = 0; a < 3; ++a) d[a] = double(v4[i + a]) - Lg[a], len += d[a] * d[a];
+      len = std::sqrt(len);
+      if (!(len > 0)) continue;
+      for (int a = 0; a < 3; ++a) v4[i + a] = float(double(v4[i + a]) + d[a] / len * t);
+    }
   }
   // The far cap has no finite image under an orthographic view: left out.
   size_t kept = 0;
