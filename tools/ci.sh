@@ -20,7 +20,16 @@ export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 export LMM_TEST_SMALL=1
 filter=()
 [ -n "${LMM_ASAN_TESTS:-}" ] && filter=(-R "$LMM_ASAN_TESTS")
-ctest --preset asan -j2 "${filter[@]}"
+# Pass 1, leak checking on, with the GPU modules switched off (their tests
+# report Skipped): Mesa's Vulkan loader unloads the lavapipe driver when an
+# instance is destroyed, and LeakSanitizer then finds driver allocations it
+# can only attribute to "<unknown module>" (3.8 kB, 68 blocks on the [vk]
+# tests), which no suppression can name.
+LMM_DISABLE_MODULES=vk-shadowvolume,gl-shadowmap ctest --preset asan -j2 "${filter[@]}"
+# Pass 2: the tests that use the GPU modules, under ASan + UBSan without
+# leak checking.
+ASAN_OPTIONS=${ASAN_OPTIONS/detect_leaks=1/detect_leaks=0} \
+  ctest --preset asan -j2 -R "${LMM_ASAN_TESTS:-^(vk|gl)[: ]|^hard[.]|lmm bench}"
 echo "ci: asan build and tests took $((SECONDS - t0)) s"
 
 t1=$SECONDS
