@@ -24,8 +24,10 @@ filter=()
 # report Skipped): Mesa's Vulkan loader unloads the lavapipe driver when an
 # instance is destroyed, and LeakSanitizer then finds driver allocations it
 # can only attribute to "<unknown module>" (3.8 kB, 68 blocks on the [vk]
-# tests), which no suppression can name.
-LMM_DISABLE_MODULES=vk-shadowvolume,gl-shadowmap ctest --preset asan -j2 "${filter[@]}"
+# tests), which no suppression can name. The GPU modules' own tests (vk:, gl:)
+# need them, so they run in pass 2 only.
+LMM_DISABLE_MODULES=vk-shadowvolume,gl-shadowmap ctest --preset asan -j2 -E '^(vk|gl)[: ]' \
+  "${filter[@]}"
 # Pass 2: the tests that use the GPU modules, under ASan + UBSan without
 # leak checking.
 ASAN_OPTIONS=${ASAN_OPTIONS/detect_leaks=1/detect_leaks=0} \
