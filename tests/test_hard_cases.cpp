@@ -7,6 +7,7 @@
 #include "core/scene.h"
 #include "pipeline/camera_rays.h"
 #include "pipeline/render.h"
+#include "tests/test_hard_util.h"
 #include "tests/test_util.h"
 
 using namespace lmm;
@@ -33,7 +34,7 @@ TEST_CASE("hard.grazing: a plane lit at 85 to 89.9 degrees is fully lit, no acne
     // Light far away at `angle` from the normal (elevation 90 - angle).
     const double el = (90.0 - angle) * M_PI / 180.0;
     const glm::dvec3 L(1000.0 * std::cos(el), 1000.0 * std::sin(el), 0.0);
-    for (const char* method : {"rt", "lmm"}) {
+    for (const Backend& b : hard_backends(true)) {
       Json j{{"format", "whitted-scene-1"},
              {"camera",
               {{"eye", {0, 6, 0}},
@@ -44,13 +45,9 @@ TEST_CASE("hard.grazing: a plane lit at 85 to 89.9 degrees is fully lit, no acne
                {"height", 48}}},
              {"lights", {{{"type", "point"}, {"position", {L.x, L.y, L.z}}, {"intensity", 1}}}},
              {"objects", {{{"mesh", "plane.obj"}, {"material", {{"kd", 1.0}}}}}},
-             {"render", {{"method", method}, {"lightmesh", {{"h", 0.25}}}}}};
-      write_text(d / "scene.json", j.dump());
+             {"render", {{"lightmesh", {{"h", 0.25}}}}}};
+      Image img = render_with(d, j, b);
       Scene s = load_scene(d / "scene.json");
-      RenderOptions opt;
-      opt.threads = 2;
-      opt.module_search = {LMM_MODULE_DIR};
-      Image img = render(s, opt).image;
       const CameraRays cam(s.camera);
       int lit = 0, total = 0;
       for (int y = 0; y < 48; ++y)
@@ -61,7 +58,7 @@ TEST_CASE("hard.grazing: a plane lit at 85 to 89.9 degrees is fully lit, no acne
           ++total;
           if (std::fabs(img.at(x, y).x - expect) <= 1e-4 * std::max(expect, 1e-3)) ++lit;
         }
-      INFO(method << " at " << angle << " degrees: " << lit << " of " << total << " pixels lit");
+      INFO(b.label() << " at " << angle << " degrees: " << lit << " of " << total << " pixels lit");
       REQUIRE(lit == total);  // lit fraction 1: not one pixel of acne
     }
   }

@@ -9,6 +9,7 @@
 #include "core/scene.h"
 #include "pipeline/camera_rays.h"
 #include "pipeline/render.h"
+#include "tests/test_hard_util.h"
 #include "tests/test_util.h"
 
 using namespace lmm;
@@ -43,7 +44,7 @@ Json robust_scene(double s, glm::dvec3 t, int size) {
                {obj("floor.obj", {{"kd", 0.8}}), obj("block.obj", {{"kd", {0.8, 0.3, 0.2}}}),
                 obj("plate.obj", {{"kd", 0.6}}), obj("mirror.obj", {{"kd", 0.05}, {"ks", 0.9}}),
                 obj("glass.obj", {{"kd", 0.0}, {"kt", 0.85}, {"ior", 1.5}})}},
-              {"render", {{"method", "rt"}}}};
+              {"render", {{"method", "rt"}, {"lightmesh", {{"h", 0.25 * s}}}}}};
 }
 
 void write_meshes(const TempDir& d) {
@@ -56,12 +57,7 @@ void write_meshes(const TempDir& d) {
 }
 
 Image render_scene(const TempDir& d, const Json& j, int threads, bool reverse = false) {
-  write_text(d / "scene.json", j.dump());
-  Scene s = load_scene(d / "scene.json");
-  RenderOptions opt;
-  opt.threads = threads;
-  opt.reverse_tile_order = reverse;
-  return render(s, opt).image;
+  return render_with(d, j, Backend{"rt", ""}, threads, reverse);
 }
 
 struct Diff {
@@ -90,53 +86,63 @@ Diff compare(const Image& a, const Image& b) {
 TEST_CASE("hard.far: scene translated by 1e5 renders the original image", "[rt][robust][hard]") {
   TempDir d("far");
   write_meshes(d);
-  Image ref = render_scene(d, robust_scene(1.0, {0, 0, 0}, 96), 2);
-  Image far = render_scene(d, robust_scene(1.0, {1e5, -1e5, 1e5}, 96), 2);
-  Diff e = compare(ref, far);
-  INFO("mean abs " << e.mean_abs << ", share over 2/255 " << e.frac_over);
-  // Float spacing at 1e5 is 0.0078: vertices move by that much, so edge
-  // Float spacing at 1e5 is 0.0078: every vertex moves by up to half of that,
-  // so pixels on edges flip (measured: 0.8% of pixels, mean 0.0019). Acne or
-  // lost shadows change far more pixels; acne shared by both images is
-  // caught by the next test.
-  REQUIRE(e.frac_over < 0.025);
-  REQUIRE(e.mean_abs < 0.005);
+  for (const Backend& b : hard_backends(false)) {
+    Image ref = render_with(d, robust_scene(1.0, {0, 0, 0}, 96), b);
+    Image far = render_with(d, robust_scene(1.0, {1e5, -1e5, 1e5}, 96), b);
+    Diff e = compare(ref, far);
+    INFO(b.label() << ": mean abs " << e.mean_abs << ", share over 2/255 " << e.frac_over);
+    // Float spacing at 1e5 is 0.0078: vertices move by that much, so edge
+    // Float spacing at 1e5 is 0.0078: every vertex moves by up to half of that,
+    // so pixels on edges flip (measured: 0.8% of pixels, mean 0.0019). Acne or
+    // lost shadows change far more pixels; acne shared by both images is
+    // caught by the next test.
+    // lmm: node positions and segment ends are floats too, so at 1e5 each
+    // node moves by up to 0.004 (1.6 % of h) and the wide penumbrae shift a
+    // little (measured: lmm/embree 2.9 % of pixels, mean 0.0016).
+    REQUIRE(e.frac_over < (b.method == "rt" ? 0.025 : 0.04));
+    REQUIRE(e.mean_abs < 0.005);
+  }
 }
 
 // Comparing with the original alone cannot see acne that both images share:
 // check lit floor pixels of the far scene against formula (1) as well.
-TEST_CASE("hard.far_lit: floor 1e5 from the origin is lit as formula (1) says", "[rt][robust][hard]") {
+TEST_CASE("hard.far_lit: floor 1e5 from the origin is lit as formula (1) says",
+          "[rt][robust][hard]") {
   TempDir d("faracne");
   write_meshes(d);
   const glm::dvec3 t(1e5, -1e5, 1e5);
   const int size = 96;
-  Image far = render_scene(d, robust_scene(1.0, t, size), 2);
-  Scene s = load_scene(d / "scene.json");
-  CameraRays rays(s.camera);
-  int checked = 0;
-  for (auto [x, y] : {std::pair{2, 93}, {10, 90}, {90, 93}, {5, 80}}) {
-    // The floor point in scene coordinates relative to t, in double.
-    glm::dvec3 dir = rays.direction(x, y), eye = glm::dvec3(s.camera.eye) - t;
-    glm::dvec3 p = eye + (-eye.y / dir.y) * dir;
-    double expect = 0.8 * 0.1;
-    for (auto [L, I] : {std::pair{glm::dvec3(2, 6, 1), 0.7}, {glm::dvec3(-3, 5, 2), 0.5}})
-      expect += 0.8 * I * glm::normalize(L - p).y;
-    INFO("pixel " << x << "," << y << " at " << p.x << "," << p.z);
-    REQUIRE(far.at(x, y).x == Approx(expect).margin(2e-3));
-    ++checked;
+  for (const Backend& b : hard_backends(false)) {
+    Image far = render_with(d, robust_scene(1.0, t, size), b);
+    Scene s = load_scene(d / "scene.json");
+    CameraRays rays(s.camera);
+    int checked = 0;
+    for (auto [x, y] : {std::pair{2, 93}, {10, 90}, {90, 93}, {5, 80}}) {
+      // The floor point in scene coordinates relative to t, in double.
+      glm::dvec3 dir = rays.direction(x, y), eye = glm::dvec3(s.camera.eye) - t;
+      glm::dvec3 p = eye + (-eye.y / dir.y) * dir;
+      double expect = 0.8 * 0.1;
+      for (auto [L, I] : {std::pair{glm::dvec3(2, 6, 1), 0.7}, {glm::dvec3(-3, 5, 2), 0.5}})
+        expect += 0.8 * I * glm::normalize(L - p).y;
+      INFO(b.label() << ": pixel " << x << "," << y << " at " << p.x << "," << p.z);
+      REQUIRE(far.at(x, y).x == Approx(expect).margin(2e-3));
+      ++checked;
+    }
+    REQUIRE(checked == 4);
   }
-  REQUIRE(checked == 4);
 }
 
 TEST_CASE("hard.tiny: scene scaled by 1e-3 renders the original image", "[rt][robust][hard]") {
   TempDir d("tiny");
   write_meshes(d);
-  Image ref = render_scene(d, robust_scene(1.0, {0, 0, 0}, 96), 2);
-  Image tiny = render_scene(d, robust_scene(1e-3, {0, 0, 0}, 96), 2);
-  Diff e = compare(ref, tiny);
-  INFO("mean abs " << e.mean_abs << ", share over 2/255 " << e.frac_over);
-  REQUIRE(e.frac_over < 0.002);
-  REQUIRE(e.mean_abs < 2e-4);
+  for (const Backend& b : hard_backends(false)) {
+    Image ref = render_with(d, robust_scene(1.0, {0, 0, 0}, 96), b);
+    Image tiny = render_with(d, robust_scene(1e-3, {0, 0, 0}, 96), b);
+    Diff e = compare(ref, tiny);
+    INFO(b.label() << ": mean abs " << e.mean_abs << ", share over 2/255 " << e.frac_over);
+    REQUIRE(e.frac_over < 0.002);
+    REQUIRE(e.mean_abs < 2e-4);
+  }
 }
 
 TEST_CASE("rt: same image bit for bit for 1 and 2 threads and any tile order",
