@@ -26,12 +26,13 @@ filter=()
 # can only attribute to "<unknown module>" (3.8 kB, 68 blocks on the [vk]
 # tests), which no suppression can name. The GPU modules' own tests (vk:, gl:)
 # need them, so they run in pass 2 only.
-# --repeat until-pass:2: LeakSanitizer's stop-the-world tracer itself
-# crashed once at a test's exit ("Tracer caught signal 11", hard.contact,
-# 1 of 120 tests; 0 of 6 reruns): a second try tells that from a real error,
-# which fails again.
-LMM_DISABLE_MODULES=vk-shadowvolume,gl-shadowmap ctest --preset asan -j2 -E '^(vk|gl)[: ]' \
-  --repeat until-pass:2 "${filter[@]}"
+# The hard.* cases run in pass 2 too: under ctest, LeakSanitizer's own
+# stop-the-world tracer crashes at the exit of hard.contact (and once of
+# hard.far): "Tracer caught signal 11", every try, though not when the test is
+# run alone; ASan and UBSan still check them there. --repeat until-pass:2
+# retries a test once, which tells such a tracer crash from a real error.
+LMM_DISABLE_MODULES=vk-shadowvolume,gl-shadowmap ctest --preset asan -j2 \
+  -E '^(vk|gl)[: ]|^hard[.]' --repeat until-pass:2 "${filter[@]}"
 # Pass 2: the tests that use the GPU modules, under ASan + UBSan without
 # leak checking.
 ASAN_OPTIONS=${ASAN_OPTIONS/detect_leaks=1/detect_leaks=0} \
