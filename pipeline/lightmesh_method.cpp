@@ -11,6 +11,7 @@
 #include <cstring>
 #include <glm/geometric.hpp>
 #include <limits>
+#include <tuple>
 
 #include "core/ray_offset.h"
 #include "pipeline/tiles.h"
@@ -433,6 +434,38 @@ void LightMeshMethod::fill(const HitBuffer& hits, const CameraRays& camera,
     else
       for (size_t i = 0; i < batches; ++i) run(i);
   }
+}
+
+std::vector<std::vector<glm::ivec3>> LightMeshMethod::frame_nodes(const HitBuffer& hits,
+                                                                  const CameraRays& camera) const {
+  const size_t nl = scene_.lights.size();
+  std::vector<std::vector<glm::ivec3>> out(nl);
+  std::vector<uint64_t> bits(static_cast<size_t>(words_));
+  std::vector<uint8_t> need(nl);
+  RayCounters rc;
+  for (int y = 0; y < hits.height; ++y)
+    for (int x = 0; x < hits.width; ++x) {
+      const RayHitRecord& hr = hits.at(x, y);
+      if (!hr.hit()) continue;
+      const SurfacePoint sp = tracer_.surface_point(hr, camera.direction(x, y));
+      if (tracer_.lights_needed(sp, need.data()) == 0) continue;
+      glm::ivec3 base;
+      if (interpolation_set(sp, &base, bits.data(), rc) == 0) continue;
+      for (int w = 0; w < words_; ++w)
+        for (uint64_t b = bits[size_t(w)]; b; b &= b - 1) {
+          const glm::ivec3 n = node_of(base, w * 64 + std::countr_zero(b));
+          for (size_t l = 0; l < nl; ++l)
+            if (need[l]) out[l].push_back(n);
+        }
+    }
+  auto zyx = [](glm::ivec3 a, glm::ivec3 b) {
+    return std::tie(a.z, a.y, a.x) < std::tie(b.z, b.y, b.x);
+  };
+  for (auto& v : out) {
+    std::sort(v.begin(), v.end(), zyx);
+    v.erase(std::unique(v.begin(), v.end()), v.end());
+  }
+  return out;
 }
 
 nlohmann::json LightMeshMethod::stats() const {

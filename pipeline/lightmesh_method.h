@@ -50,6 +50,13 @@ class LightMeshMethod final : public LightVisibility {
   nlohmann::json stats() const;
   const LightMeshGrid& grid() const { return grid_; }
 
+  // The nodes the camera's primary hits use, per light: the union of the
+  // interpolation sets of the pixels that need light l, sorted by (z, y, x).
+  // Computes the sets afresh (no node values): for tests and benchmarks that
+  // ask back ends about exactly the nodes a frame needs.
+  std::vector<std::vector<glm::ivec3>> frame_nodes(const HitBuffer& hits,
+                                                   const CameraRays& camera) const;
+
   // Rule (2) at sp: writes the set as bits over the K^3 candidate cube whose
   // corner is *base; returns m. Exposed for tests.
   int interpolation_set(const SurfacePoint& sp, glm::ivec3* base, uint64_t* bits,

@@ -13,7 +13,6 @@
 #include <cstdlib>
 #include <glm/geometric.hpp>
 #include <map>
-#include <set>
 
 #include "core/metrics.h"
 #include "core/scene.h"
@@ -70,31 +69,11 @@ std::vector<std::vector<glm::vec3>> used_nodes(const Scene& scene) {
   em.set_scene(scene, float(h * 1e-4), &grid);
   LightMeshMethod method(scene, tracer, em, grid, q, true);
   HitBuffer hits = camera_depth_embree(scene, k, false, nullptr, nullptr);
-  const CameraRays cam(scene.camera);
-  const size_t nl = scene.lights.size();
-  const int K = method.cube();
-  std::vector<std::set<std::tuple<int, int, int>>> sets(nl);
-  std::vector<uint64_t> bits(size_t(method.words()));
-  std::vector<uint8_t> need(nl);
-  RayCounters rc;
-  for (int y = 0; y < hits.height; ++y)
-    for (int x = 0; x < hits.width; ++x) {
-      const RayHitRecord& hr = hits.at(x, y);
-      if (!hr.hit()) continue;
-      SurfacePoint sp = tracer.surface_point(hr, cam.direction(x, y));
-      if (tracer.lights_needed(sp, need.data()) == 0) continue;
-      glm::ivec3 base;
-      if (method.interpolation_set(sp, &base, bits.data(), rc) == 0) continue;
-      for (int b = 0; b < K * K * K; ++b) {
-        if (!(bits[size_t(b >> 6)] >> (b & 63) & 1)) continue;
-        const glm::ivec3 n = base + glm::ivec3(b % K, (b / K) % K, b / (K * K));
-        for (size_t l = 0; l < nl; ++l)
-          if (need[l]) sets[l].insert({n.x, n.y, n.z});
-      }
-    }
-  std::vector<std::vector<glm::vec3>> out(nl);
-  for (size_t l = 0; l < nl; ++l)
-    for (const auto& [i, j, kk] : sets[l]) out[l].push_back(glm::vec3(grid.position({i, j, kk})));
+  const std::vector<std::vector<glm::ivec3>> nodes =
+      method.frame_nodes(hits, CameraRays(scene.camera));
+  std::vector<std::vector<glm::vec3>> out(nodes.size());
+  for (size_t l = 0; l < nodes.size(); ++l)
+    for (const glm::ivec3& n : nodes[l]) out[l].push_back(glm::vec3(grid.position(n)));
   return out;
 }
 

@@ -6,7 +6,6 @@
 #include <cmath>
 #include <cstdlib>
 #include <glm/geometric.hpp>
-#include <set>
 
 #include "core/metrics.h"
 #include "core/scene.h"
@@ -46,8 +45,8 @@ std::string vk_options(const std::string& extra = "") {
   return o;
 }
 
-#define REQUIRE_VK()                          \
-  std::string vk_why;                         \
+#define REQUIRE_VK()  \
+  std::string vk_why; \
   if (!vk_usable(&vk_why)) LMM_SKIP_TEST(vk_why)
 
 // The module's statistics after its work: no validation message.
@@ -122,8 +121,11 @@ std::vector<std::vector<glm::ivec3>> all_nodes(const Scene& s, const LightMeshGr
 Json scene_json(const Json& objects, const Json& lights) {
   return Json{{"format", "whitted-scene-1"},
               {"camera",
-               {{"eye", {0.3, 9, 6}}, {"look_at", {0, 0, 0}}, {"fov_y_deg", 60},
-                {"width", 32}, {"height", 32}}},
+               {{"eye", {0.3, 9, 6}},
+                {"look_at", {0, 0, 0}},
+                {"fov_y_deg", 60},
+                {"width", 32},
+                {"height", 32}}},
               {"ambient", 0.1},
               {"lights", lights},
               {"objects", objects},
@@ -162,8 +164,8 @@ TEST_CASE("vk: the analytic scene (floor, box, plate, two lights) agrees with em
   const Json j = scene_json(
       Json::array({{{"mesh", "floor.obj"}}, {{"mesh", "box.obj"}}, {{"mesh", "plate.obj"}}}),
       Json::array({light_at({3, 7, 1}), light_at({-4, 6, -2})}));
-  for (const char* opt : {"", "format=d24s8", "volume=triangles", "axis=x", "axis=z,sign=-",
-                          "max_page=7"}) {
+  for (const char* opt :
+       {"", "format=d24s8", "volume=triangles", "axis=x", "axis=z,sign=-", "max_page=7"}) {
     INFO("options " << opt);
     Agreement a = compare_scene(d, j, 0.37, opt);
     require_agreement(a);
@@ -262,8 +264,8 @@ TEST_CASE("hard.vk.non_manifold_edge: three fins on one edge", "[vk][hard]") {
   TempDir d("vknm");
   write_quad_obj(d / "floor.obj", 6.0);
   // The edge (0, 1, -1) - (0, 1, 1) shared by three quads (six triangles).
-  std::vector<glm::dvec3> v = {{0, 1, -1},  {0, 1, 1},   {1.5, 1, -1}, {1.5, 1, 1},
-                               {-1, 2, -1}, {-1, 2, 1},  {-0.5, 3, -1}, {-0.5, 3, 1}};
+  std::vector<glm::dvec3> v = {{0, 1, -1},  {0, 1, 1},  {1.5, 1, -1},  {1.5, 1, 1},
+                               {-1, 2, -1}, {-1, 2, 1}, {-0.5, 3, -1}, {-0.5, 3, 1}};
   std::vector<glm::u32vec3> f = {{0, 1, 3}, {0, 3, 2}, {0, 4, 5}, {0, 5, 1}, {0, 6, 7}, {0, 7, 1}};
   write_obj(d / "fins.obj", v, f);
   const Json j = scene_json(Json::array({{{"mesh", "floor.obj"}}, {{"mesh", "fins.obj"}}}),
@@ -323,8 +325,7 @@ namespace {
 
 // The nodes lightmesh.fill asks for: the interpolation sets of every primary
 // hit of a w x w camera, per light (those the light faces).
-std::vector<std::vector<glm::ivec3>> used_nodes(const Scene& s, const LightMeshGrid& g,
-                                                double q) {
+std::vector<std::vector<glm::ivec3>> used_nodes(const Scene& s, const LightMeshGrid& g, double q) {
   std::vector<KernelObject> objs = kernel_objects(s);
   EmbreeKernel k(objs, 2);
   Tracer tracer(s, k);
@@ -333,29 +334,7 @@ std::vector<std::vector<glm::ivec3>> used_nodes(const Scene& s, const LightMeshG
   emb.set_scene(s, 1e-5f, &g);
   LightMeshMethod m(s, tracer, emb, g, q, false);
   HitBuffer hits = camera_depth_embree(s, k, false, nullptr, nullptr);
-  CameraRays cam(s.camera);
-  const int K = m.cube();
-  std::vector<std::set<std::tuple<int, int, int>>> sets(s.lights.size());
-  std::vector<uint64_t> bits(size_t(m.words()));
-  std::vector<uint8_t> need(s.lights.size());
-  for (int y = 0; y < hits.height; ++y)
-    for (int x = 0; x < hits.width; ++x) {
-      if (!hits.at(x, y).hit()) continue;
-      SurfacePoint sp = tracer.surface_point(hits.at(x, y), cam.direction(x, y));
-      if (tracer.lights_needed(sp, need.data()) == 0) continue;
-      glm::ivec3 base;
-      RayCounters rc;
-      m.interpolation_set(sp, &base, bits.data(), rc);
-      for (int b = 0; b < K * K * K; ++b)
-        if (bits[size_t(b) / 64] >> (b % 64) & 1)
-          for (size_t l = 0; l < s.lights.size(); ++l)
-            if (need[l])
-              sets[l].insert({base.x + b % K, base.y + (b / K) % K, base.z + b / (K * K)});
-    }
-  std::vector<std::vector<glm::ivec3>> out(s.lights.size());
-  for (size_t l = 0; l < sets.size(); ++l)
-    for (auto [i, j, kk] : sets[l]) out[l].push_back({i, j, kk});
-  return out;
+  return m.frame_nodes(hits, CameraRays(s.camera));
 }
 
 Scene benchmark_scene(const std::string& name, int size) {
@@ -487,12 +466,14 @@ TEST_CASE("vk: a failing probe gives a clear error naming embree and a non-zero 
   setenv("VK_ICD_FILENAMES", "/nonexistent/icd.json", 1);
   setenv("VK_DRIVER_FILES", "/nonexistent/icd.json", 1);
   std::string err;
-  const int rc = run_lmm("render " + (d / "scene.json").string() + " -o " +
-                             (d / "out.png").string() +
-                             " --method lmm --visibility vk-shadowvolume",
-                         &err);
-  if (old_icd) setenv("VK_ICD_FILENAMES", saved.c_str(), 1);
-  else unsetenv("VK_ICD_FILENAMES");
+  const int rc =
+      run_lmm("render " + (d / "scene.json").string() + " -o " + (d / "out.png").string() +
+                  " --method lmm --visibility vk-shadowvolume",
+              &err);
+  if (old_icd)
+    setenv("VK_ICD_FILENAMES", saved.c_str(), 1);
+  else
+    unsetenv("VK_ICD_FILENAMES");
   unsetenv("VK_DRIVER_FILES");
   INFO(err);
   std::string why;
@@ -525,8 +506,7 @@ TEST_CASE("vk: bad options and points off the grid are errors with a message", "
   require_clean(vk);
 }
 
-TEST_CASE("vk: the 8-bit stencil wraps: 256 crossings read as lit (the documented limit)",
-          "[vk]") {
+TEST_CASE("vk: the 8-bit stencil wraps: 256 crossings read as lit (the documented limit)", "[vk]") {
   REQUIRE_VK();
   // n horizontal squares stacked between the light and a column of nodes:
   // the segment node -> light crosses n triangles. 255 and 257 are shadow,

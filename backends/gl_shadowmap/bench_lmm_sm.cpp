@@ -19,7 +19,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdlib>
-#include <set>
 #include <string>
 #include <vector>
 
@@ -65,35 +64,11 @@ Nodes used_nodes(const Scene& scene, const EmbreeKernel& k, VisibilityModule& em
   const double q = scene.render.lightmesh.r_over_h;
   LightMeshMethod method(scene, tracer, em, grid, q, true);
   HitBuffer hits = camera_depth_embree(scene, k, false, nullptr, nullptr);
-  const CameraRays cam(scene.camera);
-  const size_t nl = scene.lights.size();
-  const int K = method.cube();
-  std::vector<std::set<uint64_t>> sets(nl);
-  std::vector<uint64_t> bits(size_t(method.words()));
-  std::vector<uint8_t> need(nl);
-  RayCounters rc;
-  for (int y = 0; y < hits.height; ++y)
-    for (int x = 0; x < hits.width; ++x) {
-      const RayHitRecord& hr = hits.at(x, y);
-      if (!hr.hit()) continue;
-      SurfacePoint sp = tracer.surface_point(hr, cam.direction(x, y));
-      if (tracer.lights_needed(sp, need.data()) == 0) continue;
-      glm::ivec3 base;
-      if (method.interpolation_set(sp, &base, bits.data(), rc) == 0) continue;
-      for (int b = 0; b < K * K * K; ++b) {
-        if (!(bits[size_t(b >> 6)] >> (b & 63) & 1)) continue;
-        const glm::ivec3 n = base + glm::ivec3(b % K, (b / K) % K, b / (K * K));
-        const uint64_t key = (uint64_t(n.z) << 42) | (uint64_t(n.y) << 21) | uint64_t(n.x);
-        for (size_t l = 0; l < nl; ++l)
-          if (need[l]) sets[l].insert(key);
-      }
-    }
-  Nodes out(nl);
-  const uint64_t m = (uint64_t(1) << 21) - 1;
-  for (size_t l = 0; l < nl; ++l)
-    for (uint64_t key : sets[l])
-      out[l].push_back(
-          glm::vec3(grid.position({int(key & m), int((key >> 21) & m), int(key >> 42)})));
+  const std::vector<std::vector<glm::ivec3>> nodes =
+      method.frame_nodes(hits, CameraRays(scene.camera));
+  Nodes out(nodes.size());
+  for (size_t l = 0; l < nodes.size(); ++l)
+    for (const glm::ivec3& n : nodes[l]) out[l].push_back(glm::vec3(grid.position(n)));
   return out;
 }
 
