@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <bit>
+#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <glm/geometric.hpp>
@@ -114,7 +115,10 @@ void LightMeshMethod::interpolation_sets(const SurfacePoint* sp, int count, glm:
       rays.tnear[k] = 0.0f, rays.tfar[k] = rays.tfar[0], rays.time[k] = 0.0f;
       rays.mask[k] = 0xFFFFFFFFu, rays.flags[k] = 0;
     }
-    kernel.occluded16(valid, rays, /*see_transparent=*/true, /*coherent=*/true);
+    // Incoherent: measured faster than Embree's coherent packet mode here
+    // (garden 1024^2: replayed segment rays 0.335-0.345 s against
+    // 0.385-0.40 s), as lanes often start on different leaves or depths.
+    kernel.occluded16(valid, rays, /*see_transparent=*/true, /*coherent=*/false);
     for (int k = 0; k < lanes; ++k)
       if (rays.tfar[k] >= 0.0f) {
         const int i = lane_point[k], bit = lane_bit[k];
@@ -434,6 +438,46 @@ void LightMeshMethod::fill(const HitBuffer& hits, const CameraRays& camera,
     else
       for (size_t i = 0; i < batches; ++i) run(i);
   }
+}
+
+LightMeshMethod::Replay LightMeshMethod::replay_fill(const HitBuffer& hits,
+                                                     const CameraRays& camera,
+                                                     int threads) const {
+  tbb::enumerable_thread_specific<double> seconds(0.0);
+  std::atomic<uint64_t> rays{0};
+  const size_t nl = scene_.lights.size();
+  for_each_tile(hits.width, hits.height, false, nullptr, nullptr, [&](const Tile& t) {
+    RayLog log;
+    {
+      RayLog::Scope record(&log);
+      std::vector<uint8_t> need(nl);
+      SurfacePoint sp[16];
+      glm::ivec3 base[16];
+      int m[16];
+      std::vector<uint64_t> bits(size_t(16) * words_);
+      RayCounters rc;
+      for_each_block(t, [&](const Tile& b) {
+        int n = 0;
+        for (int y = b.y0; y < b.y1; ++y)
+          for (int x = b.x0; x < b.x1; ++x) {
+            const RayHitRecord& h = hits.at(x, y);
+            if (!h.hit()) continue;
+            sp[n] = tracer_.surface_point(h, camera.direction(x, y));
+            if (tracer_.lights_needed(sp[n], need.data()) == 0) continue;
+            ++n;
+          }
+        if (n) interpolation_sets(sp, n, base, bits.data(), m, rc);
+      });
+    }
+    const auto t0 = std::chrono::steady_clock::now();
+    rays += tracer_.kernel().replay(log);
+    seconds.local() += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  });
+  Replay r;
+  for (double s : seconds) r.embree_s += s;
+  r.embree_s /= std::max(1, threads);
+  r.rays = rays.load();
+  return r;
 }
 
 std::vector<std::vector<glm::ivec3>> LightMeshMethod::frame_nodes(const HitBuffer& hits,

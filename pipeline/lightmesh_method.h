@@ -48,6 +48,16 @@ class LightMeshMethod final : public LightVisibility {
                         RayCounters& rc) const;
 
   nlohmann::json stats() const;
+
+  // Benchmarks: the segment rays of the fill stage, logged tile by tile
+  // (sets built again, untimed) and replayed alone (timed): the floor of the
+  // stage's ray tracing. embree_s is the replay time summed over tiles and
+  // divided by `threads` (the tiles run in parallel, as in the stage).
+  struct Replay {
+    double embree_s = 0;
+    uint64_t rays = 0;
+  };
+  Replay replay_fill(const HitBuffer& hits, const CameraRays& camera, int threads) const;
   const LightMeshGrid& grid() const { return grid_; }
 
   // The nodes the camera's primary hits use, per light: the union of the

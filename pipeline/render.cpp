@@ -248,6 +248,16 @@ RenderResult render(const Scene& scene, const RenderOptions& opt) {
       lm["module_stats"] = module->stats();
       st.extra["lightmesh"] = lm;
     }
+    if (opt.replay_fill && method) {
+      double fill_s = 0;
+      for (const auto& [name, sec] : st.stages)
+        if (name == "lightmesh.fill") fill_s = sec;
+      const LightMeshMethod::Replay r = method->replay_fill(hits, cam, threads);
+      st.extra["fill_replay"] = {{"embree_s", r.embree_s},
+                                 {"fill_s", fill_s},
+                                 {"rays", r.rays},
+                                 {"ratio", r.embree_s > 0 ? fill_s / r.embree_s : 0.0}};
+    }
     if (opt.replay_shade) {
       // Shade again, untimed, logging every Embree query (the lazy nodes are
       // known by now, so it asks the same questions minus those few), then

@@ -32,6 +32,9 @@ struct RenderOptions {
   // Benchmarks: log every Embree query of the shade stage, replay them alone
   // afterwards and report both times (stats "shade_replay").
   bool replay_shade = false;
+  // Benchmarks: the same for the lightmesh.fill stage's segment rays
+  // (stats "fill_replay").
+  bool replay_fill = false;
 };
 
 // Thrown when RenderOptions::cancel was set during a render.

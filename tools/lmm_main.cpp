@@ -49,6 +49,7 @@ struct RenderArgs {
   int threads = 0;
   bool quiet = false;
   bool replay_shade = false;
+  bool replay_fill = false;
 };
 
 struct CompareArgs {
@@ -142,6 +143,7 @@ int run_render(const RenderArgs& a) {
   opt.threads = a.threads;
   opt.module_options = a.module_options;
   opt.replay_shade = a.replay_shade;
+  opt.replay_fill = a.replay_fill;
   if (!a.quiet && ::isatty(2)) opt.progress = progress_bar;
   lmm::RenderResult r = lmm::render(scene, opt);
   r.stats.stages.insert(r.stats.stages.begin(), {"load", load_s});
@@ -206,6 +208,9 @@ int main(int argc, char** argv) {
       "--replay-shade", ra.replay_shade,
       "Benchmarks: replay the shade stage's Embree queries alone afterwards and report "
       "both times (statistics: shade_replay)");
+  render->add_flag("--replay-fill", ra.replay_fill,
+                   "Benchmarks: the same for the lightmesh.fill stage's segment rays "
+                   "(statistics: fill_replay)");
 
   CompareArgs ca;
   CLI::App* compare = app.add_subcommand(

@@ -203,7 +203,7 @@ size_t EmbreeKernel::replay(const RayLog& log) const {
     RayLog::Packet q = p;
     KernelContext kc;
     rtcInitIntersectContext(&kc.ctx);
-    kc.ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+    if (p.coherent) kc.ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
     kc.mode = p.see_transparent ? KernelContext::SeeAll : KernelContext::Accumulate;
     kc.reset();
     rtcOccluded16(q.valid, all_, &kc.ctx, &q.rays);
@@ -249,7 +249,7 @@ void EmbreeKernel::occluded16(const int* valid, RTCRay16& rays, bool see_transpa
   if (t_log) {
     t_log->occluded16.emplace_back();
     RayLog::Packet& p = t_log->occluded16.back();
-    p.rays = rays, p.see_transparent = see_transparent;
+    p.rays = rays, p.see_transparent = see_transparent, p.coherent = coherent;
     std::copy(valid, valid + 16, p.valid);
   }
   rtcOccluded16(valid, all_, &kc.ctx, &rays);

@@ -42,6 +42,7 @@ struct RayLog {
     alignas(64) RTCRay16 rays;
     int valid[16];
     bool see_transparent;
+    bool coherent;
   };
   std::vector<RTCRayHit> intersect1;
   std::vector<RTCRay> occluded1;  // transmittance (accumulating) queries
