@@ -17,7 +17,16 @@ option(LMM_BUILD_TESTS "Build the test suite" ON)
 # A fuzz build holds only lmm_core and the targets, all instrumented.
 option(LMM_FUZZ "Build only lmm_core and the libFuzzer targets (clang, ASan + UBSan)" OFF)
 
+# The machine's own vector instructions for our code (Embree picks its own at
+# run time). -ffp-contract=off keeps multiply-adds unfused, so results are
+# the same bits as a portable build; measured on garden 1024² (lightmesh.fill with its
+# rays stubbed out, i.e. our own code): 0.19-0.24 s portable, 0.15-0.18 s native.
+# Turn off to build binaries for other machines.
+option(LMM_NATIVE "Compile for the build machine's CPU (-march=native)" ON)
 add_compile_options(-Wall -Wextra -Wpedantic -Wshadow -Wno-missing-field-initializers)
+if(LMM_NATIVE AND NOT LMM_FUZZ)
+  add_compile_options(-march=native -ffp-contract=off)
+endif()
 if(LMM_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)

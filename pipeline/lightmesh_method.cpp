@@ -65,6 +65,11 @@ LightMeshMethod::LightMeshMethod(const Scene& scene, const Tracer& tracer, Visib
     stores_.push_back(std::make_unique<NodeStore>(grid.dims));
   for (int bit = 0; bit < K_ * K_ * K_; ++bit)
     offsets_.push_back({bit % K_, (bit / K_) % K_, bit / (K_ * K_)});
+  // Node coordinates as float, axis by axis: the same values as
+  // glm::vec3(grid.position(n)), without the double arithmetic per ray.
+  for (int i = 0; i < grid.dims.x; ++i) node_x_.push_back(float(grid.origin.x + grid.h * double(i)));
+  for (int i = 0; i < grid.dims.y; ++i) node_y_.push_back(float(grid.origin.y + grid.h * double(i)));
+  for (int i = 0; i < grid.dims.z; ++i) node_z_.push_back(float(grid.origin.z + grid.h * double(i)));
 }
 
 glm::ivec3 LightMeshMethod::base_of(glm::vec3 p) const {
@@ -107,13 +112,16 @@ void LightMeshMethod::interpolation_sets(const SurfacePoint* sp, int count, glm:
   int lane_point[16], lane_bit[16];
   alignas(64) int valid[16];
   alignas(64) RTCRay16 rays;
+  for (int k = 0; k < 16; ++k) {  // the fields Embree does not write, once
+    rays.tnear[k] = 0.0f, rays.time[k] = 0.0f;
+    rays.mask[k] = 0xFFFFFFFFu, rays.flags[k] = 0;
+  }
   auto flush = [&] {
     for (int k = lanes; k < 16; ++k) {  // masked lanes copy lane 0 (Embree asserts)
       valid[k] = 0;
       rays.org_x[k] = rays.org_x[0], rays.org_y[k] = rays.org_y[0], rays.org_z[k] = rays.org_z[0];
       rays.dir_x[k] = rays.dir_x[0], rays.dir_y[k] = rays.dir_y[0], rays.dir_z[k] = rays.dir_z[0];
-      rays.tnear[k] = 0.0f, rays.tfar[k] = rays.tfar[0], rays.time[k] = 0.0f;
-      rays.mask[k] = 0xFFFFFFFFu, rays.flags[k] = 0;
+      rays.tfar[k] = rays.tfar[0];
     }
     // Incoherent: measured faster than Embree's coherent packet mode here
     // (garden 1024^2: replayed segment rays 0.335-0.345 s against
@@ -152,29 +160,35 @@ void LightMeshMethod::interpolation_sets(const SurfacePoint* sp, int count, glm:
         any_y |= tyz[i] < q2;
       }
       if (!any_y) continue;
-      for (int dx = 0; dx < K_; ++dx)
+      for (int dx = 0; dx < K_; ++dx) {
+        // The tests of all points without branches (their outcome is data
+        // dependent, a branch per point mispredicts often), then the points
+        // that pass, in order.
+        uint32_t pass = 0;
         for (int i = 0; i < count; ++i) {
           const double e = dx - f[i].x;
-          if (tyz[i] + e * e >= q2 || nyz[i] + N[i].x * e <= kOnPlane) continue;
+          pass |= uint32_t(!(tyz[i] + e * e >= q2) & !(nyz[i] + N[i].x * e <= kOnPlane)) << i;
+        }
+        for (; pass; pass &= pass - 1) {
+          const int i = std::countr_zero(pass);
           const glm::ivec3 n = base[i] + glm::ivec3(dx, dy, dz);
           if (glm::any(glm::lessThan(n, glm::ivec3(0))) ||
               glm::any(glm::greaterThanEqual(n, grid_.dims)))
             continue;
-          const glm::vec3 x(grid_.position(n));
+          const glm::vec3 x(node_x_[size_t(n.x)], node_y_[size_t(n.y)], node_z_[size_t(n.z)]);
           glm::vec3 dir = x - org[i];
           const float dist = glm::length(dir);
           if (!(dist > 0.0f)) continue;
           dir /= dist;
           rays.org_x[lanes] = org[i].x, rays.org_y[lanes] = org[i].y, rays.org_z[lanes] = org[i].z;
           rays.dir_x[lanes] = dir.x, rays.dir_y[lanes] = dir.y, rays.dir_z[lanes] = dir.z;
-          rays.tnear[lanes] = 0.0f, rays.tfar[lanes] = std::max(0.0f, dist - end_tol);
-          rays.time[lanes] = 0.0f;
-          rays.mask[lanes] = 0xFFFFFFFFu, rays.flags[lanes] = 0;
+          rays.tfar[lanes] = std::max(0.0f, dist - end_tol);
           valid[lanes] = -1;
           lane_point[lanes] = i;
           lane_bit[lanes] = dx + K_ * (dy + K_ * dz);
           if (++lanes == 16) flush();
         }
+      }
     }
   }
   if (lanes) flush();

@@ -102,6 +102,7 @@ class LightMeshMethod final : public LightVisibility {
   bool secondary_;
   int K_;                                           // candidate cube edge: floor(2r/h) + 1
   std::vector<glm::ivec3> offsets_;                 // bit -> offset in the candidate cube
+  std::vector<float> node_x_, node_y_, node_z_;     // node coordinates per axis
   int words_;                                       // 64-bit words of one set's bit mask
   bool host_transparency_;                          // the module ignores kt: apply it here
   std::vector<std::unique_ptr<NodeStore>> stores_;  // one per light
