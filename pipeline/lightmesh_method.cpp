@@ -311,6 +311,7 @@ void LightMeshMethod::average_block(const glm::ivec3* base, const uint64_t* cons
   // Each point's set as cell indices of the block's cube (computed once,
   // shared by all lights): cell = its base's cell + a per-bit table entry.
   thread_local std::vector<int> offc, cell_list;
+  thread_local std::vector<glm::ivec3> node_list;  // the node of each cell_list entry
   thread_local std::vector<float> cube;
   thread_local std::vector<uint64_t> seen;
   thread_local std::vector<glm::ivec3> missing;
@@ -318,19 +319,21 @@ void LightMeshMethod::average_block(const glm::ivec3* base, const uint64_t* cons
   for (size_t bit = 0; bit < offsets_.size(); ++bit)
     offc[bit] = offsets_[bit].x + E.x * (offsets_[bit].y + E.y * offsets_[bit].z);
   int first[17];
-  cell_list.clear();
+  cell_list.clear(), node_list.clear();
   for (int i = 0; i < count; ++i) {
     first[i] = int(cell_list.size());
     if (!m[i]) continue;
     const glm::ivec3 d = base[i] - lo;
     const int cd = d.x + E.x * (d.y + E.y * d.z);
     for (int w = 0; w < words_; ++w)
-      for (uint64_t b = bits[i][w]; b; b &= b - 1)
-        cell_list.push_back(cd + offc[w * 64 + std::countr_zero(b)]);
+      for (uint64_t b = bits[i][w]; b; b &= b - 1) {
+        const int bit = w * 64 + std::countr_zero(b);
+        cell_list.push_back(cd + offc[size_t(bit)]);
+        node_list.push_back(base[i] + offsets_[size_t(bit)]);
+      }
   }
   first[count] = int(cell_list.size());
   cube.resize(size_t(cells));
-  auto node_at = [&](int c) { return lo + glm::ivec3(c % E.x, (c / E.x) % E.y, c / (E.x * E.y)); };
   for (size_t l = 0; l < nl; ++l) {
     const NodeStore& store = *stores_[l];
     missing.clear();
@@ -346,12 +349,12 @@ void LightMeshMethod::average_block(const glm::ivec3* base, const uint64_t* cons
           const uint64_t sb = uint64_t(1) << (c & 63);
           if (sw & sb) continue;
           sw |= sb;
-          const uint16_t st = store.state(node_at(c));
+          const uint16_t st = store.state(node_list[size_t(k)]);
           if (NodeStore::known(st)) {
             cube[size_t(c)] = store.value(st);
           } else {
             all = false;
-            if (collect) missing.push_back(node_at(c));
+            if (collect) missing.push_back(node_list[size_t(k)]);
           }
         }
       }
@@ -388,7 +391,7 @@ void LightMeshMethod::fill(const HitBuffer& hits, const CameraRays& camera,
                            const std::atomic<bool>* cancel, std::atomic<int>* tiles_done) {
   const int W = hits.width, H = hits.height;
   const size_t nl = scene_.lights.size();
-  masks_.assign(size_t(W) * H * words_, 0);
+  masks_.resize(size_t(W) * H * words_);  // uninitialised: see mask_valid_
   mask_valid_.assign(size_t(W) * H, 0);
   tbb::enumerable_thread_specific<std::vector<std::vector<glm::ivec3>>> requests(
       [nl] { return std::vector<std::vector<glm::ivec3>>(nl); });
@@ -397,7 +400,7 @@ void LightMeshMethod::fill(const HitBuffer& hits, const CameraRays& camera,
   for_each_tile(W, H, false, cancel, tiles_done, [&](const Tile& t) {
     auto& req = requests.local();
     RayCounters& rc = counters.local();
-    std::vector<uint8_t> need(nl), needs(16 * nl);
+    std::vector<uint8_t> needs(16 * nl);
     SurfacePoint sp[16];
     size_t px[16];
     glm::ivec3 base[16];
@@ -412,7 +415,7 @@ void LightMeshMethod::fill(const HitBuffer& hits, const CameraRays& camera,
           const RayHitRecord& h = hits.at(x, y);
           if (!h.hit()) continue;
           sp[n] = tracer_.surface_point(h, camera.direction(x, y));
-          if (tracer_.lights_needed(sp[n], need.data()) == 0) continue;
+          if (tracer_.lights_needed(sp[n], &needs[size_t(n) * nl]) == 0) continue;
           px[n++] = size_t(y) * W + x;
         }
       if (!n) return;
@@ -421,14 +424,25 @@ void LightMeshMethod::fill(const HitBuffer& hits, const CameraRays& camera,
         std::copy(&bits[size_t(i) * words_], &bits[size_t(i + 1) * words_],
                   &masks_[px[i] * words_]);
         mask_valid_[px[i]] = 1;
-        tracer_.lights_needed(sp[i], &needs[size_t(i) * nl]);
       }
       // Claim each node once per block and light: neighbouring sets share
-      // most of their nodes.
-      for (size_t l = 0; l < nl; ++l)
-        for_each_block_node(base, bits.data(), m, needs.data() + l, nl, n, [&](glm::ivec3 node) {
-          if (stores_[l]->claim(node)) req[l].push_back(node);
+      // most of their nodes. When every point with a set needs the same
+      // lights (the usual case), one union serves them all.
+      bool same = true;
+      for (int i = 1; i < n && same; ++i)
+        same = std::equal(&needs[0], &needs[nl], &needs[size_t(i) * nl]);
+      if (same) {
+        for_each_block_node(base, bits.data(), m, needs.data(), nl, n, [&](glm::ivec3 node) {
+          for (size_t l = 0; l < nl; ++l)
+            if (needs[l] && stores_[l]->claim(node)) req[l].push_back(node);
         });
+      } else {
+        for (size_t l = 0; l < nl; ++l)
+          for_each_block_node(base, bits.data(), m, needs.data() + l, nl, n,
+                              [&](glm::ivec3 node) {
+                                if (stores_[l]->claim(node)) req[l].push_back(node);
+                              });
+      }
     });
   });
   for (const RayCounters& rc : counters) segment_tests_ += rc.segment;

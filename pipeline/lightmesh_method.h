@@ -106,7 +106,8 @@ class LightMeshMethod final : public LightVisibility {
   int words_;                                       // 64-bit words of one set's bit mask
   bool host_transparency_;                          // the module ignores kt: apply it here
   std::vector<std::unique_ptr<NodeStore>> stores_;  // one per light
-  std::vector<uint64_t, HugePageAllocator<uint64_t>> masks_;  // per pixel, words_ each
+  // Per pixel, words_ each; read only where mask_valid_ is set.
+  std::vector<uint64_t, UninitHugePageAllocator<uint64_t>> masks_;
   std::vector<uint8_t, HugePageAllocator<uint8_t>> mask_valid_;
   mutable std::atomic<uint64_t> node_queries_{0}, segment_tests_{0}, empty_sets_{0}, sets_{0};
   mutable std::atomic<uint64_t> lazy_nodes_{0};
