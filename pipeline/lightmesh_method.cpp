@@ -92,103 +92,151 @@ int LightMeshMethod::interpolation_set(const SurfacePoint& sp, glm::ivec3* base,
 
 void LightMeshMethod::interpolation_sets(const SurfacePoint* sp, int count, glm::ivec3* base,
                                          uint64_t* bits, int* m, RayCounters& rc) const {
-  const double r2 = r_ * r_;
+  // Single points (reflection and refraction hits) use narrow vectors: the
+  // candidate tests cost per lane, used or not.
+  if (count <= 4)
+    sets_of<4>(sp, count, base, bits, m, rc);
+  else
+    sets_of<16>(sp, count, base, bits, m, rc);
+}
+
+template <int L>
+void LightMeshMethod::sets_of(const SurfacePoint* sp, int count, glm::ivec3* base, uint64_t* bits,
+                              int* m, RayCounters& rc) const {
   const EmbreeKernel& kernel = tracer_.kernel();
-  glm::vec3 org[16];
-  glm::dvec3 P[16], N[16];
-  for (int i = 0; i < count; ++i) {
-    P[i] = glm::dvec3(sp[i].p), N[i] = glm::dvec3(sp[i].n);
-    std::fill(bits + size_t(i) * words_, bits + size_t(i + 1) * words_, 0);
-    base[i] = base_of(sp[i].p);
-    org[i] = offset_origin(sp[i].p, sp[i].ngf, sp[i].scale);
-    m[i] = 0;
+  // The points in structure-of-arrays form, padded to L lanes (padding
+  // fails every test), so that each loop over the points below is one or two
+  // vector instructions per operation. Candidates are in units of h relative
+  // to each point's base node; the sphere and half-space sums are built axis
+  // by axis (z, then y, then x), the same operations for every point.
+  const double q2 = (r_ * r_) / (grid_.h * grid_.h);
+  alignas(64) double fx[L], fy[L], fz[L], nx[L], ny[L], nz[L];
+  alignas(64) double lox[L], hix[L], loy[L], hiy[L], loz[L], hiz[L];
+  alignas(64) float ox[L], oy[L], oz[L];
+  for (int i = 0; i < L; ++i) {
+    if (i < count) {
+      std::fill(bits + size_t(i) * words_, bits + size_t(i + 1) * words_, 0);
+      base[i] = base_of(sp[i].p);
+      const glm::vec3 o = offset_origin(sp[i].p, sp[i].ngf, sp[i].scale);
+      ox[i] = o.x, oy[i] = o.y, oz[i] = o.z;
+      m[i] = 0;
+      const glm::dvec3 f = (glm::dvec3(sp[i].p) - grid_.origin) / grid_.h - glm::dvec3(base[i]);
+      fx[i] = f.x, fy[i] = f.y, fz[i] = f.z;
+      nx[i] = sp[i].n.x, ny[i] = sp[i].n.y, nz[i] = sp[i].n.z;
+      // Offsets whose nodes lie inside the lattice.
+      lox[i] = std::max(0, -base[i].x), hix[i] = std::min(K_ - 1, grid_.dims.x - 1 - base[i].x);
+      loy[i] = std::max(0, -base[i].y), hiy[i] = std::min(K_ - 1, grid_.dims.y - 1 - base[i].y);
+      loz[i] = std::max(0, -base[i].z), hiz[i] = std::min(K_ - 1, grid_.dims.z - 1 - base[i].z);
+    } else {
+      fx[i] = fy[i] = fz[i] = nx[i] = ny[i] = nz[i] = 0.0;
+      lox[i] = loy[i] = loz[i] = 1.0, hix[i] = hiy[i] = hiz[i] = 0.0;  // empty ranges
+      ox[i] = oy[i] = oz[i] = 0.0f;
+    }
   }
 
-  // The segment rays of all points, offset by offset: lanes of one packet
-  // go from neighbouring points to the same relative node, so they are
-  // nearly parallel and start close together (coherent packets).
-  int lanes = 0;
+  // Phase 1: for each candidate offset (bit), the points whose set may hold
+  // it: inside the sphere, strictly in front, inside the lattice.
+  thread_local std::vector<uint16_t> pass;
+  pass.assign(offsets_.size(), 0);
+  alignas(64) double tz[L], sz[L], tyz[L], syz[L];
+  alignas(64) int64_t okz[L], oky[L], ok[L];
+  for (int dz = 0; dz < K_; ++dz) {
+    int64_t any_z = 0;
+    for (int i = 0; i < L; ++i) {
+      const double e = dz - fz[i];
+      tz[i] = e * e, sz[i] = nz[i] * e;
+      okz[i] = (tz[i] < q2) & (dz >= loz[i]) & (dz <= hiz[i]);
+      any_z |= okz[i];
+    }
+    if (!any_z) continue;  // this layer of the cube misses every sphere
+    for (int dy = 0; dy < K_; ++dy) {
+      int64_t any_y = 0;
+      for (int i = 0; i < L; ++i) {
+        const double e = dy - fy[i];
+        tyz[i] = tz[i] + e * e, syz[i] = sz[i] + ny[i] * e;
+        oky[i] = okz[i] & (tyz[i] < q2) & (dy >= loy[i]) & (dy <= hiy[i]);
+        any_y |= oky[i];
+      }
+      if (!any_y) continue;
+      for (int dx = 0; dx < K_; ++dx) {
+        for (int i = 0; i < L; ++i) {
+          const double e = dx - fx[i];
+          ok[i] = oky[i] & !(tyz[i] + e * e >= q2) & !(syz[i] + nx[i] * e <= kOnPlane) &
+                  (dx >= lox[i]) & (dx <= hix[i]);
+        }
+        uint32_t mask = 0;
+        for (int i = 0; i < L; ++i) mask |= uint32_t(ok[i]) << i;
+        pass[size_t(dx + K_ * (dy + K_ * dz))] = uint16_t(mask);
+      }
+    }
+  }
+
+  // Phase 2: the segment rays, offset by offset (lanes of one packet go from
+  // neighbouring points to the same relative node), 16 at a time, their
+  // directions computed as one vector loop.
   uint64_t tests = 0;
-  int lane_point[16], lane_bit[16];
+  int lanes = 0;
+  alignas(64) int lane_point[16], lane_bit[16], lane_nx[16], lane_ny[16], lane_nz[16];
   alignas(64) int valid[16];
   alignas(64) RTCRay16 rays;
   for (int k = 0; k < 16; ++k) {  // the fields Embree does not write, once
     rays.tnear[k] = 0.0f, rays.time[k] = 0.0f;
     rays.mask[k] = 0xFFFFFFFFu, rays.flags[k] = 0;
   }
+  const float end_tol = float(kOnPlane * grid_.h);
+  const float* tx = node_x_.data();
+  const float* ty = node_y_.data();
+  const float* tzz = node_z_.data();
   auto flush = [&] {
-    for (int k = lanes; k < 16; ++k) {  // masked lanes copy lane 0 (Embree asserts)
-      valid[k] = 0;
-      rays.org_x[k] = rays.org_x[0], rays.org_y[k] = rays.org_y[0], rays.org_z[k] = rays.org_z[0];
-      rays.dir_x[k] = rays.dir_x[0], rays.dir_y[k] = rays.dir_y[0], rays.dir_z[k] = rays.dir_z[0];
-      rays.tfar[k] = rays.tfar[0];
+    for (int k = lanes; k < 16; ++k)  // unused lanes repeat lane 0 (Embree asserts on garbage)
+      lane_point[k] = lane_point[0], lane_bit[k] = lane_bit[0], lane_nx[k] = lane_nx[0],
+      lane_ny[k] = lane_ny[0], lane_nz[k] = lane_nz[0];
+    alignas(64) float dist[16];
+    for (int k = 0; k < 16; ++k) {
+      const int i = lane_point[k];
+      const float dx = tx[lane_nx[k]] - ox[i], dy = ty[lane_ny[k]] - oy[i],
+                  dz = tzz[lane_nz[k]] - oz[i];
+      const float d = std::sqrt(dx * dx + dy * dy + dz * dz);  // glm::length's order
+      dist[k] = d;
+      rays.org_x[k] = ox[i], rays.org_y[k] = oy[i], rays.org_z[k] = oz[i];
+      rays.dir_x[k] = dx / d, rays.dir_y[k] = dy / d, rays.dir_z[k] = dz / d;
+      rays.tfar[k] = std::max(0.0f, d - end_tol);
+      valid[k] = k < lanes ? -1 : 0;
     }
-    // Incoherent: measured faster than Embree's coherent packet mode here
-    // (garden 1024^2: replayed segment rays 0.335-0.345 s against
-    // 0.385-0.40 s), as lanes often start on different leaves or depths.
-    kernel.occluded16(valid, rays, /*see_transparent=*/true, /*coherent=*/false);
-    for (int k = 0; k < lanes; ++k)
-      if (rays.tfar[k] >= 0.0f) {
-        const int i = lane_point[k], bit = lane_bit[k];
-        bits[size_t(i) * words_ + (bit >> 6)] |= uint64_t(1) << (bit & 63);
-        ++m[i];
-      }
-    tests += uint64_t(lanes);
+    int live = 0;
+    for (int k = 0; k < lanes; ++k) live += dist[k] > 0.0f;
+    if (live < lanes) {
+      // A node at the ray origin itself: no segment to test, no member of
+      // the set (as before); the lane gets a sane direction and is masked.
+      for (int k = 0; k < lanes; ++k)
+        if (!(dist[k] > 0.0f)) {
+          valid[k] = 0;
+          rays.dir_x[k] = 0.0f, rays.dir_y[k] = 0.0f, rays.dir_z[k] = 1.0f, rays.tfar[k] = 0.0f;
+        }
+    }
+    if (live > 0) {
+      // Incoherent: measured faster than Embree's coherent packet mode here
+      // (garden 1024^2: replayed segment rays 0.335-0.345 s against
+      // 0.385-0.40 s), as lanes often start on different leaves or depths.
+      kernel.occluded16(valid, rays, /*see_transparent=*/true, /*coherent=*/false);
+      for (int k = 0; k < lanes; ++k)
+        if (valid[k] && rays.tfar[k] >= 0.0f) {
+          const int i = lane_point[k], bit = lane_bit[k];
+          bits[size_t(i) * words_ + (bit >> 6)] |= uint64_t(1) << (bit & 63);
+          ++m[i];
+        }
+    }
+    tests += uint64_t(live);
     lanes = 0;
   };
-  // Candidates in units of h relative to each point's base node: the sphere
-  // and half-space tests are sums built up axis by axis, so the inner loop
-  // costs a few flops per candidate.
-  const double q2 = r2 / (grid_.h * grid_.h);
-  const float end_tol = float(kOnPlane * grid_.h);
-  glm::dvec3 f[16];
-  double tz[16], nz[16], tyz[16], nyz[16];
-  for (int i = 0; i < count; ++i) f[i] = (P[i] - grid_.origin) / grid_.h - glm::dvec3(base[i]);
-  for (int dz = 0; dz < K_; ++dz) {
-    bool any_z = false;
-    for (int i = 0; i < count; ++i) {
-      const double e = dz - f[i].z;
-      tz[i] = e * e, nz[i] = N[i].z * e;
-      any_z |= tz[i] < q2;
-    }
-    if (!any_z) continue;  // this layer of the cube misses every sphere
-    for (int dy = 0; dy < K_; ++dy) {
-      bool any_y = false;
-      for (int i = 0; i < count; ++i) {
-        const double e = dy - f[i].y;
-        tyz[i] = tz[i] + e * e, nyz[i] = nz[i] + N[i].y * e;
-        any_y |= tyz[i] < q2;
-      }
-      if (!any_y) continue;
-      for (int dx = 0; dx < K_; ++dx) {
-        // The tests of all points without branches (their outcome is data
-        // dependent, a branch per point mispredicts often), then the points
-        // that pass, in order.
-        uint32_t pass = 0;
-        for (int i = 0; i < count; ++i) {
-          const double e = dx - f[i].x;
-          pass |= uint32_t(!(tyz[i] + e * e >= q2) & !(nyz[i] + N[i].x * e <= kOnPlane)) << i;
-        }
-        for (; pass; pass &= pass - 1) {
-          const int i = std::countr_zero(pass);
-          const glm::ivec3 n = base[i] + glm::ivec3(dx, dy, dz);
-          if (glm::any(glm::lessThan(n, glm::ivec3(0))) ||
-              glm::any(glm::greaterThanEqual(n, grid_.dims)))
-            continue;
-          const glm::vec3 x(node_x_[size_t(n.x)], node_y_[size_t(n.y)], node_z_[size_t(n.z)]);
-          glm::vec3 dir = x - org[i];
-          const float dist = glm::length(dir);
-          if (!(dist > 0.0f)) continue;
-          dir /= dist;
-          rays.org_x[lanes] = org[i].x, rays.org_y[lanes] = org[i].y, rays.org_z[lanes] = org[i].z;
-          rays.dir_x[lanes] = dir.x, rays.dir_y[lanes] = dir.y, rays.dir_z[lanes] = dir.z;
-          rays.tfar[lanes] = std::max(0.0f, dist - end_tol);
-          valid[lanes] = -1;
-          lane_point[lanes] = i;
-          lane_bit[lanes] = dx + K_ * (dy + K_ * dz);
-          if (++lanes == 16) flush();
-        }
-      }
+  for (int bit = 0; bit < int(pass.size()); ++bit) {
+    const glm::ivec3 off = offsets_[size_t(bit)];
+    for (uint32_t pts = pass[size_t(bit)]; pts; pts &= pts - 1) {
+      const int i = std::countr_zero(pts);
+      lane_point[lanes] = i, lane_bit[lanes] = bit;
+      lane_nx[lanes] = base[i].x + off.x, lane_ny[lanes] = base[i].y + off.y,
+      lane_nz[lanes] = base[i].z + off.z;
+      if (++lanes == 16) flush();
     }
   }
   if (lanes) flush();

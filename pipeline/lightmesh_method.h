@@ -80,6 +80,10 @@ class LightMeshMethod final : public LightVisibility {
 
  private:
   glm::ivec3 base_of(glm::vec3 p) const;
+  // interpolation_sets with the points' tests L lanes wide (count <= L).
+  template <int L>
+  void sets_of(const SurfacePoint* sp, int count, glm::ivec3* base, uint64_t* bits, int* m,
+               RayCounters& rc) const;
   glm::ivec3 node_of(glm::ivec3 base, int bit) const;
   glm::vec3 node_position(glm::ivec3 n) const { return glm::vec3(grid_.position(n)); }
   // Calls fn(node) once for each node in the union of the block's sets of
