@@ -367,20 +367,25 @@ void LightMeshMethod::average_block(const glm::ivec3* base, const uint64_t* cons
   for (size_t bit = 0; bit < offsets_.size(); ++bit)
     offc[bit] = offsets_[bit].x + E.x * (offsets_[bit].y + E.y * offsets_[bit].z);
   int first[17];
-  cell_list.clear(), node_list.clear();
+  // Sized once per thread: at most every candidate of every point.
+  if (cell_list.size() < size_t(count) * offsets_.size())
+    cell_list.resize(16 * offsets_.size()), node_list.resize(16 * offsets_.size());
+  int* cl = cell_list.data();
+  glm::ivec3* nlst = node_list.data();
+  int entries = 0;
   for (int i = 0; i < count; ++i) {
-    first[i] = int(cell_list.size());
+    first[i] = entries;
     if (!m[i]) continue;
     const glm::ivec3 d = base[i] - lo;
     const int cd = d.x + E.x * (d.y + E.y * d.z);
     for (int w = 0; w < words_; ++w)
       for (uint64_t b = bits[i][w]; b; b &= b - 1) {
         const int bit = w * 64 + std::countr_zero(b);
-        cell_list.push_back(cd + offc[size_t(bit)]);
-        node_list.push_back(base[i] + offsets_[size_t(bit)]);
+        cl[entries] = cd + offc[size_t(bit)];
+        nlst[entries++] = base[i] + offsets_[size_t(bit)];
       }
   }
-  first[count] = int(cell_list.size());
+  first[count] = entries;
   cube.resize(size_t(cells));
   for (size_t l = 0; l < nl; ++l) {
     const NodeStore& store = *stores_[l];
@@ -392,17 +397,17 @@ void LightMeshMethod::average_block(const glm::ivec3* base, const uint64_t* cons
       for (int i = 0; i < count; ++i) {
         if (!m[i] || !need[size_t(i) * nl + l]) continue;
         for (int k = first[i]; k < first[i + 1]; ++k) {
-          const int c = cell_list[size_t(k)];
+          const int c = cl[k];
           uint64_t& sw = seen[size_t(c) >> 6];
           const uint64_t sb = uint64_t(1) << (c & 63);
           if (sw & sb) continue;
           sw |= sb;
-          const uint16_t st = store.state(node_list[size_t(k)]);
+          const uint16_t st = store.state(nlst[k]);
           if (NodeStore::known(st)) {
             cube[size_t(c)] = store.value(st);
           } else {
             all = false;
-            if (collect) missing.push_back(node_list[size_t(k)]);
+            if (collect) missing.push_back(nlst[k]);
           }
         }
       }
@@ -419,7 +424,7 @@ void LightMeshMethod::average_block(const glm::ivec3* base, const uint64_t* cons
     for (int i = 0; i < count; ++i) {
       if (!m[i] || !need[size_t(i) * nl + l]) continue;
       float sum = 0.0f;  // in bit order: the same sum whatever the threads did
-      for (int k = first[i]; k < first[i + 1]; ++k) sum += cube[size_t(cell_list[size_t(k)])];
+      for (int k = first[i]; k < first[i + 1]; ++k) sum += cube[size_t(cl[k])];
       S[size_t(i) * nl + l] = sum / float(m[i]);
     }
   }
