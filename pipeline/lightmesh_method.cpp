@@ -387,12 +387,49 @@ void LightMeshMethod::average_block(const glm::ivec3* base, const uint64_t* cons
   }
   first[count] = entries;
   cube.resize(size_t(cells));
+  // When every point with a set needs the same lights (the usual case), the
+  // block's distinct cells are listed once for all of them.
+  bool same = true;
+  int ref = -1;
+  for (int i = 0; i < count && same; ++i)
+    if (m[i]) {
+      if (ref < 0)
+        ref = i;
+      else
+        same = std::equal(need + size_t(ref) * nl, need + size_t(ref + 1) * nl, need + size_t(i) * nl);
+    }
+  thread_local std::vector<int> uniq;  // entry index of each distinct cell
+  int nuniq = 0;
+  if (same) {
+    if (uniq.size() < size_t(entries)) uniq.resize(16 * offsets_.size());
+    seen.assign(size_t(cells + 63) / 64, 0);
+    for (int k = 0; k < entries; ++k) {
+      const int c = cl[k];
+      uint64_t& sw = seen[size_t(c) >> 6];
+      const uint64_t sb = uint64_t(1) << (c & 63);
+      if (!(sw & sb)) sw |= sb, uniq[size_t(nuniq++)] = k;
+    }
+  }
   for (size_t l = 0; l < nl; ++l) {
+    if (same && !need[size_t(ref) * nl + l]) continue;
     const NodeStore& store = *stores_[l];
     missing.clear();
     // Fetch each cell once (the points of a block share most of their nodes).
     auto fetch = [&](bool collect) {
       bool all = true;
+      if (same) {
+        for (int u = 0; u < nuniq; ++u) {
+          const int k = uniq[size_t(u)];
+          const uint16_t st = store.state(nlst[k]);
+          if (NodeStore::known(st)) {
+            cube[size_t(cl[k])] = store.value(st);
+          } else {
+            all = false;
+            if (collect) missing.push_back(nlst[k]);
+          }
+        }
+        return all;
+      }
       seen.assign(size_t(cells + 63) / 64, 0);
       for (int i = 0; i < count; ++i) {
         if (!m[i] || !need[size_t(i) * nl + l]) continue;
