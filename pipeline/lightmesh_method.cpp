@@ -5,6 +5,14 @@
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
+#if defined(__AVX512F__)
+#include <immintrin.h>
+// GCC 12 warns about its own _mm512_undefined_* inside the gather and
+// compress intrinsics (GCC bug 105593): not our variables.
+#pragma GCC diagnostic ignored "-Wuninitialized"
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
+
 #include <algorithm>
 #include <bit>
 #include <chrono>
@@ -15,6 +23,7 @@
 #include <tuple>
 
 #include "core/ray_offset.h"
+#include "pipeline/candidates.h"
 #include "pipeline/tiles.h"
 
 namespace lmm {
@@ -105,14 +114,11 @@ void LightMeshMethod::sets_of(const SurfacePoint* sp, int count, glm::ivec3* bas
                               int* m, RayCounters& rc) const {
   const EmbreeKernel& kernel = tracer_.kernel();
   // The points in structure-of-arrays form, padded to L lanes (padding
-  // fails every test), so that each loop over the points below is one or two
-  // vector instructions per operation. Candidates are in units of h relative
-  // to each point's base node; the sphere and half-space sums are built axis
-  // by axis (z, then y, then x), the same operations for every point.
+  // fails every test): candidates.h tests them a vector at a time.
   const double q2 = (r_ * r_) / (grid_.h * grid_.h);
-  alignas(64) double fx[L], fy[L], fz[L], nx[L], ny[L], nz[L];
-  alignas(64) double lox[L], hix[L], loy[L], hiy[L], loz[L], hiz[L];
-  alignas(64) float ox[L], oy[L], oz[L];
+  CandidateLanes c;
+  alignas(64) float ox[16], oy[16], oz[16];  // 16 for the gathers of phase 2
+  for (int i = 0; i < 16; ++i) ox[i] = oy[i] = oz[i] = 0.0f;
   for (int i = 0; i < L; ++i) {
     if (i < count) {
       std::fill(bits + size_t(i) * words_, bits + size_t(i + 1) * words_, 0);
@@ -121,15 +127,15 @@ void LightMeshMethod::sets_of(const SurfacePoint* sp, int count, glm::ivec3* bas
       ox[i] = o.x, oy[i] = o.y, oz[i] = o.z;
       m[i] = 0;
       const glm::dvec3 f = (glm::dvec3(sp[i].p) - grid_.origin) / grid_.h - glm::dvec3(base[i]);
-      fx[i] = f.x, fy[i] = f.y, fz[i] = f.z;
-      nx[i] = sp[i].n.x, ny[i] = sp[i].n.y, nz[i] = sp[i].n.z;
+      c.fx[i] = f.x, c.fy[i] = f.y, c.fz[i] = f.z;
+      c.nx[i] = sp[i].n.x, c.ny[i] = sp[i].n.y, c.nz[i] = sp[i].n.z;
       // Offsets whose nodes lie inside the lattice.
-      lox[i] = std::max(0, -base[i].x), hix[i] = std::min(K_ - 1, grid_.dims.x - 1 - base[i].x);
-      loy[i] = std::max(0, -base[i].y), hiy[i] = std::min(K_ - 1, grid_.dims.y - 1 - base[i].y);
-      loz[i] = std::max(0, -base[i].z), hiz[i] = std::min(K_ - 1, grid_.dims.z - 1 - base[i].z);
+      c.lox[i] = std::max(0, -base[i].x), c.hix[i] = std::min(K_ - 1, grid_.dims.x - 1 - base[i].x);
+      c.loy[i] = std::max(0, -base[i].y), c.hiy[i] = std::min(K_ - 1, grid_.dims.y - 1 - base[i].y);
+      c.loz[i] = std::max(0, -base[i].z), c.hiz[i] = std::min(K_ - 1, grid_.dims.z - 1 - base[i].z);
     } else {
-      fx[i] = fy[i] = fz[i] = nx[i] = ny[i] = nz[i] = 0.0;
-      lox[i] = loy[i] = loz[i] = 1.0, hix[i] = hiy[i] = hiz[i] = 0.0;  // empty ranges
+      c.fx[i] = c.fy[i] = c.fz[i] = c.nx[i] = c.ny[i] = c.nz[i] = 0.0;
+      c.lox[i] = c.loy[i] = c.loz[i] = 1.0, c.hix[i] = c.hiy[i] = c.hiz[i] = 0.0;  // empty
       ox[i] = oy[i] = oz[i] = 0.0f;
     }
   }
@@ -137,46 +143,15 @@ void LightMeshMethod::sets_of(const SurfacePoint* sp, int count, glm::ivec3* bas
   // Phase 1: for each candidate offset (bit), the points whose set may hold
   // it: inside the sphere, strictly in front, inside the lattice.
   thread_local std::vector<uint16_t> pass;
-  pass.assign(offsets_.size(), 0);
-  alignas(64) double tz[L], sz[L], tyz[L], syz[L];
-  alignas(64) int64_t okz[L], oky[L], ok[L];
-  for (int dz = 0; dz < K_; ++dz) {
-    int64_t any_z = 0;
-    for (int i = 0; i < L; ++i) {
-      const double e = dz - fz[i];
-      tz[i] = e * e, sz[i] = nz[i] * e;
-      okz[i] = (tz[i] < q2) & (dz >= loz[i]) & (dz <= hiz[i]);
-      any_z |= okz[i];
-    }
-    if (!any_z) continue;  // this layer of the cube misses every sphere
-    for (int dy = 0; dy < K_; ++dy) {
-      int64_t any_y = 0;
-      for (int i = 0; i < L; ++i) {
-        const double e = dy - fy[i];
-        tyz[i] = tz[i] + e * e, syz[i] = sz[i] + ny[i] * e;
-        oky[i] = okz[i] & (tyz[i] < q2) & (dy >= loy[i]) & (dy <= hiy[i]);
-        any_y |= oky[i];
-      }
-      if (!any_y) continue;
-      for (int dx = 0; dx < K_; ++dx) {
-        for (int i = 0; i < L; ++i) {
-          const double e = dx - fx[i];
-          ok[i] = oky[i] & !(tyz[i] + e * e >= q2) & !(syz[i] + nx[i] * e <= kOnPlane) &
-                  (dx >= lox[i]) & (dx <= hix[i]);
-        }
-        uint32_t mask = 0;
-        for (int i = 0; i < L; ++i) mask |= uint32_t(ok[i]) << i;
-        pass[size_t(dx + K_ * (dy + K_ * dz))] = uint16_t(mask);
-      }
-    }
-  }
+  pass.resize(offsets_.size());
+  candidate_masks(c, L, K_, q2, kOnPlane, pass.data());
 
   // Phase 2: the segment rays, offset by offset (lanes of one packet go from
-  // neighbouring points to the same relative node), 16 at a time, their
-  // directions computed as one vector loop.
+  // neighbouring points to the same relative node), queued and traced 16 at
+  // a time; the queue holds up to 31 (a flush leaves the overflow).
   uint64_t tests = 0;
   int lanes = 0;
-  alignas(64) int lane_point[16], lane_bit[16], lane_nx[16], lane_ny[16], lane_nz[16];
+  alignas(64) int lane_point[32], lane_bit[32], lane_nx[32], lane_ny[32], lane_nz[32];
   alignas(64) int valid[16];
   alignas(64) RTCRay16 rays;
   for (int k = 0; k < 16; ++k) {  // the fields Embree does not write, once
@@ -188,10 +163,34 @@ void LightMeshMethod::sets_of(const SurfacePoint* sp, int count, glm::ivec3* bas
   const float* ty = node_y_.data();
   const float* tzz = node_z_.data();
   auto flush = [&] {
-    for (int k = lanes; k < 16; ++k)  // unused lanes repeat lane 0 (Embree asserts on garbage)
+    const int n = std::min(lanes, 16);
+    for (int k = n; k < 16; ++k)  // unused lanes repeat lane 0 (Embree asserts on garbage)
       lane_point[k] = lane_point[0], lane_bit[k] = lane_bit[0], lane_nx[k] = lane_nx[0],
       lane_ny[k] = lane_ny[0], lane_nz[k] = lane_nz[0];
     alignas(64) float dist[16];
+#if defined(__AVX512F__)
+    {
+      const __m512i P = _mm512_load_si512(lane_point);
+      const __m512 OX = _mm512_i32gather_ps(P, ox, 4), OY = _mm512_i32gather_ps(P, oy, 4),
+                   OZ = _mm512_i32gather_ps(P, oz, 4);
+      const __m512 DX = _mm512_sub_ps(_mm512_i32gather_ps(_mm512_load_si512(lane_nx), tx, 4), OX);
+      const __m512 DY = _mm512_sub_ps(_mm512_i32gather_ps(_mm512_load_si512(lane_ny), ty, 4), OY);
+      const __m512 DZ =
+          _mm512_sub_ps(_mm512_i32gather_ps(_mm512_load_si512(lane_nz), tzz, 4), OZ);
+      const __m512 D = _mm512_sqrt_ps(_mm512_add_ps(
+          _mm512_add_ps(_mm512_mul_ps(DX, DX), _mm512_mul_ps(DY, DY)), _mm512_mul_ps(DZ, DZ)));
+      _mm512_store_ps(dist, D);
+      _mm512_store_ps(rays.org_x, OX), _mm512_store_ps(rays.org_y, OY);
+      _mm512_store_ps(rays.org_z, OZ);
+      _mm512_store_ps(rays.dir_x, _mm512_div_ps(DX, D));
+      _mm512_store_ps(rays.dir_y, _mm512_div_ps(DY, D));
+      _mm512_store_ps(rays.dir_z, _mm512_div_ps(DZ, D));
+      // max(d - tol, 0) = (d - tol > 0) ? d - tol : 0, as std::max(0.0f, d - tol)
+      _mm512_store_ps(rays.tfar,
+                      _mm512_max_ps(_mm512_sub_ps(D, _mm512_set1_ps(end_tol)), _mm512_setzero_ps()));
+    }
+    for (int k = 0; k < 16; ++k) valid[k] = k < n ? -1 : 0;
+#else
     for (int k = 0; k < 16; ++k) {
       const int i = lane_point[k];
       const float dx = tx[lane_nx[k]] - ox[i], dy = ty[lane_ny[k]] - oy[i],
@@ -201,14 +200,15 @@ void LightMeshMethod::sets_of(const SurfacePoint* sp, int count, glm::ivec3* bas
       rays.org_x[k] = ox[i], rays.org_y[k] = oy[i], rays.org_z[k] = oz[i];
       rays.dir_x[k] = dx / d, rays.dir_y[k] = dy / d, rays.dir_z[k] = dz / d;
       rays.tfar[k] = std::max(0.0f, d - end_tol);
-      valid[k] = k < lanes ? -1 : 0;
+      valid[k] = k < n ? -1 : 0;
     }
+#endif
     int live = 0;
-    for (int k = 0; k < lanes; ++k) live += dist[k] > 0.0f;
-    if (live < lanes) {
+    for (int k = 0; k < n; ++k) live += dist[k] > 0.0f;
+    if (live < n) {
       // A node at the ray origin itself: no segment to test, no member of
-      // the set (as before); the lane gets a sane direction and is masked.
-      for (int k = 0; k < lanes; ++k)
+      // the set; the lane gets a sane direction and is masked.
+      for (int k = 0; k < n; ++k)
         if (!(dist[k] > 0.0f)) {
           valid[k] = 0;
           rays.dir_x[k] = 0.0f, rays.dir_y[k] = 0.0f, rays.dir_z[k] = 1.0f, rays.tfar[k] = 0.0f;
@@ -219,7 +219,7 @@ void LightMeshMethod::sets_of(const SurfacePoint* sp, int count, glm::ivec3* bas
       // (garden 1024^2: replayed segment rays 0.335-0.345 s against
       // 0.385-0.40 s), as lanes often start on different leaves or depths.
       kernel.occluded16(valid, rays, /*see_transparent=*/true, /*coherent=*/false);
-      for (int k = 0; k < lanes; ++k)
+      for (int k = 0; k < n; ++k)
         if (valid[k] && rays.tfar[k] >= 0.0f) {
           const int i = lane_point[k], bit = lane_bit[k];
           bits[size_t(i) * words_ + (bit >> 6)] |= uint64_t(1) << (bit & 63);
@@ -227,8 +227,38 @@ void LightMeshMethod::sets_of(const SurfacePoint* sp, int count, glm::ivec3* bas
         }
     }
     tests += uint64_t(live);
-    lanes = 0;
+    for (int k = 16; k < lanes; ++k)  // the overflow moves to the front
+      lane_point[k - 16] = lane_point[k], lane_bit[k - 16] = lane_bit[k],
+                lane_nx[k - 16] = lane_nx[k], lane_ny[k - 16] = lane_ny[k],
+                lane_nz[k - 16] = lane_nz[k];
+    lanes -= n;
   };
+#if defined(__AVX512F__)
+  // Queue each offset's points with compress-stores (ascending point order,
+  // as the scalar loop below).
+  alignas(64) int bx[16], by[16], bz[16];
+  for (int i = 0; i < 16; ++i)
+    bx[i] = i < count ? base[i].x : 0, by[i] = i < count ? base[i].y : 0,
+    bz[i] = i < count ? base[i].z : 0;
+  const __m512i IOTA = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+  const __m512i BX = _mm512_load_si512(bx), BY = _mm512_load_si512(by),
+                BZ = _mm512_load_si512(bz);
+  for (int bit = 0; bit < int(pass.size()); ++bit) {
+    const __mmask16 pm = pass[size_t(bit)];
+    if (!pm) continue;
+    const glm::ivec3 off = offsets_[size_t(bit)];
+    _mm512_mask_compressstoreu_epi32(lane_point + lanes, pm, IOTA);
+    _mm512_mask_compressstoreu_epi32(lane_bit + lanes, pm, _mm512_set1_epi32(bit));
+    _mm512_mask_compressstoreu_epi32(lane_nx + lanes, pm,
+                                     _mm512_add_epi32(BX, _mm512_set1_epi32(off.x)));
+    _mm512_mask_compressstoreu_epi32(lane_ny + lanes, pm,
+                                     _mm512_add_epi32(BY, _mm512_set1_epi32(off.y)));
+    _mm512_mask_compressstoreu_epi32(lane_nz + lanes, pm,
+                                     _mm512_add_epi32(BZ, _mm512_set1_epi32(off.z)));
+    lanes += std::popcount(uint32_t(pm));
+    if (lanes >= 16) flush();
+  }
+#else
   for (int bit = 0; bit < int(pass.size()); ++bit) {
     const glm::ivec3 off = offsets_[size_t(bit)];
     for (uint32_t pts = pass[size_t(bit)]; pts; pts &= pts - 1) {
@@ -239,7 +269,8 @@ void LightMeshMethod::sets_of(const SurfacePoint* sp, int count, glm::ivec3* bas
       if (++lanes == 16) flush();
     }
   }
-  if (lanes) flush();
+#endif
+  while (lanes) flush();
   rc.segment += tests;
   sets_.fetch_add(uint64_t(count), std::memory_order_relaxed);
   for (int i = 0; i < count; ++i)

@@ -1,0 +1,133 @@
+// Rule (2)'s candidate tests (see candidates.h).
+#include "pipeline/candidates.h"
+
+#include <algorithm>
+
+#if defined(__AVX512F__)
+#include <immintrin.h>
+#endif
+
+namespace lmm {
+
+namespace {
+
+template <int L>
+void masks_portable(const CandidateLanes& c, int K, double q2, double on_plane, uint16_t* pass) {
+  alignas(64) double tz[L], sz[L], tyz[L], syz[L];
+  alignas(64) int64_t okz[L], oky[L], ok[L];
+  for (int dz = 0; dz < K; ++dz) {
+    int64_t any_z = 0;
+    for (int i = 0; i < L; ++i) {
+      const double e = dz - c.fz[i];
+      tz[i] = e * e, sz[i] = c.nz[i] * e;
+      okz[i] = (tz[i] < q2) & (dz >= c.loz[i]) & (dz <= c.hiz[i]);
+      any_z |= okz[i];
+    }
+    if (!any_z) continue;  // this layer of the cube misses every sphere
+    for (int dy = 0; dy < K; ++dy) {
+      int64_t any_y = 0;
+      for (int i = 0; i < L; ++i) {
+        const double e = dy - c.fy[i];
+        tyz[i] = tz[i] + e * e, syz[i] = sz[i] + c.ny[i] * e;
+        oky[i] = okz[i] & (tyz[i] < q2) & (dy >= c.loy[i]) & (dy <= c.hiy[i]);
+        any_y |= oky[i];
+      }
+      if (!any_y) continue;
+      for (int dx = 0; dx < K; ++dx) {
+        uint32_t mask = 0;
+        for (int i = 0; i < L; ++i) {
+          const double e = dx - c.fx[i];
+          ok[i] = oky[i] & !(tyz[i] + e * e >= q2) & !(syz[i] + c.nx[i] * e <= on_plane) &
+                  (dx >= c.lox[i]) & (dx <= c.hix[i]);
+          mask |= uint32_t(ok[i]) << i;
+        }
+        pass[dx + K * (dy + K * dz)] = uint16_t(mask);
+      }
+    }
+  }
+}
+
+#if defined(__AVX512F__)
+// Two 8-lane halves; comparisons give bit masks directly. Unfused multiply
+// and add (the build has -ffp-contract=off), as in the portable version.
+void masks_avx512(const CandidateLanes& c, int K, double q2, double on_plane, uint16_t* pass) {
+  const __m512d Q2 = _mm512_set1_pd(q2), ON = _mm512_set1_pd(on_plane);
+  __m512d FX[2], FY[2], FZ[2], NX[2], NY[2], NZ[2], LOX[2], HIX[2], LOY[2], HIY[2], LOZ[2],
+      HIZ[2];
+  for (int h = 0; h < 2; ++h) {
+    FX[h] = _mm512_load_pd(c.fx + 8 * h), FY[h] = _mm512_load_pd(c.fy + 8 * h);
+    FZ[h] = _mm512_load_pd(c.fz + 8 * h), NX[h] = _mm512_load_pd(c.nx + 8 * h);
+    NY[h] = _mm512_load_pd(c.ny + 8 * h), NZ[h] = _mm512_load_pd(c.nz + 8 * h);
+    LOX[h] = _mm512_load_pd(c.lox + 8 * h), HIX[h] = _mm512_load_pd(c.hix + 8 * h);
+    LOY[h] = _mm512_load_pd(c.loy + 8 * h), HIY[h] = _mm512_load_pd(c.hiy + 8 * h);
+    LOZ[h] = _mm512_load_pd(c.loz + 8 * h), HIZ[h] = _mm512_load_pd(c.hiz + 8 * h);
+  }
+  for (int dz = 0; dz < K; ++dz) {
+    const __m512d D = _mm512_set1_pd(double(dz));
+    __m512d TZ[2], SZ[2];
+    __mmask8 okz[2];
+    for (int h = 0; h < 2; ++h) {
+      const __m512d e = _mm512_sub_pd(D, FZ[h]);
+      TZ[h] = _mm512_mul_pd(e, e), SZ[h] = _mm512_mul_pd(NZ[h], e);
+      okz[h] = _mm512_cmp_pd_mask(TZ[h], Q2, _CMP_LT_OQ) &
+               _mm512_cmp_pd_mask(D, LOZ[h], _CMP_GE_OQ) &
+               _mm512_cmp_pd_mask(D, HIZ[h], _CMP_LE_OQ);
+    }
+    if (!(okz[0] | okz[1])) continue;
+    for (int dy = 0; dy < K; ++dy) {
+      const __m512d Dy = _mm512_set1_pd(double(dy));
+      __m512d TYZ[2], SYZ[2];
+      __mmask8 oky[2];
+      for (int h = 0; h < 2; ++h) {
+        const __m512d e = _mm512_sub_pd(Dy, FY[h]);
+        TYZ[h] = _mm512_add_pd(TZ[h], _mm512_mul_pd(e, e));
+        SYZ[h] = _mm512_add_pd(SZ[h], _mm512_mul_pd(NY[h], e));
+        oky[h] = okz[h] & _mm512_cmp_pd_mask(TYZ[h], Q2, _CMP_LT_OQ) &
+                 _mm512_cmp_pd_mask(Dy, LOY[h], _CMP_GE_OQ) &
+                 _mm512_cmp_pd_mask(Dy, HIY[h], _CMP_LE_OQ);
+      }
+      if (!(oky[0] | oky[1])) continue;
+      for (int dx = 0; dx < K; ++dx) {
+        const __m512d Dx = _mm512_set1_pd(double(dx));
+        uint32_t mask = 0;
+        for (int h = 0; h < 2; ++h) {
+          const __m512d e = _mm512_sub_pd(Dx, FX[h]);
+          const __m512d d2 = _mm512_add_pd(TYZ[h], _mm512_mul_pd(e, e));
+          const __m512d s = _mm512_add_pd(SYZ[h], _mm512_mul_pd(NX[h], e));
+          const __mmask8 ok = oky[h] & _mm512_cmp_pd_mask(d2, Q2, _CMP_NGE_UQ) &
+                              _mm512_cmp_pd_mask(s, ON, _CMP_NLE_UQ) &
+                              _mm512_cmp_pd_mask(Dx, LOX[h], _CMP_GE_OQ) &
+                              _mm512_cmp_pd_mask(Dx, HIX[h], _CMP_LE_OQ);
+          mask |= uint32_t(ok) << (8 * h);
+        }
+        pass[dx + K * (dy + K * dz)] = uint16_t(mask);
+      }
+    }
+  }
+}
+#endif
+
+}  // namespace
+
+void candidate_masks_portable(const CandidateLanes& c, int lanes, int K, double q2,
+                              double on_plane, uint16_t* pass) {
+  std::fill(pass, pass + K * K * K, uint16_t(0));
+  if (lanes <= 4)
+    masks_portable<4>(c, K, q2, on_plane, pass);
+  else
+    masks_portable<16>(c, K, q2, on_plane, pass);
+}
+
+void candidate_masks(const CandidateLanes& c, int lanes, int K, double q2, double on_plane,
+                     uint16_t* pass) {
+#if defined(__AVX512F__)
+  if (lanes > 4) {
+    std::fill(pass, pass + K * K * K, uint16_t(0));
+    masks_avx512(c, K, q2, on_plane, pass);
+    return;
+  }
+#endif
+  candidate_masks_portable(c, lanes, K, q2, on_plane, pass);
+}
+
+}  // namespace lmm

@@ -1,0 +1,30 @@
+// Rule (2)'s candidate tests for up to 16 shaded points at once: which nodes
+// of each point's K^3 candidate cube lie inside its sphere of radius r,
+// strictly in front of its tangent plane and inside the lattice. The points
+// are given in structure-of-arrays form in units of h relative to their base
+// node; the sums are built axis by axis (z, then y, then x) with the same
+// IEEE operations in every version, so all versions give the same bits.
+#pragma once
+#include <cstdint>
+
+namespace lmm {
+
+struct CandidateLanes {
+  // Per point: position relative to its base node (units of h), normal, and
+  // the offsets [lo, hi] per axis whose nodes are inside the lattice. Unused
+  // lanes have an empty range (lo > hi).
+  alignas(64) double fx[16], fy[16], fz[16], nx[16], ny[16], nz[16];
+  alignas(64) double lox[16], hix[16], loy[16], hiy[16], loz[16], hiz[16];
+};
+
+// pass[dx + K * (dy + K * dz)] = bit i set when point i's set may hold the
+// node at offset (dx, dy, dz): |d|^2 < q2 and (n, d) > on_plane, in h units.
+// Lanes [0, L) are tested; L is 4 or 16. The AVX-512 version serves L = 16
+// where the compiler targets it.
+void candidate_masks(const CandidateLanes& c, int lanes, int K, double q2, double on_plane,
+                     uint16_t* pass);
+// The portable version, always built (tests compare the two).
+void candidate_masks_portable(const CandidateLanes& c, int lanes, int K, double q2,
+                              double on_plane, uint16_t* pass);
+
+}  // namespace lmm
