@@ -207,7 +207,9 @@ std::vector<Table> result_tables(const Report& rep) {
       "Stage times are medians over the repetitions (s); counters are from the first repetition "
       "(renders are deterministic). Light mesh = the node stores' bytes (bricks, index, palette) "
       "+ per-pixel set masks; peak RSS = the process's resident peak during the render "
-      "(VmHWM, reset before each), scene and bench images included.";
+      "(VmHWM, reset before each), scene and bench images included. fill / rays and "
+      "shade / rays: the stage's time over the time its own Embree queries take replayed alone "
+      "(first repetition; `lmm render --replay-fill --replay-shade`).";
   w.header = {"scene",
               "image",
               "h",
@@ -218,6 +220,8 @@ std::vector<Table> result_tables(const Report& rep) {
               "camera.depth",
               "lightmesh.fill",
               "shade",
+              "fill / rays",
+              "shade / rays",
               "shadow rays",
               "segment tests",
               "nodes touched",
@@ -228,6 +232,12 @@ std::vector<Table> result_tables(const Report& rep) {
     auto st = [&](const char* n) {
       const double v = r.median_stage(n);
       return v < 0 ? std::string("—") : fmt::format("{:.3f}", v);
+    };
+    // The stage's median over its queries' replay (of the first repetition).
+    auto ratio = [&](const char* key, const char* stage) {
+      if (!r.stats.extra.contains(key)) return std::string("—");
+      const double emb = r.stats.extra[key]["embree_s"].get<double>();
+      return emb > 0 ? fmt::format("{:.2f}×", r.median_stage(stage) / emb) : std::string("—");
     };
     const auto& lm =
         r.stats.extra.contains("lightmesh") ? r.stats.extra["lightmesh"] : nlohmann::json::object();
@@ -243,6 +253,7 @@ std::vector<Table> result_tables(const Report& rep) {
         {r.scene, size_label(r.size), lmm ? fmt::format("{:g}", r.h) : "",
          lmm ? fmt::format("{:g}", r.r_over_h) : "", r.method, st("bvh.build"),
          st("lightmesh.setup"), st("camera.depth"), st("lightmesh.fill"), st("shade"),
+         ratio("fill_replay", "lightmesh.fill"), ratio("shade_replay", "shade"),
          fmt::format("{:.2f} M", r.stats.rays.shadow * 1e-6),
          lmm ? fmt::format("{:.2f} M", lm.value("segment_tests", uint64_t(0)) * 1e-6) : "—",
          lmm ? std::to_string(touched) : "—", lmm ? fmt::format("{:.1f}", mib) : "—",

@@ -78,6 +78,9 @@ Run render_run(Scene& scene, const std::string& scene_name, const Method& m, dou
   ro.threads = o.threads;
   for (int i = 0; i < o.repeat; ++i) {
     reset_peak_rss();
+    // The first repetition of an lmm run also replays its fill and shade
+    // stages' Embree queries alone, after the timed stages (render.h).
+    ro.replay_fill = ro.replay_shade = i == 0 && !m.module.empty();
     RenderResult r = render(scene, ro);
     run.peak_rss = std::max(run.peak_rss, peak_rss());
     double total = 0;
