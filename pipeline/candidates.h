@@ -19,8 +19,8 @@ struct CandidateLanes {
 
 // pass[dx + K * (dy + K * dz)] = bit i set when point i's set may hold the
 // node at offset (dx, dy, dz): |d|^2 < q2 and (n, d) > on_plane, in h units.
-// Lanes [0, L) are tested; L is 4 or 16. The AVX-512 version serves L = 16
-// where the compiler targets it.
+// Lanes [0, lanes) are tested (4 or 16); unused lanes must have empty
+// ranges. Where the compiler targets AVX-512, that version serves every call.
 void candidate_masks(const CandidateLanes& c, int lanes, int K, double q2, double on_plane,
                      uint16_t* pass);
 // The portable version, always built (tests compare the two).

@@ -119,7 +119,8 @@ void LightMeshMethod::sets_of(const SurfacePoint* sp, int count, glm::ivec3* bas
   CandidateLanes c;
   alignas(64) float ox[16], oy[16], oz[16];  // 16 for the gathers of phase 2
   for (int i = 0; i < 16; ++i) ox[i] = oy[i] = oz[i] = 0.0f;
-  for (int i = 0; i < L; ++i) {
+  // All 16 lanes are set: the vector tests read them whatever L is.
+  for (int i = 0; i < 16; ++i) {
     if (i < count) {
       std::fill(bits + size_t(i) * words_, bits + size_t(i + 1) * words_, 0);
       base[i] = base_of(sp[i].p);
