@@ -22,7 +22,8 @@ class CameraRays {
     u_ = glm::cross(r_, f_);
     t_ = std::tan(c.fov_y_deg * M_PI / 360.0);
     xs_.resize(size_t(std::max(w_, 0))), ys_.resize(size_t(std::max(h_, 0)));
-    for (int i = 0; i < w_; ++i) xs_[size_t(i)] = (2.0 * (i + 0.5) / w_ - 1.0) * t_ * double(w_) / double(h_);
+    for (int i = 0; i < w_; ++i)
+      xs_[size_t(i)] = (2.0 * (i + 0.5) / w_ - 1.0) * t_ * double(w_) / double(h_);
     for (int j = 0; j < h_; ++j) ys_[size_t(j)] = (1.0 - 2.0 * (j + 0.5) / h_) * t_;
   }
   glm::vec3 origin() const { return glm::vec3(eye_); }

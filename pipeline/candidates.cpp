@@ -52,8 +52,7 @@ void masks_portable(const CandidateLanes& c, int K, double q2, double on_plane, 
 // and add (the build has -ffp-contract=off), as in the portable version.
 void masks_avx512(const CandidateLanes& c, int K, double q2, double on_plane, uint16_t* pass) {
   const __m512d Q2 = _mm512_set1_pd(q2), ON = _mm512_set1_pd(on_plane);
-  __m512d FX[2], FY[2], FZ[2], NX[2], NY[2], NZ[2], LOX[2], HIX[2], LOY[2], HIY[2], LOZ[2],
-      HIZ[2];
+  __m512d FX[2], FY[2], FZ[2], NX[2], NY[2], NZ[2], LOX[2], HIX[2], LOY[2], HIY[2], LOZ[2], HIZ[2];
   for (int h = 0; h < 2; ++h) {
     FX[h] = _mm512_load_pd(c.fx + 8 * h), FY[h] = _mm512_load_pd(c.fy + 8 * h);
     FZ[h] = _mm512_load_pd(c.fz + 8 * h), NX[h] = _mm512_load_pd(c.nx + 8 * h);
@@ -109,8 +108,8 @@ void masks_avx512(const CandidateLanes& c, int K, double q2, double on_plane, ui
 
 }  // namespace
 
-void candidate_masks_portable(const CandidateLanes& c, int lanes, int K, double q2,
-                              double on_plane, uint16_t* pass) {
+void candidate_masks_portable(const CandidateLanes& c, int lanes, int K, double q2, double on_plane,
+                              uint16_t* pass) {
   std::fill(pass, pass + K * K * K, uint16_t(0));
   if (lanes <= 4)
     masks_portable<4>(c, K, q2, on_plane, pass);

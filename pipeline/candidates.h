@@ -24,7 +24,7 @@ struct CandidateLanes {
 void candidate_masks(const CandidateLanes& c, int lanes, int K, double q2, double on_plane,
                      uint16_t* pass);
 // The portable version, always built (tests compare the two).
-void candidate_masks_portable(const CandidateLanes& c, int lanes, int K, double q2,
-                              double on_plane, uint16_t* pass);
+void candidate_masks_portable(const CandidateLanes& c, int lanes, int K, double q2, double on_plane,
+                              uint16_t* pass);
 
 }  // namespace lmm

@@ -76,9 +76,12 @@ LightMeshMethod::LightMeshMethod(const Scene& scene, const Tracer& tracer, Visib
     offsets_.push_back({bit % K_, (bit / K_) % K_, bit / (K_ * K_)});
   // Node coordinates as float, axis by axis: the same values as
   // glm::vec3(grid.position(n)), without the double arithmetic per ray.
-  for (int i = 0; i < grid.dims.x; ++i) node_x_.push_back(float(grid.origin.x + grid.h * double(i)));
-  for (int i = 0; i < grid.dims.y; ++i) node_y_.push_back(float(grid.origin.y + grid.h * double(i)));
-  for (int i = 0; i < grid.dims.z; ++i) node_z_.push_back(float(grid.origin.z + grid.h * double(i)));
+  for (int i = 0; i < grid.dims.x; ++i)
+    node_x_.push_back(float(grid.origin.x + grid.h * double(i)));
+  for (int i = 0; i < grid.dims.y; ++i)
+    node_y_.push_back(float(grid.origin.y + grid.h * double(i)));
+  for (int i = 0; i < grid.dims.z; ++i)
+    node_z_.push_back(float(grid.origin.z + grid.h * double(i)));
 }
 
 glm::ivec3 LightMeshMethod::base_of(glm::vec3 p) const {
@@ -176,8 +179,7 @@ void LightMeshMethod::sets_of(const SurfacePoint* sp, int count, glm::ivec3* bas
                    OZ = _mm512_i32gather_ps(P, oz, 4);
       const __m512 DX = _mm512_sub_ps(_mm512_i32gather_ps(_mm512_load_si512(lane_nx), tx, 4), OX);
       const __m512 DY = _mm512_sub_ps(_mm512_i32gather_ps(_mm512_load_si512(lane_ny), ty, 4), OY);
-      const __m512 DZ =
-          _mm512_sub_ps(_mm512_i32gather_ps(_mm512_load_si512(lane_nz), tzz, 4), OZ);
+      const __m512 DZ = _mm512_sub_ps(_mm512_i32gather_ps(_mm512_load_si512(lane_nz), tzz, 4), OZ);
       const __m512 D = _mm512_sqrt_ps(_mm512_add_ps(
           _mm512_add_ps(_mm512_mul_ps(DX, DX), _mm512_mul_ps(DY, DY)), _mm512_mul_ps(DZ, DZ)));
       _mm512_store_ps(dist, D);
@@ -187,8 +189,8 @@ void LightMeshMethod::sets_of(const SurfacePoint* sp, int count, glm::ivec3* bas
       _mm512_store_ps(rays.dir_y, _mm512_div_ps(DY, D));
       _mm512_store_ps(rays.dir_z, _mm512_div_ps(DZ, D));
       // max(d - tol, 0) = (d - tol > 0) ? d - tol : 0, as std::max(0.0f, d - tol)
-      _mm512_store_ps(rays.tfar,
-                      _mm512_max_ps(_mm512_sub_ps(D, _mm512_set1_ps(end_tol)), _mm512_setzero_ps()));
+      _mm512_store_ps(
+          rays.tfar, _mm512_max_ps(_mm512_sub_ps(D, _mm512_set1_ps(end_tol)), _mm512_setzero_ps()));
     }
     for (int k = 0; k < 16; ++k) valid[k] = k < n ? -1 : 0;
 #else
@@ -230,8 +232,8 @@ void LightMeshMethod::sets_of(const SurfacePoint* sp, int count, glm::ivec3* bas
     tests += uint64_t(live);
     for (int k = 16; k < lanes; ++k)  // the overflow moves to the front
       lane_point[k - 16] = lane_point[k], lane_bit[k - 16] = lane_bit[k],
-                lane_nx[k - 16] = lane_nx[k], lane_ny[k - 16] = lane_ny[k],
-                lane_nz[k - 16] = lane_nz[k];
+                     lane_nx[k - 16] = lane_nx[k], lane_ny[k - 16] = lane_ny[k],
+                     lane_nz[k - 16] = lane_nz[k];
     lanes -= n;
   };
 #if defined(__AVX512F__)
@@ -242,8 +244,7 @@ void LightMeshMethod::sets_of(const SurfacePoint* sp, int count, glm::ivec3* bas
     bx[i] = i < count ? base[i].x : 0, by[i] = i < count ? base[i].y : 0,
     bz[i] = i < count ? base[i].z : 0;
   const __m512i IOTA = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
-  const __m512i BX = _mm512_load_si512(bx), BY = _mm512_load_si512(by),
-                BZ = _mm512_load_si512(bz);
+  const __m512i BX = _mm512_load_si512(bx), BY = _mm512_load_si512(by), BZ = _mm512_load_si512(bz);
   for (int bit = 0; bit < int(pass.size()); ++bit) {
     const __mmask16 pm = pass[size_t(bit)];
     if (!pm) continue;
@@ -428,7 +429,8 @@ void LightMeshMethod::average_block(const glm::ivec3* base, const uint64_t* cons
       if (ref < 0)
         ref = i;
       else
-        same = std::equal(need + size_t(ref) * nl, need + size_t(ref + 1) * nl, need + size_t(i) * nl);
+        same =
+            std::equal(need + size_t(ref) * nl, need + size_t(ref + 1) * nl, need + size_t(i) * nl);
     }
   thread_local std::vector<int> uniq;  // entry index of each distinct cell
   int nuniq = 0;
@@ -531,15 +533,7 @@ void LightMeshMethod::fill(const HitBuffer& hits, const CameraRays& camera,
     bits.resize(size_t(16) * words_);
     // 4x4 pixel blocks: their sets are built together (coherent packets).
     for_each_block(t, [&](const Tile& b) {
-      int n = 0;
-      for (int y = b.y0; y < b.y1; ++y)
-        for (int x = b.x0; x < b.x1; ++x) {
-          const RayHitRecord& h = hits.at(x, y);
-          if (!h.hit()) continue;
-          sp[n] = tracer_.surface_point(h, camera.direction(x, y));
-          if (tracer_.lights_needed(sp[n], &needs[size_t(n) * nl]) == 0) continue;
-          px[n++] = size_t(y) * W + x;
-        }
+      const int n = block_points(hits, camera, b, sp, needs.data(), px);
       if (!n) return;
       interpolation_sets(sp, n, base, bits.data(), m, rc);
       for (int i = 0; i < n; ++i) {
@@ -560,10 +554,9 @@ void LightMeshMethod::fill(const HitBuffer& hits, const CameraRays& camera,
         });
       } else {
         for (size_t l = 0; l < nl; ++l)
-          for_each_block_node(base, bits.data(), m, needs.data() + l, nl, n,
-                              [&](glm::ivec3 node) {
-                                if (stores_[l]->claim(node)) req[l].push_back(node);
-                              });
+          for_each_block_node(base, bits.data(), m, needs.data() + l, nl, n, [&](glm::ivec3 node) {
+            if (stores_[l]->claim(node)) req[l].push_back(node);
+          });
       }
     });
   });
@@ -590,9 +583,23 @@ void LightMeshMethod::fill(const HitBuffer& hits, const CameraRays& camera,
   }
 }
 
+int LightMeshMethod::block_points(const HitBuffer& hits, const CameraRays& camera, const Tile& b,
+                                  SurfacePoint* sp, uint8_t* needs, size_t* px) const {
+  const size_t nl = scene_.lights.size();
+  int n = 0;
+  for (int y = b.y0; y < b.y1; ++y)
+    for (int x = b.x0; x < b.x1; ++x) {
+      const RayHitRecord& h = hits.at(x, y);
+      if (!h.hit()) continue;
+      sp[n] = tracer_.surface_point(h, camera.direction(x, y));
+      if (tracer_.lights_needed(sp[n], &needs[size_t(n) * nl]) == 0) continue;
+      px[n++] = size_t(y) * hits.width + x;
+    }
+  return n;
+}
+
 LightMeshMethod::Replay LightMeshMethod::replay_fill(const HitBuffer& hits,
-                                                     const CameraRays& camera,
-                                                     int threads) const {
+                                                     const CameraRays& camera, int threads) const {
   tbb::enumerable_thread_specific<double> seconds(0.0);
   std::atomic<uint64_t> rays{0};
   const size_t nl = scene_.lights.size();
@@ -600,22 +607,15 @@ LightMeshMethod::Replay LightMeshMethod::replay_fill(const HitBuffer& hits,
     RayLog log;
     {
       RayLog::Scope record(&log);
-      std::vector<uint8_t> need(nl);
+      std::vector<uint8_t> needs(16 * nl);
       SurfacePoint sp[16];
+      size_t px[16];
       glm::ivec3 base[16];
       int m[16];
       std::vector<uint64_t> bits(size_t(16) * words_);
       RayCounters rc;
       for_each_block(t, [&](const Tile& b) {
-        int n = 0;
-        for (int y = b.y0; y < b.y1; ++y)
-          for (int x = b.x0; x < b.x1; ++x) {
-            const RayHitRecord& h = hits.at(x, y);
-            if (!h.hit()) continue;
-            sp[n] = tracer_.surface_point(h, camera.direction(x, y));
-            if (tracer_.lights_needed(sp[n], need.data()) == 0) continue;
-            ++n;
-          }
+        const int n = block_points(hits, camera, b, sp, needs.data(), px);
         if (n) interpolation_sets(sp, n, base, bits.data(), m, rc);
       });
     }

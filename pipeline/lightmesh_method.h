@@ -23,6 +23,7 @@
 #include "core/lightmesh.h"
 #include "pipeline/camera_depth.h"
 #include "pipeline/camera_rays.h"
+#include "pipeline/tiles.h"
 #include "pipeline/tracer.h"
 #include "pipeline/visibility_module.h"
 
@@ -80,6 +81,10 @@ class LightMeshMethod final : public LightVisibility {
 
  private:
   glm::ivec3 base_of(glm::vec3 p) const;
+  // The primary hits of pixel block b that need some light: their surface
+  // points, needs ([point][light]) and pixel indices; returns how many.
+  int block_points(const HitBuffer& hits, const CameraRays& camera, const Tile& b, SurfacePoint* sp,
+                   uint8_t* needs, size_t* px) const;
   // interpolation_sets with the points' tests L lanes wide (count <= L).
   template <int L>
   void sets_of(const SurfacePoint* sp, int count, glm::ivec3* base, uint64_t* bits, int* m,

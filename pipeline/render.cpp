@@ -195,8 +195,8 @@ RenderResult render(const Scene& scene, const RenderOptions& opt) {
     std::unique_ptr<VisibilityModule> depth_module;  // when not the --visibility module
     if (depth_info) {
       // One context when the same module serves both stages (its scene is there).
-      VisibilityModule* dm = module && module->info().name == depth_info->name ? module.get()
-                                                                               : nullptr;
+      VisibilityModule* dm =
+          module && module->info().name == depth_info->name ? module.get() : nullptr;
       if (!dm) {
         depth_module = std::make_unique<VisibilityModule>(*depth_info, "");
         depth_module->set_scene(scene, 0.0f);

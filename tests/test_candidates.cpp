@@ -1,9 +1,8 @@
 // Rule (2)'s candidate tests (pipeline/candidates.h): the vector version the
 // build uses must give the same bits as the portable one, also at ties, and
 // both must match the definition evaluated one candidate at a time.
-#include <random>
-
 #include <catch2/catch.hpp>
+#include <random>
 
 #include "pipeline/candidates.h"
 
@@ -16,8 +15,8 @@ bool candidate(const CandidateLanes& c, int i, int dx, int dy, int dz, double q2
   const double ez = dz - c.fz[i], ey = dy - c.fy[i], ex = dx - c.fx[i];
   const double t = (ez * ez + ey * ey) + ex * ex;
   const double s = (c.nz[i] * ez + c.ny[i] * ey) + c.nx[i] * ex;
-  return t < q2 && s > on && dx >= c.lox[i] && dx <= c.hix[i] && dy >= c.loy[i] &&
-         dy <= c.hiy[i] && dz >= c.loz[i] && dz <= c.hiz[i];
+  return t < q2 && s > on && dx >= c.lox[i] && dx <= c.hix[i] && dy >= c.loy[i] && dy <= c.hiy[i] &&
+         dz >= c.loz[i] && dz <= c.hiz[i];
 }
 
 }  // namespace

@@ -233,7 +233,6 @@ float EmbreeKernel::transmittance(glm::vec3 from, glm::vec3 to) const {
   return occlusion_transmittance(all_, from, to);
 }
 
-
 }  // namespace lmm
 
 namespace lmm {

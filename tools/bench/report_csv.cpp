@@ -90,8 +90,7 @@ void write_csv(const Report& rep, const std::filesystem::path& file) {
     c.push_back(r.leak_3d ? num(r.leak_3d->share) : "");
     c.push_back(r.leak_3d ? std::to_string(r.leak_3d->pixels) : "");
     for (const char* k : {"fill_replay", "shade_replay"})
-      c.push_back(r.stats.extra.contains(k) ? num(r.stats.extra[k]["embree_s"].get<double>())
-                                            : "");
+      c.push_back(r.stats.extra.contains(k) ? num(r.stats.extra[k]["embree_s"].get<double>()) : "");
     std::string times;
     for (double t : r.total_s) {
       if (!times.empty()) times += ';';
