@@ -531,7 +531,7 @@ void LightMeshMethod::fill(const HitBuffer& hits, const CameraRays& camera,
     int m[16];
     thread_local std::vector<uint64_t> bits;
     bits.resize(size_t(16) * words_);
-    // 4x4 pixel blocks: their sets are built together (coherent packets).
+    // 4x4 pixel blocks: their sets are built together (shared packets).
     for_each_block(t, [&](const Tile& b) {
       const int n = block_points(hits, camera, b, sp, needs.data(), px);
       if (!n) return;

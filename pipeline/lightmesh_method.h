@@ -73,7 +73,7 @@ class LightMeshMethod final : public LightVisibility {
   int interpolation_set(const SurfacePoint& sp, glm::ivec3* base, uint64_t* bits,
                         RayCounters& rc) const;
   // The same for up to 16 points at once (a 4x4 pixel block): bits and m
-  // hold count sets. Sharing packets across points makes them coherent.
+  // hold count sets. Packets shared across points hold nearly parallel rays.
   void interpolation_sets(const SurfacePoint* sp, int count, glm::ivec3* base, uint64_t* bits,
                           int* m, RayCounters& rc) const;
   int cube() const { return K_; }
