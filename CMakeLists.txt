@@ -19,8 +19,9 @@ option(LMM_FUZZ "Build only lmm_core and the libFuzzer targets (clang, ASan + UB
 
 # The machine's own vector instructions for our code (Embree picks its own at
 # run time). -ffp-contract=off keeps multiply-adds unfused, so results are
-# the same bits as a portable build; measured on garden 1024² (lightmesh.fill with its
-# rays stubbed out, i.e. our own code): 0.19-0.24 s portable, 0.15-0.18 s native.
+# the same bits as a portable build. Measured on garden 1024² with an experiment
+# build that skips the Embree call of the segment tests (so only our own code
+# is timed): lightmesh.fill 0.19-0.24 s portable, 0.15-0.18 s native.
 # Turn off to build binaries for other machines. The asan preset builds with
 # it off, so CI runs both the vector (AVX-512) and the portable code paths.
 option(LMM_NATIVE "Compile for the build machine's CPU (-march=native)" ON)

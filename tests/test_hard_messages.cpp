@@ -17,15 +17,7 @@ using Json = nlohmann::json;
 namespace {
 
 Json minimal() {
-  return Json{{"format", "whitted-scene-1"},
-              {"camera",
-               {{"eye", {0, 2, 5}},
-                {"look_at", {0, 0, 0}},
-                {"fov_y_deg", 45},
-                {"width", 8},
-                {"height", 6}}},
-              {"lights", {{{"type", "point"}, {"position", {0, 5, 0}}, {"intensity", 1}}}},
-              {"objects", {{{"mesh", "quad.obj"}}}}};
+  return minimal_scene();
 }
 
 std::string load_error(const fs::path& f, bool mesh = false) {

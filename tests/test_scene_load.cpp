@@ -16,15 +16,7 @@ using Catch::Matchers::Contains;
 namespace {
 
 Json minimal() {
-  return Json{{"format", "whitted-scene-1"},
-              {"camera",
-               {{"eye", {0, 2, 5}},
-                {"look_at", {0, 0, 0}},
-                {"fov_y_deg", 45},
-                {"width", 8},
-                {"height", 6}}},
-              {"lights", {{{"type", "point"}, {"position", {0, 5, 0}}, {"intensity", 1}}}},
-              {"objects", {{{"mesh", "quad.obj"}}}}};
+  return minimal_scene();
 }
 
 struct Fixture {

@@ -63,6 +63,19 @@ void write_quad_obj(const fs::path& file, double half, double y) {
             {{0, 1, 2}, {0, 2, 3}});
 }
 
+nlohmann::json minimal_scene() {
+  return nlohmann::json{
+      {"format", "whitted-scene-1"},
+      {"camera",
+       {{"eye", {0, 2, 5}},
+        {"look_at", {0, 0, 0}},
+        {"fov_y_deg", 45},
+        {"width", 8},
+        {"height", 6}}},
+      {"lights", {{{"type", "point"}, {"position", {0, 5, 0}}, {"intensity", 1}}}},
+      {"objects", {{{"mesh", "quad.obj"}}}}};
+}
+
 int run_lmm(const std::string& args, std::string* err) {
   TempDir tmp("run");
   fs::path errfile = tmp / "stderr.txt";

@@ -1,12 +1,12 @@
 // Helpers shared by the tests: temporary directories, tiny scene and mesh
 // files written on the fly, and running the `lmm` program.
 #pragma once
-#include <iostream>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <glm/vec3.hpp>
+#include <iostream>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -34,13 +34,17 @@ void write_box_obj(const fs::path& file, glm::dvec3 lo, glm::dvec3 hi);
 // A square in the plane y = `y`, |x|,|z| <= half, wound to face +y.
 void write_quad_obj(const fs::path& file, double half, double y = 0.0);
 
+// The smallest valid scene (an 8x6 camera, one light, one object whose mesh
+// is quad.obj beside the scene file), for tests that change one key of it.
+nlohmann::json minimal_scene();
+
 // Ends the current test as Skipped (CTest's SKIP_REGULAR_EXPRESSION matches
 // the line): for a back end whose probe fails here. Says why.
-#define LMM_SKIP_TEST(reason)                                         \
-  do {                                                                \
-    std::cout << "LMM_SKIP_TEST: " << (reason) << std::endl;          \
-    WARN("skipped: " << (reason));                                    \
-    return;                                                           \
+#define LMM_SKIP_TEST(reason)                                \
+  do {                                                       \
+    std::cout << "LMM_SKIP_TEST: " << (reason) << std::endl; \
+    WARN("skipped: " << (reason));                           \
+    return;                                                  \
   } while (0)
 
 // An image size for a test: `full`, or `small` when LMM_TEST_SMALL is set (the
