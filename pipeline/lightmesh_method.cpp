@@ -104,25 +104,16 @@ int LightMeshMethod::interpolation_set(const SurfacePoint& sp, glm::ivec3* base,
 
 void LightMeshMethod::interpolation_sets(const SurfacePoint* sp, int count, glm::ivec3* base,
                                          uint64_t* bits, int* m, RayCounters& rc) const {
-  // Single points (reflection and refraction hits) use narrow vectors: the
-  // candidate tests cost per lane, used or not.
-  if (count <= 4)
-    sets_of<4>(sp, count, base, bits, m, rc);
-  else
-    sets_of<16>(sp, count, base, bits, m, rc);
-}
-
-template <int L>
-void LightMeshMethod::sets_of(const SurfacePoint* sp, int count, glm::ivec3* base, uint64_t* bits,
-                              int* m, RayCounters& rc) const {
   const EmbreeKernel& kernel = tracer_.kernel();
-  // The points in structure-of-arrays form, padded to L lanes (padding
-  // fails every test): candidates.h tests them a vector at a time.
+  // The points in structure-of-arrays form, padded to 16 lanes (padding
+  // fails every test): candidates.h tests them a vector at a time. The
+  // portable tests of single points (reflection and refraction hits) run 4
+  // lanes wide: they cost per lane, used or not.
+  const int lanes_tested = count <= 4 ? 4 : 16;
   const double q2 = (r_ * r_) / (grid_.h * grid_.h);
   CandidateLanes c;
   alignas(64) float ox[16], oy[16], oz[16];  // 16 for the gathers of phase 2
-  for (int i = 0; i < 16; ++i) ox[i] = oy[i] = oz[i] = 0.0f;
-  // All 16 lanes are set: the vector tests read them whatever L is.
+  // All 16 lanes are set: the AVX-512 tests read them whatever lanes_tested is.
   for (int i = 0; i < 16; ++i) {
     if (i < count) {
       std::fill(bits + size_t(i) * words_, bits + size_t(i + 1) * words_, 0);
@@ -148,7 +139,7 @@ void LightMeshMethod::sets_of(const SurfacePoint* sp, int count, glm::ivec3* bas
   // it: inside the sphere, strictly in front, inside the lattice.
   thread_local std::vector<uint16_t> pass;
   pass.resize(offsets_.size());
-  candidate_masks(c, L, K_, q2, kOnPlane, pass.data());
+  candidate_masks(c, lanes_tested, K_, q2, kOnPlane, pass.data());
 
   // Phase 2: the segment rays, offset by offset (lanes of one packet go from
   // neighbouring points to the same relative node), queued and traced 16 at

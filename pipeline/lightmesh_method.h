@@ -85,10 +85,6 @@ class LightMeshMethod final : public LightVisibility {
   // points, needs ([point][light]) and pixel indices; returns how many.
   int block_points(const HitBuffer& hits, const CameraRays& camera, const Tile& b, SurfacePoint* sp,
                    uint8_t* needs, size_t* px) const;
-  // interpolation_sets with the points' tests L lanes wide (count <= L).
-  template <int L>
-  void sets_of(const SurfacePoint* sp, int count, glm::ivec3* base, uint64_t* bits, int* m,
-               RayCounters& rc) const;
   glm::ivec3 node_of(glm::ivec3 base, int bit) const;
   glm::vec3 node_position(glm::ivec3 n) const { return glm::vec3(grid_.position(n)); }
   // Calls fn(node) once for each node in the union of the block's sets of
