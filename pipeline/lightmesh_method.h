@@ -23,6 +23,7 @@
 #include "core/lightmesh.h"
 #include "pipeline/camera_depth.h"
 #include "pipeline/camera_rays.h"
+#include "pipeline/plane_clearance.h"
 #include "pipeline/tiles.h"
 #include "pipeline/tracer.h"
 #include "pipeline/visibility_module.h"
@@ -47,6 +48,11 @@ class LightMeshMethod final : public LightVisibility {
   // [point][light]. Node values are fetched once per block, not per point.
   void visibility_block(const SurfacePoint* sp, int count, const uint8_t* need, float* S,
                         RayCounters& rc) const;
+
+  // S for up to 16 reflection or refraction hits at recursion depth `depth`
+  // (> 0): the light mesh when lightmesh.secondary is set, else shadow rays.
+  void visibility_secondary(const SurfacePoint* sp, int count, int depth, const uint8_t* need,
+                            float* S, RayCounters& rc) const;
 
   nlohmann::json stats() const;
 
@@ -76,6 +82,10 @@ class LightMeshMethod final : public LightVisibility {
   // hold count sets. Packets shared across points hold nearly parallel rays.
   void interpolation_sets(const SurfacePoint* sp, int count, glm::ivec3* base, uint64_t* bits,
                           int* m, RayCounters& rc) const;
+  // Segment tests from points on planar objects answered by their clearance
+  // (plane_clearance.h) instead of rays; on by default. The sets are the same
+  // either way (tests/test_plane_clearance.cpp).
+  void use_plane_clearance(bool on) { use_clearance_ = on && clearance_ != nullptr; }
   int cube() const { return K_; }
   int words() const { return words_; }
 
@@ -111,11 +121,13 @@ class LightMeshMethod final : public LightVisibility {
   int words_;                                       // 64-bit words of one set's bit mask
   bool host_transparency_;                          // the module ignores kt: apply it here
   std::vector<std::unique_ptr<NodeStore>> stores_;  // one per light
+  std::unique_ptr<PlaneClearance> clearance_;       // null: the scene has no planar group
+  bool use_clearance_ = false;
   // Per pixel, words_ each; read only where mask_valid_ is set.
   std::vector<uint64_t, UninitHugePageAllocator<uint64_t>> masks_;
   std::vector<uint8_t, HugePageAllocator<uint8_t>> mask_valid_;
   mutable std::atomic<uint64_t> node_queries_{0}, segment_tests_{0}, empty_sets_{0}, sets_{0};
-  mutable std::atomic<uint64_t> lazy_nodes_{0};
+  mutable std::atomic<uint64_t> lazy_nodes_{0}, segment_free_{0};
 };
 
 // The lattice for a scene: over the bounds of the objects with kd != 0.

@@ -20,6 +20,7 @@
 #include "pipeline/camera_rays.h"
 #include "pipeline/lightmesh_method.h"
 #include "pipeline/module_registry.h"
+#include "pipeline/shade_block.h"
 #include "pipeline/tiles.h"
 #include "pipeline/tracer.h"
 #include "pipeline/visibility_module.h"
@@ -62,8 +63,9 @@ void with_progress(const RenderOptions& opt, const char* stage, int total, std::
 
 // Stage shade on one tile, 4x4 pixel blocks at a time: S_l of a block's
 // primary hits together (rt: 16-wide shadow-ray packets per light; lmm: the
-// block's node values fetched once), then each pixel shaded with its S_l;
-// reflection and refraction rays are single.
+// block's node values fetched once), then each pixel shaded with its S_l.
+// rt traces reflection and refraction depth first, pixel by pixel; lmm
+// breadth first over the block (shade_block.h), its hits' S_l batched.
 void shade_tile(const Tracer& tracer, const LightMeshMethod* lmm, const Scene& scene,
                 const CameraRays& cam, const HitBuffer& hits, const Tile& t, Image& image,
                 RayCounters& rc) {
@@ -103,9 +105,12 @@ void shade_tile(const Tracer& tracer, const LightMeshMethod* lmm, const Scene& s
         }
       if (nq) lmm->visibility_block(q, nq, qneed.data(), qS.data(), rc);
       for (int j = 0; j < nq; ++j) std::copy(&qS[j * nl], &qS[(j + 1) * nl], &S[idx[j] * nl]);
-    } else {
-      tracer.shadow_rays16(sp, n, need.data(), S.data(), rc);
+      glm::vec3 color[16];
+      shade_block_lmm(tracer, *lmm, n, sp, dir, need.data(), S.data(), color, rc);
+      for (int k = 0; k < n; ++k) image.set(px[k], py[k], color[k]);
+      return;
     }
+    tracer.shadow_rays16(sp, n, need.data(), S.data(), rc);
     for (int k = 0; k < n; ++k)
       image.set(px[k], py[k], tracer.shade_point(sp[k], dir[k], 0, &need[k * nl], &S[k * nl], rc));
   });

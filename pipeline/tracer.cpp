@@ -119,10 +119,8 @@ glm::vec3 Tracer::shade(glm::vec3, glm::vec3 dir, const RayHitRecord& h, int dep
   return shade_point(sp, dir, depth, need, S, rc);
 }
 
-glm::vec3 Tracer::shade_point(const SurfacePoint& sp, glm::vec3 dir, int depth, const uint8_t* need,
-                              const float* S, RayCounters& rc) const {
+glm::vec3 Tracer::local_term(const SurfacePoint& sp, const uint8_t* need, const float* S) const {
   const Material& m = scene_.materials[scene_.objects[sp.object].material];
-  const float scale = sp.scale;
   glm::vec3 color = m.ka * m.kd * scene_.ambient;
   for (size_t l = 0; l < scene_.lights.size(); ++l) {
     if (!need[l] || !(S[l] > 0.0f)) continue;
@@ -130,14 +128,17 @@ glm::vec3 Tracer::shade_point(const SurfacePoint& sp, glm::vec3 dir, int depth, 
     float cosine = glm::dot(sp.n, glm::normalize(light.position - sp.p));
     color += m.kd * light.intensity * (cosine * S[l]);
   }
-  if (depth >= scene_.max_depth) return color;
+  return color;
+}
 
+Tracer::Secondary Tracer::secondary_rays(const SurfacePoint& sp, glm::vec3 dir) const {
+  const Material& m = scene_.materials[scene_.objects[sp.object].material];
+  Secondary s;
   const float cos_i = -glm::dot(dir, sp.n);  // >= 0: n faces the ray
   const glm::vec3 mirror = glm::normalize(dir + 2.0f * cos_i * sp.n);
   if (m.ks != glm::vec3(0.0f)) {
-    ++rc.reflection;
-    glm::vec3 o = offset_origin(sp.p, side(sp.ng, mirror), scale);
-    color += m.ks * trace(o, mirror, depth + 1, rc);
+    s.reflect = true;
+    s.reflect_org = offset_origin(sp.p, side(sp.ng, mirror), sp.scale), s.reflect_dir = mirror;
   }
   if (m.kt > 0.0f) {
     // Entering when the ray meets the outside (the side the winding's normal
@@ -147,9 +148,25 @@ glm::vec3 Tracer::shade_point(const SurfacePoint& sp, glm::vec3 dir, int depth, 
     float k = 1.0f - eta * eta * (1.0f - cos_i * cos_i);
     glm::vec3 t = k < 0.0f ? mirror  // total internal reflection
                            : glm::normalize(eta * dir + (eta * cos_i - std::sqrt(k)) * sp.n);
+    s.refract = true;
+    s.refract_org = offset_origin(sp.p, side(sp.ng, t), sp.scale), s.refract_dir = t;
+  }
+  return s;
+}
+
+glm::vec3 Tracer::shade_point(const SurfacePoint& sp, glm::vec3 dir, int depth, const uint8_t* need,
+                              const float* S, RayCounters& rc) const {
+  glm::vec3 color = local_term(sp, need, S);
+  if (depth >= scene_.max_depth) return color;
+  const Material& m = scene_.materials[scene_.objects[sp.object].material];
+  const Secondary s = secondary_rays(sp, dir);
+  if (s.reflect) {
+    ++rc.reflection;
+    color += m.ks * trace(s.reflect_org, s.reflect_dir, depth + 1, rc);
+  }
+  if (s.refract) {
     ++rc.refraction;
-    glm::vec3 o = offset_origin(sp.p, side(sp.ng, t), scale);
-    color += m.kt * trace(o, t, depth + 1, rc);
+    color += m.kt * trace(s.refract_org, s.refract_dir, depth + 1, rc);
   }
   return color;
 }

@@ -70,6 +70,15 @@ class Tracer {
   // The local term with S_l given, then reflection and refraction.
   glm::vec3 shade_point(const SurfacePoint& sp, glm::vec3 dir, int depth, const uint8_t* need,
                         const float* S, RayCounters& rc) const;
+  // The local term alone (ambient + diffuse with S_l given).
+  glm::vec3 local_term(const SurfacePoint& sp, const uint8_t* need, const float* S) const;
+  // The reflection and refraction rays shade_point traces at sp, hit from
+  // direction dir (when depth < max_depth): origins already offset.
+  struct Secondary {
+    bool reflect = false, refract = false;
+    glm::vec3 reflect_org{0.0f}, reflect_dir{0.0f}, refract_org{0.0f}, refract_dir{0.0f};
+  };
+  Secondary secondary_rays(const SurfacePoint& sp, glm::vec3 dir) const;
   // The shadow rays of `rt` for up to 16 coherent points (a 4x4 pixel block)
   // as 16-wide packets, one per light: need and S are [point][light].
   void shadow_rays16(const SurfacePoint* sp, int count, const uint8_t* need, float* S,

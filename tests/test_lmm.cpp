@@ -9,6 +9,7 @@
 #include "core/scene.h"
 #include "pipeline/lightmesh_method.h"
 #include "pipeline/render.h"
+#include "pipeline/shade_block.h"
 #include "tests/test_util.h"
 
 using namespace lmm;
@@ -316,4 +317,109 @@ TEST_CASE("lmm: a module that ignores glass gets it right through the host's pas
     if (k.transparent_transmittance({float(x), 0.05f, 2.0f}, s.lights[0].position) < 1.0f)
       ++differ_from_opaque;
   REQUIRE(differ_from_opaque > 3);
+}
+
+TEST_CASE("lmm: segment tests answered by a plane's clearance equal the rays' answers",
+          "[lmm][clearance]") {
+  // Floor points near the box, mirror and glass occluders, from above and
+  // from below (n = -y: the nodes under the floor), 16 at a time as in fill.
+  TempDir d("lmmclear");
+  write_shadow_meshes(d);
+  write_text(d / "scene.json", shadow_scene(0.3, 2.1, 8).dump());
+  LmmRig rig(d / "scene.json");
+  const int W = rig.method->words();
+  std::vector<SurfacePoint> pts;
+  for (double z = -5.0; z <= 5.0; z += 0.173)
+    for (double x = -5.0; x <= 5.0; x += 0.191)
+      for (float up : {1.0f, -1.0f}) {
+        SurfacePoint sp;
+        sp.p = glm::vec3(float(x), 0.0f, float(z));
+        sp.ng = glm::vec3(0, 1, 0);
+        sp.ngf = sp.n = glm::vec3(0, up, 0);
+        sp.scale = 12.0f;
+        sp.object = 0, sp.prim = 0;
+        pts.push_back(sp);
+      }
+  uint64_t tests_with = 0, tests_without = 0, differ = 0, members = 0;
+  for (size_t first = 0; first < pts.size(); first += 16) {
+    const int count = int(std::min<size_t>(16, pts.size() - first));
+    glm::ivec3 base_a[16], base_b[16];
+    int m_a[16], m_b[16];
+    std::vector<uint64_t> a(size_t(16) * W), b(size_t(16) * W);
+    RayCounters ra, rb;
+    rig.method->use_plane_clearance(true);
+    rig.method->interpolation_sets(&pts[first], count, base_a, a.data(), m_a, ra);
+    rig.method->use_plane_clearance(false);
+    rig.method->interpolation_sets(&pts[first], count, base_b, b.data(), m_b, rb);
+    tests_with += ra.segment, tests_without += rb.segment;
+    for (int i = 0; i < count; ++i) {
+      members += uint64_t(m_b[i]);
+      differ += m_a[i] != m_b[i];
+      for (int w = 0; w < W; ++w) differ += a[size_t(i) * W + w] != b[size_t(i) * W + w];
+    }
+  }
+  REQUIRE(differ == 0);
+  REQUIRE(tests_with == tests_without);  // the same tests, decided two ways
+  const uint64_t free = rig.method->stats()["segment_free"].get<uint64_t>();
+  INFO("answered without a ray: " << free << " of " << tests_with << ", members " << members);
+  // Most floor segments cross empty space; some pass next to the occluders.
+  REQUIRE(free > tests_with / 4);
+  REQUIRE(free < members);
+}
+
+TEST_CASE("lmm: the breadth-first block shading equals the depth-first recursion", "[lmm][shade]") {
+  // Rays from above at the mirror slab and the glass box (and the floor and
+  // box around them), 4x4 at a time: every radiance exactly as shade_point's
+  // recursion with the light mesh as its visibility gives it.
+  TempDir d("lmmtree");
+  write_shadow_meshes(d);
+  write_text(d / "scene.json", shadow_scene(0.3, 2.1, 8).dump());
+  LmmRig rig(d / "scene.json");
+  const Tracer recursive(rig.scene, *rig.kernel, rig.method.get());
+  const size_t nl = rig.scene.lights.size();
+  const glm::vec3 eye(0.3f, 9.0f, 4.0f);
+  int compared = 0, with_secondary = 0;
+  for (glm::vec3 target : {glm::vec3(-3.9f, 1.5f, -1.0f), glm::vec3(2.5f, 1.2f, 2.0f),
+                           glm::vec3(-2.0f, 0.0f, 0.5f), glm::vec3(2.2f, 0.6f, 1.5f)})
+    for (int by = 0; by < 4; ++by)
+      for (int bx = 0; bx < 4; ++bx) {
+        SurfacePoint sp[16];
+        glm::vec3 dir[16];
+        std::vector<uint8_t> need(16 * nl);
+        std::vector<float> S(16 * nl, 0.0f);
+        int n = 0;
+        for (int k = 0; k < 16; ++k) {
+          const glm::vec3 t =
+              target + 0.07f * glm::vec3(bx * 4 + k % 4 - 8, 0.0f, by * 4 + k / 4 - 8);
+          dir[n] = glm::normalize(t - eye);
+          const RayHitRecord h = rig.tracer->closest_hit(eye, dir[n]);
+          if (!h.hit()) continue;
+          sp[n] = rig.tracer->surface_point(h, dir[n]);
+          rig.tracer->lights_needed(sp[n], &need[size_t(n) * nl]);
+          ++n;
+        }
+        RayCounters rc;
+        for (int k = 0; k < n; ++k)
+          rig.method->visibility(*rig.tracer, sp[k], 0, &need[size_t(k) * nl], &S[size_t(k) * nl],
+                                 rc);
+        glm::vec3 color[16];
+        RayCounters rb;
+        shade_block_lmm(*rig.tracer, *rig.method, n, sp, dir, need.data(), S.data(), color, rb);
+        RayCounters rr;
+        for (int k = 0; k < n; ++k) {
+          const glm::vec3 ref = recursive.shade_point(sp[k], dir[k], 0, &need[size_t(k) * nl],
+                                                      &S[size_t(k) * nl], rr);
+          for (int c = 0; c < 3; ++c) {
+            INFO("target " << target.x << "," << target.z << " point " << k);
+            REQUIRE(color[k][c] == ref[c]);
+          }
+          ++compared;
+        }
+        REQUIRE(rb.reflection == rr.reflection);
+        REQUIRE(rb.refraction == rr.refraction);
+        if (rb.reflection + rb.refraction > 0) ++with_secondary;
+      }
+  INFO("points " << compared);
+  REQUIRE(compared > 200);
+  REQUIRE(with_secondary > 8);  // the blocks aimed at the mirror and the glass
 }
