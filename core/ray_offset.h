@@ -13,15 +13,30 @@
 // margin for grazing rays.
 #pragma once
 #include <algorithm>
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <glm/vec3.hpp>
+#include <limits>
 
 namespace lmm {
 
 inline constexpr float kOffsetUlps = 4.0f;
 
+// std::nextafter(x, +INFINITY) and (x, -INFINITY), bit for bit, without the
+// library call (it is not inlined, and every ray origin takes three).
+inline float next_up(float x) {
+  if (!(x == x) || x == std::numeric_limits<float>::infinity()) return x;
+  if (x == 0.0f) return std::numeric_limits<float>::denorm_min();
+  const uint32_t b = std::bit_cast<uint32_t>(x);
+  return std::bit_cast<float>(x > 0.0f ? b + 1u : b - 1u);
+}
+inline float next_down(float x) {
+  return -next_up(-x);
+}
+
 inline float ulp_of(float m) {
-  return std::nextafter(m, INFINITY) - m;
+  return next_up(m) - m;
 }
 
 inline float max_abs(glm::vec3 v) {
@@ -35,9 +50,9 @@ inline glm::vec3 offset_origin(glm::vec3 p, glm::vec3 n, float scale) {
   glm::vec3 q = p + d * n;
   for (int i = 0; i < 3; ++i) {
     if (n[i] > 0)
-      q[i] = std::nextafter(q[i], INFINITY);
+      q[i] = next_up(q[i]);
     else if (n[i] < 0)
-      q[i] = std::nextafter(q[i], -INFINITY);
+      q[i] = next_down(q[i]);
   }
   return q;
 }

@@ -198,7 +198,8 @@ void LightMeshMethod::interpolation_sets(const SurfacePoint* sp, int count, glm:
     for (int k = n; k < 16; ++k)  // unused lanes repeat lane 0 (Embree asserts on garbage)
       lane_point[k] = lane_point[0], lane_bit[k] = lane_bit[0], lane_nx[k] = lane_nx[0],
       lane_ny[k] = lane_ny[0], lane_nz[k] = lane_nz[0];
-    alignas(64) float dist[16];
+    uint32_t live;  // lanes with a segment to test: a node at the ray origin
+                    // itself has none (and is no member of the set)
 #if defined(__AVX512F__)
     {
       const __m512i P = _mm512_load_si512(lane_point);
@@ -209,58 +210,76 @@ void LightMeshMethod::interpolation_sets(const SurfacePoint* sp, int count, glm:
       const __m512 DZ = _mm512_sub_ps(_mm512_i32gather_ps(_mm512_load_si512(lane_nz), tzz, 4), OZ);
       const __m512 D = _mm512_sqrt_ps(_mm512_add_ps(
           _mm512_add_ps(_mm512_mul_ps(DX, DX), _mm512_mul_ps(DY, DY)), _mm512_mul_ps(DZ, DZ)));
-      _mm512_store_ps(dist, D);
+      const __mmask16 used = __mmask16((1u << n) - 1u);
+      const __mmask16 lm = used & _mm512_cmp_ps_mask(D, _mm512_setzero_ps(), _CMP_GT_OQ);
+      const __mmask16 dead = used & __mmask16(~lm);  // get a sane direction, masked
+      const __m512 zero = _mm512_setzero_ps();
       _mm512_store_ps(rays.org_x, OX), _mm512_store_ps(rays.org_y, OY);
       _mm512_store_ps(rays.org_z, OZ);
-      _mm512_store_ps(rays.dir_x, _mm512_div_ps(DX, D));
-      _mm512_store_ps(rays.dir_y, _mm512_div_ps(DY, D));
-      _mm512_store_ps(rays.dir_z, _mm512_div_ps(DZ, D));
+      _mm512_store_ps(rays.dir_x, _mm512_mask_mov_ps(_mm512_div_ps(DX, D), dead, zero));
+      _mm512_store_ps(rays.dir_y, _mm512_mask_mov_ps(_mm512_div_ps(DY, D), dead, zero));
+      _mm512_store_ps(rays.dir_z,
+                      _mm512_mask_mov_ps(_mm512_div_ps(DZ, D), dead, _mm512_set1_ps(1.0f)));
       // max(d - tol, 0) = (d - tol > 0) ? d - tol : 0, as std::max(0.0f, d - tol)
-      _mm512_store_ps(
-          rays.tfar, _mm512_max_ps(_mm512_sub_ps(D, _mm512_set1_ps(end_tol)), _mm512_setzero_ps()));
+      _mm512_store_ps(rays.tfar, _mm512_mask_mov_ps(
+                                     _mm512_max_ps(_mm512_sub_ps(D, _mm512_set1_ps(end_tol)), zero),
+                                     dead, zero));
+      _mm512_store_si512(valid, _mm512_maskz_set1_epi32(lm, -1));
+      live = lm;
     }
-    for (int k = 0; k < 16; ++k) valid[k] = k < n ? -1 : 0;
 #else
+    live = 0;
     for (int k = 0; k < 16; ++k) {
       const int i = lane_point[k];
       const float dx = tx[lane_nx[k]] - ox[i], dy = ty[lane_ny[k]] - oy[i],
                   dz = tzz[lane_nz[k]] - oz[i];
       const float d = std::sqrt(dx * dx + dy * dy + dz * dz);  // glm::length's order
-      dist[k] = d;
       rays.org_x[k] = ox[i], rays.org_y[k] = oy[i], rays.org_z[k] = oz[i];
-      rays.dir_x[k] = dx / d, rays.dir_y[k] = dy / d, rays.dir_z[k] = dz / d;
-      rays.tfar[k] = std::max(0.0f, d - end_tol);
-      valid[k] = k < n ? -1 : 0;
+      valid[k] = 0;
+      if (k < n && d > 0.0f) {
+        rays.dir_x[k] = dx / d, rays.dir_y[k] = dy / d, rays.dir_z[k] = dz / d;
+        rays.tfar[k] = std::max(0.0f, d - end_tol);
+        valid[k] = -1, live |= 1u << k;
+      } else if (k < n) {  // a sane direction, masked
+        rays.dir_x[k] = 0.0f, rays.dir_y[k] = 0.0f, rays.dir_z[k] = 1.0f, rays.tfar[k] = 0.0f;
+      } else {
+        rays.dir_x[k] = dx / d, rays.dir_y[k] = dy / d, rays.dir_z[k] = dz / d;
+        rays.tfar[k] = std::max(0.0f, d - end_tol);
+      }
     }
 #endif
-    int live = 0;
-    for (int k = 0; k < n; ++k) live += dist[k] > 0.0f;
-    if (live < n) {
-      // A node at the ray origin itself: no segment to test, no member of
-      // the set; the lane gets a sane direction and is masked.
-      for (int k = 0; k < n; ++k)
-        if (!(dist[k] > 0.0f)) {
-          valid[k] = 0;
-          rays.dir_x[k] = 0.0f, rays.dir_y[k] = 0.0f, rays.dir_z[k] = 1.0f, rays.tfar[k] = 0.0f;
-        }
-    }
-    if (live > 0) {
+    if (live) {
       // Incoherent: measured faster than Embree's coherent packet mode here
       // (garden 1024^2: replayed segment rays 0.335-0.345 s against
       // 0.385-0.40 s), as lanes often start on different leaves or depths.
       kernel.occluded16(valid, rays, /*see_transparent=*/true, /*coherent=*/false);
+      uint32_t members = 0;
+#if defined(__AVX512F__)
+      members =
+          live & _mm512_cmp_ps_mask(_mm512_load_ps(rays.tfar), _mm512_setzero_ps(), _CMP_GE_OQ);
+#else
       for (int k = 0; k < n; ++k)
-        if (valid[k] && rays.tfar[k] >= 0.0f) {
-          const int i = lane_point[k], bit = lane_bit[k];
-          bits[size_t(i) * words_ + (bit >> 6)] |= uint64_t(1) << (bit & 63);
-          ++m[i];
-        }
+        if (rays.tfar[k] >= 0.0f) members |= live & (1u << k);
+#endif
+      for (; members; members &= members - 1) {
+        const int k = std::countr_zero(members);
+        const int i = lane_point[k], bit = lane_bit[k];
+        bits[size_t(i) * words_ + (bit >> 6)] |= uint64_t(1) << (bit & 63);
+        ++m[i];
+      }
     }
-    tests += uint64_t(live);
-    for (int k = 16; k < lanes; ++k)  // the overflow moves to the front
-      lane_point[k - 16] = lane_point[k], lane_bit[k - 16] = lane_bit[k],
-                     lane_nx[k - 16] = lane_nx[k], lane_ny[k - 16] = lane_ny[k],
-                     lane_nz[k - 16] = lane_nz[k];
+    tests += uint64_t(std::popcount(live));
+    if (lanes > 16) {  // the overflow moves to the front
+#if defined(__AVX512F__)
+      for (int* a : {lane_point, lane_bit, lane_nx, lane_ny, lane_nz})
+        _mm512_store_si512(a, _mm512_load_si512(a + 16));
+#else
+      for (int k = 16; k < lanes; ++k)
+        lane_point[k - 16] = lane_point[k], lane_bit[k - 16] = lane_bit[k],
+                       lane_nx[k - 16] = lane_nx[k], lane_ny[k - 16] = lane_ny[k],
+                       lane_nz[k - 16] = lane_nz[k];
+#endif
+    }
     lanes -= n;
   };
 #if defined(__AVX512F__)

@@ -28,6 +28,18 @@ void shade_block_lmm(const Tracer& tracer, const LightMeshMethod& lmm, int n,
   thread_local std::vector<float> nS;
   thread_local std::vector<Tracer::Secondary> sec;
   thread_local std::vector<glm::vec3> col;
+  // Blocks without a mirror or glass hit (the usual case): local terms only.
+  bool any_secondary = false;
+  if (scene.max_depth > 0)
+    for (int k = 0; k < n && !any_secondary; ++k) {
+      const Material& m = scene.materials[scene.objects[sp[k].object].material];
+      any_secondary = m.ks != glm::vec3(0.0f) || m.kt > 0.0f;
+    }
+  if (!any_secondary) {
+    for (int k = 0; k < n; ++k)
+      color[k] = tracer.local_term(sp[k], need + size_t(k) * nl, S + size_t(k) * nl);
+    return;
+  }
   nodes.clear();
   nneed.assign(need, need + size_t(n) * nl);
   nS.assign(S, S + size_t(n) * nl);

@@ -1,11 +1,15 @@
 // The same scene far from the origin (translated by 1e5) and tiny (scaled by
 // 1e-3) renders the same image: the ray offsets scale with the geometry. And
-// the image is bit-identical for any thread count and tile order.
+// the image is bit-identical for any thread count and tile order; the
+// offsets' next_up / next_down are std::nextafter's bits.
+#include <bit>
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <cstring>
 #include <glm/geometric.hpp>
+#include <limits>
 
+#include "core/ray_offset.h"
 #include "core/scene.h"
 #include "pipeline/camera_rays.h"
 #include "pipeline/render.h"
@@ -156,4 +160,39 @@ TEST_CASE("rt: same image bit for bit for 1 and 2 threads and any tile order",
   REQUIRE(a.rgb.size() == b.rgb.size());
   REQUIRE(std::memcmp(a.rgb.data(), b.rgb.data(), a.rgb.size() * sizeof(float)) == 0);
   REQUIRE(std::memcmp(a.rgb.data(), c.rgb.data(), a.rgb.size() * sizeof(float)) == 0);
+}
+
+TEST_CASE("rt: next_up / next_down are std::nextafter towards +-infinity, bit for bit",
+          "[rt][robust]") {
+  std::vector<float> xs = {0.0f,
+                           -0.0f,
+                           std::numeric_limits<float>::denorm_min(),
+                           -std::numeric_limits<float>::denorm_min(),
+                           std::numeric_limits<float>::min(),
+                           -std::numeric_limits<float>::min(),
+                           std::numeric_limits<float>::max(),
+                           -std::numeric_limits<float>::max(),
+                           std::numeric_limits<float>::infinity(),
+                           -std::numeric_limits<float>::infinity(),
+                           1.0f,
+                           -1.0f,
+                           1e5f,
+                           -3.25e-3f};
+  uint32_t state = 12345u;
+  for (int i = 0; i < 100000; ++i) {  // bit patterns over the whole range
+    state = state * 1664525u + 1013904223u;
+    const float f = std::bit_cast<float>(state);
+    if (f == f) xs.push_back(f);
+  }
+  int compared = 0;
+  for (float x : xs) {
+    INFO("x = " << x);
+    REQUIRE(std::bit_cast<uint32_t>(next_up(x)) ==
+            std::bit_cast<uint32_t>(std::nextafter(x, INFINITY)));
+    REQUIRE(std::bit_cast<uint32_t>(next_down(x)) ==
+            std::bit_cast<uint32_t>(std::nextafter(x, -INFINITY)));
+    ++compared;
+  }
+  REQUIRE(compared > 99000);
+  REQUIRE(std::isnan(next_up(std::numeric_limits<float>::quiet_NaN())));
 }
