@@ -477,127 +477,70 @@ void LightMeshMethod::visibility_block(const SurfacePoint* sp, int count, const 
 void LightMeshMethod::average_block(const glm::ivec3* base, const uint64_t* const* bits,
                                     const int* m, int count, const uint8_t* need, float* S) const {
   const size_t nl = scene_.lights.size();
-  // Per light: the values of the block's nodes, fetched once each into a
-  // small dense cube, then each point's mean over its own set in bit order.
-  glm::ivec3 lo(INT32_MAX), hi(INT32_MIN);
-  for (int i = 0; i < count; ++i)
-    if (m[i]) lo = glm::min(lo, base[i]), hi = glm::max(hi, base[i]);
-  if (lo.x == INT32_MAX) return;
-  const glm::ivec3 E = hi - lo + K_;
-  const int cells = E.x * E.y * E.z;
-  if (count > 1 && cells > 4096) {  // far-apart sets (a depth edge): one point at a time
-    for (int i = 0; i < count; ++i)
-      if (m[i])
-        average_block(&base[i], &bits[i], &m[i], 1, need + size_t(i) * nl, S + size_t(i) * nl);
-    return;
-  }
-  // Each point's set as cell indices of the block's cube (computed once,
-  // shared by all lights): cell = its base's cell + a per-bit table entry.
-  thread_local std::vector<int> offc, cell_list;
-  thread_local std::vector<glm::ivec3> node_list;  // the node of each cell_list entry
-  thread_local std::vector<float> cube;
-  thread_local std::vector<uint64_t> seen;
-  thread_local std::vector<glm::ivec3> missing;
-  offc.resize(offsets_.size());
-  for (size_t bit = 0; bit < offsets_.size(); ++bit)
-    offc[bit] = offsets_[bit].x + E.x * (offsets_[bit].y + E.y * offsets_[bit].z);
-  int first[17];
-  // Sized once per thread: at most every candidate of every point.
-  if (cell_list.size() < size_t(count) * offsets_.size())
-    cell_list.resize(16 * offsets_.size()), node_list.resize(16 * offsets_.size());
-  int* cl = cell_list.data();
-  glm::ivec3* nlst = node_list.data();
-  int entries = 0;
+  const size_t cube = offsets_.size();
+  // Points with the same base share their candidate cube (in a 4x4 pixel
+  // block most do): per light, each base's cube is fetched once, only at the
+  // union of its points' sets, then each point sums its own set in bit order
+  // (the same sum whatever the threads did or the block held).
+  int group[16];
+  glm::ivec3 gbase[16];
+  int ng = 0;
   for (int i = 0; i < count; ++i) {
-    first[i] = entries;
     if (!m[i]) continue;
-    const glm::ivec3 d = base[i] - lo;
-    const int cd = d.x + E.x * (d.y + E.y * d.z);
-    for (int w = 0; w < words_; ++w)
-      for (uint64_t b = bits[i][w]; b; b &= b - 1) {
-        const int bit = w * 64 + std::countr_zero(b);
-        cl[entries] = cd + offc[size_t(bit)];
-        nlst[entries++] = base[i] + offsets_[size_t(bit)];
-      }
+    int g = 0;
+    while (g < ng && gbase[g] != base[i]) ++g;
+    if (g == ng) gbase[ng++] = base[i];
+    group[i] = g;
   }
-  first[count] = entries;
-  cube.resize(size_t(cells));
-  // When every point with a set needs the same lights (the usual case), the
-  // block's distinct cells are listed once for all of them.
-  bool same = true;
-  int ref = -1;
-  for (int i = 0; i < count && same; ++i)
-    if (m[i]) {
-      if (ref < 0)
-        ref = i;
-      else
-        same =
-            std::equal(need + size_t(ref) * nl, need + size_t(ref + 1) * nl, need + size_t(i) * nl);
-    }
-  thread_local std::vector<int> uniq;  // entry index of each distinct cell
-  int nuniq = 0;
-  if (same) {
-    if (uniq.size() < size_t(entries)) uniq.resize(16 * offsets_.size());
-    seen.assign(size_t(cells + 63) / 64, 0);
-    for (int k = 0; k < entries; ++k) {
-      const int c = cl[k];
-      uint64_t& sw = seen[size_t(c) >> 6];
-      const uint64_t sb = uint64_t(1) << (c & 63);
-      if (!(sw & sb)) sw |= sb, uniq[size_t(nuniq++)] = k;
-    }
-  }
+  if (!ng) return;
+  thread_local std::vector<float> vals;    // [group][bit]
+  thread_local std::vector<uint64_t> uni;  // [group][word]
+  thread_local std::vector<glm::ivec3> missing;
+  thread_local std::vector<uint32_t> missing_at;  // group * cube + bit
+  vals.resize(size_t(ng) * cube);
+  uni.resize(size_t(ng) * words_);
   for (size_t l = 0; l < nl; ++l) {
-    if (same && !need[size_t(ref) * nl + l]) continue;
+    std::fill(uni.begin(), uni.begin() + ptrdiff_t(ng) * words_, 0);
+    bool any = false;
+    for (int i = 0; i < count; ++i)
+      if (m[i] && need[size_t(i) * nl + l]) {
+        for (int w = 0; w < words_; ++w) uni[size_t(group[i]) * words_ + w] |= bits[i][w];
+        any = true;
+      }
+    if (!any) continue;
     const NodeStore& store = *stores_[l];
-    missing.clear();
-    // Fetch each cell once (the points of a block share most of their nodes).
-    auto fetch = [&](bool collect) {
-      bool all = true;
-      if (same) {
-        for (int u = 0; u < nuniq; ++u) {
-          const int k = uniq[size_t(u)];
-          const uint16_t st = store.state(nlst[k]);
+    missing.clear(), missing_at.clear();
+    for (int g = 0; g < ng; ++g)
+      for (int w = 0; w < words_; ++w)
+        for (uint64_t b = uni[size_t(g) * words_ + w]; b; b &= b - 1) {
+          const int bit = w * 64 + std::countr_zero(b);
+          const glm::ivec3 node = gbase[g] + offsets_[size_t(bit)];
+          const uint16_t st = store.state(node);
           if (NodeStore::known(st)) {
-            cube[size_t(cl[k])] = store.value(st);
+            vals[size_t(g) * cube + size_t(bit)] = store.value(st);
           } else {
-            all = false;
-            if (collect) missing.push_back(nlst[k]);
+            missing.push_back(node);
+            missing_at.push_back(uint32_t(size_t(g) * cube + size_t(bit)));
           }
         }
-        return all;
-      }
-      seen.assign(size_t(cells + 63) / 64, 0);
-      for (int i = 0; i < count; ++i) {
-        if (!m[i] || !need[size_t(i) * nl + l]) continue;
-        for (int k = first[i]; k < first[i + 1]; ++k) {
-          const int c = cl[k];
-          uint64_t& sw = seen[size_t(c) >> 6];
-          const uint64_t sb = uint64_t(1) << (c & 63);
-          if (sw & sb) continue;
-          sw |= sb;
-          const uint16_t st = store.state(nlst[k]);
-          if (NodeStore::known(st)) {
-            cube[size_t(c)] = store.value(st);
-          } else {
-            all = false;
-            if (collect) missing.push_back(nlst[k]);
-          }
-        }
-      }
-      return all;
-    };
-    if (!fetch(true)) {
-      std::sort(missing.begin(), missing.end(),
+    if (!missing.empty()) {
+      // Computed here, lazily, in one batch (two bases may share a node).
+      std::vector<glm::ivec3> batch(missing);
+      std::sort(batch.begin(), batch.end(),
                 [](glm::ivec3 a, glm::ivec3 b) { return brick_order(a) < brick_order(b); });
-      lazy_nodes_.fetch_add(missing.size(), std::memory_order_relaxed);
-      for (const glm::ivec3& n : missing) stores_[l]->claim(n);
-      compute_nodes(int(l), missing);
-      fetch(false);
+      batch.erase(std::unique(batch.begin(), batch.end()), batch.end());
+      lazy_nodes_.fetch_add(batch.size(), std::memory_order_relaxed);
+      for (const glm::ivec3& n : batch) stores_[l]->claim(n);
+      compute_nodes(int(l), batch);
+      for (size_t k = 0; k < missing.size(); ++k)
+        vals[missing_at[k]] = store.value(store.state(missing[k]));
     }
     for (int i = 0; i < count; ++i) {
       if (!m[i] || !need[size_t(i) * nl + l]) continue;
-      float sum = 0.0f;  // in bit order: the same sum whatever the threads did
-      for (int k = first[i]; k < first[i + 1]; ++k) sum += cube[size_t(cl[k])];
+      const float* v = &vals[size_t(group[i]) * cube];
+      float sum = 0.0f;  // in bit order
+      for (int w = 0; w < words_; ++w)
+        for (uint64_t b = bits[i][w]; b; b &= b - 1) sum += v[w * 64 + std::countr_zero(b)];
       S[size_t(i) * nl + l] = sum / float(m[i]);
     }
   }
