@@ -401,12 +401,13 @@ template <class Fn>
 void LightMeshMethod::for_each_block_node(const glm::ivec3* base, const uint64_t* bits,
                                           const int* m, const uint8_t* need, size_t need_stride,
                                           int count, Fn&& fn) const {
-  glm::ivec3 lo(INT32_MAX), hi(INT32_MIN);
-  for (int i = 0; i < count; ++i) lo = glm::min(lo, base[i]), hi = glm::max(hi, base[i]);
-  const glm::ivec3 E = hi - lo + K_;
-  const int cells = E.x * E.y * E.z;
-  thread_local std::vector<uint64_t> uni;
-  if (cells > 4096) {  // sets far apart (a depth edge): no sharing to find
+  // Points with the same base (most of a block's) share their candidate
+  // cube: one union of their masks per base. A node two bases share is
+  // listed twice; the callers' claims keep one.
+  glm::ivec3 gbase[16];
+  uint64_t uni[16 * 8];  // words_ <= 8 here; larger cubes go point by point
+  int ng = 0;
+  if (words_ > 8) {
     for (int i = 0; i < count; ++i)
       if (m[i] && need[size_t(i) * need_stride])
         for (int w = 0; w < words_; ++w)
@@ -414,22 +415,21 @@ void LightMeshMethod::for_each_block_node(const glm::ivec3* base, const uint64_t
             fn(node_of(base[i], w * 64 + std::countr_zero(b)));
     return;
   }
-  uni.assign(size_t(cells + 63) / 64, 0);
   for (int i = 0; i < count; ++i) {
     if (!m[i] || !need[size_t(i) * need_stride]) continue;
-    const glm::ivec3 d = base[i] - lo;
-    for (int w = 0; w < words_; ++w)
-      for (uint64_t b = bits[size_t(i) * words_ + w]; b; b &= b - 1) {
-        const glm::ivec3 o = d + offsets_[w * 64 + std::countr_zero(b)];
-        const int idx = o.x + E.x * (o.y + E.y * o.z);
-        uni[size_t(idx) >> 6] |= uint64_t(1) << (idx & 63);
-      }
-  }
-  for (size_t w = 0; w < uni.size(); ++w)
-    for (uint64_t b = uni[w]; b; b &= b - 1) {
-      const int idx = int(w * 64) + std::countr_zero(b);
-      fn(lo + glm::ivec3(idx % E.x, (idx / E.x) % E.y, idx / (E.x * E.y)));
+    int g = 0;
+    while (g < ng && gbase[g] != base[i]) ++g;
+    if (g == ng) {
+      gbase[ng] = base[i];
+      std::fill(uni + size_t(ng) * words_, uni + size_t(ng + 1) * words_, 0);
+      ++ng;
     }
+    for (int w = 0; w < words_; ++w) uni[size_t(g) * words_ + w] |= bits[size_t(i) * words_ + w];
+  }
+  for (int g = 0; g < ng; ++g)
+    for (int w = 0; w < words_; ++w)
+      for (uint64_t b = uni[size_t(g) * words_ + w]; b; b &= b - 1)
+        fn(gbase[g] + offsets_[size_t(w * 64 + std::countr_zero(b))]);
 }
 
 void LightMeshMethod::visibility_block(const SurfacePoint* sp, int count, const uint8_t* need,

@@ -97,8 +97,9 @@ class LightMeshMethod final : public LightVisibility {
                    uint8_t* needs, size_t* px) const;
   glm::ivec3 node_of(glm::ivec3 base, int bit) const;
   glm::vec3 node_position(glm::ivec3 n) const { return glm::vec3(grid_.position(n)); }
-  // Calls fn(node) once for each node in the union of the block's sets of
-  // the points with need[i * need_stride] set.
+  // Calls fn(node) for each node in the union of the block's sets of the
+  // points with need[i * need_stride] set: once per distinct base that has
+  // it (fn must tolerate repeats; the claims in fill do).
   template <class Fn>
   void for_each_block_node(const glm::ivec3* base, const uint64_t* bits, const int* m,
                            const uint8_t* need, size_t need_stride, int count, Fn&& fn) const;
