@@ -167,6 +167,12 @@ void LightMeshMethod::interpolation_sets(const SurfacePoint* sp, int count, glm:
   for (int i = 0; i < 16; ++i)
     side[i] = (gm >> i & 1) && glm::dot(sp[i].ngf, cv->n) < 0.0f ? -1.0f : 1.0f;
   uint64_t answered = 0;
+  // Blocks whose points all lie on one plane (a ground, a floor) send
+  // nearly parallel rays from nearly one point: Embree's coherent mode is
+  // faster for those (garden 1024^2, fill 0.440 -> 0.412 s, gazebo 0.109 ->
+  // 0.104, park 0.293 -> 0.279: medians of 6 interleaved runs), its
+  // incoherent mode for all others (all coherent: garden fill 0.51 s).
+  const bool coherent = count > 1 && gm == (1u << count) - 1u;
   // Marks the lanes of `free` as members of their sets for `bit`.
   auto take = [&](int bit, uint32_t free) {
     for (uint32_t f = free; f; f &= f - 1) {
@@ -249,10 +255,11 @@ void LightMeshMethod::interpolation_sets(const SurfacePoint* sp, int count, glm:
     }
 #endif
     if (live) {
-      // Incoherent: measured faster than Embree's coherent packet mode here
-      // (garden 1024^2: replayed segment rays 0.335-0.345 s against
-      // 0.385-0.40 s), as lanes often start on different leaves or depths.
-      kernel.occluded16(valid, rays, /*see_transparent=*/true, /*coherent=*/false);
+      // Incoherent unless the block is planar (above): measured faster than
+      // Embree's coherent packet mode in general (garden 1024^2: replayed
+      // segment rays 0.335-0.345 s against 0.385-0.40 s), as lanes often
+      // start on different leaves or depths.
+      kernel.occluded16(valid, rays, /*see_transparent=*/true, coherent);
       uint32_t members = 0;
 #if defined(__AVX512F__)
       members =
