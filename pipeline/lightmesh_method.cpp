@@ -341,11 +341,11 @@ void LightMeshMethod::interpolation_sets(const SurfacePoint* sp, int count, glm:
         if (!pm) continue;
       }
     }
-    _mm512_mask_compressstoreu_epi32(lane_point + lanes, pm, IOTA);
-    _mm512_mask_compressstoreu_epi32(lane_bit + lanes, pm, _mm512_set1_epi32(bit));
-    _mm512_mask_compressstoreu_epi32(lane_nx + lanes, pm, NX);
-    _mm512_mask_compressstoreu_epi32(lane_ny + lanes, pm, NY);
-    _mm512_mask_compressstoreu_epi32(lane_nz + lanes, pm, NZ);
+    _mm512_storeu_si512(lane_point + lanes, _mm512_maskz_compress_epi32(pm, IOTA));
+    _mm512_storeu_si512(lane_bit + lanes, _mm512_set1_epi32(bit));
+    _mm512_storeu_si512(lane_nx + lanes, _mm512_maskz_compress_epi32(pm, NX));
+    _mm512_storeu_si512(lane_ny + lanes, _mm512_maskz_compress_epi32(pm, NY));
+    _mm512_storeu_si512(lane_nz + lanes, _mm512_maskz_compress_epi32(pm, NZ));
     lanes += std::popcount(uint32_t(pm));
     if (lanes >= 16) flush();
   }
@@ -500,14 +500,28 @@ void LightMeshMethod::average_block(const glm::ivec3* base, const uint64_t* cons
     group[i] = g;
   }
   if (!ng) return;
-  thread_local std::vector<float> vals;    // [group][bit]
-  thread_local std::vector<uint64_t> uni;  // [group][word]
+  thread_local std::vector<float> vals;  // [group][bit]
+  // [group][word]: the union of the group's sets, and which of its nodes
+  // hold exactly 1 and which a value other than 0 and 1.
+  thread_local std::vector<uint64_t> uni, ones, other;
   thread_local std::vector<glm::ivec3> missing;
   thread_local std::vector<uint32_t> missing_at;  // group * cube + bit
   vals.resize(size_t(ng) * cube);
-  uni.resize(size_t(ng) * words_);
+  const size_t gw = size_t(ng) * size_t(words_);
+  uni.resize(gw), ones.resize(gw), other.resize(gw);
+  auto put = [&](size_t at, float v) {
+    vals[at] = v;
+    const size_t g = at / cube, bit = at % cube;
+    const uint64_t b = uint64_t(1) << (bit & 63);
+    if (v == 1.0f)
+      ones[g * words_ + (bit >> 6)] |= b;
+    else if (v != 0.0f)
+      other[g * words_ + (bit >> 6)] |= b;
+  };
   for (size_t l = 0; l < nl; ++l) {
-    std::fill(uni.begin(), uni.begin() + ptrdiff_t(ng) * words_, 0);
+    std::fill(uni.begin(), uni.begin() + ptrdiff_t(gw), 0);
+    std::fill(ones.begin(), ones.begin() + ptrdiff_t(gw), 0);
+    std::fill(other.begin(), other.begin() + ptrdiff_t(gw), 0);
     bool any = false;
     for (int i = 0; i < count; ++i)
       if (m[i] && need[size_t(i) * nl + l]) {
@@ -523,11 +537,12 @@ void LightMeshMethod::average_block(const glm::ivec3* base, const uint64_t* cons
           const int bit = w * 64 + std::countr_zero(b);
           const glm::ivec3 node = gbase[g] + offsets_[size_t(bit)];
           const uint16_t st = store.state(node);
+          const size_t at = size_t(g) * cube + size_t(bit);
           if (NodeStore::known(st)) {
-            vals[size_t(g) * cube + size_t(bit)] = store.value(st);
+            put(at, store.value(st));
           } else {
             missing.push_back(node);
-            missing_at.push_back(uint32_t(size_t(g) * cube + size_t(bit)));
+            missing_at.push_back(uint32_t(at));
           }
         }
     if (!missing.empty()) {
@@ -540,14 +555,26 @@ void LightMeshMethod::average_block(const glm::ivec3* base, const uint64_t* cons
       for (const glm::ivec3& n : batch) stores_[l]->claim(n);
       compute_nodes(int(l), batch);
       for (size_t k = 0; k < missing.size(); ++k)
-        vals[missing_at[k]] = store.value(store.state(missing[k]));
+        put(missing_at[k], store.value(store.state(missing[k])));
     }
     for (int i = 0; i < count; ++i) {
       if (!m[i] || !need[size_t(i) * nl + l]) continue;
-      const float* v = &vals[size_t(group[i]) * cube];
-      float sum = 0.0f;  // in bit order
-      for (int w = 0; w < words_; ++w)
-        for (uint64_t b = bits[i][w]; b; b &= b - 1) sum += v[w * 64 + std::countr_zero(b)];
+      const size_t g = size_t(group[i]);
+      bool binary = true;
+      int lit = 0;
+      for (int w = 0; w < words_; ++w) {
+        binary = binary && !(bits[i][w] & other[g * words_ + w]);
+        lit += std::popcount(bits[i][w] & ones[g * words_ + w]);
+      }
+      float sum = 0.0f;
+      if (binary) {
+        // Every value 0 or 1: the sum in bit order is this count, exactly.
+        sum = float(lit);
+      } else {
+        const float* v = &vals[g * cube];
+        for (int w = 0; w < words_; ++w)  // in bit order
+          for (uint64_t b = bits[i][w]; b; b &= b - 1) sum += v[w * 64 + std::countr_zero(b)];
+      }
       S[size_t(i) * nl + l] = sum / float(m[i]);
     }
   }
