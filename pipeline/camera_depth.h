@@ -31,8 +31,8 @@ HitBuffer camera_depth_embree(const Scene& scene, const EmbreeKernel& es, bool r
 std::string camera_depth_module_name(const std::string& option);
 
 struct ModuleDepthStats {
-  uint64_t hits = 0;       // pixels whose ray meets the module's triangle
-  uint64_t fallback = 0;   // pixels the module named a triangle the ray misses: traced by Embree
+  uint64_t hits = 0;      // pixels whose ray meets the module's triangle
+  uint64_t fallback = 0;  // pixels the module named a triangle the ray misses: traced by Embree
   double module_s = 0, rebuild_s = 0;
 };
 

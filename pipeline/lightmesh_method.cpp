@@ -69,13 +69,10 @@ LightMeshMethod::LightMeshMethod(const Scene& scene, const Tracer& tracer, Visib
       secondary_(secondary),
       K_(int(std::floor(2.0 * r_over_h)) + 1),
       words_((K_ * K_ * K_ + 63) / 64),
-      host_transparency_(!module.handles_transparency() && scene.has_transparency()) {
+      host_transparency_(!module.handles_transparency() && scene.has_transparency()),
+      planar_(scene) {
   for (size_t l = 0; l < scene.lights.size(); ++l)
     stores_.push_back(std::make_unique<NodeStore>(grid.dims));
-  clearance_ =
-      std::make_unique<PlaneClearance>(scene, tracer.kernel(), grid, r_, kOnPlane * grid.h);
-  if (clearance_->groups() == 0) clearance_.reset();
-  use_clearance_ = clearance_ != nullptr;
   for (int bit = 0; bit < K_ * K_ * K_; ++bit)
     offsets_.push_back({bit % K_, (bit / K_) % K_, bit / (K_ * K_)});
   // Node coordinates as float, axis by axis: the same values as
@@ -145,43 +142,15 @@ void LightMeshMethod::interpolation_sets(const SurfacePoint* sp, int count, glm:
   pass.resize(offsets_.size());
   candidate_masks(c, lanes_tested, K_, q2, kOnPlane, pass.data());
 
-  // Phase 1b: the block's points on one planar group (the first point's on
-  // one), whose segment tests the group's clearance may answer without a ray.
-  uint32_t gm = 0;  // those points, as lanes
-  const PlaneClearance::View* cv = nullptr;
-  alignas(64) float side[16];  // +1 / -1: the side of the plane each lane's P faces
-  if (use_clearance_) {
-    int g = -1;
-    for (int i = 0; i < count && g < 0; ++i) g = clearance_->group_of(sp[i].object);
-    if (g >= 0) {
-      glm::ivec3 lo(INT32_MAX), hi(INT32_MIN);
-      for (int i = 0; i < count; ++i)
-        if (clearance_->group_of(sp[i].object) == g)
-          gm |= 1u << i, lo = glm::min(lo, base[i]), hi = glm::max(hi, base[i]);
-      if (clearance_->prepare(g, lo, hi + (K_ - 1)))
-        cv = &clearance_->view(g);
-      else
-        gm = 0;
-    }
-  }
-  for (int i = 0; i < 16; ++i)
-    side[i] = (gm >> i & 1) && glm::dot(sp[i].ngf, cv->n) < 0.0f ? -1.0f : 1.0f;
-  uint64_t answered = 0;
   // Blocks whose points all lie on one plane (a ground, a floor) send
   // nearly parallel rays from nearly one point: Embree's coherent mode is
   // faster for those (garden 1024^2, fill 0.440 -> 0.412 s, gazebo 0.109 ->
   // 0.104, park 0.293 -> 0.279: medians of 6 interleaved runs), its
-  // incoherent mode for all others (all coherent: garden fill 0.51 s).
-  const bool coherent = count > 1 && gm == (1u << count) - 1u;
-  // Marks the lanes of `free` as members of their sets for `bit`.
-  auto take = [&](int bit, uint32_t free) {
-    for (uint32_t f = free; f; f &= f - 1) {
-      const int i = std::countr_zero(f);
-      bits[size_t(i) * words_ + (bit >> 6)] |= uint64_t(1) << (bit & 63);
-      ++m[i];
-    }
-    answered += uint64_t(std::popcount(free));
-  };
+  // incoherent mode for all others (all coherent: garden fill 0.51 s; all
+  // points on one non-planar object: 0.49 s).
+  bool coherent = count > 1 && planar_.group_of(sp[0].object) >= 0;
+  for (int i = 1; i < count && coherent; ++i)
+    coherent = planar_.group_of(sp[i].object) == planar_.group_of(sp[0].object);
 
   // Phase 2: the segment rays, offset by offset (lanes of one packet go from
   // neighbouring points to the same relative node), queued and traced 16 at
@@ -298,49 +267,14 @@ void LightMeshMethod::interpolation_sets(const SurfacePoint* sp, int count, glm:
     bz[i] = i < count ? base[i].z : 0;
   const __m512i IOTA = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
   const __m512i BX = _mm512_load_si512(bx), BY = _mm512_load_si512(by), BZ = _mm512_load_si512(bz);
-  const __m512 OXV = _mm512_load_ps(ox), OYV = _mm512_load_ps(oy), OZV = _mm512_load_ps(oz);
-  const __m512 SIDE = _mm512_load_ps(side);
   for (int bit = 0; bit < int(pass.size()); ++bit) {
-    __mmask16 pm = pass[size_t(bit)];
+    const __mmask16 pm = pass[size_t(bit)];
     if (!pm) continue;
     const glm::ivec3 off = offsets_[size_t(bit)];
     const __m512i NX = _mm512_add_epi32(BX, _mm512_set1_epi32(off.x));
     const __m512i NY = _mm512_add_epi32(BY, _mm512_set1_epi32(off.y));
     const __m512i NZ = _mm512_add_epi32(BZ, _mm512_set1_epi32(off.z));
-    if (__mmask16 fm = pm & __mmask16(gm)) {
-      // The clearance test of the portable loop below, 16 points at once.
-      const __m512i RX = _mm512_sub_epi32(NX, _mm512_set1_epi32(cv->lo.x));
-      const __m512i RY = _mm512_sub_epi32(NY, _mm512_set1_epi32(cv->lo.y));
-      const __m512i RZ = _mm512_sub_epi32(NZ, _mm512_set1_epi32(cv->lo.z));
-      fm &= _mm512_cmplt_epu32_mask(RX, _mm512_set1_epi32(cv->dims.x)) &
-            _mm512_cmplt_epu32_mask(RY, _mm512_set1_epi32(cv->dims.y)) &
-            _mm512_cmplt_epu32_mask(RZ, _mm512_set1_epi32(cv->dims.z));
-      if (fm) {
-        const __m512i IDX = _mm512_add_epi32(
-            RX, _mm512_mullo_epi32(
-                    _mm512_set1_epi32(cv->dims.x),
-                    _mm512_add_epi32(RY, _mm512_mullo_epi32(_mm512_set1_epi32(cv->dims.y), RZ))));
-        const __m512 R2 = _mm512_mask_i32gather_ps(_mm512_set1_ps(-1.0f), fm, IDX, cv->rho2, 4);
-        const __m512 X = _mm512_mask_i32gather_ps(_mm512_setzero_ps(), fm, NX, tx, 4);
-        const __m512 Y = _mm512_mask_i32gather_ps(_mm512_setzero_ps(), fm, NY, ty, 4);
-        const __m512 Z = _mm512_mask_i32gather_ps(_mm512_setzero_ps(), fm, NZ, tzz, 4);
-        const __m512 DX = _mm512_sub_ps(X, OXV), DY = _mm512_sub_ps(Y, OYV),
-                     DZ = _mm512_sub_ps(Z, OZV);
-        const __m512 D2 = _mm512_add_ps(_mm512_add_ps(_mm512_mul_ps(DX, DX), _mm512_mul_ps(DY, DY)),
-                                        _mm512_mul_ps(DZ, DZ));
-        const __m512 S = _mm512_mul_ps(
-            _mm512_sub_ps(_mm512_add_ps(_mm512_add_ps(_mm512_mul_ps(_mm512_set1_ps(cv->n.x), X),
-                                                      _mm512_mul_ps(_mm512_set1_ps(cv->n.y), Y)),
-                                        _mm512_mul_ps(_mm512_set1_ps(cv->n.z), Z)),
-                          _mm512_set1_ps(cv->d)),
-            SIDE);
-        const __mmask16 free = fm & _mm512_cmp_ps_mask(D2, R2, _CMP_LT_OQ) &
-                               _mm512_cmp_ps_mask(S, _mm512_set1_ps(cv->front), _CMP_GT_OQ);
-        take(bit, free);
-        pm &= __mmask16(~free);
-        if (!pm) continue;
-      }
-    }
+    // Compressed in registers, stored whole: the queue has room (lanes < 16).
     _mm512_storeu_si512(lane_point + lanes, _mm512_maskz_compress_epi32(pm, IOTA));
     _mm512_storeu_si512(lane_bit + lanes, _mm512_set1_epi32(bit));
     _mm512_storeu_si512(lane_nx + lanes, _mm512_maskz_compress_epi32(pm, NX));
@@ -352,25 +286,7 @@ void LightMeshMethod::interpolation_sets(const SurfacePoint* sp, int count, glm:
 #else
   for (int bit = 0; bit < int(pass.size()); ++bit) {
     const glm::ivec3 off = offsets_[size_t(bit)];
-    uint32_t pm = pass[size_t(bit)];
-    uint32_t free = 0;
-    for (uint32_t f = pm & gm; f; f &= f - 1) {
-      // The segment from O to node x lies in the ball of radius rho(x)
-      // around x, free of other objects, and in front of the plane.
-      const int i = std::countr_zero(f);
-      const glm::ivec3 nd = base[i] + off, rel = nd - cv->lo;
-      if (unsigned(rel.x) >= unsigned(cv->dims.x) || unsigned(rel.y) >= unsigned(cv->dims.y) ||
-          unsigned(rel.z) >= unsigned(cv->dims.z))
-        continue;
-      const float r2 = cv->rho2[rel.x + cv->dims.x * (rel.y + cv->dims.y * rel.z)];
-      const float X = tx[nd.x], Y = ty[nd.y], Z = tzz[nd.z];
-      const float dx = X - ox[i], dy = Y - oy[i], dz = Z - oz[i];
-      const float d2 = dx * dx + dy * dy + dz * dz;
-      const float s = (cv->n.x * X + cv->n.y * Y + cv->n.z * Z - cv->d) * side[i];
-      if (d2 < r2 && s > cv->front) free |= 1u << i;
-    }
-    take(bit, free);
-    pm &= ~free;
+    const uint32_t pm = pass[size_t(bit)];
     for (uint32_t pts = pm; pts; pts &= pts - 1) {
       const int i = std::countr_zero(pts);
       lane_point[lanes] = i, lane_bit[lanes] = bit;
@@ -381,8 +297,7 @@ void LightMeshMethod::interpolation_sets(const SurfacePoint* sp, int count, glm:
   }
 #endif
   while (lanes) flush();
-  rc.segment += tests + answered;
-  if (answered) segment_free_.fetch_add(answered, std::memory_order_relaxed);
+  rc.segment += tests;
   sets_.fetch_add(uint64_t(count), std::memory_order_relaxed);
   for (int i = 0; i < count; ++i)
     if (m[i] == 0) empty_sets_.fetch_add(1, std::memory_order_relaxed);
@@ -771,9 +686,6 @@ nlohmann::json LightMeshMethod::stats() const {
           {"node_rays", node_queries_.load()},
           {"lazy_nodes", lazy_nodes_.load()},
           {"segment_tests", segment_tests_.load()},
-          {"segment_free", segment_free_.load()},
-          {"clearance_nodes", clearance_ ? clearance_->nodes_computed() : 0},
-          {"clearance_bytes", clearance_ ? clearance_->bytes() : 0},
           {"sets", sets_.load()},
           {"empty_sets", empty_sets_.load()},
           {"bytes", bytes},

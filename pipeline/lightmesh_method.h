@@ -23,7 +23,7 @@
 #include "core/lightmesh.h"
 #include "pipeline/camera_depth.h"
 #include "pipeline/camera_rays.h"
-#include "pipeline/plane_clearance.h"
+#include "pipeline/planar_groups.h"
 #include "pipeline/tiles.h"
 #include "pipeline/tracer.h"
 #include "pipeline/visibility_module.h"
@@ -82,10 +82,6 @@ class LightMeshMethod final : public LightVisibility {
   // hold count sets. Packets shared across points hold nearly parallel rays.
   void interpolation_sets(const SurfacePoint* sp, int count, glm::ivec3* base, uint64_t* bits,
                           int* m, RayCounters& rc) const;
-  // Segment tests from points on planar objects answered by their clearance
-  // (plane_clearance.h) instead of rays; on by default. The sets are the same
-  // either way (tests/test_plane_clearance.cpp).
-  void use_plane_clearance(bool on) { use_clearance_ = on && clearance_ != nullptr; }
   int cube() const { return K_; }
   int words() const { return words_; }
 
@@ -122,13 +118,12 @@ class LightMeshMethod final : public LightVisibility {
   int words_;                                       // 64-bit words of one set's bit mask
   bool host_transparency_;                          // the module ignores kt: apply it here
   std::vector<std::unique_ptr<NodeStore>> stores_;  // one per light
-  std::unique_ptr<PlaneClearance> clearance_;       // null: the scene has no planar group
-  bool use_clearance_ = false;
+  PlanarGroups planar_;                             // blocks on one plane get coherent packets
   // Per pixel, words_ each; read only where mask_valid_ is set.
   std::vector<uint64_t, UninitHugePageAllocator<uint64_t>> masks_;
   std::vector<uint8_t, HugePageAllocator<uint8_t>> mask_valid_;
   mutable std::atomic<uint64_t> node_queries_{0}, segment_tests_{0}, empty_sets_{0}, sets_{0};
-  mutable std::atomic<uint64_t> lazy_nodes_{0}, segment_free_{0};
+  mutable std::atomic<uint64_t> lazy_nodes_{0};
 };
 
 // The lattice for a scene: over the bounds of the objects with kd != 0.

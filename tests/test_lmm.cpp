@@ -8,6 +8,7 @@
 
 #include "core/scene.h"
 #include "pipeline/lightmesh_method.h"
+#include "pipeline/planar_groups.h"
 #include "pipeline/render.h"
 #include "pipeline/shade_block.h"
 #include "tests/test_util.h"
@@ -319,52 +320,40 @@ TEST_CASE("lmm: a module that ignores glass gets it right through the host's pas
   REQUIRE(differ_from_opaque > 3);
 }
 
-TEST_CASE("lmm: segment tests answered by a plane's clearance equal the rays' answers",
-          "[lmm][clearance]") {
-  // Floor points near the box, mirror and glass occluders, from above and
-  // from below (n = -y: the nodes under the floor), 16 at a time as in fill.
-  TempDir d("lmmclear");
-  write_shadow_meshes(d);
-  write_text(d / "scene.json", shadow_scene(0.3, 2.1, 8).dump());
-  LmmRig rig(d / "scene.json");
-  const int W = rig.method->words();
-  std::vector<SurfacePoint> pts;
-  for (double z = -5.0; z <= 5.0; z += 0.173)
-    for (double x = -5.0; x <= 5.0; x += 0.191)
-      for (float up : {1.0f, -1.0f}) {
-        SurfacePoint sp;
-        sp.p = glm::vec3(float(x), 0.0f, float(z));
-        sp.ng = glm::vec3(0, 1, 0);
-        sp.ngf = sp.n = glm::vec3(0, up, 0);
-        sp.scale = 12.0f;
-        sp.object = 0, sp.prim = 0;
-        pts.push_back(sp);
-      }
-  uint64_t tests_with = 0, tests_without = 0, differ = 0, members = 0;
-  for (size_t first = 0; first < pts.size(); first += 16) {
-    const int count = int(std::min<size_t>(16, pts.size() - first));
-    glm::ivec3 base_a[16], base_b[16];
-    int m_a[16], m_b[16];
-    std::vector<uint64_t> a(size_t(16) * W), b(size_t(16) * W);
-    RayCounters ra, rb;
-    rig.method->use_plane_clearance(true);
-    rig.method->interpolation_sets(&pts[first], count, base_a, a.data(), m_a, ra);
-    rig.method->use_plane_clearance(false);
-    rig.method->interpolation_sets(&pts[first], count, base_b, b.data(), m_b, rb);
-    tests_with += ra.segment, tests_without += rb.segment;
-    for (int i = 0; i < count; ++i) {
-      members += uint64_t(m_b[i]);
-      differ += m_a[i] != m_b[i];
-      for (int w = 0; w < W; ++w) differ += a[size_t(i) * W + w] != b[size_t(i) * W + w];
-    }
-  }
-  REQUIRE(differ == 0);
-  REQUIRE(tests_with == tests_without);  // the same tests, decided two ways
-  const uint64_t free = rig.method->stats()["segment_free"].get<uint64_t>();
-  INFO("answered without a ray: " << free << " of " << tests_with << ", members " << members);
-  // Most floor segments cross empty space; some pass next to the occluders.
-  REQUIRE(free > tests_with / 4);
-  REQUIRE(free < members);
+TEST_CASE("lmm: planar objects are grouped by plane (the blocks traced coherently)",
+          "[lmm][planar]") {
+  Scene s;
+  s.materials.resize(2);
+  s.materials[0].kd = glm::vec3(0.5f);
+  s.materials[1].kd = glm::vec3(0.0f);  // no light term: never grouped
+  auto quad = [](float x0, float y, float lift, uint32_t material) {
+    Object o;
+    o.material = material;
+    o.positions = {
+        {x0, y, -1.0f}, {x0 + 2.0f, y, -1.0f}, {x0 + 2.0f, y + lift, 1.0f}, {x0, y, 1.0f}};
+    o.triangles = {{0, 1, 2}, {0, 2, 3}};
+    return o;
+  };
+  s.objects = {quad(-1.0f, 0.0f, 0.0f, 0),   // the ground plane y = 0
+               quad(5.0f, 0.0f, 0.0f, 0),    // the same plane: the same group
+               quad(-1.0f, 0.0f, 1e-3f, 0),  // one corner lifted: not planar
+               quad(-1.0f, 1.0f, 0.0f, 0),   // y = 1: a second group
+               quad(-1.0f, 0.0f, 0.0f, 1),   // kd = 0
+               quad(5.0f, 0.0f, 2e-7f, 0)};  // lifted by less than an ulp of 7: planar
+  Object tet;
+  tet.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+  tet.triangles = {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}};
+  s.objects.push_back(tet);
+  const PlanarGroups pg(s);
+  REQUIRE(pg.groups() == 2);
+  REQUIRE(pg.group_of(0) == 0);
+  REQUIRE(pg.group_of(1) == 0);
+  REQUIRE(pg.group_of(2) == -1);
+  REQUIRE(pg.group_of(3) == 1);
+  REQUIRE(pg.group_of(4) == -1);
+  REQUIRE(pg.group_of(5) == 0);
+  REQUIRE(pg.group_of(6) == -1);
+  REQUIRE(pg.group_of(7) == -1);  // no such object
 }
 
 TEST_CASE("lmm: the breadth-first block shading equals the depth-first recursion", "[lmm][shade]") {

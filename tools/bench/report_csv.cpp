@@ -39,8 +39,7 @@ uint64_t lm_u64(const Run& r, const char* key) {
 const char* const kCsvHeader =
     "scene,size,h,r_over_h,method,module,repeats,total_s,total_min_s,total_max_s,render_s,"
     "bvh_build_s,lightmesh_setup_s,camera_depth_s,lightmesh_fill_s,shade_s,rays_primary,"
-    "rays_shadow,rays_reflection,rays_refraction,segment_tests,segment_free,nodes_touched,"
-    "node_queries,"
+    "rays_shadow,rays_reflection,rays_refraction,segment_tests,nodes_touched,node_queries,"
     "lazy_nodes,lightmesh_bytes,mask_bytes,peak_rss_bytes,embree_rmse,embree_psnr,"
     "embree_max_abs,embree_frac_over_1_255,node_samples,node_differ,node_disagree,rt_rmse,"
     "rt_psnr,rt_max_abs,rt_frac_over_1_255,leak,leak_pixels,leak_domain,leak_3d,leak_3d_pixels,"
@@ -71,8 +70,8 @@ void write_csv(const Report& rep, const std::filesystem::path& file) {
                                   std::to_string(r.stats.rays.shadow),
                                   std::to_string(r.stats.rays.reflection),
                                   std::to_string(r.stats.rays.refraction)};
-    for (const char* k : {"segment_tests", "segment_free", "nodes_touched", "node_rays",
-                          "lazy_nodes", "bytes", "mask_bytes"})
+    for (const char* k :
+         {"segment_tests", "nodes_touched", "node_rays", "lazy_nodes", "bytes", "mask_bytes"})
       c.push_back(lmm ? std::to_string(lm_u64(r, k)) : "");
     c.push_back(std::to_string(r.peak_rss));
     auto errs = [&](const std::optional<ImageErrors>& e) {
