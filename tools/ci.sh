@@ -14,7 +14,13 @@ t0=$SECONDS
 
 cmake --preset asan
 cmake --build --preset asan -j2
-export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:strict_string_checks=1:detect_stack_use_after_return=0
+# intercept_tls_get_addr=0: LeakSanitizer's tracer then does not walk the
+# dynamic TLS blocks it recorded through __tls_get_addr; with them it read a
+# bogus block (a dlopen'ed module's, "DTLS 9 at 0x118a-0x300000228c") at the
+# exit of the lmm penumbra test and crashed ("Tracer caught signal 11"), every
+# time under ctest, never run alone. Fewer roots can only add leak reports,
+# never hide one.
+export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:strict_string_checks=1:detect_stack_use_after_return=0:intercept_tls_get_addr=0
 export LSAN_OPTIONS=suppressions=$PWD/tests/asan/lsan.supp:print_suppressions=0
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 export LMM_TEST_SMALL=1
