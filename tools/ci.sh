@@ -14,12 +14,14 @@ t0=$SECONDS
 
 cmake --preset asan
 cmake --build --preset asan -j2
-# intercept_tls_get_addr=0: LeakSanitizer's tracer then does not walk the
-# dynamic TLS blocks it recorded through __tls_get_addr; with them it read a
-# bogus block (a dlopen'ed module's, "DTLS 9 at 0x118a-0x300000228c") at the
-# exit of the lmm penumbra test and crashed ("Tracer caught signal 11"), every
-# time under ctest, never run alone. Fewer roots can only add leak reports,
-# never hide one.
+# intercept_tls_get_addr=0: LeakSanitizer's stop-the-world tracer then does
+# not walk the dynamic TLS blocks it recorded through __tls_get_addr; with
+# them it read a bogus block ("DTLS 9 at 0x118a-0x300000228c") at the exit of
+# several tests (the lmm penumbra test, hard.thin_wall, hard.tiny) and crashed
+# ("Tracer caught signal 11", the message hard.contact and hard.far gave in
+# earlier sessions, which is why hard.* had been left out of this pass), under
+# ctest, not when a test binary is run by hand. Fewer roots can only add leak
+# reports, never hide one.
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:strict_string_checks=1:detect_stack_use_after_return=0:intercept_tls_get_addr=0
 export LSAN_OPTIONS=suppressions=$PWD/tests/asan/lsan.supp:print_suppressions=0
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
@@ -32,13 +34,11 @@ filter=()
 # can only attribute to "<unknown module>" (3.8 kB, 68 blocks on the [vk]
 # tests), which no suppression can name. The GPU modules' own tests (vk:, gl:)
 # need them, so they run in pass 2 only.
-# The hard.* cases run in pass 2 too: under ctest, LeakSanitizer's own
-# stop-the-world tracer crashes at the exit of hard.contact (and once of
-# hard.far): "Tracer caught signal 11", every try, though not when the test is
-# run alone; ASan and UBSan still check them there. --repeat until-pass:2
-# retries a test once, which tells such a tracer crash from a real error.
+# The hard.* cases run in both passes: here with leak checking on the CPU
+# back ends, in pass 2 with the GPU modules too. --repeat until-pass:2 retries
+# a test once.
 LMM_DISABLE_MODULES=vk-shadowvolume,gl-shadowmap ctest --preset asan -j2 \
-  -E '^(vk|gl)[: ]|^hard[.]' --repeat until-pass:2 "${filter[@]}"
+  -E '^(vk|gl)[: ]' --repeat until-pass:2 "${filter[@]}"
 # Pass 2: the tests that use the GPU modules, under ASan + UBSan without
 # leak checking.
 ASAN_OPTIONS=${ASAN_OPTIONS/detect_leaks=1/detect_leaks=0} \
