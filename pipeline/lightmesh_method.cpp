@@ -319,6 +319,19 @@ void LightMeshMethod::compute_nodes(int l, const std::vector<glm::ivec3>& nodes)
   node_queries_.fetch_add(nodes.size(), std::memory_order_relaxed);
 }
 
+int LightMeshMethod::base_groups(const glm::ivec3* base, const int* m, int count, glm::ivec3* gbase,
+                                 int* group) {
+  int ng = 0;
+  for (int i = 0; i < count; ++i) {
+    if (!m[i]) continue;
+    int g = 0;
+    while (g < ng && gbase[g] != base[i]) ++g;
+    if (g == ng) gbase[ng++] = base[i];
+    group[i] = g;
+  }
+  return ng;
+}
+
 template <class Fn>
 void LightMeshMethod::for_each_block_node(const glm::ivec3* base, const uint64_t* bits,
                                           const int* m, const uint8_t* need, size_t need_stride,
@@ -327,8 +340,8 @@ void LightMeshMethod::for_each_block_node(const glm::ivec3* base, const uint64_t
   // cube: one union of their masks per base. A node two bases share is
   // listed twice; the callers' claims keep one.
   glm::ivec3 gbase[16];
+  int group[16];
   uint64_t uni[16 * 8];  // words_ <= 8 here; larger cubes go point by point
-  int ng = 0;
   if (words_ > 8) {
     for (int i = 0; i < count; ++i)
       if (m[i] && need[size_t(i) * need_stride])
@@ -337,17 +350,12 @@ void LightMeshMethod::for_each_block_node(const glm::ivec3* base, const uint64_t
             fn(node_of(base[i], w * 64 + std::countr_zero(b)));
     return;
   }
-  for (int i = 0; i < count; ++i) {
-    if (!m[i] || !need[size_t(i) * need_stride]) continue;
-    int g = 0;
-    while (g < ng && gbase[g] != base[i]) ++g;
-    if (g == ng) {
-      gbase[ng] = base[i];
-      std::fill(uni + size_t(ng) * words_, uni + size_t(ng + 1) * words_, 0);
-      ++ng;
-    }
-    for (int w = 0; w < words_; ++w) uni[size_t(g) * words_ + w] |= bits[size_t(i) * words_ + w];
-  }
+  const int ng = base_groups(base, m, count, gbase, group);
+  std::fill(uni, uni + size_t(ng) * words_, 0);
+  for (int i = 0; i < count; ++i)
+    if (m[i] && need[size_t(i) * need_stride])
+      for (int w = 0; w < words_; ++w)
+        uni[size_t(group[i]) * words_ + w] |= bits[size_t(i) * words_ + w];
   for (int g = 0; g < ng; ++g)
     for (int w = 0; w < words_; ++w)
       for (uint64_t b = uni[size_t(g) * words_ + w]; b; b &= b - 1)
@@ -406,14 +414,7 @@ void LightMeshMethod::average_block(const glm::ivec3* base, const uint64_t* cons
   // (the same sum whatever the threads did or the block held).
   int group[16];
   glm::ivec3 gbase[16];
-  int ng = 0;
-  for (int i = 0; i < count; ++i) {
-    if (!m[i]) continue;
-    int g = 0;
-    while (g < ng && gbase[g] != base[i]) ++g;
-    if (g == ng) gbase[ng++] = base[i];
-    group[i] = g;
-  }
+  const int ng = base_groups(base, m, count, gbase, group);
   if (!ng) return;
   thread_local std::vector<float> vals;  // [group][bit]
   // [group][word]: the union of the group's sets, and which of its nodes
@@ -495,18 +496,13 @@ void LightMeshMethod::average_block(const glm::ivec3* base, const uint64_t* cons
   }
 }
 
-void LightMeshMethod::visibility(const Tracer& tracer, const SurfacePoint& sp, int depth,
+void LightMeshMethod::visibility(const Tracer&, const SurfacePoint& sp, int depth,
                                  const uint8_t* need, float* S, RayCounters& rc) const {
-  if (depth > 0 && !secondary_) {
-    for (size_t l = 0; l < scene_.lights.size(); ++l)
-      if (need[l]) S[l] = tracer.shadow_ray(sp, int(l), rc);
-    return;
-  }
-  visibility_block(&sp, 1, need, S, rc);
+  visibility_at_depth(&sp, 1, depth, need, S, rc);
 }
 
-void LightMeshMethod::visibility_secondary(const SurfacePoint* sp, int count, int depth,
-                                           const uint8_t* need, float* S, RayCounters& rc) const {
+void LightMeshMethod::visibility_at_depth(const SurfacePoint* sp, int count, int depth,
+                                          const uint8_t* need, float* S, RayCounters& rc) const {
   if (depth > 0 && !secondary_) {
     const size_t nl = scene_.lights.size();
     for (int i = 0; i < count; ++i)

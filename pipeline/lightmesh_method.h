@@ -49,10 +49,10 @@ class LightMeshMethod final : public LightVisibility {
   void visibility_block(const SurfacePoint* sp, int count, const uint8_t* need, float* S,
                         RayCounters& rc) const;
 
-  // S for up to 16 reflection or refraction hits at recursion depth `depth`
-  // (> 0): the light mesh when lightmesh.secondary is set, else shadow rays.
-  void visibility_secondary(const SurfacePoint* sp, int count, int depth, const uint8_t* need,
-                            float* S, RayCounters& rc) const;
+  // S for up to 16 points hit at recursion depth `depth`: shadow rays when
+  // depth > 0 and lightmesh.secondary is off, else the light mesh.
+  void visibility_at_depth(const SurfacePoint* sp, int count, int depth, const uint8_t* need,
+                           float* S, RayCounters& rc) const;
 
   nlohmann::json stats() const;
 
@@ -92,6 +92,11 @@ class LightMeshMethod final : public LightVisibility {
   int block_points(const HitBuffer& hits, const CameraRays& camera, const Tile& b, SurfacePoint* sp,
                    uint8_t* needs, size_t* px) const;
   glm::ivec3 node_of(glm::ivec3 base, int bit) const;
+  // The distinct bases of the points with a set (m[i] != 0): gbase[g], and
+  // each such point's group[i]; returns how many. Points that share a base
+  // share their candidate cube.
+  static int base_groups(const glm::ivec3* base, const int* m, int count, glm::ivec3* gbase,
+                         int* group);
   glm::vec3 node_position(glm::ivec3 n) const { return glm::vec3(grid_.position(n)); }
   // Calls fn(node) for each node in the union of the block's sets of the
   // points with need[i * need_stride] set: once per distinct base that has

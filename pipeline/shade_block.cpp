@@ -81,8 +81,8 @@ void shade_block_lmm(const Tracer& tracer, const LightMeshMethod& lmm, int n,
     int count = 0;
     auto flush = [&] {
       if (!count) return;
-      lmm.visibility_secondary(batch, count, nodes[size_t(batch_node[0])].depth, bneed.data(),
-                               bS.data(), rc);
+      lmm.visibility_at_depth(batch, count, nodes[size_t(batch_node[0])].depth, bneed.data(),
+                              bS.data(), rc);
       for (int j = 0; j < count; ++j)
         std::copy(&bS[size_t(j) * nl], &bS[size_t(j + 1) * nl], &nS[size_t(batch_node[j]) * nl]);
       count = 0;

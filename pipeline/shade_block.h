@@ -2,7 +2,7 @@
 // reflection and refraction rays of the block are traced breadth first, level
 // by level (a level's reflections, then its refractions), and S_l of each
 // level's hits is computed up to 16 hits at a time with
-// LightMeshMethod::visibility_secondary: one interpolation-set call shares
+// LightMeshMethod::visibility_at_depth: one interpolation-set call shares
 // segment packets among neighbouring hits (a mirror sends neighbouring pixels
 // to neighbouring points) where the depth-first recursion of
 // Tracer::shade_point made one call, and part-empty packets, per hit. The
