@@ -5,6 +5,8 @@
 #include <cmath>
 #include <glm/geometric.hpp>
 
+#include "core/ray_offset.h"
+
 namespace lmm {
 
 namespace {
@@ -14,11 +16,6 @@ struct Plane {
   double d;      // the plane is n . x = d
   double tol;
 };
-
-double float_ulp(double m) {
-  const float f = float(std::max(m, 1e-30));
-  return double(std::nextafter(f, INFINITY) - f);
-}
 
 bool lies_on(const Object& o, const Plane& pl, double tol) {
   for (const glm::vec3& v : o.positions)
@@ -43,11 +40,9 @@ bool planar(const Object& o, Plane* out) {
   for (int a = 1; a < 3; ++a)
     if (std::fabs(n[a]) > std::fabs(n[big])) big = a;
   if (n[big] < 0) n = -n;
-  double scale = 0.0;
-  for (const glm::vec3& v : o.positions)
-    scale =
-        std::max({scale, double(std::fabs(v.x)), double(std::fabs(v.y)), double(std::fabs(v.z))});
-  const Plane pl{n, glm::dot(n, p0), float_ulp(scale)};
+  float scale = 0.0f;
+  for (const glm::vec3& v : o.positions) scale = std::max(scale, max_abs(v));
+  const Plane pl{n, glm::dot(n, p0), double(ulp_of(std::max(scale, 1e-30f)))};
   if (!lies_on(o, pl, pl.tol)) return false;
   *out = pl;
   return true;
