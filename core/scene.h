@@ -21,6 +21,8 @@ struct Material {
   glm::vec3 ks{0.0f};
   float kt = 0.0f;
   float ior = 1.0f;
+  // Whether a hit on it spawns a reflection or a refraction ray.
+  bool spawns_rays() const { return ks != glm::vec3(0.0f) || kt > 0.0f; }
 };
 
 struct PointLight {

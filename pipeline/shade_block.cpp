@@ -31,10 +31,8 @@ void shade_block_lmm(const Tracer& tracer, const LightMeshMethod& lmm, int n,
   // Blocks without a mirror or glass hit (the usual case): local terms only.
   bool any_secondary = false;
   if (scene.max_depth > 0)
-    for (int k = 0; k < n && !any_secondary; ++k) {
-      const Material& m = scene.materials[scene.objects[sp[k].object].material];
-      any_secondary = m.ks != glm::vec3(0.0f) || m.kt > 0.0f;
-    }
+    for (int k = 0; k < n && !any_secondary; ++k)
+      any_secondary = scene.materials[scene.objects[sp[k].object].material].spawns_rays();
   if (!any_secondary) {
     for (int k = 0; k < n; ++k)
       color[k] = tracer.local_term(sp[k], need + size_t(k) * nl, S + size_t(k) * nl);

@@ -134,8 +134,8 @@ glm::vec3 Tracer::local_term(const SurfacePoint& sp, const uint8_t* need, const 
 Tracer::Secondary Tracer::secondary_rays(const SurfacePoint& sp, glm::vec3 dir) const {
   const Material& m = scene_.materials[scene_.objects[sp.object].material];
   Secondary s;
-  if (m.ks == glm::vec3(0.0f) && !(m.kt > 0.0f)) return s;  // neither: the usual case
-  const float cos_i = -glm::dot(dir, sp.n);                 // >= 0: n faces the ray
+  if (!m.spawns_rays()) return s;            // the usual case
+  const float cos_i = -glm::dot(dir, sp.n);  // >= 0: n faces the ray
   const glm::vec3 mirror = glm::normalize(dir + 2.0f * cos_i * sp.n);
   if (m.ks != glm::vec3(0.0f)) {
     s.reflect = true;
