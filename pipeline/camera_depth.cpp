@@ -18,8 +18,10 @@ HitBuffer camera_depth_embree(const Scene& scene, const EmbreeKernel& es, bool r
   HitBuffer buf;
   buf.width = W, buf.height = H;
   buf.hits.resize(size_t(W) * H);
+  buf.surfaces.resize(size_t(W) * H);
   const CameraRays cam(scene.camera);
   const glm::vec3 org = cam.origin();
+  const Tracer tracer(scene, es);
 
   for_each_tile(W, H, reverse_tiles, cancel, tiles_done, [&](const Tile& t) {
     RTCIntersectContext ctx;
@@ -51,8 +53,10 @@ HitBuffer camera_depth_embree(const Scene& scene, const EmbreeKernel& es, bool r
           if (!valid[k]) continue;
           int x = bx + (k & 3), y = by + (k >> 2);
           RayHitRecord& h = buf.hits[size_t(y) * W + x];
-          if (rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID)
+          if (rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID) {
             h = {rh.ray.tfar[k], rh.hit.geomID[k], rh.hit.primID[k], rh.hit.u[k], rh.hit.v[k]};
+            buf.surfaces[size_t(y) * W + x] = tracer.hit_surface(h);
+          }
         }
       }
     }
@@ -97,6 +101,8 @@ HitBuffer camera_depth_module(const Scene& scene, VisibilityModule& module, cons
   HitBuffer buf;
   buf.width = W, buf.height = H;
   buf.hits.resize(size_t(W) * H);
+  buf.surfaces.resize(size_t(W) * H);
+  const Tracer tracer(scene, es);
   std::vector<uint32_t> obj(size_t(W) * H), tri(size_t(W) * H);
   auto t0 = Clock::now();
   module.camera_depth(scene.camera, obj.data(), tri.data());
@@ -131,6 +137,7 @@ HitBuffer camera_depth_module(const Scene& scene, VisibilityModule& module, cons
           u = std::max(u, 0.0), v = std::max(v, 0.0);
           if (u + v > 1.0) u /= (u + v), v = 1.0 - u;
           rec = {float(t), obj[i], tri[i], float(u), float(v)};
+          buf.surfaces[i] = tracer.hit_surface(rec);
           ++h_local;
           continue;
         }
@@ -141,8 +148,10 @@ HitBuffer camera_depth_module(const Scene& scene, VisibilityModule& module, cons
         rh.ray.mask = 0xFFFFFFFFu, rh.ray.id = 0, rh.ray.flags = 0;
         rh.hit.geomID = rh.hit.primID = rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
         es.intersect1(rh);
-        if (rh.hit.geomID != RTC_INVALID_GEOMETRY_ID)
+        if (rh.hit.geomID != RTC_INVALID_GEOMETRY_ID) {
           rec = {rh.ray.tfar, rh.hit.geomID, rh.hit.primID, rh.hit.u, rh.hit.v};
+          buf.surfaces[i] = tracer.hit_surface(rec);
+        }
         ++f_local;
       }
     hits += h_local, fallback += f_local;

@@ -1,6 +1,6 @@
 // Stage camera.depth: the closest hit of every pixel's primary ray, stored as
-// (object, triangle, barycentrics, t) so that later stages rebuild the exact
-// hit point. Served by Embree 16-wide ray packets over 4x4 pixel blocks, or
+// (object, triangle, barycentrics, t), and its hit point and normals (rebuilt
+// from the triangle in double: the exact point, whoever found the triangle). Served by Embree 16-wide ray packets over 4x4 pixel blocks, or
 // (--camera-depth NAME, NAME "gl" meaning the module gl-shadowmap) by a
 // module with LMM_CAP_CAMERA_DEPTH that names each pixel's triangle; the hit
 // on it is then rebuilt here from the pixel's ray.
@@ -20,7 +20,16 @@ namespace lmm {
 struct HitBuffer {
   int width = 0, height = 0;
   std::vector<RayHitRecord, HugePageAllocator<RayHitRecord>> hits;  // row-major, top to bottom
+  // Per pixel, valid where its hit is: the hit point and normals, computed
+  // once here for the stages after (each would otherwise rebuild them from
+  // the mesh: three vertex fetches that miss the cache on large scenes).
+  std::vector<HitSurface, UninitHugePageAllocator<HitSurface>> surfaces;
   const RayHitRecord& at(int x, int y) const { return hits[size_t(y) * width + x]; }
+  // The surface point of pixel (x, y) (which must have a hit) seen along dir.
+  SurfacePoint surface_point(int x, int y, glm::vec3 dir) const {
+    const size_t i = size_t(y) * width + x;
+    return Tracer::surface_point(hits[i], surfaces[i], dir);
+  }
 };
 
 HitBuffer camera_depth_embree(const Scene& scene, const EmbreeKernel& es, bool reverse_tiles,

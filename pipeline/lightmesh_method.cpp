@@ -24,6 +24,7 @@
 
 #include "core/ray_offset.h"
 #include "pipeline/candidates.h"
+#include "pipeline/cube_cache.h"
 #include "pipeline/tiles.h"
 
 namespace lmm {
@@ -70,7 +71,8 @@ LightMeshMethod::LightMeshMethod(const Scene& scene, const Tracer& tracer, Visib
       K_(int(std::floor(2.0 * r_over_h)) + 1),
       words_((K_ * K_ * K_ + 63) / 64),
       host_transparency_(!module.handles_transparency() && scene.has_transparency()),
-      planar_(scene) {
+      planar_(scene),
+      id_(next_id_.fetch_add(1) + 1) {
   for (size_t l = 0; l < scene.lights.size(); ++l)
     stores_.push_back(std::make_unique<NodeStore>(grid.dims));
   for (int bit = 0; bit < K_ * K_ * K_; ++bit)
@@ -407,60 +409,66 @@ void LightMeshMethod::visibility_block(const SurfacePoint* sp, int count, const 
 void LightMeshMethod::average_block(const glm::ivec3* base, const uint64_t* const* bits,
                                     const int* m, int count, const uint8_t* need, float* S) const {
   const size_t nl = scene_.lights.size();
-  const size_t cube = offsets_.size();
+  const size_t W = size_t(words_);
   // Points with the same base share their candidate cube (in a 4x4 pixel
-  // block most do): per light, each base's cube is fetched once, only at the
-  // union of its points' sets, then each point sums its own set in bit order
-  // (the same sum whatever the threads did or the block held).
+  // block most do). Per light and base, the cube cache says which of its
+  // nodes are known and which hold 1 or a value other than 0 and 1; only the
+  // nodes of the union of the base's sets that it does not know yet are
+  // looked up. Each point then sums its own set in bit order (the same sum
+  // whatever the threads did, the block held or the cache remembered).
   int group[16];
   glm::ivec3 gbase[16];
   const int ng = base_groups(base, m, count, gbase, group);
   if (!ng) return;
-  thread_local std::vector<float> vals;  // [group][bit]
-  // [group][word]: the union of the group's sets, and which of its nodes
-  // hold exactly 1 and which a value other than 0 and 1.
+  CubeCache& cache = CubeCache::local(id_, words_);
+  // [group][word]: the union of the group's sets; the cube's 1 and other
+  // nodes as far as the sets need them.
   thread_local std::vector<uint64_t> uni, ones, other;
   thread_local std::vector<glm::ivec3> missing;
-  thread_local std::vector<uint32_t> missing_at;  // group * cube + bit
-  vals.resize(size_t(ng) * cube);
-  const size_t gw = size_t(ng) * size_t(words_);
+  thread_local std::vector<uint32_t> missing_at;  // group * K^3 + bit
+  const size_t gw = size_t(ng) * W;
   uni.resize(gw), ones.resize(gw), other.resize(gw);
-  auto put = [&](size_t at, float v) {
-    vals[at] = v;
-    const size_t g = at / cube, bit = at % cube;
+  // Codes 2 and 3 are 0 and 1 (NodeStore's constructor): no palette read.
+  auto note = [](CubeCache::Entry e, size_t bit, const NodeStore& store, uint16_t code) {
     const uint64_t b = uint64_t(1) << (bit & 63);
+    e.known[bit >> 6] |= b;
+    if (code == 2) return;
+    const float v = code == 3 ? 1.0f : store.value(code);
     if (v == 1.0f)
-      ones[g * words_ + (bit >> 6)] |= b;
+      e.ones[bit >> 6] |= b;
     else if (v != 0.0f)
-      other[g * words_ + (bit >> 6)] |= b;
+      e.other[bit >> 6] |= b;
   };
+  const size_t cube = offsets_.size();
   for (size_t l = 0; l < nl; ++l) {
     std::fill(uni.begin(), uni.begin() + ptrdiff_t(gw), 0);
-    std::fill(ones.begin(), ones.begin() + ptrdiff_t(gw), 0);
-    std::fill(other.begin(), other.begin() + ptrdiff_t(gw), 0);
     bool any = false;
     for (int i = 0; i < count; ++i)
       if (m[i] && need[size_t(i) * nl + l]) {
-        for (int w = 0; w < words_; ++w) uni[size_t(group[i]) * words_ + w] |= bits[i][w];
+        for (size_t w = 0; w < W; ++w) uni[size_t(group[i]) * W + w] |= bits[i][w];
         any = true;
       }
     if (!any) continue;
     const NodeStore& store = *stores_[l];
     missing.clear(), missing_at.clear();
-    for (int g = 0; g < ng; ++g)
-      for (int w = 0; w < words_; ++w)
-        for (uint64_t b = uni[size_t(g) * words_ + w]; b; b &= b - 1) {
-          const int bit = w * 64 + std::countr_zero(b);
-          const glm::ivec3 node = gbase[g] + offsets_[size_t(bit)];
+    for (int g = 0; g < ng; ++g) {
+      const CubeCache::Entry e = cache.get(int(l), gbase[g]);
+      for (size_t w = 0; w < W; ++w)
+        for (uint64_t b = uni[size_t(g) * W + w] & ~e.known[w]; b; b &= b - 1) {
+          const size_t bit = w * 64 + size_t(std::countr_zero(b));
+          const glm::ivec3 node = gbase[g] + offsets_[bit];
           const uint16_t st = store.state(node);
-          const size_t at = size_t(g) * cube + size_t(bit);
           if (NodeStore::known(st)) {
-            put(at, store.value(st));
+            note(e, bit, store, st);
           } else {
             missing.push_back(node);
-            missing_at.push_back(uint32_t(at));
+            missing_at.push_back(uint32_t(size_t(g) * cube + bit));
           }
         }
+      // A copy: another group's base may share this entry's slot.
+      for (size_t w = 0; w < W; ++w)
+        ones[size_t(g) * W + w] = e.ones[w], other[size_t(g) * W + w] = e.other[w];
+    }
     if (!missing.empty()) {
       // Computed here, lazily, in one batch (two bases may share a node).
       std::vector<glm::ivec3> batch(missing);
@@ -470,26 +478,39 @@ void LightMeshMethod::average_block(const glm::ivec3* base, const uint64_t* cons
       lazy_nodes_.fetch_add(batch.size(), std::memory_order_relaxed);
       for (const glm::ivec3& n : batch) stores_[l]->claim(n);
       compute_nodes(int(l), batch);
-      for (size_t k = 0; k < missing.size(); ++k)
-        put(missing_at[k], store.value(store.state(missing[k])));
+      for (size_t k = 0; k < missing.size(); ++k) {
+        const size_t g = missing_at[k] / cube, bit = missing_at[k] % cube;
+        const CubeCache::Entry e = cache.get(int(l), gbase[g]);
+        note(e, bit, store, store.state(missing[k]));
+        const uint64_t b = uint64_t(1) << (bit & 63);
+        ones[g * W + (bit >> 6)] |= e.ones[bit >> 6] & b;
+        other[g * W + (bit >> 6)] |= e.other[bit >> 6] & b;
+      }
     }
     for (int i = 0; i < count; ++i) {
       if (!m[i] || !need[size_t(i) * nl + l]) continue;
       const size_t g = size_t(group[i]);
       bool binary = true;
       int lit = 0;
-      for (int w = 0; w < words_; ++w) {
-        binary = binary && !(bits[i][w] & other[g * words_ + w]);
-        lit += std::popcount(bits[i][w] & ones[g * words_ + w]);
+      for (size_t w = 0; w < W; ++w) {
+        binary = binary && !(bits[i][w] & other[g * W + w]);
+        lit += std::popcount(bits[i][w] & ones[g * W + w]);
       }
       float sum = 0.0f;
       if (binary) {
         // Every value 0 or 1: the sum in bit order is this count, exactly.
         sum = float(lit);
       } else {
-        const float* v = &vals[g * cube];
-        for (int w = 0; w < words_; ++w)  // in bit order
-          for (uint64_t b = bits[i][w]; b; b &= b - 1) sum += v[w * 64 + std::countr_zero(b)];
+        for (size_t w = 0; w < W; ++w)  // in bit order
+          for (uint64_t b = bits[i][w]; b; b &= b - 1) {
+            const uint64_t one = b & -b;
+            if (ones[g * W + w] & one) {
+              sum += 1.0f;
+            } else if (other[g * W + w] & one) {
+              const size_t bit = w * 64 + size_t(std::countr_zero(b));
+              sum += store.value(store.state(gbase[g] + offsets_[bit]));
+            }  // else 0: adds nothing
+          }
       }
       S[size_t(i) * nl + l] = sum / float(m[i]);
     }
@@ -593,7 +614,7 @@ int LightMeshMethod::block_points(const HitBuffer& hits, const CameraRays& camer
     for (int x = b.x0; x < b.x1; ++x) {
       const RayHitRecord& h = hits.at(x, y);
       if (!h.hit()) continue;
-      sp[n] = tracer_.surface_point(h, camera.direction(x, y));
+      sp[n] = hits.surface_point(x, y, camera.direction(x, y));
       if (tracer_.lights_needed(sp[n], &needs[size_t(n) * nl]) == 0) continue;
       px[n++] = size_t(y) * hits.width + x;
     }
@@ -643,7 +664,7 @@ std::vector<std::vector<glm::ivec3>> LightMeshMethod::frame_nodes(const HitBuffe
     for (int x = 0; x < hits.width; ++x) {
       const RayHitRecord& hr = hits.at(x, y);
       if (!hr.hit()) continue;
-      const SurfacePoint sp = tracer_.surface_point(hr, camera.direction(x, y));
+      const SurfacePoint sp = hits.surface_point(x, y, camera.direction(x, y));
       if (tracer_.lights_needed(sp, need.data()) == 0) continue;
       glm::ivec3 base;
       if (interpolation_set(sp, &base, bits.data(), rc) == 0) continue;

@@ -129,6 +129,9 @@ class LightMeshMethod final : public LightVisibility {
   std::vector<uint8_t, HugePageAllocator<uint8_t>> mask_valid_;
   mutable std::atomic<uint64_t> node_queries_{0}, segment_tests_{0}, empty_sets_{0}, sets_{0};
   mutable std::atomic<uint64_t> lazy_nodes_{0};
+  // Process-unique, never 0: keys this mesh's per-thread CubeCache.
+  static inline std::atomic<uint64_t> next_id_{0};
+  uint64_t id_;
 };
 
 // The lattice for a scene: over the bounds of the objects with kd != 0.

@@ -86,7 +86,7 @@ void shade_tile(const Tracer& tracer, const LightMeshMethod* lmm, const Scene& s
           continue;
         }
         dir[n] = cam.direction(x, y);
-        sp[n] = tracer.surface_point(h, dir[n]);
+        sp[n] = hits.surface_point(x, y, dir[n]);
         sp[n].pixel = int64_t(y) * hits.width + x;
         tracer.lights_needed(sp[n], &need[n * nl]);
         px[n] = x, py[n] = y;

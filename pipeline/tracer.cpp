@@ -42,24 +42,34 @@ std::vector<KernelObject> kernel_objects(const Scene& scene) {
 Tracer::Tracer(const Scene& scene, const EmbreeKernel& kernel, const LightVisibility* vis)
     : scene_(scene), k_(kernel), vis_(vis ? vis : &kShadowRays) {}
 
-SurfacePoint Tracer::surface_point(const RayHitRecord& h, glm::vec3 dir) const {
+HitSurface Tracer::hit_surface(const RayHitRecord& h) const {
   const Object& o = scene_.objects[h.object];
   const KernelHitPoint kh = k_.hit_point(h.object, h.prim, h.u, h.v);
-  SurfacePoint sp;
-  sp.object = h.object, sp.prim = h.prim;
-  sp.p = kh.p, sp.ng = kh.ng, sp.scale = kh.scale;
-  glm::vec3 n = sp.ng;
+  HitSurface s;
+  s.p = kh.p, s.ng = kh.ng, s.scale = kh.scale;
+  s.n = s.ng;
   if (o.smooth) {
     const glm::u32vec3 tri = o.triangles[h.prim];
     float u = h.u, v = h.v, w = 1.0f - u - v;
     glm::vec3 ns =
         w * o.vertex_normals[tri[0]] + u * o.vertex_normals[tri[1]] + v * o.vertex_normals[tri[2]];
     float l = glm::length(ns);
-    if (l > 1e-12f && std::isfinite(l)) n = ns / l;
+    if (l > 1e-12f && std::isfinite(l)) s.n = ns / l;
   }
-  sp.n = glm::dot(n, dir) < 0.0f ? n : -n;
+  return s;
+}
+
+SurfacePoint Tracer::surface_point(const RayHitRecord& h, const HitSurface& s, glm::vec3 dir) {
+  SurfacePoint sp;
+  sp.object = h.object, sp.prim = h.prim;
+  sp.p = s.p, sp.ng = s.ng, sp.scale = s.scale;
+  sp.n = glm::dot(s.n, dir) < 0.0f ? s.n : -s.n;
   sp.ngf = glm::dot(sp.ng, dir) < 0.0f ? sp.ng : -sp.ng;
   return sp;
+}
+
+SurfacePoint Tracer::surface_point(const RayHitRecord& h, glm::vec3 dir) const {
+  return surface_point(h, hit_surface(h), dir);
 }
 
 int Tracer::lights_needed(const SurfacePoint& sp, uint8_t* need) const {

@@ -44,6 +44,16 @@ struct SurfacePoint {
   int64_t pixel = -1;  // the camera pixel, for primary hits; -1 deeper down
 };
 
+// What of a SurfacePoint the hit alone fixes, before the normals are turned
+// to face a ray: computed once per pixel by the camera.depth stage (stored in
+// its HitBuffer), turned per use by Tracer::surface_point.
+struct HitSurface {
+  glm::vec3 p;   // SurfacePoint::p
+  glm::vec3 ng;  // SurfacePoint::ng
+  glm::vec3 n;   // unit shading normal, not yet turned
+  float scale;   // SurfacePoint::scale
+};
+
 class Tracer;
 
 // S_l at a shaded point for every light l with need[l] != 0 (the lights in
@@ -89,6 +99,9 @@ class Tracer {
   glm::vec3 trace(glm::vec3 org, glm::vec3 dir, int depth, RayCounters& rc) const;
 
   SurfacePoint surface_point(const RayHitRecord& h, glm::vec3 dir) const;
+  // The same from the hit's stored HitSurface (bit for bit the same point).
+  static SurfacePoint surface_point(const RayHitRecord& h, const HitSurface& s, glm::vec3 dir);
+  HitSurface hit_surface(const RayHitRecord& h) const;
   // Which lights need S_l at sp (kd != 0 and the light in front, θ = 1);
   // need[l] = 1 for those. Returns how many.
   int lights_needed(const SurfacePoint& sp, uint8_t* need) const;
