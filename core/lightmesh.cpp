@@ -46,13 +46,6 @@ LightMeshGrid LightMeshGrid::make(glm::dvec3 lo, glm::dvec3 hi, double h, double
   return g;
 }
 
-struct NodeStore::Brick {
-  std::atomic<uint16_t> v[32];
-  Brick() {
-    for (auto& x : v) x.store(kUnknown, std::memory_order_relaxed);
-  }
-};
-
 NodeStore::NodeStore(glm::ivec3 dims)
     : bdims_((dims.x + 3) / 4, (dims.y + 1) / 2, (dims.z + 3) / 4),
       bricks_(new std::atomic<Brick*>[size_t(bdims_.x) * bdims_.y * bdims_.z]) {
@@ -75,16 +68,6 @@ uint64_t NodeStore::bytes() const {
          chunks * kChunk * sizeof(float);
 }
 
-// Bricks are 4 x 2 x 4 nodes: flat along y (up), like the shells of nodes
-// over the ground and other horizontal surfaces that most scenes are made of
-// (measured: 7-9 B per touched node with 4x4x4 bricks, 5-7 B with these).
-static size_t brick_index(glm::ivec3 n, glm::ivec3 bd) {
-  return (size_t(n.z >> 2) * bd.y + size_t(n.y >> 1)) * bd.x + size_t(n.x >> 2);
-}
-static int local_index(glm::ivec3 n) {
-  return (n.x & 3) | ((n.y & 1) << 2) | ((n.z & 3) << 3);
-}
-
 std::atomic<uint16_t>& NodeStore::slot(glm::ivec3 n) {
   std::atomic<Brick*>& b = bricks_[brick_index(n, bdims_)];
   Brick* p = b.load(std::memory_order_acquire);
@@ -99,22 +82,6 @@ std::atomic<uint16_t>& NodeStore::slot(glm::ivec3 n) {
     }
   }
   return p->v[local_index(n)];
-}
-
-const std::atomic<uint16_t>* NodeStore::find(glm::ivec3 n) const {
-  const Brick* p = bricks_[brick_index(n, bdims_)].load(std::memory_order_acquire);
-  return p ? &p->v[local_index(n)] : nullptr;
-}
-
-uint16_t NodeStore::state(glm::ivec3 n) const {
-  const std::atomic<uint16_t>* s = find(n);
-  return s ? s->load(std::memory_order_acquire) : kUnknown;
-}
-
-float NodeStore::value(uint16_t code) const {
-  if (code >= 32768) return float(code - 32768) / 32767.0f;
-  const uint32_t i = uint32_t(code) - 2;
-  return palette_[i / kChunk].load(std::memory_order_acquire)[i % kChunk];
 }
 
 uint16_t NodeStore::encode(float v) {

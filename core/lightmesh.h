@@ -74,6 +74,13 @@ class NodeStore {
   // Palette codes are 2..32767: 32766 entries, in chunks allocated as needed.
   static constexpr uint32_t kPaletteSize = 32766;
   static constexpr int kChunk = 64, kChunks = (kPaletteSize + kChunk - 1) / kChunk;
+  // Bricks are 4 x 2 x 4 nodes: flat along y (up), like the shells of nodes
+  // over the ground and other horizontal surfaces that most scenes are made
+  // of (measured: 7-9 B per touched node with 4x4x4 bricks, 5-7 B with these).
+  static size_t brick_index(glm::ivec3 n, glm::ivec3 bd) {
+    return (size_t(n.z >> 2) * bd.y + size_t(n.y >> 1)) * bd.x + size_t(n.x >> 2);
+  }
+  static int local_index(glm::ivec3 n) { return (n.x & 3) | ((n.y & 1) << 2) | ((n.z & 3) << 3); }
   std::atomic<uint16_t>& slot(glm::ivec3 n);
   const std::atomic<uint16_t>* find(glm::ivec3 n) const;
   uint16_t encode(float v);
@@ -86,5 +93,29 @@ class NodeStore {
   std::mutex palette_mutex_;
   std::unordered_map<uint32_t, uint16_t> palette_index_;  // float bits -> code
 };
+
+// Read per node on the hot paths of fill and shade: inline.
+struct NodeStore::Brick {
+  std::atomic<uint16_t> v[32];
+  Brick() {
+    for (auto& x : v) x.store(kUnknown, std::memory_order_relaxed);
+  }
+};
+
+inline const std::atomic<uint16_t>* NodeStore::find(glm::ivec3 n) const {
+  const Brick* p = bricks_[brick_index(n, bdims_)].load(std::memory_order_acquire);
+  return p ? &p->v[local_index(n)] : nullptr;
+}
+
+inline uint16_t NodeStore::state(glm::ivec3 n) const {
+  const std::atomic<uint16_t>* s = find(n);
+  return s ? s->load(std::memory_order_acquire) : kUnknown;
+}
+
+inline float NodeStore::value(uint16_t code) const {
+  if (code >= 32768) return float(code - 32768) / 32767.0f;
+  const uint32_t i = uint32_t(code) - 2;
+  return palette_[i / kChunk].load(std::memory_order_acquire)[i % kChunk];
+}
 
 }  // namespace lmm

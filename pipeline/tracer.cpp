@@ -59,29 +59,8 @@ HitSurface Tracer::hit_surface(const RayHitRecord& h) const {
   return s;
 }
 
-SurfacePoint Tracer::surface_point(const RayHitRecord& h, const HitSurface& s, glm::vec3 dir) {
-  SurfacePoint sp;
-  sp.object = h.object, sp.prim = h.prim;
-  sp.p = s.p, sp.ng = s.ng, sp.scale = s.scale;
-  sp.n = glm::dot(s.n, dir) < 0.0f ? s.n : -s.n;
-  sp.ngf = glm::dot(sp.ng, dir) < 0.0f ? sp.ng : -sp.ng;
-  return sp;
-}
-
 SurfacePoint Tracer::surface_point(const RayHitRecord& h, glm::vec3 dir) const {
   return surface_point(h, hit_surface(h), dir);
-}
-
-int Tracer::lights_needed(const SurfacePoint& sp, uint8_t* need) const {
-  const Material& m = scene_.materials[scene_.objects[sp.object].material];
-  int count = 0;
-  for (size_t l = 0; l < scene_.lights.size(); ++l) {
-    need[l] = 0;
-    if (m.kd == glm::vec3(0.0f)) continue;
-    glm::vec3 L = scene_.lights[l].position - sp.p;
-    if (glm::dot(sp.n, L) > 0.0f) need[l] = 1, ++count;
-  }
-  return count;
 }
 
 float Tracer::shadow_ray(const SurfacePoint& sp, int light, RayCounters& rc) const {
@@ -127,18 +106,6 @@ glm::vec3 Tracer::shade(glm::vec3, glm::vec3 dir, const RayHitRecord& h, int dep
   }
   if (lights_needed(sp, need) > 0) vis_->visibility(*this, sp, depth, need, S, rc);
   return shade_point(sp, dir, depth, need, S, rc);
-}
-
-glm::vec3 Tracer::local_term(const SurfacePoint& sp, const uint8_t* need, const float* S) const {
-  const Material& m = scene_.materials[scene_.objects[sp.object].material];
-  glm::vec3 color = m.ka * m.kd * scene_.ambient;
-  for (size_t l = 0; l < scene_.lights.size(); ++l) {
-    if (!need[l] || !(S[l] > 0.0f)) continue;
-    const PointLight& light = scene_.lights[l];
-    float cosine = glm::dot(sp.n, glm::normalize(light.position - sp.p));
-    color += m.kd * light.intensity * (cosine * S[l]);
-  }
-  return color;
 }
 
 Tracer::Secondary Tracer::secondary_rays(const SurfacePoint& sp, glm::vec3 dir) const {

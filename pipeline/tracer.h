@@ -5,6 +5,7 @@
 // interpolation for `lmm`.
 #pragma once
 #include <cstdint>
+#include <glm/geometric.hpp>
 #include <glm/vec3.hpp>
 #include <vector>
 
@@ -117,5 +118,40 @@ class Tracer {
   const EmbreeKernel& k_;
   const LightVisibility* vis_;
 };
+
+// Small and called per pixel: inline.
+inline SurfacePoint Tracer::surface_point(const RayHitRecord& h, const HitSurface& s,
+                                          glm::vec3 dir) {
+  SurfacePoint sp;
+  sp.object = h.object, sp.prim = h.prim;
+  sp.p = s.p, sp.ng = s.ng, sp.scale = s.scale;
+  sp.n = glm::dot(s.n, dir) < 0.0f ? s.n : -s.n;
+  sp.ngf = glm::dot(sp.ng, dir) < 0.0f ? sp.ng : -sp.ng;
+  return sp;
+}
+
+inline int Tracer::lights_needed(const SurfacePoint& sp, uint8_t* need) const {
+  const Material& m = scene_.materials[scene_.objects[sp.object].material];
+  int count = 0;
+  for (size_t l = 0; l < scene_.lights.size(); ++l) {
+    need[l] = 0;
+    if (m.kd == glm::vec3(0.0f)) continue;
+    glm::vec3 L = scene_.lights[l].position - sp.p;
+    if (glm::dot(sp.n, L) > 0.0f) need[l] = 1, ++count;
+  }
+  return count;
+}
+
+inline glm::vec3 Tracer::local_term(const SurfacePoint& sp, const uint8_t* need, const float* S) const {
+  const Material& m = scene_.materials[scene_.objects[sp.object].material];
+  glm::vec3 color = m.ka * m.kd * scene_.ambient;
+  for (size_t l = 0; l < scene_.lights.size(); ++l) {
+    if (!need[l] || !(S[l] > 0.0f)) continue;
+    const PointLight& light = scene_.lights[l];
+    float cosine = glm::dot(sp.n, glm::normalize(light.position - sp.p));
+    color += m.kd * light.intensity * (cosine * S[l]);
+  }
+  return color;
+}
 
 }  // namespace lmm

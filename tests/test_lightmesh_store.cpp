@@ -7,6 +7,7 @@
 
 #include "core/error.h"
 #include "core/lightmesh.h"
+#include "pipeline/cube_cache.h"
 
 using namespace lmm;
 using Catch::Matchers::Contains;
@@ -90,4 +91,36 @@ TEST_CASE("lightmesh: a grid that would not fit is refused with its memory", "[l
     double k = (glm::dvec3(0.1, 0.2, 0.3)[a] - o.origin[a]) / 0.5;
     REQUIRE(std::fabs(k - std::round(k)) < 1e-12);
   }
+}
+
+// The per-thread cube cache of the averaging (pipeline/cube_cache.h): an entry
+// holds what was noted for its own key or nothing, never another key's masks.
+TEST_CASE("lightmesh: the cube cache never answers for another key", "[lightmesh]") {
+  constexpr int kWords = 2, kKeys = 5000;  // more keys than entries: collisions
+  auto pattern = [](int key, int w) { return (uint64_t(key) * 0x9E3779B97F4A7C15ull) ^ uint64_t(w); };
+  auto key_of = [](int key) { return glm::ivec3(key % 17 - 8, key / 17 % 13, key / 221); };
+  CubeCache& c = CubeCache::local(/*owner=*/0xC0FFEE, kWords);
+  for (int k = 0; k < kKeys; ++k) {
+    const CubeCache::Entry e = c.get(k % 2, key_of(k));
+    for (int w = 0; w < kWords; ++w) {
+      REQUIRE(e.known[w] == 0);  // every key is new: a fresh (or evicted) entry
+      e.known[w] = pattern(k, w), e.ones[w] = ~pattern(k, w), e.other[w] = pattern(k, w) >> 3;
+    }
+  }
+  // Newest first: each slot's last writer is read before an older key evicts it.
+  int kept = 0;
+  for (int k = kKeys - 1; k >= 0; --k) {
+    const CubeCache::Entry e = c.get(k % 2, key_of(k));
+    if (e.known[0] == 0 && e.known[1] == 0 && e.ones[0] == 0 && e.other[1] == 0) continue;
+    for (int w = 0; w < kWords; ++w) {
+      REQUIRE(e.known[w] == pattern(k, w));
+      REQUIRE(e.ones[w] == ~pattern(k, w));
+      REQUIRE(e.other[w] == pattern(k, w) >> 3);
+    }
+    ++kept;
+  }
+  REQUIRE(kept > 900);  // nearly every one of the 1024 slots holds its last key
+  // Another owner (another light mesh) starts empty.
+  CubeCache& d = CubeCache::local(/*owner=*/0xC0FFEF, kWords);
+  REQUIRE(d.get(1, key_of(kKeys - 1)).known[0] == 0);
 }
