@@ -9,6 +9,7 @@
 #include <cstddef>
 #include <cstdlib>
 #include <new>
+#include <type_traits>
 #include <utility>
 
 namespace lmm {
@@ -41,9 +42,11 @@ struct HugePageAllocator {
   }
 };
 
-// The same, but resize() leaves new elements uninitialised (default-init):
-// for buffers that are written before they are read, whose zeroing would be
-// a serial pass over memory the workers are about to fault in anyway.
+// The same, but resize() leaves new elements uninitialised: for buffers that
+// are written before they are read, whose zeroing would be a serial pass
+// over memory the workers are about to fault in anyway. Implicit-lifetime
+// types (aggregates such as RayHitRecord, whatever their member
+// initialisers say) are not constructed at all; others are default-init.
 template <class T>
 struct UninitHugePageAllocator : HugePageAllocator<T> {
   template <class U>
@@ -55,9 +58,10 @@ struct UninitHugePageAllocator : HugePageAllocator<T> {
   UninitHugePageAllocator(const UninitHugePageAllocator<U>&) {}
   template <class U, class... Args>
   void construct(U* p, Args&&... args) {
-    if constexpr (sizeof...(Args) == 0)
-      ::new (static_cast<void*>(p)) U;
-    else
+    if constexpr (sizeof...(Args) == 0) {
+      if constexpr (!(std::is_aggregate_v<U> && std::is_trivially_copyable_v<U>))
+        ::new (static_cast<void*>(p)) U;
+    } else
       ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
   }
 };

@@ -17,10 +17,18 @@ enum class Encoding { Linear, Srgb };
 
 struct Image {
   int width = 0, height = 0;
-  std::vector<float, HugePageAllocator<float>> rgb;  // 3 floats per pixel, rows top to bottom
+  std::vector<float, UninitHugePageAllocator<float>> rgb;  // 3 floats per pixel, rows top to bottom
 
   Image() = default;
   Image(int w, int h) : width(w), height(h), rgb(size_t(w) * size_t(h) * 3, 0.0f) {}
+  // Pixels not set: for a renderer that writes every one (its first write
+  // faults the pages in, in parallel, instead of a serial zeroing pass).
+  static Image uninitialized(int w, int h) {
+    Image im;
+    im.width = w, im.height = h;
+    im.rgb.resize(size_t(w) * size_t(h) * 3);
+    return im;
+  }
   glm::vec3 at(int x, int y) const {
     const float* p = &rgb[(size_t(y) * width + x) * 3];
     return {p[0], p[1], p[2]};

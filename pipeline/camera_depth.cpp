@@ -53,6 +53,7 @@ HitBuffer camera_depth_embree(const Scene& scene, const EmbreeKernel& es, bool r
           if (!valid[k]) continue;
           int x = bx + (k & 3), y = by + (k >> 2);
           RayHitRecord& h = buf.hits[size_t(y) * W + x];
+          h = RayHitRecord{};  // the buffer is not initialised
           if (rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID) {
             h = {rh.ray.tfar[k], rh.hit.geomID[k], rh.hit.primID[k], rh.hit.u[k], rh.hit.v[k]};
             buf.surfaces[size_t(y) * W + x] = tracer.hit_surface(h);
@@ -120,9 +121,10 @@ HitBuffer camera_depth_module(const Scene& scene, VisibilityModule& module, cons
     for (int y = tile.y0; y < tile.y1; ++y)
       for (int x = tile.x0; x < tile.x1; ++x) {
         const size_t i = size_t(y) * W + x;
+        RayHitRecord& rec = buf.hits[i];
+        rec = RayHitRecord{};  // the buffer is not initialised
         if (obj[i] == UINT32_MAX) continue;
         const glm::vec3 dir = cam.direction(x, y);
-        RayHitRecord& rec = buf.hits[i];
         bool ok = obj[i] < scene.objects.size() && tri[i] < scene.objects[obj[i]].triangles.size();
         double t = 0, u = 0, v = 0;
         if (ok) {

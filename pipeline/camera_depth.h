@@ -19,7 +19,8 @@ namespace lmm {
 
 struct HitBuffer {
   int width = 0, height = 0;
-  std::vector<RayHitRecord, HugePageAllocator<RayHitRecord>> hits;  // row-major, top to bottom
+  // Row-major, top to bottom; every pixel is written by the camera.depth stage.
+  std::vector<RayHitRecord, UninitHugePageAllocator<RayHitRecord>> hits;
   // Per pixel, valid where its hit is: the hit point and normals, computed
   // once here for the stages after (each would otherwise rebuild them from
   // the mesh: three vertex fetches that miss the cache on large scenes).

@@ -236,7 +236,7 @@ RenderResult render(const Scene& scene, const RenderOptions& opt) {
     }
 
     auto t_shade = Clock::now();
-    res.image = Image(W, H);
+    res.image = Image::uninitialized(W, H);  // shade sets every pixel
     tbb::combinable<RayCounters> counters;
     done = 0;
     with_progress(opt, "shade", ntiles, done, [&] {
