@@ -56,7 +56,8 @@ HitBuffer camera_depth_embree(const Scene& scene, const EmbreeKernel& es, bool r
           h = RayHitRecord{};  // the buffer is not initialised
           if (rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID) {
             h = {rh.ray.tfar[k], rh.hit.geomID[k], rh.hit.primID[k], rh.hit.u[k], rh.hit.v[k]};
-            buf.surfaces[size_t(y) * W + x] = tracer.hit_surface(h);
+            const glm::vec3 d(rh.ray.dir_x[k], rh.ray.dir_y[k], rh.ray.dir_z[k]);
+            buf.surfaces[size_t(y) * W + x] = tracer.hit_surface(h, d);
           }
         }
       }
@@ -139,7 +140,7 @@ HitBuffer camera_depth_module(const Scene& scene, VisibilityModule& module, cons
           u = std::max(u, 0.0), v = std::max(v, 0.0);
           if (u + v > 1.0) u /= (u + v), v = 1.0 - u;
           rec = {float(t), obj[i], tri[i], float(u), float(v)};
-          buf.surfaces[i] = tracer.hit_surface(rec);
+          buf.surfaces[i] = tracer.hit_surface(rec, dir);
           ++h_local;
           continue;
         }
@@ -152,7 +153,7 @@ HitBuffer camera_depth_module(const Scene& scene, VisibilityModule& module, cons
         es.intersect1(rh);
         if (rh.hit.geomID != RTC_INVALID_GEOMETRY_ID) {
           rec = {rh.ray.tfar, rh.hit.geomID, rh.hit.primID, rh.hit.u, rh.hit.v};
-          buf.surfaces[i] = tracer.hit_surface(rec);
+          buf.surfaces[i] = tracer.hit_surface(rec, dir);
         }
         ++f_local;
       }

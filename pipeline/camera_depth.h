@@ -26,10 +26,10 @@ struct HitBuffer {
   // the mesh: three vertex fetches that miss the cache on large scenes).
   std::vector<HitSurface, UninitHugePageAllocator<HitSurface>> surfaces;
   const RayHitRecord& at(int x, int y) const { return hits[size_t(y) * width + x]; }
-  // The surface point of pixel (x, y) (which must have a hit) seen along dir.
-  SurfacePoint surface_point(int x, int y, glm::vec3 dir) const {
+  // The surface point of pixel (x, y), which must have a hit.
+  SurfacePoint surface_point(int x, int y) const {
     const size_t i = size_t(y) * width + x;
-    return Tracer::surface_point(hits[i], surfaces[i], dir);
+    return Tracer::surface_point(hits[i], surfaces[i]);
   }
 };
 

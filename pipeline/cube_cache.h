@@ -49,7 +49,9 @@ class CubeCache {
   }
 
  private:
-  static constexpr size_t kEntries = 1024;  // per thread: 24 * words KiB of masks
+  // Per thread: 96 * words KiB of masks. 1024 entries thrashed on garden
+  // 1024^2 (a tile row of a thread's work holds about that many (light, base)).
+  static constexpr size_t kEntries = 4096;
   struct Key {
     int x, y, z, light;
     bool operator==(const Key& o) const {

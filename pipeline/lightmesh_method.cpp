@@ -373,7 +373,6 @@ void LightMeshMethod::visibility_block(const SurfacePoint* sp, int count, const 
   thread_local std::vector<uint64_t> local;
   local.resize(size_t(16) * words_);
   int own = 0;  // points whose set is not stored (not from the fill stage)
-  SurfacePoint pending[16];
   int pending_index[16];
   for (int i = 0; i < count; ++i) {
     if (sp[i].pixel >= 0 && size_t(sp[i].pixel) < mask_valid_.size() &&
@@ -383,12 +382,14 @@ void LightMeshMethod::visibility_block(const SurfacePoint* sp, int count, const 
       m[i] = 0;
       for (int w = 0; w < words_; ++w) m[i] += std::popcount(bits[i][w]);
     } else {
-      pending[own] = sp[i], pending_index[own++] = i;
+      pending_index[own++] = i;
     }
   }
   if (own) {
     glm::ivec3 b2[16];
     int m2[16];
+    SurfacePoint pending[16];
+    for (int k = 0; k < own; ++k) pending[k] = sp[pending_index[k]];
     const uint64_t before = rc.segment;
     interpolation_sets(pending, own, b2, local.data(), m2, rc);
     segment_tests_.fetch_add(rc.segment - before, std::memory_order_relaxed);
@@ -422,12 +423,22 @@ void LightMeshMethod::average_block(const glm::ivec3* base, const uint64_t* cons
   if (!ng) return;
   CubeCache& cache = CubeCache::local(id_, words_);
   // [group][word]: the union of the group's sets; the cube's 1 and other
-  // nodes as far as the sets need them.
-  thread_local std::vector<uint64_t> uni, ones, other;
+  // nodes as far as the sets need them. On the stack for cubes of up to 512
+  // nodes (r/h < 3.5); raw pointers, so that stores through S cannot make
+  // the compiler reload them in the loops.
+  constexpr size_t kStackWords = 16 * 8;
+  uint64_t stack_masks[3 * kStackWords];
+  thread_local std::vector<uint64_t> heap_masks;
+  const size_t gw = size_t(ng) * W;
+  uint64_t* uni = stack_masks;
+  if (gw > kStackWords) {
+    heap_masks.resize(3 * gw);
+    uni = heap_masks.data();
+  }
+  uint64_t* ones = uni + gw;
+  uint64_t* other = ones + gw;
   thread_local std::vector<glm::ivec3> missing;
   thread_local std::vector<uint32_t> missing_at;  // group * K^3 + bit
-  const size_t gw = size_t(ng) * W;
-  uni.resize(gw), ones.resize(gw), other.resize(gw);
   // Codes 2 and 3 are 0 and 1 (NodeStore's constructor): no palette read.
   auto note = [](CubeCache::Entry e, size_t bit, const NodeStore& store, uint16_t code) {
     const uint64_t b = uint64_t(1) << (bit & 63);
@@ -440,27 +451,31 @@ void LightMeshMethod::average_block(const glm::ivec3* base, const uint64_t* cons
       e.other[bit >> 6] |= b;
   };
   const size_t cube = offsets_.size();
+  const glm::ivec3* offsets = offsets_.data();
   for (size_t l = 0; l < nl; ++l) {
-    std::fill(uni.begin(), uni.begin() + ptrdiff_t(gw), 0);
+    std::fill(uni, uni + gw, 0);
     bool any = false;
     for (int i = 0; i < count; ++i)
       if (m[i] && need[size_t(i) * nl + l]) {
-        for (size_t w = 0; w < W; ++w) uni[size_t(group[i]) * W + w] |= bits[i][w];
+        uint64_t* u = uni + size_t(group[i]) * W;
+        for (size_t w = 0; w < W; ++w) u[w] |= bits[i][w];
         any = true;
       }
     if (!any) continue;
     const NodeStore& store = *stores_[l];
-    missing.clear(), missing_at.clear();
+    bool lazy = false;
     for (int g = 0; g < ng; ++g) {
       const CubeCache::Entry e = cache.get(int(l), gbase[g]);
+      const uint64_t* u = uni + size_t(g) * W;
       for (size_t w = 0; w < W; ++w)
-        for (uint64_t b = uni[size_t(g) * W + w] & ~e.known[w]; b; b &= b - 1) {
+        for (uint64_t b = u[w] & ~e.known[w]; b; b &= b - 1) {
           const size_t bit = w * 64 + size_t(std::countr_zero(b));
-          const glm::ivec3 node = gbase[g] + offsets_[bit];
+          const glm::ivec3 node = gbase[g] + offsets[bit];
           const uint16_t st = store.state(node);
           if (NodeStore::known(st)) {
             note(e, bit, store, st);
           } else {
+            if (!lazy) missing.clear(), missing_at.clear(), lazy = true;
             missing.push_back(node);
             missing_at.push_back(uint32_t(size_t(g) * cube + bit));
           }
@@ -469,7 +484,7 @@ void LightMeshMethod::average_block(const glm::ivec3* base, const uint64_t* cons
       for (size_t w = 0; w < W; ++w)
         ones[size_t(g) * W + w] = e.ones[w], other[size_t(g) * W + w] = e.other[w];
     }
-    if (!missing.empty()) {
+    if (lazy) {
       // Computed here, lazily, in one batch (two bases may share a node).
       std::vector<glm::ivec3> batch(missing);
       std::sort(batch.begin(), batch.end(),
@@ -489,26 +504,28 @@ void LightMeshMethod::average_block(const glm::ivec3* base, const uint64_t* cons
     }
     for (int i = 0; i < count; ++i) {
       if (!m[i] || !need[size_t(i) * nl + l]) continue;
-      const size_t g = size_t(group[i]);
-      bool binary = true;
+      const uint64_t* on = ones + size_t(group[i]) * W;
+      const uint64_t* ot = other + size_t(group[i]) * W;
+      const uint64_t* bi = bits[i];
+      uint64_t mixed = 0;
       int lit = 0;
       for (size_t w = 0; w < W; ++w) {
-        binary = binary && !(bits[i][w] & other[g * W + w]);
-        lit += std::popcount(bits[i][w] & ones[g * W + w]);
+        mixed |= bi[w] & ot[w];
+        lit += std::popcount(bi[w] & on[w]);
       }
       float sum = 0.0f;
-      if (binary) {
+      if (!mixed) {
         // Every value 0 or 1: the sum in bit order is this count, exactly.
         sum = float(lit);
       } else {
         for (size_t w = 0; w < W; ++w)  // in bit order
-          for (uint64_t b = bits[i][w]; b; b &= b - 1) {
+          for (uint64_t b = bi[w]; b; b &= b - 1) {
             const uint64_t one = b & -b;
-            if (ones[g * W + w] & one) {
+            if (on[w] & one) {
               sum += 1.0f;
-            } else if (other[g * W + w] & one) {
+            } else if (ot[w] & one) {
               const size_t bit = w * 64 + size_t(std::countr_zero(b));
-              sum += store.value(store.state(gbase[g] + offsets_[bit]));
+              sum += store.value(store.state(gbase[group[i]] + offsets[bit]));
             }  // else 0: adds nothing
           }
       }
@@ -534,8 +551,8 @@ void LightMeshMethod::visibility_at_depth(const SurfacePoint* sp, int count, int
   visibility_block(sp, count, need, S, rc);
 }
 
-void LightMeshMethod::fill(const HitBuffer& hits, const CameraRays& camera,
-                           const std::atomic<bool>* cancel, std::atomic<int>* tiles_done) {
+void LightMeshMethod::fill(const HitBuffer& hits, const std::atomic<bool>* cancel,
+                           std::atomic<int>* tiles_done) {
   const int W = hits.width, H = hits.height;
   const size_t nl = scene_.lights.size();
   masks_.resize(size_t(W) * H * words_);  // uninitialised: see mask_valid_
@@ -556,7 +573,7 @@ void LightMeshMethod::fill(const HitBuffer& hits, const CameraRays& camera,
     bits.resize(size_t(16) * words_);
     // 4x4 pixel blocks: their sets are built together (shared packets).
     for_each_block(t, [&](const Tile& b) {
-      const int n = block_points(hits, camera, b, sp, needs.data(), px);
+      const int n = block_points(hits, b, sp, needs.data(), px);
       if (!n) return;
       interpolation_sets(sp, n, base, bits.data(), m, rc);
       for (int i = 0; i < n; ++i) {
@@ -606,23 +623,22 @@ void LightMeshMethod::fill(const HitBuffer& hits, const CameraRays& camera,
   }
 }
 
-int LightMeshMethod::block_points(const HitBuffer& hits, const CameraRays& camera, const Tile& b,
-                                  SurfacePoint* sp, uint8_t* needs, size_t* px) const {
+int LightMeshMethod::block_points(const HitBuffer& hits, const Tile& b, SurfacePoint* sp,
+                                  uint8_t* needs, size_t* px) const {
   const size_t nl = scene_.lights.size();
   int n = 0;
   for (int y = b.y0; y < b.y1; ++y)
     for (int x = b.x0; x < b.x1; ++x) {
       const RayHitRecord& h = hits.at(x, y);
       if (!h.hit()) continue;
-      sp[n] = hits.surface_point(x, y, camera.direction(x, y));
+      sp[n] = hits.surface_point(x, y);
       if (tracer_.lights_needed(sp[n], &needs[size_t(n) * nl]) == 0) continue;
       px[n++] = size_t(y) * hits.width + x;
     }
   return n;
 }
 
-LightMeshMethod::Replay LightMeshMethod::replay_fill(const HitBuffer& hits,
-                                                     const CameraRays& camera, int threads) const {
+LightMeshMethod::Replay LightMeshMethod::replay_fill(const HitBuffer& hits, int threads) const {
   tbb::enumerable_thread_specific<double> seconds(0.0);
   std::atomic<uint64_t> rays{0};
   const size_t nl = scene_.lights.size();
@@ -638,7 +654,7 @@ LightMeshMethod::Replay LightMeshMethod::replay_fill(const HitBuffer& hits,
       std::vector<uint64_t> bits(size_t(16) * words_);
       RayCounters rc;
       for_each_block(t, [&](const Tile& b) {
-        const int n = block_points(hits, camera, b, sp, needs.data(), px);
+        const int n = block_points(hits, b, sp, needs.data(), px);
         if (n) interpolation_sets(sp, n, base, bits.data(), m, rc);
       });
     }
@@ -653,8 +669,7 @@ LightMeshMethod::Replay LightMeshMethod::replay_fill(const HitBuffer& hits,
   return r;
 }
 
-std::vector<std::vector<glm::ivec3>> LightMeshMethod::frame_nodes(const HitBuffer& hits,
-                                                                  const CameraRays& camera) const {
+std::vector<std::vector<glm::ivec3>> LightMeshMethod::frame_nodes(const HitBuffer& hits) const {
   const size_t nl = scene_.lights.size();
   std::vector<std::vector<glm::ivec3>> out(nl);
   std::vector<uint64_t> bits(static_cast<size_t>(words_));
@@ -664,7 +679,7 @@ std::vector<std::vector<glm::ivec3>> LightMeshMethod::frame_nodes(const HitBuffe
     for (int x = 0; x < hits.width; ++x) {
       const RayHitRecord& hr = hits.at(x, y);
       if (!hr.hit()) continue;
-      const SurfacePoint sp = hits.surface_point(x, y, camera.direction(x, y));
+      const SurfacePoint sp = hits.surface_point(x, y);
       if (tracer_.lights_needed(sp, need.data()) == 0) continue;
       glm::ivec3 base;
       if (interpolation_set(sp, &base, bits.data(), rc) == 0) continue;

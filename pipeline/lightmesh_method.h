@@ -38,8 +38,7 @@ class LightMeshMethod final : public LightVisibility {
                   const LightMeshGrid& grid, double r_over_h, bool secondary);
 
   // Stage lightmesh.fill for the camera's primary hits.
-  void fill(const HitBuffer& hits, const CameraRays& camera, const std::atomic<bool>* cancel,
-            std::atomic<int>* tiles_done);
+  void fill(const HitBuffer& hits, const std::atomic<bool>* cancel, std::atomic<int>* tiles_done);
 
   void visibility(const Tracer& tracer, const SurfacePoint& sp, int depth, const uint8_t* need,
                   float* S, RayCounters& rc) const override;
@@ -64,15 +63,14 @@ class LightMeshMethod final : public LightVisibility {
     double embree_s = 0;
     uint64_t rays = 0;
   };
-  Replay replay_fill(const HitBuffer& hits, const CameraRays& camera, int threads) const;
+  Replay replay_fill(const HitBuffer& hits, int threads) const;
   const LightMeshGrid& grid() const { return grid_; }
 
   // The nodes the camera's primary hits use, per light: the union of the
   // interpolation sets of the pixels that need light l, sorted by (z, y, x).
   // Computes the sets afresh (no node values): for tests and benchmarks that
   // ask back ends about exactly the nodes a frame needs.
-  std::vector<std::vector<glm::ivec3>> frame_nodes(const HitBuffer& hits,
-                                                   const CameraRays& camera) const;
+  std::vector<std::vector<glm::ivec3>> frame_nodes(const HitBuffer& hits) const;
 
   // Rule (2) at sp: writes the set as bits over the K^3 candidate cube whose
   // corner is *base; returns m. Exposed for tests.
@@ -89,7 +87,7 @@ class LightMeshMethod final : public LightVisibility {
   glm::ivec3 base_of(glm::vec3 p) const;
   // The primary hits of pixel block b that need some light: their surface
   // points, needs ([point][light]) and pixel indices; returns how many.
-  int block_points(const HitBuffer& hits, const CameraRays& camera, const Tile& b, SurfacePoint* sp,
+  int block_points(const HitBuffer& hits, const Tile& b, SurfacePoint* sp,
                    uint8_t* needs, size_t* px) const;
   glm::ivec3 node_of(glm::ivec3 base, int bit) const;
   // The distinct bases of the points with a set (m[i] != 0): gbase[g], and

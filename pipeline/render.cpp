@@ -85,8 +85,12 @@ void shade_tile(const Tracer& tracer, const LightMeshMethod* lmm, const Scene& s
           image.set(x, y, scene.background);
           continue;
         }
-        dir[n] = cam.direction(x, y);
-        sp[n] = hits.surface_point(x, y, dir[n]);
+        sp[n] = hits.surface_point(x, y);
+        // The ray's direction only where reflection or refraction needs it.
+        dir[n] = scene.max_depth > 0 &&
+                         scene.materials[scene.objects[h.object].material].spawns_rays()
+                     ? cam.direction(x, y)
+                     : glm::vec3(0.0f);
         sp[n].pixel = int64_t(y) * hits.width + x;
         tracer.lights_needed(sp[n], &need[n * nl]);
         px[n] = x, py[n] = y;
@@ -94,17 +98,23 @@ void shade_tile(const Tracer& tracer, const LightMeshMethod* lmm, const Scene& s
       }
     if (!n) return;
     if (lmm) {
-      // Only points that need S_l (kd != 0, a light in front) have sets.
-      SurfacePoint q[16];
+      // Only points that need S_l (kd != 0, a light in front) have sets;
+      // when all do (the usual case) they are passed as they are.
       int idx[16], nq = 0;
       for (int k = 0; k < n; ++k)
-        if (std::any_of(&need[k * nl], &need[(k + 1) * nl], [](uint8_t v) { return v != 0; })) {
-          q[nq] = sp[k], idx[nq] = k;
-          std::copy(&need[k * nl], &need[(k + 1) * nl], &qneed[nq * nl]);
-          ++nq;
+        if (std::any_of(&need[k * nl], &need[(k + 1) * nl], [](uint8_t v) { return v != 0; }))
+          idx[nq++] = k;
+      if (nq == n) {
+        lmm->visibility_block(sp, n, need.data(), S.data(), rc);
+      } else if (nq) {
+        SurfacePoint q[16];
+        for (int j = 0; j < nq; ++j) {
+          q[j] = sp[idx[j]];
+          std::copy(&need[idx[j] * nl], &need[(idx[j] + 1) * nl], &qneed[j * nl]);
         }
-      if (nq) lmm->visibility_block(q, nq, qneed.data(), qS.data(), rc);
-      for (int j = 0; j < nq; ++j) std::copy(&qS[j * nl], &qS[(j + 1) * nl], &S[idx[j] * nl]);
+        lmm->visibility_block(q, nq, qneed.data(), qS.data(), rc);
+        for (int j = 0; j < nq; ++j) std::copy(&qS[j * nl], &qS[(j + 1) * nl], &S[idx[j] * nl]);
+      }
       glm::vec3 color[16];
       shade_block_lmm(tracer, *lmm, n, sp, dir, need.data(), S.data(), color, rc);
       for (int k = 0; k < n; ++k) image.set(px[k], py[k], color[k]);
@@ -230,7 +240,7 @@ RenderResult render(const Scene& scene, const RenderOptions& opt) {
       auto tf = Clock::now();
       done = 0;
       with_progress(opt, "lightmesh.fill", ntiles, done,
-                    [&] { method->fill(hits, cam, opt.cancel, &done); });
+                    [&] { method->fill(hits, opt.cancel, &done); });
       st.add_stage("lightmesh.fill", seconds_since(tf));
       check_cancel(opt);
     }
@@ -257,7 +267,7 @@ RenderResult render(const Scene& scene, const RenderOptions& opt) {
       double fill_s = 0;
       for (const auto& [name, sec] : st.stages)
         if (name == "lightmesh.fill") fill_s = sec;
-      const LightMeshMethod::Replay r = method->replay_fill(hits, cam, threads);
+      const LightMeshMethod::Replay r = method->replay_fill(hits, threads);
       st.extra["fill_replay"] = {{"embree_s", r.embree_s},
                                  {"fill_s", fill_s},
                                  {"rays", r.rays},

@@ -42,25 +42,27 @@ std::vector<KernelObject> kernel_objects(const Scene& scene) {
 Tracer::Tracer(const Scene& scene, const EmbreeKernel& kernel, const LightVisibility* vis)
     : scene_(scene), k_(kernel), vis_(vis ? vis : &kShadowRays) {}
 
-HitSurface Tracer::hit_surface(const RayHitRecord& h) const {
+HitSurface Tracer::hit_surface(const RayHitRecord& h, glm::vec3 dir) const {
   const Object& o = scene_.objects[h.object];
   const KernelHitPoint kh = k_.hit_point(h.object, h.prim, h.u, h.v);
-  HitSurface s;
-  s.p = kh.p, s.ng = kh.ng, s.scale = kh.scale;
-  s.n = s.ng;
+  glm::vec3 n = kh.ng;
   if (o.smooth) {
     const glm::u32vec3 tri = o.triangles[h.prim];
     float u = h.u, v = h.v, w = 1.0f - u - v;
     glm::vec3 ns =
         w * o.vertex_normals[tri[0]] + u * o.vertex_normals[tri[1]] + v * o.vertex_normals[tri[2]];
     float l = glm::length(ns);
-    if (l > 1e-12f && std::isfinite(l)) s.n = ns / l;
+    if (l > 1e-12f && std::isfinite(l)) n = ns / l;
   }
+  HitSurface s;
+  s.p = kh.p, s.ng = kh.ng;
+  s.n = glm::dot(n, dir) < 0.0f ? n : -n;
+  s.scale = glm::dot(kh.ng, dir) < 0.0f ? kh.scale : -kh.scale;  // ngf = ng or -ng
   return s;
 }
 
 SurfacePoint Tracer::surface_point(const RayHitRecord& h, glm::vec3 dir) const {
-  return surface_point(h, hit_surface(h), dir);
+  return surface_point(h, hit_surface(h, dir));
 }
 
 float Tracer::shadow_ray(const SurfacePoint& sp, int light, RayCounters& rc) const {

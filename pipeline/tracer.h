@@ -4,6 +4,7 @@
 // point is a policy (LightVisibility): one shadow ray for `rt`, the light-mesh
 // interpolation for `lmm`.
 #pragma once
+#include <cmath>
 #include <cstdint>
 #include <glm/geometric.hpp>
 #include <glm/vec3.hpp>
@@ -45,14 +46,14 @@ struct SurfacePoint {
   int64_t pixel = -1;  // the camera pixel, for primary hits; -1 deeper down
 };
 
-// What of a SurfacePoint the hit alone fixes, before the normals are turned
-// to face a ray: computed once per pixel by the camera.depth stage (stored in
-// its HitBuffer), turned per use by Tracer::surface_point.
+// A primary hit's SurfacePoint, as the camera.depth stage stores it per pixel
+// (in its HitBuffer) so that later stages need neither the mesh nor the ray:
+// the normals already turned to face the camera ray.
 struct HitSurface {
   glm::vec3 p;   // SurfacePoint::p
   glm::vec3 ng;  // SurfacePoint::ng
-  glm::vec3 n;   // unit shading normal, not yet turned
-  float scale;   // SurfacePoint::scale
+  glm::vec3 n;   // SurfacePoint::n
+  float scale;   // SurfacePoint::scale, its sign bit set when ngf = -ng
 };
 
 class Tracer;
@@ -100,9 +101,9 @@ class Tracer {
   glm::vec3 trace(glm::vec3 org, glm::vec3 dir, int depth, RayCounters& rc) const;
 
   SurfacePoint surface_point(const RayHitRecord& h, glm::vec3 dir) const;
-  // The same from the hit's stored HitSurface (bit for bit the same point).
-  static SurfacePoint surface_point(const RayHitRecord& h, const HitSurface& s, glm::vec3 dir);
-  HitSurface hit_surface(const RayHitRecord& h) const;
+  // The same in two steps: what camera.depth stores, and the point from it.
+  HitSurface hit_surface(const RayHitRecord& h, glm::vec3 dir) const;
+  static SurfacePoint surface_point(const RayHitRecord& h, const HitSurface& s);
   // Which lights need S_l at sp (kd != 0 and the light in front, θ = 1);
   // need[l] = 1 for those. Returns how many.
   int lights_needed(const SurfacePoint& sp, uint8_t* need) const;
@@ -120,13 +121,12 @@ class Tracer {
 };
 
 // Small and called per pixel: inline.
-inline SurfacePoint Tracer::surface_point(const RayHitRecord& h, const HitSurface& s,
-                                          glm::vec3 dir) {
+inline SurfacePoint Tracer::surface_point(const RayHitRecord& h, const HitSurface& s) {
   SurfacePoint sp;
   sp.object = h.object, sp.prim = h.prim;
-  sp.p = s.p, sp.ng = s.ng, sp.scale = s.scale;
-  sp.n = glm::dot(s.n, dir) < 0.0f ? s.n : -s.n;
-  sp.ngf = glm::dot(sp.ng, dir) < 0.0f ? sp.ng : -sp.ng;
+  sp.p = s.p, sp.ng = s.ng, sp.n = s.n;
+  sp.ngf = std::signbit(s.scale) ? -s.ng : s.ng;
+  sp.scale = std::fabs(s.scale);
   return sp;
 }
 

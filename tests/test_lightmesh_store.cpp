@@ -96,7 +96,7 @@ TEST_CASE("lightmesh: a grid that would not fit is refused with its memory", "[l
 // The per-thread cube cache of the averaging (pipeline/cube_cache.h): an entry
 // holds what was noted for its own key or nothing, never another key's masks.
 TEST_CASE("lightmesh: the cube cache never answers for another key", "[lightmesh]") {
-  constexpr int kWords = 2, kKeys = 5000;  // more keys than entries: collisions
+  constexpr int kWords = 2, kKeys = 9000;  // more keys than entries: collisions
   auto pattern = [](int key, int w) { return (uint64_t(key) * 0x9E3779B97F4A7C15ull) ^ uint64_t(w); };
   auto key_of = [](int key) { return glm::ivec3(key % 17 - 8, key / 17 % 13, key / 221); };
   CubeCache& c = CubeCache::local(/*owner=*/0xC0FFEE, kWords);
@@ -119,7 +119,7 @@ TEST_CASE("lightmesh: the cube cache never answers for another key", "[lightmesh
     }
     ++kept;
   }
-  REQUIRE(kept > 900);  // nearly every one of the 1024 slots holds its last key
+  REQUIRE(kept > 3000);  // most of the 4096 slots hold their last key
   // Another owner (another light mesh) starts empty.
   CubeCache& d = CubeCache::local(/*owner=*/0xC0FFEF, kWords);
   REQUIRE(d.get(1, key_of(kKeys - 1)).known[0] == 0);

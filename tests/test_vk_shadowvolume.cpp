@@ -334,7 +334,7 @@ std::vector<std::vector<glm::ivec3>> used_nodes(const Scene& s, const LightMeshG
   emb.set_scene(s, 1e-5f, &g);
   LightMeshMethod m(s, tracer, emb, g, q, false);
   HitBuffer hits = camera_depth_embree(s, k, false, nullptr, nullptr);
-  return m.frame_nodes(hits, CameraRays(s.camera));
+  return m.frame_nodes(hits);
 }
 
 Scene benchmark_scene(const std::string& name, int size) {
