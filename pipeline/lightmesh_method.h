@@ -87,8 +87,8 @@ class LightMeshMethod final : public LightVisibility {
   glm::ivec3 base_of(glm::vec3 p) const;
   // The primary hits of pixel block b that need some light: their surface
   // points, needs ([point][light]) and pixel indices; returns how many.
-  int block_points(const HitBuffer& hits, const Tile& b, SurfacePoint* sp,
-                   uint8_t* needs, size_t* px) const;
+  int block_points(const HitBuffer& hits, const Tile& b, SurfacePoint* sp, uint8_t* needs,
+                   size_t* px) const;
   glm::ivec3 node_of(glm::ivec3 base, int bit) const;
   // The distinct bases of the points with a set (m[i] != 0): gbase[g], and
   // each such point's group[i]; returns how many. Points that share a base

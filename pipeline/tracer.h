@@ -142,7 +142,8 @@ inline int Tracer::lights_needed(const SurfacePoint& sp, uint8_t* need) const {
   return count;
 }
 
-inline glm::vec3 Tracer::local_term(const SurfacePoint& sp, const uint8_t* need, const float* S) const {
+inline glm::vec3 Tracer::local_term(const SurfacePoint& sp, const uint8_t* need,
+                                    const float* S) const {
   const Material& m = scene_.materials[scene_.objects[sp.object].material];
   glm::vec3 color = m.ka * m.kd * scene_.ambient;
   for (size_t l = 0; l < scene_.lights.size(); ++l) {

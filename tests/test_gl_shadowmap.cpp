@@ -69,8 +69,7 @@ std::vector<std::vector<glm::vec3>> used_nodes(const Scene& scene) {
   em.set_scene(scene, float(h * 1e-4), &grid);
   LightMeshMethod method(scene, tracer, em, grid, q, true);
   HitBuffer hits = camera_depth_embree(scene, k, false, nullptr, nullptr);
-  const std::vector<std::vector<glm::ivec3>> nodes =
-      method.frame_nodes(hits);
+  const std::vector<std::vector<glm::ivec3>> nodes = method.frame_nodes(hits);
   std::vector<std::vector<glm::vec3>> out(nodes.size());
   for (size_t l = 0; l < nodes.size(); ++l)
     for (const glm::ivec3& n : nodes[l]) out[l].push_back(glm::vec3(grid.position(n)));

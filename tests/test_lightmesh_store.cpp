@@ -1,9 +1,8 @@
 // The light-mesh lattice and its sparse node store: exact values through the
 // palette, claim semantics, memory that follows the nodes touched, and a clear
 // refusal of a grid that would not fit.
-#include <thread>
-
 #include <catch2/catch.hpp>
+#include <thread>
 
 #include "core/error.h"
 #include "core/lightmesh.h"
@@ -78,15 +77,17 @@ TEST_CASE("lightmesh: claims and stores from two threads agree", "[lightmesh]") 
   REQUIRE(s.value(s.state({1, 3, 0})) == 0.5f);
 }
 
-TEST_CASE("lightmesh: a grid that would not fit is refused with its memory", "[lightmesh][errors]") {
-  REQUIRE_THROWS_WITH(LightMeshGrid::make({0, 0, 0}, {1000, 1000, 1000}, 1e-3, 2e-3, std::nullopt,
-                                          "render.lightmesh.h"),
-                      Contains("render.lightmesh.h = 0.001") && Contains("GiB") &&
-                          Contains("Use a larger h"));
+TEST_CASE("lightmesh: a grid that would not fit is refused with its memory",
+          "[lightmesh][errors]") {
+  REQUIRE_THROWS_WITH(
+      LightMeshGrid::make({0, 0, 0}, {1000, 1000, 1000}, 1e-3, 2e-3, std::nullopt,
+                          "render.lightmesh.h"),
+      Contains("render.lightmesh.h = 0.001") && Contains("GiB") && Contains("Use a larger h"));
   LightMeshGrid g = LightMeshGrid::make({0, 0, 0}, {10, 2, 10}, 0.5, 1.05, std::nullopt, "h");
   REQUIRE(g.dims.x >= int((10 + 2 * 1.05) / 0.5));
   // The lattice passes through a given origin when one is set.
-  LightMeshGrid o = LightMeshGrid::make({0, 0, 0}, {10, 2, 10}, 0.5, 1.05, glm::dvec3(0.1, 0.2, 0.3), "h");
+  LightMeshGrid o =
+      LightMeshGrid::make({0, 0, 0}, {10, 2, 10}, 0.5, 1.05, glm::dvec3(0.1, 0.2, 0.3), "h");
   for (int a = 0; a < 3; ++a) {
     double k = (glm::dvec3(0.1, 0.2, 0.3)[a] - o.origin[a]) / 0.5;
     REQUIRE(std::fabs(k - std::round(k)) < 1e-12);
@@ -97,7 +98,9 @@ TEST_CASE("lightmesh: a grid that would not fit is refused with its memory", "[l
 // holds what was noted for its own key or nothing, never another key's masks.
 TEST_CASE("lightmesh: the cube cache never answers for another key", "[lightmesh]") {
   constexpr int kWords = 2, kKeys = 9000;  // more keys than entries: collisions
-  auto pattern = [](int key, int w) { return (uint64_t(key) * 0x9E3779B97F4A7C15ull) ^ uint64_t(w); };
+  auto pattern = [](int key, int w) {
+    return (uint64_t(key) * 0x9E3779B97F4A7C15ull) ^ uint64_t(w);
+  };
   auto key_of = [](int key) { return glm::ivec3(key % 17 - 8, key / 17 % 13, key / 221); };
   CubeCache& c = CubeCache::local(/*owner=*/0xC0FFEE, kWords);
   for (int k = 0; k < kKeys; ++k) {

@@ -64,8 +64,7 @@ Nodes used_nodes(const Scene& scene, const EmbreeKernel& k, VisibilityModule& em
   const double q = scene.render.lightmesh.r_over_h;
   LightMeshMethod method(scene, tracer, em, grid, q, true);
   HitBuffer hits = camera_depth_embree(scene, k, false, nullptr, nullptr);
-  const std::vector<std::vector<glm::ivec3>> nodes =
-      method.frame_nodes(hits);
+  const std::vector<std::vector<glm::ivec3>> nodes = method.frame_nodes(hits);
   Nodes out(nodes.size());
   for (size_t l = 0; l < nodes.size(); ++l)
     for (const glm::ivec3& n : nodes[l]) out[l].push_back(glm::vec3(grid.position(n)));
