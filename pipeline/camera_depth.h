@@ -1,10 +1,10 @@
 // Stage camera.depth: the closest hit of every pixel's primary ray, stored as
 // (object, triangle, barycentrics, t), and its hit point and normals (rebuilt
-// from the triangle in double: the exact point, whoever found the triangle). Served by Embree
-// 16-wide ray packets over 4x4 pixel blocks, or
-// (--camera-depth NAME, NAME "gl" meaning the module gl-shadowmap) by a
-// module with LMM_CAP_CAMERA_DEPTH that names each pixel's triangle; the hit
-// on it is then rebuilt here from the pixel's ray.
+// from the triangle in double: the exact point, whoever found the triangle).
+// Served by Embree 16-wide ray packets over 4x4 pixel blocks, or (--camera-
+// depth NAME, NAME "gl" meaning the module gl-shadowmap) by a module with
+// LMM_CAP_CAMERA_DEPTH that names each pixel's triangle; the hit on it is
+// then rebuilt here from the pixel's ray.
 #pragma once
 #include <atomic>
 #include <string>
