@@ -75,6 +75,7 @@ struct Scene {
   size_t dropped_degenerate = 0;  // zero-area triangles removed at load
   size_t triangle_count() const;
   bool has_transparency() const;  // any object whose material has kt > 0
+  const Material& material_of(uint32_t object) const { return materials[objects[object].material]; }
 };
 
 // Loads and validates a scene file. Throws InputError naming the file and the

@@ -87,10 +87,9 @@ void shade_tile(const Tracer& tracer, const LightMeshMethod* lmm, const Scene& s
         }
         sp[n] = hits.surface_point(x, y);
         // The ray's direction only where reflection or refraction needs it.
-        dir[n] =
-            scene.max_depth > 0 && scene.materials[scene.objects[h.object].material].spawns_rays()
-                ? cam.direction(x, y)
-                : glm::vec3(0.0f);
+        dir[n] = scene.max_depth > 0 && scene.material_of(h.object).spawns_rays()
+                     ? cam.direction(x, y)
+                     : glm::vec3(0.0f);
         sp[n].pixel = int64_t(y) * hits.width + x;
         tracer.lights_needed(sp[n], &need[n * nl]);
         px[n] = x, py[n] = y;

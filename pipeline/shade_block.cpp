@@ -32,7 +32,7 @@ void shade_block_lmm(const Tracer& tracer, const LightMeshMethod& lmm, int n,
   bool any_secondary = false;
   if (scene.max_depth > 0)
     for (int k = 0; k < n && !any_secondary; ++k)
-      any_secondary = scene.materials[scene.objects[sp[k].object].material].spawns_rays();
+      any_secondary = scene.material_of(sp[k].object).spawns_rays();
   if (!any_secondary) {
     for (int k = 0; k < n; ++k)
       color[k] = tracer.local_term(sp[k], need + size_t(k) * nl, S + size_t(k) * nl);
@@ -107,7 +107,7 @@ void shade_block_lmm(const Tracer& tracer, const LightMeshMethod& lmm, int n,
     }
     glm::vec3 c = tracer.local_term(nd.sp, &nneed[i * nl], &nS[i * nl]);
     if (nd.depth < scene.max_depth) {
-      const Material& m = scene.materials[scene.objects[nd.sp.object].material];
+      const Material& m = scene.material_of(nd.sp.object);
       if (nd.child[0] >= 0) c += m.ks * col[size_t(nd.child[0])];
       if (nd.child[1] >= 0) c += m.kt * col[size_t(nd.child[1])];
     }

@@ -111,7 +111,7 @@ glm::vec3 Tracer::shade(glm::vec3, glm::vec3 dir, const RayHitRecord& h, int dep
 }
 
 Tracer::Secondary Tracer::secondary_rays(const SurfacePoint& sp, glm::vec3 dir) const {
-  const Material& m = scene_.materials[scene_.objects[sp.object].material];
+  const Material& m = scene_.material_of(sp.object);
   Secondary s;
   if (!m.spawns_rays()) return s;            // the usual case
   const float cos_i = -glm::dot(dir, sp.n);  // >= 0: n faces the ray
@@ -138,7 +138,7 @@ glm::vec3 Tracer::shade_point(const SurfacePoint& sp, glm::vec3 dir, int depth, 
                               const float* S, RayCounters& rc) const {
   glm::vec3 color = local_term(sp, need, S);
   if (depth >= scene_.max_depth) return color;
-  const Material& m = scene_.materials[scene_.objects[sp.object].material];
+  const Material& m = scene_.material_of(sp.object);
   const Secondary s = secondary_rays(sp, dir);
   if (s.reflect) {
     ++rc.reflection;

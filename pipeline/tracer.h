@@ -131,7 +131,7 @@ inline SurfacePoint Tracer::surface_point(const RayHitRecord& h, const HitSurfac
 }
 
 inline int Tracer::lights_needed(const SurfacePoint& sp, uint8_t* need) const {
-  const Material& m = scene_.materials[scene_.objects[sp.object].material];
+  const Material& m = scene_.material_of(sp.object);
   int count = 0;
   for (size_t l = 0; l < scene_.lights.size(); ++l) {
     need[l] = 0;
@@ -144,7 +144,7 @@ inline int Tracer::lights_needed(const SurfacePoint& sp, uint8_t* need) const {
 
 inline glm::vec3 Tracer::local_term(const SurfacePoint& sp, const uint8_t* need,
                                     const float* S) const {
-  const Material& m = scene_.materials[scene_.objects[sp.object].material];
+  const Material& m = scene_.material_of(sp.object);
   glm::vec3 color = m.ka * m.kd * scene_.ambient;
   for (size_t l = 0; l < scene_.lights.size(); ++l) {
     if (!need[l] || !(S[l] > 0.0f)) continue;

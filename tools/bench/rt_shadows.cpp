@@ -55,7 +55,7 @@ RtShadows rt_shadows(const Scene& scene, int threads) {
           vis[p * nl + l] = need[l] ? tracer.shadow_ray(sp, l, rc) : 0.0f;
         // Mirrors and glass show shadows cast elsewhere (their reflected or
         // refracted hits): outside the domain, whose edges are primary ones.
-        const Material& m = scene.materials[scene.objects[h.object].material];
+        const Material& m = scene.material_of(h.object);
         if (m.ks == glm::vec3(0.0f) && m.kt == 0.0f) {
           s.depth[p] = float(double(h.t) * glm::dot(glm::dvec3(dir), fwd));
           s.domain[p] = 1;
