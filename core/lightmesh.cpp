@@ -52,7 +52,7 @@ NodeStore::NodeStore(glm::ivec3 dims)
   const size_t n = size_t(bdims_.x) * bdims_.y * bdims_.z;
   for (size_t i = 0; i < n; ++i) bricks_[i].store(nullptr, std::memory_order_relaxed);
   for (auto& c : palette_) c.store(nullptr, std::memory_order_relaxed);
-  encode(0.0f), encode(1.0f);  // codes 2 and 3: the answers of opaque scenes
+  encode(0.0f), encode(1.0f);  // kZero and kOne
 }
 
 NodeStore::~NodeStore() {

@@ -51,6 +51,9 @@ struct LightMeshGrid {
 class NodeStore {
  public:
   static constexpr uint16_t kUnknown = 0, kClaimed = 1;
+  // The first two palette entries, made by the constructor: the values of
+  // opaque scenes, tested for without a palette read.
+  static constexpr uint16_t kZero = 2, kOne = 3;
 
   explicit NodeStore(glm::ivec3 dims);
   ~NodeStore();

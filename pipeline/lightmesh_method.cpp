@@ -439,12 +439,11 @@ void LightMeshMethod::average_block(const glm::ivec3* base, const uint64_t* cons
   uint64_t* other = ones + gw;
   thread_local std::vector<glm::ivec3> missing;
   thread_local std::vector<uint32_t> missing_at;  // group * K^3 + bit
-  // Codes 2 and 3 are 0 and 1 (NodeStore's constructor): no palette read.
   auto note = [](CubeCache::Entry e, size_t bit, const NodeStore& store, uint16_t code) {
     const uint64_t b = uint64_t(1) << (bit & 63);
     e.known[bit >> 6] |= b;
-    if (code == 2) return;
-    const float v = code == 3 ? 1.0f : store.value(code);
+    if (code == NodeStore::kZero) return;
+    const float v = code == NodeStore::kOne ? 1.0f : store.value(code);
     if (v == 1.0f)
       e.ones[bit >> 6] |= b;
     else if (v != 0.0f)

@@ -24,6 +24,9 @@ TEST_CASE("lightmesh: node values are stored exactly", "[lightmesh]") {
     REQUIRE(NodeStore::known(c));
     REQUIRE(s.value(c) == values[i]);  // bit-exact, not quantized
   }
+  // 0 and 1 have the fixed codes the averaging tests for without a palette read.
+  REQUIRE(s.state({0, 7, 9}) == NodeStore::kZero);
+  REQUIRE(s.state({1, 7, 9}) == NodeStore::kOne);
   REQUIRE(s.touched() == 6);
   s.set({0, 7, 9}, 0.0f);  // a second store of the same node is not a new node
   REQUIRE(s.touched() == 6);
