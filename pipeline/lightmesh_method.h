@@ -22,7 +22,6 @@
 
 #include "core/lightmesh.h"
 #include "pipeline/camera_depth.h"
-#include "pipeline/camera_rays.h"
 #include "pipeline/planar_groups.h"
 #include "pipeline/tiles.h"
 #include "pipeline/tracer.h"

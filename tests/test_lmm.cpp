@@ -7,6 +7,7 @@
 #include <glm/geometric.hpp>
 
 #include "core/scene.h"
+#include "pipeline/camera_rays.h"
 #include "pipeline/lightmesh_method.h"
 #include "pipeline/planar_groups.h"
 #include "pipeline/render.h"

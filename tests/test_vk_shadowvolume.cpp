@@ -10,7 +10,6 @@
 #include "core/metrics.h"
 #include "core/scene.h"
 #include "pipeline/camera_depth.h"
-#include "pipeline/camera_rays.h"
 #include "pipeline/lightmesh_method.h"
 #include "pipeline/render.h"
 #include "tests/test_util.h"
