@@ -12,13 +12,17 @@
 
 namespace lmm {
 
+void HitBuffer::allocate(int w, int h) {
+  width = w, height = h;
+  hits.resize(size_t(tile_count(w, h)) * (kTileSize * kTileSize));
+  surfaces.resize(hits.size());
+}
+
 HitBuffer camera_depth_embree(const Scene& scene, const EmbreeKernel& es, bool reverse_tiles,
                               const std::atomic<bool>* cancel, std::atomic<int>* tiles_done) {
   const int W = scene.camera.width, H = scene.camera.height;
   HitBuffer buf;
-  buf.width = W, buf.height = H;
-  buf.hits.resize(size_t(W) * H);
-  buf.surfaces.resize(size_t(W) * H);
+  buf.allocate(W, H);
   const CameraRays cam(scene.camera);
   const glm::vec3 org = cam.origin();
   const Tracer tracer(scene, es);
@@ -52,12 +56,14 @@ HitBuffer camera_depth_embree(const Scene& scene, const EmbreeKernel& es, bool r
         for (int k = 0; k < 16; ++k) {
           if (!valid[k]) continue;
           int x = bx + (k & 3), y = by + (k >> 2);
-          RayHitRecord& h = buf.hits[size_t(y) * W + x];
-          h = RayHitRecord{};  // the buffer is not initialised
+          const size_t i = buf.index(x, y);
+          RayHitRecord& h = buf.hits[i];
+          h = RayHitRecord{};  // the buffers are not initialised
+          buf.surfaces[i].object = UINT32_MAX;
           if (rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID) {
             h = {rh.ray.tfar[k], rh.hit.geomID[k], rh.hit.primID[k], rh.hit.u[k], rh.hit.v[k]};
             const glm::vec3 d(rh.ray.dir_x[k], rh.ray.dir_y[k], rh.ray.dir_z[k]);
-            buf.surfaces[size_t(y) * W + x] = tracer.hit_surface(h, d);
+            buf.surfaces[i] = tracer.hit_surface(h, d);
           }
         }
       }
@@ -101,9 +107,7 @@ HitBuffer camera_depth_module(const Scene& scene, VisibilityModule& module, cons
   using Clock = std::chrono::steady_clock;
   const int W = scene.camera.width, H = scene.camera.height;
   HitBuffer buf;
-  buf.width = W, buf.height = H;
-  buf.hits.resize(size_t(W) * H);
-  buf.surfaces.resize(size_t(W) * H);
+  buf.allocate(W, H);
   const Tracer tracer(scene, es);
   std::vector<uint32_t> obj(size_t(W) * H), tri(size_t(W) * H);
   auto t0 = Clock::now();
@@ -121,16 +125,17 @@ HitBuffer camera_depth_module(const Scene& scene, VisibilityModule& module, cons
     uint64_t h_local = 0, f_local = 0;
     for (int y = tile.y0; y < tile.y1; ++y)
       for (int x = tile.x0; x < tile.x1; ++x) {
-        const size_t i = size_t(y) * W + x;
+        const size_t p = size_t(y) * W + x, i = buf.index(x, y);
         RayHitRecord& rec = buf.hits[i];
-        rec = RayHitRecord{};  // the buffer is not initialised
-        if (obj[i] == UINT32_MAX) continue;
+        rec = RayHitRecord{};  // the buffers are not initialised
+        buf.surfaces[i].object = UINT32_MAX;
+        if (obj[p] == UINT32_MAX) continue;
         const glm::vec3 dir = cam.direction(x, y);
-        bool ok = obj[i] < scene.objects.size() && tri[i] < scene.objects[obj[i]].triangles.size();
+        bool ok = obj[p] < scene.objects.size() && tri[p] < scene.objects[obj[p]].triangles.size();
         double t = 0, u = 0, v = 0;
         if (ok) {
-          const Object& o = scene.objects[obj[i]];
-          const glm::u32vec3 T = o.triangles[tri[i]];
+          const Object& o = scene.objects[obj[p]];
+          const glm::u32vec3 T = o.triangles[tri[p]];
           ok = ray_triangle(O, glm::dvec3(dir), glm::dvec3(o.positions[T.x]),
                             glm::dvec3(o.positions[T.y]), glm::dvec3(o.positions[T.z]), &t, &u,
                             &v) &&
@@ -139,7 +144,7 @@ HitBuffer camera_depth_module(const Scene& scene, VisibilityModule& module, cons
         if (ok) {
           u = std::max(u, 0.0), v = std::max(v, 0.0);
           if (u + v > 1.0) u /= (u + v), v = 1.0 - u;
-          rec = {float(t), obj[i], tri[i], float(u), float(v)};
+          rec = {float(t), obj[p], tri[p], float(u), float(v)};
           buf.surfaces[i] = tracer.hit_surface(rec, dir);
           ++h_local;
           continue;

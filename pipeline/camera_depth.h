@@ -13,6 +13,7 @@
 #include "backends/embree/embree_kernel.h"
 #include "core/huge_alloc.h"
 #include "core/scene.h"
+#include "pipeline/tiles.h"
 #include "pipeline/tracer.h"
 #include "pipeline/visibility_module.h"
 
@@ -20,17 +21,38 @@ namespace lmm {
 
 struct HitBuffer {
   int width = 0, height = 0;
-  // Row-major, top to bottom; every pixel is written by the camera.depth stage.
+  // Per pixel, in tile-major order (index()): every pixel is written by the
+  // camera.depth stage; slots past the image's edge in its border tiles are
+  // never written nor read.
   std::vector<RayHitRecord, UninitHugePageAllocator<RayHitRecord>> hits;
-  // Per pixel, valid where its hit is: the hit point and normals, computed
-  // once here for the stages after (each would otherwise rebuild them from
-  // the mesh: three vertex fetches that miss the cache on large scenes).
+  // Per pixel, the hit's object (UINT32_MAX: none) and, where there is one,
+  // its point and normals, computed once here for the stages after (each
+  // would otherwise rebuild them from the mesh: three vertex fetches that
+  // miss the cache on large scenes). Those stages read this buffer alone.
   std::vector<HitSurface, UninitHugePageAllocator<HitSurface>> surfaces;
-  const RayHitRecord& at(int x, int y) const { return hits[size_t(y) * width + x]; }
+
+  // Buffers for a width x height image.
+  void allocate(int w, int h);
+  // The slots of the buffers: kTileSize^2 per tile, tiles row by row.
+  size_t slots() const { return hits.size(); }
+  // The slot of pixel (x, y). The stages after camera.depth visit the image
+  // tile by tile and each tile 4x4 block by block (tiles.h), so a tile's
+  // pixels are stored together, block after block, each block's row by
+  // row: the stages read every buffer as one forward stream (row-major
+  // buffers gave them sixteen short ones per tile, which the prefetchers
+  // did not follow: the loads stalled).
+  size_t index(int x, int y) const {
+    const int tiles_x = (width + kTileSize - 1) / kTileSize;
+    const size_t tile = size_t(y / kTileSize) * size_t(tiles_x) + size_t(x / kTileSize);
+    const int lx = x % kTileSize, ly = y % kTileSize;
+    const int block = (ly >> 2) * (kTileSize / 4) + (lx >> 2);
+    return tile * (kTileSize * kTileSize) + size_t(block * 16 + (ly & 3) * 4 + (lx & 3));
+  }
+  const RayHitRecord& at(int x, int y) const { return hits[index(x, y)]; }
+  const HitSurface& surface(int x, int y) const { return surfaces[index(x, y)]; }
   // The surface point of pixel (x, y), which must have a hit.
   SurfacePoint surface_point(int x, int y) const {
-    const size_t i = size_t(y) * width + x;
-    return Tracer::surface_point(hits[i], surfaces[i]);
+    return Tracer::surface_point(surfaces[index(x, y)]);
   }
 };
 

@@ -34,7 +34,7 @@ class CubeCache {
   }
 
   // The entry of (light, base): its masks are all zero if it was not held.
-  Entry get(int light, glm::ivec3 base) {
+  [[gnu::always_inline]] Entry get(int light, glm::ivec3 base) {
     const uint32_t h = (uint32_t(base.x) * 73856093u) ^ (uint32_t(base.y) * 19349663u) ^
                        (uint32_t(base.z) * 83492791u) ^ (uint32_t(light) * 2654435761u);
     const size_t slot = (h ^ (h >> 15)) & (kEntries - 1);

@@ -407,21 +407,108 @@ void LightMeshMethod::visibility_block(const SurfacePoint* sp, int count, const 
   average_block(base, bits, m, count, need, S);
 }
 
+namespace {
+
+// Records node `bit` of a cube entry as known, with its kind of value.
+inline void note_node(CubeCache::Entry e, size_t bit, const NodeStore& store, uint16_t code) {
+  const uint64_t b = uint64_t(1) << (bit & 63);
+  e.known[bit >> 6] |= b;
+  if (code == NodeStore::kZero) return;
+  const float v = code == NodeStore::kOne ? 1.0f : store.value(code);
+  if (v == 1.0f)
+    e.ones[bit >> 6] |= b;
+  else if (v != 0.0f)
+    e.other[bit >> 6] |= b;
+}
+
+// set_sum's loop for sets with values other than 0 and 1 (out of line: rare
+// in most scenes).
+[[gnu::noinline]] float mixed_sum(const uint64_t* bits, const uint64_t* on, const uint64_t* ot,
+                                  size_t W, const NodeStore& store, glm::ivec3 base,
+                                  const glm::ivec3* offsets) {
+  float sum = 0.0f;
+  for (size_t w = 0; w < W; ++w)
+    for (uint64_t b = bits[w]; b; b &= b - 1) {
+      const uint64_t one = b & -b;
+      if (on[w] & one) {
+        sum += 1.0f;
+      } else if (ot[w] & one) {
+        const size_t bit = w * 64 + size_t(std::countr_zero(b));
+        sum += store.value(store.state(base + offsets[bit]));
+      }  // else 0: adds nothing
+    }
+  return sum;
+}
+
+// Formula (3)'s sum over the set `bits` (words W) of a cube whose ones and
+// other-valued nodes are `on` and `ot`, in bit order: the same sum whatever
+// the threads did, the block held or the cache remembered.
+inline float set_sum(const uint64_t* bits, const uint64_t* on, const uint64_t* ot, size_t W,
+                     const NodeStore& store, glm::ivec3 base, const glm::ivec3* offsets) {
+  uint64_t mixed = 0;
+  int lit = 0;
+  for (size_t w = 0; w < W; ++w) {
+    mixed |= bits[w] & ot[w];
+    lit += std::popcount(bits[w] & on[w]);
+  }
+  if (!mixed) return float(lit);  // every value 0 or 1: the sum in bit order, exactly
+  return mixed_sum(bits, on, ot, W, store, base, offsets);
+}
+
+}  // namespace
+
 void LightMeshMethod::average_block(const glm::ivec3* base, const uint64_t* const* bits,
                                     const int* m, int count, const uint8_t* need, float* S) const {
   const size_t nl = scene_.lights.size();
   const size_t W = size_t(words_);
+  const glm::ivec3* offsets = offsets_.data();
+  CubeCache& cache = CubeCache::local(id_, words_);
+  // Per light and point: the cube cache says which nodes of the point's
+  // candidate cube are known and which hold 1 or a value other than 0 and
+  // 1; nodes of the set it does not know yet are looked up in the store.
+  // Once the mesh is warm (every node of a primary set was filled by the
+  // lightmesh.fill stage) that is all. A node nobody computed yet sends the
+  // light to average_light, which computes the block's missing nodes in one
+  // batch.
+  for (size_t l = 0; l < nl; ++l) {
+    const NodeStore& store = *stores_[l];
+    bool complete = true;
+    CubeCache::Entry e{};
+    glm::ivec3 ebase(0);  // e's base (neighbours mostly share theirs)
+    for (int i = 0; i < count && complete; ++i) {
+      if (!m[i] || !need[size_t(i) * nl + l]) continue;
+      if (!e.known || base[i] != ebase) e = cache.get(int(l), base[i]), ebase = base[i];
+      const uint64_t* bi = bits[i];
+      for (size_t w = 0; w < W && complete; ++w)
+        for (uint64_t b = bi[w] & ~e.known[w]; b; b &= b - 1) {
+          const size_t bit = w * 64 + size_t(std::countr_zero(b));
+          const uint16_t st = store.state(base[i] + offsets[bit]);
+          if (!NodeStore::known(st)) {
+            complete = false;
+            break;
+          }
+          note_node(e, bit, store, st);
+        }
+      if (complete)
+        S[size_t(i) * nl + l] =
+            set_sum(bi, e.ones, e.other, W, store, base[i], offsets) / float(m[i]);
+    }
+    if (!complete) average_light(int(l), base, bits, m, count, need, S, cache);
+  }
+}
+
+void LightMeshMethod::average_light(int l, const glm::ivec3* base, const uint64_t* const* bits,
+                                    const int* m, int count, const uint8_t* need, float* S,
+                                    CubeCache& cache) const {
+  const size_t nl = scene_.lights.size();
+  const size_t W = size_t(words_);
   // Points with the same base share their candidate cube (in a 4x4 pixel
-  // block most do). Per light and base, the cube cache says which of its
-  // nodes are known and which hold 1 or a value other than 0 and 1; only the
-  // nodes of the union of the base's sets that it does not know yet are
-  // looked up. Each point then sums its own set in bit order (the same sum
-  // whatever the threads did, the block held or the cache remembered).
+  // block most do): the nodes of the union of a base's sets that the cube
+  // cache does not know are looked up, those not computed yet computed here.
   int group[16];
   glm::ivec3 gbase[16];
   const int ng = base_groups(base, m, count, gbase, group);
   if (!ng) return;
-  CubeCache& cache = CubeCache::local(id_, words_);
   // [group][word]: the union of the group's sets; the cube's 1 and other
   // nodes as far as the sets need them. On the stack for cubes of up to 512
   // nodes (r/h < 3.5); raw pointers, so that stores through S cannot make
@@ -439,98 +526,160 @@ void LightMeshMethod::average_block(const glm::ivec3* base, const uint64_t* cons
   uint64_t* other = ones + gw;
   thread_local std::vector<glm::ivec3> missing;
   thread_local std::vector<uint32_t> missing_at;  // group * K^3 + bit
-  auto note = [](CubeCache::Entry e, size_t bit, const NodeStore& store, uint16_t code) {
-    const uint64_t b = uint64_t(1) << (bit & 63);
-    e.known[bit >> 6] |= b;
-    if (code == NodeStore::kZero) return;
-    const float v = code == NodeStore::kOne ? 1.0f : store.value(code);
-    if (v == 1.0f)
-      e.ones[bit >> 6] |= b;
-    else if (v != 0.0f)
-      e.other[bit >> 6] |= b;
-  };
   const size_t cube = offsets_.size();
   const glm::ivec3* offsets = offsets_.data();
-  for (size_t l = 0; l < nl; ++l) {
-    std::fill(uni, uni + gw, 0);
-    bool any = false;
-    for (int i = 0; i < count; ++i)
-      if (m[i] && need[size_t(i) * nl + l]) {
-        uint64_t* u = uni + size_t(group[i]) * W;
-        for (size_t w = 0; w < W; ++w) u[w] |= bits[i][w];
-        any = true;
-      }
-    if (!any) continue;
-    const NodeStore& store = *stores_[l];
-    bool lazy = false;
-    for (int g = 0; g < ng; ++g) {
-      const CubeCache::Entry e = cache.get(int(l), gbase[g]);
-      const uint64_t* u = uni + size_t(g) * W;
-      for (size_t w = 0; w < W; ++w)
-        for (uint64_t b = u[w] & ~e.known[w]; b; b &= b - 1) {
-          const size_t bit = w * 64 + size_t(std::countr_zero(b));
-          const glm::ivec3 node = gbase[g] + offsets[bit];
-          const uint16_t st = store.state(node);
-          if (NodeStore::known(st)) {
-            note(e, bit, store, st);
-          } else {
-            if (!lazy) missing.clear(), missing_at.clear(), lazy = true;
-            missing.push_back(node);
-            missing_at.push_back(uint32_t(size_t(g) * cube + bit));
-          }
+  std::fill(uni, uni + gw, 0);
+  bool any = false;
+  for (int i = 0; i < count; ++i)
+    if (m[i] && need[size_t(i) * nl + l]) {
+      uint64_t* u = uni + size_t(group[i]) * W;
+      for (size_t w = 0; w < W; ++w) u[w] |= bits[i][w];
+      any = true;
+    }
+  if (!any) return;
+  const NodeStore& store = *stores_[l];
+  bool lazy = false;
+  for (int g = 0; g < ng; ++g) {
+    const CubeCache::Entry e = cache.get(l, gbase[g]);
+    const uint64_t* u = uni + size_t(g) * W;
+    for (size_t w = 0; w < W; ++w)
+      for (uint64_t b = u[w] & ~e.known[w]; b; b &= b - 1) {
+        const size_t bit = w * 64 + size_t(std::countr_zero(b));
+        const glm::ivec3 node = gbase[g] + offsets[bit];
+        const uint16_t st = store.state(node);
+        if (NodeStore::known(st)) {
+          note_node(e, bit, store, st);
+        } else {
+          if (!lazy) missing.clear(), missing_at.clear(), lazy = true;
+          missing.push_back(node);
+          missing_at.push_back(uint32_t(size_t(g) * cube + bit));
         }
-      // A copy: another group's base may share this entry's slot.
-      for (size_t w = 0; w < W; ++w)
-        ones[size_t(g) * W + w] = e.ones[w], other[size_t(g) * W + w] = e.other[w];
-    }
-    if (lazy) {
-      // Computed here, lazily, in one batch (two bases may share a node).
-      std::vector<glm::ivec3> batch(missing);
-      std::sort(batch.begin(), batch.end(),
-                [](glm::ivec3 a, glm::ivec3 b) { return brick_order(a) < brick_order(b); });
-      batch.erase(std::unique(batch.begin(), batch.end()), batch.end());
-      lazy_nodes_.fetch_add(batch.size(), std::memory_order_relaxed);
-      for (const glm::ivec3& n : batch) stores_[l]->claim(n);
-      compute_nodes(int(l), batch);
-      for (size_t k = 0; k < missing.size(); ++k) {
-        const size_t g = missing_at[k] / cube, bit = missing_at[k] % cube;
-        const CubeCache::Entry e = cache.get(int(l), gbase[g]);
-        note(e, bit, store, store.state(missing[k]));
-        const uint64_t b = uint64_t(1) << (bit & 63);
-        ones[g * W + (bit >> 6)] |= e.ones[bit >> 6] & b;
-        other[g * W + (bit >> 6)] |= e.other[bit >> 6] & b;
       }
-    }
-    for (int i = 0; i < count; ++i) {
-      if (!m[i] || !need[size_t(i) * nl + l]) continue;
-      const uint64_t* on = ones + size_t(group[i]) * W;
-      const uint64_t* ot = other + size_t(group[i]) * W;
-      const uint64_t* bi = bits[i];
-      uint64_t mixed = 0;
-      int lit = 0;
-      for (size_t w = 0; w < W; ++w) {
-        mixed |= bi[w] & ot[w];
-        lit += std::popcount(bi[w] & on[w]);
-      }
-      float sum = 0.0f;
-      if (!mixed) {
-        // Every value 0 or 1: the sum in bit order is this count, exactly.
-        sum = float(lit);
-      } else {
-        for (size_t w = 0; w < W; ++w)  // in bit order
-          for (uint64_t b = bi[w]; b; b &= b - 1) {
-            const uint64_t one = b & -b;
-            if (on[w] & one) {
-              sum += 1.0f;
-            } else if (ot[w] & one) {
-              const size_t bit = w * 64 + size_t(std::countr_zero(b));
-              sum += store.value(store.state(gbase[group[i]] + offsets[bit]));
-            }  // else 0: adds nothing
-          }
-      }
-      S[size_t(i) * nl + l] = sum / float(m[i]);
+    // A copy: another group's base may share this entry's slot.
+    for (size_t w = 0; w < W; ++w)
+      ones[size_t(g) * W + w] = e.ones[w], other[size_t(g) * W + w] = e.other[w];
+  }
+  if (lazy) {
+    // Computed here, lazily, in one batch (two bases may share a node).
+    std::vector<glm::ivec3> batch(missing);
+    std::sort(batch.begin(), batch.end(),
+              [](glm::ivec3 a, glm::ivec3 b) { return brick_order(a) < brick_order(b); });
+    batch.erase(std::unique(batch.begin(), batch.end()), batch.end());
+    lazy_nodes_.fetch_add(batch.size(), std::memory_order_relaxed);
+    for (const glm::ivec3& n : batch) stores_[size_t(l)]->claim(n);
+    compute_nodes(l, batch);
+    for (size_t k = 0; k < missing.size(); ++k) {
+      const size_t g = missing_at[k] / cube, bit = missing_at[k] % cube;
+      const CubeCache::Entry e = cache.get(l, gbase[g]);
+      note_node(e, bit, store, store.state(missing[k]));
+      const uint64_t b = uint64_t(1) << (bit & 63);
+      ones[g * W + (bit >> 6)] |= e.ones[bit >> 6] & b;
+      other[g * W + (bit >> 6)] |= e.other[bit >> 6] & b;
     }
   }
+  for (int i = 0; i < count; ++i) {
+    if (!m[i] || !need[size_t(i) * nl + l]) continue;
+    const size_t g = size_t(group[i]);
+    S[size_t(i) * nl + l] =
+        set_sum(bits[i], ones + g * W, other + g * W, W, store, gbase[g], offsets) / float(m[i]);
+  }
+}
+
+bool LightMeshMethod::primary_block(const BlockPoints& pts, size_t slot0, const uint16_t* need,
+                                    float* S) const {
+  // The mask loops unrolled for the set sizes of the usual radii (r/h up to
+  // 3.5: cubes of up to 512 nodes); larger ones take the general path.
+  switch (words_) {
+    case 1:
+      return primary_block_w<1>(pts, slot0, need, S);
+    case 2:
+      return primary_block_w<2>(pts, slot0, need, S);
+    case 4:
+      return primary_block_w<4>(pts, slot0, need, S);
+    case 6:
+      return primary_block_w<6>(pts, slot0, need, S);
+    case 8:
+      return primary_block_w<8>(pts, slot0, need, S);
+    default:
+      return false;
+  }
+}
+
+template <int W>
+bool LightMeshMethod::primary_block_w(const BlockPoints& pts, size_t slot0, const uint16_t* need,
+                                      float* S) const {
+  const size_t nl = scene_.lights.size();
+  unsigned lanes = 0;
+  for (size_t l = 0; l < nl; ++l) lanes |= need[l];
+  if (!lanes) return true;
+  if (slot0 + 16 > mask_valid_.size()) return false;
+  // base_of for the 16 lanes (the same operations).
+  alignas(64) int bx[16], by[16], bz[16];
+  const double r = r_, h = grid_.h;
+  auto axis = [r, h](const float* p, double origin, int* b) {
+#if defined(__AVX512F__)
+    // The compiler keeps this loop scalar (48 divisions a block): by hand.
+    for (int half = 0; half < 16; half += 8) {
+      const __m512d x = _mm512_cvtps_pd(_mm256_loadu_ps(p + half));
+      const __m512d q =
+          _mm512_div_pd(_mm512_sub_pd(_mm512_sub_pd(x, _mm512_set1_pd(r)), _mm512_set1_pd(origin)),
+                        _mm512_set1_pd(h));
+      const __m512d c = _mm512_roundscale_pd(q, _MM_FROUND_TO_POS_INF | _MM_FROUND_NO_EXC);
+      _mm256_storeu_si256(reinterpret_cast<__m256i*>(b + half), _mm512_cvttpd_epi32(c));
+    }
+#else
+    for (int k = 0; k < 16; ++k) b[k] = int(std::ceil((double(p[k]) - r - origin) / h));
+#endif
+  };
+  axis(pts.px, grid_.origin.x, bx), axis(pts.py, grid_.origin.y, by);
+  axis(pts.pz, grid_.origin.z, bz);
+  // The block's sets: its 16 slots' masks follow each other.
+  const uint64_t* masks = &masks_[slot0 * W];
+  alignas(64) float m[16];
+  for (unsigned b = lanes; b; b &= b - 1) {
+    const int k = std::countr_zero(b);
+    if (!mask_valid_[slot0 + size_t(k)]) return false;
+    int count = 0;
+    for (int w = 0; w < W; ++w) count += std::popcount(masks[k * W + w]);
+    if (!count) return false;  // formula (1): a shadow ray
+    m[k] = float(count);
+  }
+  CubeCache& cache = CubeCache::local(id_, words_);
+  const glm::ivec3* offsets = offsets_.data();
+  for (size_t l = 0; l < nl; ++l) {
+    if (!need[l]) continue;
+    const NodeStore& store = *stores_[l];
+    alignas(64) float num[16], den[16];
+    for (int k = 0; k < 16; ++k) num[k] = 0.0f, den[k] = 1.0f;
+    CubeCache::Entry e{};
+    glm::ivec3 ebase(0);
+    for (unsigned b = need[l]; b; b &= b - 1) {
+      const int k = std::countr_zero(b);
+      const glm::ivec3 base(bx[k], by[k], bz[k]);
+      if (!e.known || base != ebase) e = cache.get(int(l), base), ebase = base;
+      const uint64_t* bk = masks + k * W;
+      uint64_t unknown = 0;
+      for (int w = 0; w < W; ++w) unknown |= bk[w] & ~e.known[w];
+      if (unknown)  // nodes this thread has not seen in this cube: the store
+        for (int w = 0; w < W; ++w)
+          for (uint64_t u = bk[w] & ~e.known[w]; u; u &= u - 1) {
+            const size_t bit = size_t(w) * 64 + size_t(std::countr_zero(u));
+            const uint16_t st = store.state(base + offsets[bit]);
+            if (!NodeStore::known(st)) return false;  // lazily, by the general path
+            note_node(e, bit, store, st);
+          }
+      uint64_t mixed = 0;
+      int lit = 0;
+      for (int w = 0; w < W; ++w) {
+        mixed |= bk[w] & e.other[w];
+        lit += std::popcount(bk[w] & e.ones[w]);
+      }
+      num[k] = mixed ? mixed_sum(bk, e.ones, e.other, W, store, base, offsets) : float(lit);
+      den[k] = m[k];
+    }
+    for (int k = 0; k < 16; ++k) S[l * 16 + size_t(k)] = num[k] / den[k];
+  }
+  return true;
 }
 
 void LightMeshMethod::visibility(const Tracer&, const SurfacePoint& sp, int depth,
@@ -554,8 +703,8 @@ void LightMeshMethod::fill(const HitBuffer& hits, const std::atomic<bool>* cance
                            std::atomic<int>* tiles_done) {
   const int W = hits.width, H = hits.height;
   const size_t nl = scene_.lights.size();
-  masks_.resize(size_t(W) * H * words_);  // uninitialised: see mask_valid_
-  mask_valid_.assign(size_t(W) * H, 0);
+  masks_.resize(hits.slots() * words_);  // uninitialised: see mask_valid_
+  mask_valid_.assign(hits.slots(), 0);   // indexed as the hit buffer
   tbb::enumerable_thread_specific<std::vector<std::vector<glm::ivec3>>> requests(
       [nl] { return std::vector<std::vector<glm::ivec3>>(nl); });
   tbb::enumerable_thread_specific<RayCounters> counters;
@@ -628,11 +777,11 @@ int LightMeshMethod::block_points(const HitBuffer& hits, const Tile& b, SurfaceP
   int n = 0;
   for (int y = b.y0; y < b.y1; ++y)
     for (int x = b.x0; x < b.x1; ++x) {
-      const RayHitRecord& h = hits.at(x, y);
-      if (!h.hit()) continue;
-      sp[n] = hits.surface_point(x, y);
+      const size_t slot = hits.index(x, y);
+      if (!hits.surfaces[slot].hit()) continue;
+      Tracer::set_surface_point(hits.surfaces[slot], -1, sp[n]);
       if (tracer_.lights_needed(sp[n], &needs[size_t(n) * nl]) == 0) continue;
-      px[n++] = size_t(y) * hits.width + x;
+      px[n++] = slot;
     }
   return n;
 }
@@ -676,8 +825,7 @@ std::vector<std::vector<glm::ivec3>> LightMeshMethod::frame_nodes(const HitBuffe
   RayCounters rc;
   for (int y = 0; y < hits.height; ++y)
     for (int x = 0; x < hits.width; ++x) {
-      const RayHitRecord& hr = hits.at(x, y);
-      if (!hr.hit()) continue;
+      if (!hits.surface(x, y).hit()) continue;
       const SurfacePoint sp = hits.surface_point(x, y);
       if (tracer_.lights_needed(sp, need.data()) == 0) continue;
       glm::ivec3 base;

@@ -22,6 +22,8 @@
 
 #include "core/lightmesh.h"
 #include "pipeline/camera_depth.h"
+#include "pipeline/cube_cache.h"
+#include "pipeline/local_terms.h"
 #include "pipeline/planar_groups.h"
 #include "pipeline/tiles.h"
 #include "pipeline/tracer.h"
@@ -46,6 +48,15 @@ class LightMeshMethod final : public LightVisibility {
   // [point][light]. Node values are fetched once per block, not per point.
   void visibility_block(const SurfacePoint* sp, int count, const uint8_t* need, float* S,
                         RayCounters& rc) const;
+
+  // Formula (3) at the primary hits of one whole 4x4 pixel block, from the
+  // sets the fill stage stored: the block's 16 slots (HitBuffer::index)
+  // start at slot0; need[l] has bit k set where point k needs light l, and
+  // S[l * 16 + k] is then written. The common case, without the copies of
+  // visibility_block. false (for visibility_block to do it all) where a
+  // point needing light has no stored set or an empty one (a shadow ray),
+  // or a set holds a node not computed yet.
+  bool primary_block(const BlockPoints& pts, size_t slot0, const uint16_t* need, float* S) const;
 
   // S for up to 16 points hit at recursion depth `depth`: shadow rays when
   // depth > 0 and lightmesh.secondary is off, else the light mesh.
@@ -83,6 +94,8 @@ class LightMeshMethod final : public LightVisibility {
   int words() const { return words_; }
 
  private:
+  template <int W>
+  bool primary_block_w(const BlockPoints& pts, size_t slot0, const uint16_t* need, float* S) const;
   glm::ivec3 base_of(glm::vec3 p) const;
   // The primary hits of pixel block b that need some light: their surface
   // points, needs ([point][light]) and pixel indices; returns how many.
@@ -107,6 +120,10 @@ class LightMeshMethod final : public LightVisibility {
   // lights, need and S being [point][light]; fills unknown nodes lazily.
   void average_block(const glm::ivec3* base, const uint64_t* const* bits, const int* m, int count,
                      const uint8_t* need, float* S) const;
+  // The same for light l alone when some node of the sets is not known yet:
+  // the missing nodes of the block are computed in one batch.
+  void average_light(int l, const glm::ivec3* base, const uint64_t* const* bits, const int* m,
+                     int count, const uint8_t* need, float* S, CubeCache& cache) const;
 
   const Scene& scene_;
   const Tracer& tracer_;

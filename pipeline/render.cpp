@@ -19,6 +19,7 @@
 #include "pipeline/camera_depth.h"
 #include "pipeline/camera_rays.h"
 #include "pipeline/lightmesh_method.h"
+#include "pipeline/local_terms.h"
 #include "pipeline/module_registry.h"
 #include "pipeline/shade_block.h"
 #include "pipeline/tiles.h"
@@ -61,6 +62,43 @@ void with_progress(const RenderOptions& opt, const char* stage, int total, std::
   opt.progress(stage, 1.0);
 }
 
+// Stage shade, method lmm, on a whole 4x4 block none of whose hits spawns a
+// ray (the common case): the points in structure-of-arrays form straight from
+// the hit buffer (a block's 16 slots follow each other), the lights they need,
+// S_l from the stored sets (LightMeshMethod::primary_block) and the local
+// terms as vector code. The same operations as the general path below, so
+// the same bits. false, having written nothing, where that path is needed.
+bool shade_block_fast(const Tracer& tracer, const LightMeshMethod& lmm, const HitBuffer& hits,
+                      const Tile& b, Image& image, uint16_t* need, float* S) {
+  const size_t slot0 = hits.index(b.x0, b.y0);
+  const HitSurface* s = &hits.surfaces[slot0];
+  const ObjectShading* table = tracer.shading();
+  BlockPoints pts;
+  pts.n = 16;
+  unsigned hit = 0, lit = 0;
+  for (int k = 0; k < 16; ++k) {
+    if (s[k].hit()) {
+      const ObjectShading& o = table[s[k].object];
+      if (o.spawns) return false;
+      hit |= 1u << k, lit |= unsigned(o.lit) << k;
+      pts.px[k] = s[k].p.x, pts.py[k] = s[k].p.y, pts.pz[k] = s[k].p.z;
+      pts.nx[k] = s[k].n.x, pts.ny[k] = s[k].n.y, pts.nz[k] = s[k].n.z;
+      pts.object[k] = s[k].object;
+    } else {
+      pts.px[k] = pts.py[k] = pts.pz[k] = pts.nx[k] = pts.ny[k] = pts.nz[k] = 0.0f;
+      pts.object[k] = 0;
+    }
+  }
+  lights_needed_soa(tracer, pts, uint16_t(lit), need);
+  if (!lmm.primary_block(pts, slot0, need, S)) return false;
+  glm::vec3 color[16];
+  local_terms_soa(tracer, pts, need, S, color);
+  const glm::vec3 bg = tracer.scene().background;
+  for (int k = 0; k < 16; ++k)
+    image.set(b.x0 + (k & 3), b.y0 + (k >> 2), (hit >> k) & 1u ? color[k] : bg);
+  return true;
+}
+
 // Stage shade on one tile, 4x4 pixel blocks at a time: S_l of a block's
 // primary hits together (rt: 16-wide shadow-ray packets per light; lmm: the
 // block's node values fetched once), then each pixel shaded with its S_l.
@@ -73,24 +111,29 @@ void shade_tile(const Tracer& tracer, const LightMeshMethod* lmm, const Scene& s
   std::vector<uint8_t> need(16 * nl);
   std::vector<float> S(16 * nl), qS(16 * nl);
   std::vector<uint8_t> qneed(16 * nl);
+  std::vector<uint16_t> fast_need(nl);
+  std::vector<float> fast_S(16 * nl);
   SurfacePoint sp[16];
   glm::vec3 dir[16];
   int px[16], py[16];
   for_each_block(t, [&](const Tile& b) {
+    if (lmm && b.x1 - b.x0 == 4 && b.y1 - b.y0 == 4 &&
+        shade_block_fast(tracer, *lmm, hits, b, image, fast_need.data(), fast_S.data()))
+      return;
     int n = 0;
     for (int y = b.y0; y < b.y1; ++y)
       for (int x = b.x0; x < b.x1; ++x) {
-        const RayHitRecord& h = hits.at(x, y);
-        if (!h.hit()) {
+        const size_t slot = hits.index(x, y);
+        const HitSurface& s = hits.surfaces[slot];
+        if (!s.hit()) {
           image.set(x, y, scene.background);
           continue;
         }
-        sp[n] = hits.surface_point(x, y);
+        Tracer::set_surface_point(s, int64_t(slot), sp[n]);
         // The ray's direction only where reflection or refraction needs it.
-        dir[n] = scene.max_depth > 0 && scene.material_of(h.object).spawns_rays()
+        dir[n] = scene.max_depth > 0 && scene.material_of(s.object).spawns_rays()
                      ? cam.direction(x, y)
                      : glm::vec3(0.0f);
-        sp[n].pixel = int64_t(y) * hits.width + x;
         tracer.lights_needed(sp[n], &need[n * nl]);
         px[n] = x, py[n] = y;
         ++n;

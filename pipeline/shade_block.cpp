@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <vector>
 
+#include "pipeline/local_terms.h"
+
 namespace lmm {
 
 namespace {
@@ -34,8 +36,7 @@ void shade_block_lmm(const Tracer& tracer, const LightMeshMethod& lmm, int n,
     for (int k = 0; k < n && !any_secondary; ++k)
       any_secondary = scene.material_of(sp[k].object).spawns_rays();
   if (!any_secondary) {
-    for (int k = 0; k < n; ++k)
-      color[k] = tracer.local_term(sp[k], need + size_t(k) * nl, S + size_t(k) * nl);
+    local_terms16(tracer, sp, n, need, S, color);
     return;
   }
   nodes.clear();

@@ -40,7 +40,13 @@ std::vector<KernelObject> kernel_objects(const Scene& scene) {
 }
 
 Tracer::Tracer(const Scene& scene, const EmbreeKernel& kernel, const LightVisibility* vis)
-    : scene_(scene), k_(kernel), vis_(vis ? vis : &kShadowRays) {}
+    : scene_(scene), k_(kernel), vis_(vis ? vis : &kShadowRays) {
+  for (uint32_t o = 0; o < scene.objects.size(); ++o) {
+    const Material& m = scene.material_of(o);
+    shading_.push_back({m.kd, m.ka * m.kd * scene.ambient, m.kd != glm::vec3(0.0f),
+                        scene.max_depth > 0 && m.spawns_rays()});
+  }
+}
 
 HitSurface Tracer::hit_surface(const RayHitRecord& h, glm::vec3 dir) const {
   const Object& o = scene_.objects[h.object];
@@ -58,11 +64,12 @@ HitSurface Tracer::hit_surface(const RayHitRecord& h, glm::vec3 dir) const {
   s.p = kh.p, s.ng = kh.ng;
   s.n = glm::dot(n, dir) < 0.0f ? n : -n;
   s.scale = glm::dot(kh.ng, dir) < 0.0f ? kh.scale : -kh.scale;  // ngf = ng or -ng
+  s.object = h.object;
   return s;
 }
 
 SurfacePoint Tracer::surface_point(const RayHitRecord& h, glm::vec3 dir) const {
-  return surface_point(h, hit_surface(h, dir));
+  return surface_point(hit_surface(h, dir));
 }
 
 float Tracer::shadow_ray(const SurfacePoint& sp, int light, RayCounters& rc) const {

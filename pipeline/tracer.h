@@ -42,18 +42,29 @@ struct SurfacePoint {
   glm::vec3 ngf;  // ng turned to face the incoming ray (the side rays leave from)
   glm::vec3 n;    // unit shading normal, turned to face the incoming ray
   float scale;    // largest |coordinate| of the triangle: sets ray offsets
-  uint32_t object, prim;
-  int64_t pixel = -1;  // the camera pixel, for primary hits; -1 deeper down
+  uint32_t object;
+  int64_t pixel = -1;  // primary hits: the pixel's slot in the HitBuffer (index()); -1 deeper down
 };
 
 // A primary hit's SurfacePoint, as the camera.depth stage stores it per pixel
-// (in its HitBuffer) so that later stages need neither the mesh nor the ray:
-// the normals already turned to face the camera ray.
+// (in its HitBuffer) so that later stages need neither the mesh, nor the ray,
+// nor the hit record: the normals already turned to face the camera ray.
 struct HitSurface {
-  glm::vec3 p;   // SurfacePoint::p
-  glm::vec3 ng;  // SurfacePoint::ng
-  glm::vec3 n;   // SurfacePoint::n
-  float scale;   // SurfacePoint::scale, its sign bit set when ngf = -ng
+  glm::vec3 p;                   // SurfacePoint::p
+  glm::vec3 ng;                  // SurfacePoint::ng
+  glm::vec3 n;                   // SurfacePoint::n
+  float scale;                   // SurfacePoint::scale, its sign bit set when ngf = -ng
+  uint32_t object = UINT32_MAX;  // SurfacePoint::object; UINT32_MAX: no hit
+  bool hit() const { return object != UINT32_MAX; }
+};
+
+// What the shade stage reads of an object's material per point, gathered
+// once per Tracer: one load per point instead of two dependent lookups.
+struct ObjectShading {
+  glm::vec3 kd;       // Material::kd
+  glm::vec3 ambient;  // the local term's first part, m.ka * m.kd * scene.ambient
+  bool lit;           // kd != 0: the point needs S_l of the lights in front
+  bool spawns;        // Material::spawns_rays() and max_depth > 0
 };
 
 class Tracer;
@@ -103,7 +114,11 @@ class Tracer {
   SurfacePoint surface_point(const RayHitRecord& h, glm::vec3 dir) const;
   // The same in two steps: what camera.depth stores, and the point from it.
   HitSurface hit_surface(const RayHitRecord& h, glm::vec3 dir) const;
-  static SurfacePoint surface_point(const RayHitRecord& h, const HitSurface& s);
+  static SurfacePoint surface_point(const HitSurface& s);
+  // The same written field by field into sp, `pixel` included: building it
+  // on the stack and copying it cost a store-forwarding stall per pixel (the
+  // copy's 64-byte loads read the fields' narrower stores).
+  static void set_surface_point(const HitSurface& s, int64_t pixel, SurfacePoint& sp);
   // Which lights need S_l at sp (kd != 0 and the light in front, θ = 1);
   // need[l] = 1 for those. Returns how many.
   int lights_needed(const SurfacePoint& sp, uint8_t* need) const;
@@ -112,21 +127,28 @@ class Tracer {
   float shadow_ray(const SurfacePoint& sp, int light, RayCounters& rc) const;
 
   const Scene& scene() const { return scene_; }
+  const ObjectShading* shading() const { return shading_.data(); }
   const EmbreeKernel& kernel() const { return k_; }
 
  private:
   const Scene& scene_;
   const EmbreeKernel& k_;
   const LightVisibility* vis_;
+  std::vector<ObjectShading> shading_;  // per object
 };
 
 // Small and called per pixel: inline.
-inline SurfacePoint Tracer::surface_point(const RayHitRecord& h, const HitSurface& s) {
-  SurfacePoint sp;
-  sp.object = h.object, sp.prim = h.prim;
+inline void Tracer::set_surface_point(const HitSurface& s, int64_t pixel, SurfacePoint& sp) {
+  sp.object = s.object;
   sp.p = s.p, sp.ng = s.ng, sp.n = s.n;
   sp.ngf = std::signbit(s.scale) ? -s.ng : s.ng;
   sp.scale = std::fabs(s.scale);
+  sp.pixel = pixel;
+}
+
+inline SurfacePoint Tracer::surface_point(const HitSurface& s) {
+  SurfacePoint sp;
+  set_surface_point(s, -1, sp);
   return sp;
 }
 

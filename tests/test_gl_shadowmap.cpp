@@ -269,34 +269,38 @@ void check_camera_depth(const Scene& scene) {
       d = std::min(d, bary[j] * A2 / glm::length(v[(j + 2) % 3] - v[(j + 1) % 3]));
     return d / (h.t * pix);
   };
-  for (size_t i = 0; i < a.hits.size(); ++i) {
-    const RayHitRecord &e = a.hits[i], &g = b.hits[i];
-    hit += e.hit();
-    if (e.object == g.object && (!e.hit() || e.prim == g.prim)) {
-      ++same;
-      if (e.hit()) worst_t = std::max(worst_t, double(std::abs(e.t - g.t) / e.t));
-      continue;
+  for (int y = 0; y < a.height; ++y)
+    for (int x = 0; x < a.width; ++x) {
+      const size_t i = size_t(y) * a.width + x;
+      const RayHitRecord &e = a.at(x, y), &g = b.at(x, y);
+      hit += e.hit();
+      if (e.object == g.object && (!e.hit() || e.prim == g.prim)) {
+        ++same;
+        if (e.hit()) worst_t = std::max(worst_t, double(std::abs(e.t - g.t) / e.t));
+        continue;
+      }
+      // On an edge: one of the two hits within 1e-3 of its triangle's border
+      // (in barycentric units), or one side missing (a silhouette).
+      const bool edge = !e.hit() || !g.hit() || std::min(edge_dist(e), edge_dist(g)) < kEdgePx;
+      // Or a depth tie: two coplanar overlapping triangles (park's chute beams
+      // overlap at their joints) both met at the same t; either is first.
+      const bool tie = e.hit() && g.hit() && std::abs(e.t - g.t) <= 1e-5f * e.t;
+      ties += !edge && tie;
+      if (!edge && !tie) {
+        ++off_edge;
+        if (log.size() < 500)
+          log += fmt::format(
+              "pixel {}: embree {}/{} t {:.7g} {:.4f} px from an edge, gl {}/{} t {:.7g} {:.4f} "
+              "px; ",
+              i, e.object, e.prim, e.t, edge_dist(e), g.object, g.prim, g.t, edge_dist(g));
+      }
     }
-    // On an edge: one of the two hits within 1e-3 of its triangle's border
-    // (in barycentric units), or one side missing (a silhouette).
-    const bool edge = !e.hit() || !g.hit() || std::min(edge_dist(e), edge_dist(g)) < kEdgePx;
-    // Or a depth tie: two coplanar overlapping triangles (park's chute beams
-    // overlap at their joints) both met at the same t; either is first.
-    const bool tie = e.hit() && g.hit() && std::abs(e.t - g.t) <= 1e-5f * e.t;
-    ties += !edge && tie;
-    if (!edge && !tie) {
-      ++off_edge;
-      if (log.size() < 500)
-        log += fmt::format(
-            "pixel {}: embree {}/{} t {:.7g} {:.4f} px from an edge, gl {}/{} t {:.7g} {:.4f} px; ",
-            i, e.object, e.prim, e.t, edge_dist(e), g.object, g.prim, g.t, edge_dist(g));
-    }
-  }
-  const double share = double(same) / double(a.hits.size());
-  INFO(same << " of " << a.hits.size() << " pixels equal (" << 100 * share << "%), " << hit
-            << " hit; " << ties << " others are depth ties; fallback rays " << ds.fallback
+  const size_t pixels = size_t(a.width) * a.height;
+  const double share = double(same) / double(pixels);
+  INFO(same << " of " << pixels << " pixels equal (" << 100 * share << "%), " << hit << " hit; "
+            << ties << " others are depth ties; fallback rays " << ds.fallback
             << "; worst relative t " << worst_t << "; " << log);
-  REQUIRE(hit > a.hits.size() / 4);
+  REQUIRE(hit > pixels / 4);
   REQUIRE(share >= 0.999);
   REQUIRE(off_edge == 0);
   REQUIRE(worst_t < 1e-4);  // t rebuilt in double from the ray: Embree's float t to ~1e-6

@@ -46,7 +46,7 @@ struct LmmRig {
     sp.p = glm::vec3(float(x), 0.0f, float(z));
     sp.ng = sp.ngf = sp.n = glm::vec3(0, 1, 0);
     sp.scale = 10.0f;
-    sp.object = 0, sp.prim = 0;
+    sp.object = 0;
     uint8_t need[8] = {1, 0, 0, 0, 0, 0, 0, 0};
     float S[8] = {0};
     RayCounters rc;
@@ -254,7 +254,7 @@ TEST_CASE("lmm: interpolation sets follow rule (2)", "[lmm]") {
   SurfacePoint sp;
   sp.p = glm::vec3(3.3f, 0.0f, -2.1f);
   sp.ng = sp.ngf = sp.n = glm::vec3(0, 1, 0);
-  sp.scale = 20.0f, sp.object = 0, sp.prim = 0;
+  sp.scale = 20.0f, sp.object = 0;
   std::vector<uint64_t> bits(size_t(rig.method->words()));
   glm::ivec3 base;
   RayCounters rc;
