@@ -12,17 +12,18 @@
 
 namespace lmm {
 
-void HitBuffer::allocate(int w, int h) {
+void HitBuffer::allocate(int w, int h, bool records) {
   width = w, height = h;
-  hits.resize(size_t(tile_count(w, h)) * (kTileSize * kTileSize));
-  surfaces.resize(hits.size());
+  surfaces.resize(size_t(tile_count(w, h)) * (kTileSize * kTileSize));
+  if (records) hits.resize(surfaces.size());
 }
 
 HitBuffer camera_depth_embree(const Scene& scene, const EmbreeKernel& es, bool reverse_tiles,
-                              const std::atomic<bool>* cancel, std::atomic<int>* tiles_done) {
+                              const std::atomic<bool>* cancel, std::atomic<int>* tiles_done,
+                              bool records) {
   const int W = scene.camera.width, H = scene.camera.height;
   HitBuffer buf;
-  buf.allocate(W, H);
+  buf.allocate(W, H, records);
   const CameraRays cam(scene.camera);
   const glm::vec3 org = cam.origin();
   const Tracer tracer(scene, es);
@@ -57,14 +58,14 @@ HitBuffer camera_depth_embree(const Scene& scene, const EmbreeKernel& es, bool r
           if (!valid[k]) continue;
           int x = bx + (k & 3), y = by + (k >> 2);
           const size_t i = buf.index(x, y);
-          RayHitRecord& h = buf.hits[i];
-          h = RayHitRecord{};  // the buffers are not initialised
+          RayHitRecord h;  // no hit; the buffers are not initialised
           buf.surfaces[i].object = UINT32_MAX;
           if (rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID) {
             h = {rh.ray.tfar[k], rh.hit.geomID[k], rh.hit.primID[k], rh.hit.u[k], rh.hit.v[k]};
             const glm::vec3 d(rh.ray.dir_x[k], rh.ray.dir_y[k], rh.ray.dir_z[k]);
             buf.surfaces[i] = tracer.hit_surface(h, d);
           }
+          if (records) buf.hits[i] = h;
         }
       }
     }
@@ -103,11 +104,11 @@ bool ray_triangle(const glm::dvec3& o, const glm::dvec3& d, const glm::dvec3& v0
 }  // namespace
 
 HitBuffer camera_depth_module(const Scene& scene, VisibilityModule& module, const EmbreeKernel& es,
-                              ModuleDepthStats* stats) {
+                              ModuleDepthStats* stats, bool records) {
   using Clock = std::chrono::steady_clock;
   const int W = scene.camera.width, H = scene.camera.height;
   HitBuffer buf;
-  buf.allocate(W, H);
+  buf.allocate(W, H, records);
   const Tracer tracer(scene, es);
   std::vector<uint32_t> obj(size_t(W) * H), tri(size_t(W) * H);
   auto t0 = Clock::now();
@@ -126,7 +127,8 @@ HitBuffer camera_depth_module(const Scene& scene, VisibilityModule& module, cons
     for (int y = tile.y0; y < tile.y1; ++y)
       for (int x = tile.x0; x < tile.x1; ++x) {
         const size_t p = size_t(y) * W + x, i = buf.index(x, y);
-        RayHitRecord& rec = buf.hits[i];
+        RayHitRecord scratch;
+        RayHitRecord& rec = records ? buf.hits[i] : scratch;
         rec = RayHitRecord{};  // the buffers are not initialised
         buf.surfaces[i].object = UINT32_MAX;
         if (obj[p] == UINT32_MAX) continue;

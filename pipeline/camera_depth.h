@@ -23,7 +23,10 @@ struct HitBuffer {
   int width = 0, height = 0;
   // Per pixel, in tile-major order (index()): every pixel is written by the
   // camera.depth stage; slots past the image's edge in its border tiles are
-  // never written nor read.
+  // never written nor read. The hit records proper (t, triangle,
+  // barycentrics) are kept only when asked for (tests and tools compare
+  // them): the render reads the surfaces alone, and not writing 20 bytes a
+  // pixel it never reads spares the stage their page faults.
   std::vector<RayHitRecord, UninitHugePageAllocator<RayHitRecord>> hits;
   // Per pixel, the hit's object (UINT32_MAX: none) and, where there is one,
   // its point and normals, computed once here for the stages after (each
@@ -31,10 +34,11 @@ struct HitBuffer {
   // miss the cache on large scenes). Those stages read this buffer alone.
   std::vector<HitSurface, UninitHugePageAllocator<HitSurface>> surfaces;
 
-  // Buffers for a width x height image.
-  void allocate(int w, int h);
+  // Buffers for a width x height image (the records only with `records`).
+  void allocate(int w, int h, bool records);
   // The slots of the buffers: kTileSize^2 per tile, tiles row by row.
-  size_t slots() const { return hits.size(); }
+  size_t slots() const { return surfaces.size(); }
+  bool has_records() const { return !hits.empty(); }
   // The slot of pixel (x, y). The stages after camera.depth visit the image
   // tile by tile and each tile 4x4 block by block (tiles.h), so a tile's
   // pixels are stored together, block after block, each block's row by
@@ -48,6 +52,7 @@ struct HitBuffer {
     const int block = (ly >> 2) * (kTileSize / 4) + (lx >> 2);
     return tile * (kTileSize * kTileSize) + size_t(block * 16 + (ly & 3) * 4 + (lx & 3));
   }
+  // Pixel (x, y)'s record (has_records() must be true).
   const RayHitRecord& at(int x, int y) const { return hits[index(x, y)]; }
   const HitSurface& surface(int x, int y) const { return surfaces[index(x, y)]; }
   // The surface point of pixel (x, y), which must have a hit.
@@ -56,8 +61,10 @@ struct HitBuffer {
   }
 };
 
+// `records`: keep the hit records too (HitBuffer::hits).
 HitBuffer camera_depth_embree(const Scene& scene, const EmbreeKernel& es, bool reverse_tiles,
-                              const std::atomic<bool>* cancel, std::atomic<int>* tiles_done);
+                              const std::atomic<bool>* cancel, std::atomic<int>* tiles_done,
+                              bool records = true);
 
 // The module name --camera-depth NAME selects: "gl" is gl-shadowmap's camera
 // depth; any other name is a module name (or path) as for --visibility.
@@ -75,6 +82,6 @@ struct ModuleDepthStats {
 // + v v2); a ray that misses the triangle by more than rounding is traced by
 // `es` instead. Background pixels stay background.
 HitBuffer camera_depth_module(const Scene& scene, VisibilityModule& module, const EmbreeKernel& es,
-                              ModuleDepthStats* stats);
+                              ModuleDepthStats* stats, bool records = true);
 
 }  // namespace lmm

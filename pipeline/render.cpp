@@ -261,7 +261,7 @@ RenderResult render(const Scene& scene, const RenderOptions& opt) {
       }
       ModuleDepthStats ds;
       with_progress(opt, "camera.depth", 1, done, [&] {
-        hits = camera_depth_module(scene, *dm, es, &ds);
+        hits = camera_depth_module(scene, *dm, es, &ds, /*records=*/false);
         done = 1;
       });
       st.extra["camera_depth"] = {{"module", depth_info->name},
@@ -272,7 +272,8 @@ RenderResult render(const Scene& scene, const RenderOptions& opt) {
       if (depth_module) st.extra["camera_depth"]["module_stats"] = depth_module->stats();
     } else {
       with_progress(opt, "camera.depth", ntiles, done, [&] {
-        hits = camera_depth_embree(scene, es, opt.reverse_tile_order, opt.cancel, &done);
+        hits = camera_depth_embree(scene, es, opt.reverse_tile_order, opt.cancel, &done,
+                                   /*records=*/false);
       });
     }
     st.add_stage("camera.depth", seconds_since(render_start));
