@@ -25,6 +25,7 @@
 #include "core/ray_offset.h"
 #include "pipeline/candidates.h"
 #include "pipeline/cube_cache.h"
+#include "pipeline/set_sums.h"
 #include "pipeline/tiles.h"
 
 namespace lmm {
@@ -407,56 +408,6 @@ void LightMeshMethod::visibility_block(const SurfacePoint* sp, int count, const 
   average_block(base, bits, m, count, need, S);
 }
 
-namespace {
-
-// Records node `bit` of a cube entry as known, with its kind of value.
-inline void note_node(CubeCache::Entry e, size_t bit, const NodeStore& store, uint16_t code) {
-  const uint64_t b = uint64_t(1) << (bit & 63);
-  e.known[bit >> 6] |= b;
-  if (code == NodeStore::kZero) return;
-  const float v = code == NodeStore::kOne ? 1.0f : store.value(code);
-  if (v == 1.0f)
-    e.ones[bit >> 6] |= b;
-  else if (v != 0.0f)
-    e.other[bit >> 6] |= b;
-}
-
-// set_sum's loop for sets with values other than 0 and 1 (out of line: rare
-// in most scenes).
-[[gnu::noinline]] float mixed_sum(const uint64_t* bits, const uint64_t* on, const uint64_t* ot,
-                                  size_t W, const NodeStore& store, glm::ivec3 base,
-                                  const glm::ivec3* offsets) {
-  float sum = 0.0f;
-  for (size_t w = 0; w < W; ++w)
-    for (uint64_t b = bits[w]; b; b &= b - 1) {
-      const uint64_t one = b & -b;
-      if (on[w] & one) {
-        sum += 1.0f;
-      } else if (ot[w] & one) {
-        const size_t bit = w * 64 + size_t(std::countr_zero(b));
-        sum += store.value(store.state(base + offsets[bit]));
-      }  // else 0: adds nothing
-    }
-  return sum;
-}
-
-// Formula (3)'s sum over the set `bits` (words W) of a cube whose ones and
-// other-valued nodes are `on` and `ot`, in bit order: the same sum whatever
-// the threads did, the block held or the cache remembered.
-inline float set_sum(const uint64_t* bits, const uint64_t* on, const uint64_t* ot, size_t W,
-                     const NodeStore& store, glm::ivec3 base, const glm::ivec3* offsets) {
-  uint64_t mixed = 0;
-  int lit = 0;
-  for (size_t w = 0; w < W; ++w) {
-    mixed |= bits[w] & ot[w];
-    lit += std::popcount(bits[w] & on[w]);
-  }
-  if (!mixed) return float(lit);  // every value 0 or 1: the sum in bit order, exactly
-  return mixed_sum(bits, on, ot, W, store, base, offsets);
-}
-
-}  // namespace
-
 void LightMeshMethod::average_block(const glm::ivec3* base, const uint64_t* const* bits,
                                     const int* m, int count, const uint8_t* need, float* S) const {
   const size_t nl = scene_.lights.size();
@@ -583,103 +534,6 @@ void LightMeshMethod::average_light(int l, const glm::ivec3* base, const uint64_
     S[size_t(i) * nl + l] =
         set_sum(bits[i], ones + g * W, other + g * W, W, store, gbase[g], offsets) / float(m[i]);
   }
-}
-
-bool LightMeshMethod::primary_block(const BlockPoints& pts, size_t slot0, const uint16_t* need,
-                                    float* S) const {
-  // The mask loops unrolled for the set sizes of the usual radii (r/h up to
-  // 3.5: cubes of up to 512 nodes); larger ones take the general path.
-  switch (words_) {
-    case 1:
-      return primary_block_w<1>(pts, slot0, need, S);
-    case 2:
-      return primary_block_w<2>(pts, slot0, need, S);
-    case 4:
-      return primary_block_w<4>(pts, slot0, need, S);
-    case 6:
-      return primary_block_w<6>(pts, slot0, need, S);
-    case 8:
-      return primary_block_w<8>(pts, slot0, need, S);
-    default:
-      return false;
-  }
-}
-
-template <int W>
-bool LightMeshMethod::primary_block_w(const BlockPoints& pts, size_t slot0, const uint16_t* need,
-                                      float* S) const {
-  const size_t nl = scene_.lights.size();
-  unsigned lanes = 0;
-  for (size_t l = 0; l < nl; ++l) lanes |= need[l];
-  if (!lanes) return true;
-  if (slot0 + 16 > mask_valid_.size()) return false;
-  // base_of for the 16 lanes (the same operations).
-  alignas(64) int bx[16], by[16], bz[16];
-  const double r = r_, h = grid_.h;
-  auto axis = [r, h](const float* p, double origin, int* b) {
-#if defined(__AVX512F__)
-    // The compiler keeps this loop scalar (48 divisions a block): by hand.
-    for (int half = 0; half < 16; half += 8) {
-      const __m512d x = _mm512_cvtps_pd(_mm256_loadu_ps(p + half));
-      const __m512d q =
-          _mm512_div_pd(_mm512_sub_pd(_mm512_sub_pd(x, _mm512_set1_pd(r)), _mm512_set1_pd(origin)),
-                        _mm512_set1_pd(h));
-      const __m512d c = _mm512_roundscale_pd(q, _MM_FROUND_TO_POS_INF | _MM_FROUND_NO_EXC);
-      _mm256_storeu_si256(reinterpret_cast<__m256i*>(b + half), _mm512_cvttpd_epi32(c));
-    }
-#else
-    for (int k = 0; k < 16; ++k) b[k] = int(std::ceil((double(p[k]) - r - origin) / h));
-#endif
-  };
-  axis(pts.px, grid_.origin.x, bx), axis(pts.py, grid_.origin.y, by);
-  axis(pts.pz, grid_.origin.z, bz);
-  // The block's sets: its 16 slots' masks follow each other.
-  const uint64_t* masks = &masks_[slot0 * W];
-  alignas(64) float m[16];
-  for (unsigned b = lanes; b; b &= b - 1) {
-    const int k = std::countr_zero(b);
-    if (!mask_valid_[slot0 + size_t(k)]) return false;
-    int count = 0;
-    for (int w = 0; w < W; ++w) count += std::popcount(masks[k * W + w]);
-    if (!count) return false;  // formula (1): a shadow ray
-    m[k] = float(count);
-  }
-  CubeCache& cache = CubeCache::local(id_, words_);
-  const glm::ivec3* offsets = offsets_.data();
-  for (size_t l = 0; l < nl; ++l) {
-    if (!need[l]) continue;
-    const NodeStore& store = *stores_[l];
-    alignas(64) float num[16], den[16];
-    for (int k = 0; k < 16; ++k) num[k] = 0.0f, den[k] = 1.0f;
-    CubeCache::Entry e{};
-    glm::ivec3 ebase(0);
-    for (unsigned b = need[l]; b; b &= b - 1) {
-      const int k = std::countr_zero(b);
-      const glm::ivec3 base(bx[k], by[k], bz[k]);
-      if (!e.known || base != ebase) e = cache.get(int(l), base), ebase = base;
-      const uint64_t* bk = masks + k * W;
-      uint64_t unknown = 0;
-      for (int w = 0; w < W; ++w) unknown |= bk[w] & ~e.known[w];
-      if (unknown)  // nodes this thread has not seen in this cube: the store
-        for (int w = 0; w < W; ++w)
-          for (uint64_t u = bk[w] & ~e.known[w]; u; u &= u - 1) {
-            const size_t bit = size_t(w) * 64 + size_t(std::countr_zero(u));
-            const uint16_t st = store.state(base + offsets[bit]);
-            if (!NodeStore::known(st)) return false;  // lazily, by the general path
-            note_node(e, bit, store, st);
-          }
-      uint64_t mixed = 0;
-      int lit = 0;
-      for (int w = 0; w < W; ++w) {
-        mixed |= bk[w] & e.other[w];
-        lit += std::popcount(bk[w] & e.ones[w]);
-      }
-      num[k] = mixed ? mixed_sum(bk, e.ones, e.other, W, store, base, offsets) : float(lit);
-      den[k] = m[k];
-    }
-    for (int k = 0; k < 16; ++k) S[l * 16 + size_t(k)] = num[k] / den[k];
-  }
-  return true;
 }
 
 void LightMeshMethod::visibility(const Tracer&, const SurfacePoint& sp, int depth,

@@ -14,15 +14,23 @@ void local_terms_soa(const Tracer& tracer, const BlockPoints& pts, const uint16_
   const size_t nl = scene.lights.size();
   const int n = pts.n;
   alignas(64) float kr[16], kg[16], kb[16], cr[16], cg[16], cb[16];
-  for (int k = 0; k < 16; ++k) {
-    if (k < n) {
-      const ObjectShading& o = table[pts.object[k]];
-      kr[k] = o.kd.x, kg[k] = o.kd.y, kb[k] = o.kd.z;
-      cr[k] = o.ambient.x, cg[k] = o.ambient.y, cb[k] = o.ambient.z;
-    } else {
-      kr[k] = kg[k] = kb[k] = cr[k] = cg[k] = cb[k] = 0.0f;
+  bool one_object = true;  // usually: a block on one object, one material
+  for (int k = 1; k < n; ++k) one_object &= pts.object[k] == pts.object[0];
+  if (one_object) {
+    const ObjectShading& o = table[pts.object[0]];
+    for (int k = 0; k < 16; ++k)
+      kr[k] = o.kd.x, kg[k] = o.kd.y, kb[k] = o.kd.z, cr[k] = o.ambient.x, cg[k] = o.ambient.y,
+      cb[k] = o.ambient.z;
+  } else
+    for (int k = 0; k < 16; ++k) {
+      if (k < n) {
+        const ObjectShading& o = table[pts.object[k]];
+        kr[k] = o.kd.x, kg[k] = o.kd.y, kb[k] = o.kd.z;
+        cr[k] = o.ambient.x, cg[k] = o.ambient.y, cb[k] = o.ambient.z;
+      } else {
+        kr[k] = kg[k] = kb[k] = cr[k] = cg[k] = cb[k] = 0.0f;
+      }
     }
-  }
   for (size_t l = 0; l < nl; ++l) {
     if (!need[l]) continue;
     const PointLight& light = scene.lights[l];
