@@ -172,6 +172,14 @@ TEST_CASE("cli: lmm bench --quick writes every output", "[bench][cli]") {
       REQUIRE(col(row, "r_over_h") == "2.1");
       REQUIRE(std::stoull(col(row, "nodes_touched")) > 0);
       REQUIRE(std::stoull(col(row, "segment_tests")) > 0);
+      // One repetition: each ratio is its stage's time over its replay.
+      for (const char* stage : {"lightmesh_fill", "shade"}) {
+        const std::string s = stage, e = s == "shade" ? "shade" : "fill";
+        INFO(stage);
+        REQUIRE(std::stod(col(row, e + "_ratio")) ==
+                Approx(std::stod(col(row, s + "_s")) / std::stod(col(row, e + "_embree_s")))
+                    .epsilon(1e-3));
+      }
       // LMM softens shadows: it differs from RT, but a leak pixel is one of
       // the pixels off by more than 1/255, so leak <= that share.
       REQUIRE(std::stod(col(row, "rt_rmse")) > 0.0);

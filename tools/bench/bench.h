@@ -75,7 +75,12 @@ struct Run {
   std::vector<double> total_s;   // per repetition: sum of the render's stages
   std::vector<double> render_s;  // per repetition: first ray to last pixel
   std::vector<std::pair<std::string, std::vector<double>>> stages;  // per repetition
-  RenderStats stats;    // of the first repetition (rays, light-mesh counters)
+  RenderStats stats;  // of the first repetition (rays, light-mesh counters)
+  // lmm runs, per repetition: the fill and shade stages' Embree queries
+  // replayed alone (s), and each stage's time over its own repetition's
+  // replay (a ratio of two times taken a moment apart, so a change of the
+  // host's speed between repetitions does not skew it).
+  std::vector<double> fill_embree_s, shade_embree_s, fill_ratio, shade_ratio;
   size_t peak_rss = 0;  // bytes, largest over the repetitions (VmHWM, reset before each)
   std::optional<ImageErrors> vs_embree, vs_rt;
   std::optional<NodeDisagreement> nodes;

@@ -43,7 +43,7 @@ const char* const kCsvHeader =
     "lazy_nodes,lightmesh_bytes,mask_bytes,peak_rss_bytes,embree_rmse,embree_psnr,"
     "embree_max_abs,embree_frac_over_1_255,node_samples,node_differ,node_disagree,rt_rmse,"
     "rt_psnr,rt_max_abs,rt_frac_over_1_255,leak,leak_pixels,leak_domain,leak_3d,leak_3d_pixels,"
-    "fill_embree_s,shade_embree_s,times_s";
+    "fill_embree_s,shade_embree_s,fill_ratio,shade_ratio,times_s";
 
 void write_csv(const Report& rep, const std::filesystem::path& file) {
   std::ostringstream out;
@@ -89,8 +89,9 @@ void write_csv(const Report& rep, const std::filesystem::path& file) {
     c.push_back(r.leak ? std::to_string(r.leak->domain) : "");
     c.push_back(r.leak_3d ? num(r.leak_3d->share) : "");
     c.push_back(r.leak_3d ? std::to_string(r.leak_3d->pixels) : "");
-    for (const char* k : {"fill_replay", "shade_replay"})
-      c.push_back(r.stats.extra.contains(k) ? num(r.stats.extra[k]["embree_s"].get<double>()) : "");
+    for (const std::vector<double>* v :
+         {&r.fill_embree_s, &r.shade_embree_s, &r.fill_ratio, &r.shade_ratio})
+      c.push_back(v->empty() ? "" : num(median(*v)));
     std::string times;
     for (double t : r.total_s) {
       if (!times.empty()) times += ';';

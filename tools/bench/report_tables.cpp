@@ -6,6 +6,7 @@
 //   4. stages, rays, nodes and memory
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <set>
 
@@ -208,8 +209,9 @@ std::vector<Table> result_tables(const Report& rep) {
       "(renders are deterministic). Light mesh = the node stores' bytes (bricks, index, palette) "
       "+ per-pixel set masks; peak RSS = the process's resident peak during the render "
       "(VmHWM, reset before each), scene and bench images included. fill / rays and "
-      "shade / rays: the stage's time over the time its own Embree queries take replayed alone "
-      "(first repetition; `lmm render --replay-fill --replay-shade`).";
+      "shade / rays: the stage's time over the time its own Embree queries take replayed alone, "
+      "each repetition over its own replay, median (min..max) over the repetitions "
+      "(`lmm render --replay-fill --replay-shade`).";
   w.header = {"scene",
               "image",
               "h",
@@ -233,11 +235,13 @@ std::vector<Table> result_tables(const Report& rep) {
       const double v = r.median_stage(n);
       return v < 0 ? std::string("—") : fmt::format("{:.3f}", v);
     };
-    // The stage's median over its queries' replay (of the first repetition).
-    auto ratio = [&](const char* key, const char* stage) {
-      if (!r.stats.extra.contains(key)) return std::string("—");
-      const double emb = r.stats.extra[key]["embree_s"].get<double>();
-      return emb > 0 ? fmt::format("{:.2f}×", r.median_stage(stage) / emb) : std::string("—");
+    // The median over the repetitions of the stage's time over its own
+    // repetition's replay, with the spread.
+    auto ratio = [&](const std::vector<double>& v) {
+      if (v.empty()) return std::string("—");
+      const auto [lo, hi] = std::minmax_element(v.begin(), v.end());
+      return v.size() > 1 ? fmt::format("{:.2f}× ({:.2f}..{:.2f})", median(v), *lo, *hi)
+                          : fmt::format("{:.2f}×", v[0]);
     };
     const auto& lm =
         r.stats.extra.contains("lightmesh") ? r.stats.extra["lightmesh"] : nlohmann::json::object();
@@ -253,7 +257,7 @@ std::vector<Table> result_tables(const Report& rep) {
         {r.scene, size_label(r.size), lmm ? fmt::format("{:g}", r.h) : "",
          lmm ? fmt::format("{:g}", r.r_over_h) : "", r.method, st("bvh.build"),
          st("lightmesh.setup"), st("camera.depth"), st("lightmesh.fill"), st("shade"),
-         ratio("fill_replay", "lightmesh.fill"), ratio("shade_replay", "shade"),
+         ratio(r.fill_ratio), ratio(r.shade_ratio),
          fmt::format("{:.2f} M", r.stats.rays.shadow * 1e-6),
          lmm ? fmt::format("{:.2f} M", lm.value("segment_tests", uint64_t(0)) * 1e-6) : "—",
          lmm ? std::to_string(touched) : "—", lmm ? fmt::format("{:.1f}", mib) : "—",

@@ -78,10 +78,17 @@ Run render_run(Scene& scene, const std::string& scene_name, const Method& m, dou
   ro.threads = o.threads;
   for (int i = 0; i < o.repeat; ++i) {
     reset_peak_rss();
-    // The first repetition of an lmm run also replays its fill and shade
-    // stages' Embree queries alone, after the timed stages (render.h).
-    ro.replay_fill = ro.replay_shade = i == 0 && !m.module.empty();
+    // Each repetition of an lmm run also replays its fill and shade stages'
+    // Embree queries alone, after the timed stages (render.h).
+    ro.replay_fill = ro.replay_shade = !m.module.empty();
     RenderResult r = render(scene, ro);
+    for (const char* key : {"fill_replay", "shade_replay"}) {
+      if (!r.stats.extra.contains(key)) continue;
+      const auto& x = r.stats.extra[key];
+      const bool fill = key[0] == 'f';
+      (fill ? run.fill_embree_s : run.shade_embree_s).push_back(x["embree_s"].get<double>());
+      (fill ? run.fill_ratio : run.shade_ratio).push_back(x["ratio"].get<double>());
+    }
     run.peak_rss = std::max(run.peak_rss, peak_rss());
     double total = 0;
     for (const auto& [name, s] : r.stats.stages) {
