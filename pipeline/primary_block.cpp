@@ -151,8 +151,16 @@ bool LightMeshMethod::primary_block_w(const BlockPoints& pts, size_t slot0, cons
   for (unsigned rest = lanes; rest;) {
     const int k = std::countr_zero(rest);
     unsigned same = 0;
+#if defined(__AVX512F__)
+    same = _mm512_mask_cmpeq_epi32_mask(
+        _mm512_mask_cmpeq_epi32_mask(
+            _mm512_cmpeq_epi32_mask(_mm512_load_si512(bx), _mm512_set1_epi32(bx[k])),
+            _mm512_load_si512(by), _mm512_set1_epi32(by[k])),
+        _mm512_load_si512(bz), _mm512_set1_epi32(bz[k]));
+#else
     for (int j = 0; j < 16; ++j)
       same |= unsigned(bx[j] == bx[k] && by[j] == by[k] && bz[j] == bz[k]) << j;
+#endif
     same &= rest;
     gbase[ng] = glm::ivec3(bx[k], by[k], bz[k]), glanes[ng++] = same;
     rest &= ~same;

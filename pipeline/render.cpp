@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstring>
 #include <memory>
 #include <optional>
 #include <thread>
@@ -93,9 +94,14 @@ bool shade_block_fast(const Tracer& tracer, const LightMeshMethod& lmm, const Hi
   if (!lmm.primary_block(pts, slot0, need, S)) return false;
   glm::vec3 color[16];
   local_terms_soa(tracer, pts, need, S, color);
-  const glm::vec3 bg = tracer.scene().background;
-  for (int k = 0; k < 16; ++k)
-    image.set(b.x0 + (k & 3), b.y0 + (k >> 2), (hit >> k) & 1u ? color[k] : bg);
+  if (hit != 0xFFFFu) {
+    const glm::vec3 bg = tracer.scene().background;
+    for (int k = 0; k < 16; ++k)
+      if (!((hit >> k) & 1u)) color[k] = bg;
+  }
+  for (int r = 0; r < 4; ++r)  // a row of the block: 4 pixels, 48 contiguous bytes
+    std::memcpy(&image.rgb[(size_t(b.y0 + r) * image.width + b.x0) * 3], &color[4 * r],
+                4 * sizeof(glm::vec3));
   return true;
 }
 
