@@ -98,6 +98,23 @@ TEST_CASE("cli: errors exit non-zero and leave no output file", "[cli][errors]")
                 &err) != 0);
     REQUIRE_FALSE(fs::exists(d / "o.png"));
   }
+  SECTION("a grid step or radius that is not a positive number") {
+    for (const char* bad : {"--h -1", "--h 0", "--h abc", "--r-over-h inf"}) {
+      INFO(bad);
+      REQUIRE(
+          run_lmm(fmt::format("render {} -o {} {}", scene.string(), (d / "o.png").string(), bad),
+                  &err) != 0);
+      // The option, the value and what it must be, in one short line.
+      const std::string opt = std::string(bad).substr(0, std::string(bad).find(' '));
+      const std::string value = std::string(bad).substr(std::string(bad).find(' ') + 1);
+      REQUIRE_THAT(err, Contains(opt + ": must be a positive number, got " + value));
+      REQUIRE(err.size() < 200);
+      REQUIRE_FALSE(fs::exists(d / "o.png"));
+    }
+    REQUIRE(run_lmm(fmt::format("bench --quick --h 2,0 --out {}", (d / "b").string()), &err) != 0);
+    REQUIRE_THAT(err, Contains("--h: must be a positive number, got 0"));
+    REQUIRE_FALSE(fs::exists(d / "b"));
+  }
   SECTION("missing output directory") {
     REQUIRE(run_lmm(fmt::format("render {} -o {}", scene.string(), (d / "no/dir/o.png").string()),
                     &err) != 0);

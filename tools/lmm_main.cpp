@@ -25,6 +25,7 @@
 #include "pipeline/module_registry.h"
 #include "pipeline/render.h"
 #include "tools/bench/bench_cli.h"
+#include "tools/cli_checks.h"
 
 namespace {
 
@@ -192,9 +193,9 @@ int main(int argc, char** argv) {
   render->add_option("--stats-json", ra.stats_json,
                      "Also write the statistics as JSON to this file");
   render->add_option("--h", ra.h, "lmm: light-mesh grid step in scene units (render.lightmesh.h)")
-      ->check(CLI::PositiveNumber);
+      ->check(lmm::kPositiveNumber);
   render->add_option("--r-over-h", ra.r_over_h, "lmm: interpolation radius over h (default 2.1)")
-      ->check(CLI::PositiveNumber);
+      ->check(lmm::kPositiveNumber);
   render->add_option(
       "--visibility", ra.visibility,
       "lmm: module that fills node visibility (name from `lmm modules`, or a .so path)");

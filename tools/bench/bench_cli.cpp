@@ -3,6 +3,8 @@
 
 #include <fmt/format.h>
 
+#include "tools/cli_checks.h"
+
 namespace lmm::bench {
 
 CLI::App* add_subcommand(CLI::App& app, Options& o) {
@@ -24,11 +26,11 @@ CLI::App* add_subcommand(CLI::App& app, Options& o) {
       ->capture_default_str();
   b->add_option("--h", o.h, "Light-mesh steps h, comma-separated")
       ->delimiter(',')
-      ->check(CLI::PositiveNumber)
+      ->check(kPositiveNumber)
       ->capture_default_str();
   b->add_option("--r-over-h", o.r_over_h, "Interpolation radii r/h, comma-separated")
       ->delimiter(',')
-      ->check(CLI::PositiveNumber)
+      ->check(kPositiveNumber)
       ->capture_default_str();
   b->add_option("--methods", o.methods,
                 "Methods, comma-separated: rt, lmm+MODULE (or MODULE). Default: rt, lmm+embree "
@@ -41,7 +43,7 @@ CLI::App* add_subcommand(CLI::App& app, Options& o) {
       ->check(CLI::Range(1, 1024));
   b->add_option("--heat-scale", o.heat_scale,
                 "Heat maps: the per-pixel error drawn white (0-1 scale; default 32/255)")
-      ->check(CLI::PositiveNumber);
+      ->check(kPositiveNumber);
   b->add_option("--thumb", o.thumb, "Longest side of the pictures in the report (0: full size)")
       ->check(CLI::Range(0, 16384))
       ->capture_default_str();
