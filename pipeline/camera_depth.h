@@ -38,7 +38,6 @@ struct HitBuffer {
   void allocate(int w, int h, bool records);
   // The slots of the buffers: kTileSize^2 per tile, tiles row by row.
   size_t slots() const { return surfaces.size(); }
-  bool has_records() const { return !hits.empty(); }
   // The slot of pixel (x, y). The stages after camera.depth visit the image
   // tile by tile and each tile 4x4 block by block (tiles.h), so a tile's
   // pixels are stored together, block after block, each block's row by
@@ -52,7 +51,7 @@ struct HitBuffer {
     const int block = (ly >> 2) * (kTileSize / 4) + (lx >> 2);
     return tile * (kTileSize * kTileSize) + size_t(block * 16 + (ly & 3) * 4 + (lx & 3));
   }
-  // Pixel (x, y)'s record (has_records() must be true).
+  // Pixel (x, y)'s record (kept only when camera.depth was asked to).
   const RayHitRecord& at(int x, int y) const { return hits[index(x, y)]; }
   const HitSurface& surface(int x, int y) const { return surfaces[index(x, y)]; }
   // The surface point of pixel (x, y), which must have a hit.

@@ -410,56 +410,24 @@ void LightMeshMethod::visibility_block(const SurfacePoint* sp, int count, const 
 
 void LightMeshMethod::average_block(const glm::ivec3* base, const uint64_t* const* bits,
                                     const int* m, int count, const uint8_t* need, float* S) const {
-  const size_t nl = scene_.lights.size();
-  const size_t W = size_t(words_);
-  const glm::ivec3* offsets = offsets_.data();
-  CubeCache& cache = CubeCache::local(id_, words_);
-  // Per light and point: the cube cache says which nodes of the point's
-  // candidate cube are known and which hold 1 or a value other than 0 and
-  // 1; nodes of the set it does not know yet are looked up in the store.
-  // Once the mesh is warm (every node of a primary set was filled by the
-  // lightmesh.fill stage) that is all. A node nobody computed yet sends the
-  // light to average_light, which computes the block's missing nodes in one
-  // batch.
-  for (size_t l = 0; l < nl; ++l) {
-    const NodeStore& store = *stores_[l];
-    bool complete = true;
-    CubeCache::Entry e{};
-    glm::ivec3 ebase(0);  // e's base (neighbours mostly share theirs)
-    for (int i = 0; i < count && complete; ++i) {
-      if (!m[i] || !need[size_t(i) * nl + l]) continue;
-      if (!e.known || base[i] != ebase) e = cache.get(int(l), base[i]), ebase = base[i];
-      const uint64_t* bi = bits[i];
-      for (size_t w = 0; w < W && complete; ++w)
-        for (uint64_t b = bi[w] & ~e.known[w]; b; b &= b - 1) {
-          const size_t bit = w * 64 + size_t(std::countr_zero(b));
-          const uint16_t st = store.state(base[i] + offsets[bit]);
-          if (!NodeStore::known(st)) {
-            complete = false;
-            break;
-          }
-          note_node(e, bit, store, st);
-        }
-      if (complete)
-        S[size_t(i) * nl + l] =
-            set_sum(bi, e.ones, e.other, W, store, base[i], offsets) / float(m[i]);
-    }
-    if (!complete) average_light(int(l), base, bits, m, count, need, S, cache);
-  }
-}
-
-void LightMeshMethod::average_light(int l, const glm::ivec3* base, const uint64_t* const* bits,
-                                    const int* m, int count, const uint8_t* need, float* S,
-                                    CubeCache& cache) const {
-  const size_t nl = scene_.lights.size();
-  const size_t W = size_t(words_);
   // Points with the same base share their candidate cube (in a 4x4 pixel
-  // block most do): the nodes of the union of a base's sets that the cube
-  // cache does not know are looked up, those not computed yet computed here.
+  // block most do).
   int group[16];
   glm::ivec3 gbase[16];
   const int ng = base_groups(base, m, count, gbase, group);
   if (!ng) return;
+  CubeCache& cache = CubeCache::local(id_, words_);
+  for (size_t l = 0; l < scene_.lights.size(); ++l)
+    average_light(int(l), group, gbase, ng, bits, m, count, need, S, cache);
+}
+
+void LightMeshMethod::average_light(int l, const int* group, const glm::ivec3* gbase, int ng,
+                                    const uint64_t* const* bits, const int* m, int count,
+                                    const uint8_t* need, float* S, CubeCache& cache) const {
+  const size_t nl = scene_.lights.size();
+  const size_t W = size_t(words_);
+  // Per base, the nodes of the union of its points' sets that the cube
+  // cache does not know are looked up, those not computed yet computed here.
   // [group][word]: the union of the group's sets; the cube's 1 and other
   // nodes as far as the sets need them. On the stack for cubes of up to 512
   // nodes (r/h < 3.5); raw pointers, so that stores through S cannot make

@@ -120,10 +120,11 @@ class LightMeshMethod final : public LightVisibility {
   // lights, need and S being [point][light]; fills unknown nodes lazily.
   void average_block(const glm::ivec3* base, const uint64_t* const* bits, const int* m, int count,
                      const uint8_t* need, float* S) const;
-  // The same for light l alone when some node of the sets is not known yet:
-  // the missing nodes of the block are computed in one batch.
-  void average_light(int l, const glm::ivec3* base, const uint64_t* const* bits, const int* m,
-                     int count, const uint8_t* need, float* S, CubeCache& cache) const;
+  // The same for light l alone, the points grouped by base (base_groups):
+  // nodes of the sets not computed yet are computed here, in one batch.
+  void average_light(int l, const int* group, const glm::ivec3* gbase, int ng,
+                     const uint64_t* const* bits, const int* m, int count, const uint8_t* need,
+                     float* S, CubeCache& cache) const;
 
   const Scene& scene_;
   const Tracer& tracer_;

@@ -20,8 +20,15 @@ namespace lmm {
 
 namespace {
 
-#if defined(__AVX512VPOPCNTDQ__) && defined(__AVX512BW__) && defined(__AVX512VL__) && \
-    defined(__BMI2__)
+// The vector sums of two-word sets need these (-march=native on Zen 4/5,
+// Ice Lake and later); other builds keep the loops.
+#if LMM_SETS2
+#define LMM_SETS2 1
+#else
+#define LMM_SETS2 0
+#endif
+
+#if LMM_SETS2
 // The 16 sets of a block at r/h < 2.5 (cubes of 125 nodes, two words a set)
 // in four registers of four sets each: per-lane popcounts and tests as a few
 // vector instructions instead of a loop over the lanes.
@@ -122,8 +129,7 @@ bool LightMeshMethod::primary_block_w(const BlockPoints& pts, size_t slot0, cons
   // The block's sets: its 16 slots' masks follow each other.
   const uint64_t* masks = &masks_[slot0 * W];
   alignas(64) float m[16];
-#if defined(__AVX512VPOPCNTDQ__) && defined(__AVX512BW__) && defined(__AVX512VL__) && \
-    defined(__BMI2__)
+#if LMM_SETS2
   std::optional<Sets2> sets;
   if constexpr (W == 2) {
     const __m128i v = _mm_loadu_si128(reinterpret_cast<const __m128i*>(&mask_valid_[slot0]));
@@ -178,8 +184,7 @@ bool LightMeshMethod::primary_block_w(const BlockPoints& pts, size_t slot0, cons
       const glm::ivec3 base = gbase[g];
       const CubeCache::Entry e = cache.get(int(l), base);
       uint64_t uni[W] = {};
-#if defined(__AVX512VPOPCNTDQ__) && defined(__AVX512BW__) && defined(__AVX512VL__) && \
-    defined(__BMI2__)
+#if LMM_SETS2
       if constexpr (W == 2)
         sets->union_of(ln, uni);
       else
@@ -198,8 +203,7 @@ bool LightMeshMethod::primary_block_w(const BlockPoints& pts, size_t slot0, cons
           }
       uint64_t on[W], ot[W];
       for (int w = 0; w < W; ++w) on[w] = e.ones[w], ot[w] = e.other[w];
-#if defined(__AVX512VPOPCNTDQ__) && defined(__AVX512BW__) && defined(__AVX512VL__) && \
-    defined(__BMI2__)
+#if LMM_SETS2
       if constexpr (W == 2) {
         const __m512 lit = _mm512_cvtepi32_ps(sets->counts(on));
         _mm512_store_ps(num, _mm512_mask_mov_ps(_mm512_load_ps(num), __mmask16(ln), lit));
@@ -214,14 +218,7 @@ bool LightMeshMethod::primary_block_w(const BlockPoints& pts, size_t slot0, cons
 #endif
       for (unsigned b = ln; b; b &= b - 1) {
         const int k = std::countr_zero(b);
-        const uint64_t* bk = masks + k * W;
-        uint64_t mixed = 0;
-        int lit = 0;
-        for (int w = 0; w < W; ++w) {
-          mixed |= bk[w] & ot[w];
-          lit += std::popcount(bk[w] & on[w]);
-        }
-        num[k] = mixed ? mixed_sum(bk, on, ot, W, store, base, offsets) : float(lit);
+        num[k] = set_sum(masks + k * W, on, ot, W, store, base, offsets);
         den[k] = m[k];
       }
     }

@@ -137,9 +137,7 @@ void shade_tile(const Tracer& tracer, const LightMeshMethod* lmm, const Scene& s
         }
         Tracer::set_surface_point(s, int64_t(slot), sp[n]);
         // The ray's direction only where reflection or refraction needs it.
-        dir[n] = scene.max_depth > 0 && scene.material_of(s.object).spawns_rays()
-                     ? cam.direction(x, y)
-                     : glm::vec3(0.0f);
+        dir[n] = tracer.shading()[s.object].spawns ? cam.direction(x, y) : glm::vec3(0.0f);
         tracer.lights_needed(sp[n], &need[n * nl]);
         px[n] = x, py[n] = y;
         ++n;

@@ -32,9 +32,8 @@ void shade_block_lmm(const Tracer& tracer, const LightMeshMethod& lmm, int n,
   thread_local std::vector<glm::vec3> col;
   // Blocks without a mirror or glass hit (the usual case): local terms only.
   bool any_secondary = false;
-  if (scene.max_depth > 0)
-    for (int k = 0; k < n && !any_secondary; ++k)
-      any_secondary = scene.material_of(sp[k].object).spawns_rays();
+  for (int k = 0; k < n && !any_secondary; ++k)
+    any_secondary = tracer.shading()[sp[k].object].spawns;
   if (!any_secondary) {
     local_terms16(tracer, sp, n, need, S, color);
     return;

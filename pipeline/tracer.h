@@ -58,8 +58,9 @@ struct HitSurface {
   bool hit() const { return object != UINT32_MAX; }
 };
 
-// What the shade stage reads of an object's material per point, gathered
-// once per Tracer: one load per point instead of two dependent lookups.
+// What shading reads of an object's material per point (the local term, the
+// lights needed, whether rays are spawned), gathered once per Tracer: one
+// load per point instead of two dependent lookups.
 struct ObjectShading {
   glm::vec3 kd;       // Material::kd
   glm::vec3 ambient;  // the local term's first part, m.ka * m.kd * scene.ambient
@@ -153,11 +154,11 @@ inline SurfacePoint Tracer::surface_point(const HitSurface& s) {
 }
 
 inline int Tracer::lights_needed(const SurfacePoint& sp, uint8_t* need) const {
-  const Material& m = scene_.material_of(sp.object);
+  const bool lit = shading_[sp.object].lit;
   int count = 0;
   for (size_t l = 0; l < scene_.lights.size(); ++l) {
     need[l] = 0;
-    if (m.kd == glm::vec3(0.0f)) continue;
+    if (!lit) continue;
     glm::vec3 L = scene_.lights[l].position - sp.p;
     if (glm::dot(sp.n, L) > 0.0f) need[l] = 1, ++count;
   }
@@ -166,13 +167,13 @@ inline int Tracer::lights_needed(const SurfacePoint& sp, uint8_t* need) const {
 
 inline glm::vec3 Tracer::local_term(const SurfacePoint& sp, const uint8_t* need,
                                     const float* S) const {
-  const Material& m = scene_.material_of(sp.object);
-  glm::vec3 color = m.ka * m.kd * scene_.ambient;
+  const ObjectShading& o = shading_[sp.object];
+  glm::vec3 color = o.ambient;
   for (size_t l = 0; l < scene_.lights.size(); ++l) {
     if (!need[l] || !(S[l] > 0.0f)) continue;
     const PointLight& light = scene_.lights[l];
     float cosine = glm::dot(sp.n, glm::normalize(light.position - sp.p));
-    color += m.kd * light.intensity * (cosine * S[l]);
+    color += o.kd * light.intensity * (cosine * S[l]);
   }
   return color;
 }
