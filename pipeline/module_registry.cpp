@@ -26,15 +26,12 @@ std::vector<std::string> split(const std::string& s, char sep) {
   return out;
 }
 
-bool is_disabled(const std::string& name) {
-  const char* env = std::getenv("LMM_DISABLE_MODULES");
-  if (!env) return false;
-  for (const std::string& n : split(env, ','))
-    if (n == name) return true;
-  return false;
-}
-
 }  // namespace
+
+std::vector<std::string> disabled_modules_from_env() {
+  const char* env = std::getenv("LMM_DISABLE_MODULES");
+  return env ? split(env, ',') : std::vector<std::string>{};
+}
 
 std::string capability_names(uint32_t caps) {
   std::vector<std::string> names;
@@ -81,7 +78,6 @@ ModuleInfo open_module(const fs::path& file, bool probe) {
   // Camera depth needs the 1.2 member as well as the flag.
   if (t->struct_size < LMM_MODULE_SIZE_V1_2 || !t->camera_depth)
     m.capabilities &= ~uint32_t(LMM_CAP_CAMERA_DEPTH);
-  m.disabled = is_disabled(m.name);
   if (probe) probe_module(m);
   return m;
 }
@@ -117,7 +113,13 @@ std::vector<fs::path> ModuleRegistry::default_search_path() {
   return out;
 }
 
-ModuleRegistry::ModuleRegistry(const std::vector<fs::path>& search) {
+bool ModuleRegistry::is_disabled(const std::string& name) const {
+  return std::find(disabled_.begin(), disabled_.end(), name) != disabled_.end();
+}
+
+ModuleRegistry::ModuleRegistry(const std::vector<fs::path>& search,
+                               std::vector<std::string> disabled)
+    : disabled_(std::move(disabled)) {
   std::vector<fs::path> files;
   for (const fs::path& p : search) {
     std::error_code ec;
@@ -134,6 +136,7 @@ ModuleRegistry::ModuleRegistry(const std::vector<fs::path>& search) {
   for (const fs::path& f : files) {
     try {
       ModuleInfo m = open_module(f, /*probe=*/false);
+      m.disabled = is_disabled(m.name);
       auto same = std::find_if(modules_.begin(), modules_.end(),
                                [&](const ModuleInfo& o) { return o.name == m.name; });
       if (same != modules_.end()) {
@@ -164,10 +167,12 @@ ModuleInfo ModuleRegistry::select(const std::string& name_or_path, const std::st
   if (name_or_path.find('/') != std::string::npos) {
     ModuleInfo m;
     try {
-      m = open_module(name_or_path);
+      m = open_module(name_or_path, /*probe=*/false);
     } catch (const std::exception& e) {
       throw InputError(fmt::format("{} {}: {}", what, name_or_path, e.what()));
     }
+    m.disabled = is_disabled(m.name);
+    probe_module(m);
     if (!m.usable)
       throw InputError(fmt::format("{} {}: module \"{}\" is unusable here: {}; {}", what,
                                    name_or_path, m.name, m.probe_message, listing_of_usable()));

@@ -1,7 +1,8 @@
 // Finding and loading visibility modules (backends/lmm_module.h). Modules are
 // shared libraries in the folder lib/lmm/modules beside the program's bin/
 // folder, and in LMM_MODULE_PATH (colon-separated folders or .so files, searched
-// first). LMM_DISABLE_MODULES=name,name switches modules off. Each file is
+// first). LMM_DISABLE_MODULES=name,name switches modules off (the registry's
+// default disabled list; a caller can pass its own instead). Each file is
 // opened with dlopen(RTLD_NOW | RTLD_LOCAL) and never closed; its ABI version
 // and table size are checked before anything else in it is used.
 #pragma once
@@ -20,7 +21,7 @@ struct ModuleInfo {
   std::string name, version, description;
   uint32_t capabilities = 0;
   bool usable = false;
-  bool disabled = false;      // by LMM_DISABLE_MODULES
+  bool disabled = false;      // named in the registry's disabled list
   bool probed = false;        // probe() has run (usable and probe_message are valid)
   std::string probe_message;  // what the probe found, or why the module is unusable
 };
@@ -35,16 +36,23 @@ struct ModuleLoadFailure {
 // symbol (not a module, or built for another ABI version), wrong ABI version,
 // table too small, missing calls.
 ModuleInfo open_module(const std::filesystem::path& file, bool probe = true);
-// Runs the module's probe once (a GPU probe can cost a context creation).
+// Runs the module's probe once (a GPU probe can cost a context creation);
+// a module marked disabled is never probed.
 void probe_module(ModuleInfo& m);
+
+// The names in LMM_DISABLE_MODULES (comma-separated; empty when unset).
+std::vector<std::string> disabled_modules_from_env();
 
 // Comma-separated capability names, e.g. "transparent-occluders, thread-safe".
 std::string capability_names(uint32_t caps);
 
 class ModuleRegistry {
  public:
-  // Each entry is a folder (every *.so in it) or a module file.
-  explicit ModuleRegistry(const std::vector<std::filesystem::path>& search);
+  // Each entry is a folder (every *.so in it) or a module file. Modules named
+  // in `disabled` are listed but never probed nor selectable; the default is
+  // LMM_DISABLE_MODULES, read once here.
+  explicit ModuleRegistry(const std::vector<std::filesystem::path>& search,
+                          std::vector<std::string> disabled = disabled_modules_from_env());
   // LMM_MODULE_PATH entries, then <dir of the running program>/../lib/lmm/modules.
   static std::vector<std::filesystem::path> default_search_path();
 
@@ -59,6 +67,9 @@ class ModuleRegistry {
   ModuleInfo select(const std::string& name_or_path, const std::string& what) const;
 
  private:
+  bool is_disabled(const std::string& name) const;
+
+  std::vector<std::string> disabled_;
   mutable std::vector<ModuleInfo> modules_;
   std::vector<ModuleLoadFailure> failures_;
 };

@@ -3,6 +3,7 @@
 // alone giving exactly the embree module's node visibility.
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <cstdlib>
 
@@ -101,9 +102,21 @@ TEST_CASE("modules: missing or unusable modules give errors that list the usable
 }
 
 TEST_CASE("modules: LMM_DISABLE_MODULES switches a module off", "[modules]") {
-  ::setenv("LMM_DISABLE_MODULES", "reference,other", 1);
+  // Appended to, never replaced: CI's leak-checking pass sets it to keep the
+  // GPU modules off (their drivers leave allocations LeakSanitizer cannot
+  // name when unloaded), and this test must not switch them back on.
+  const char* env = std::getenv("LMM_DISABLE_MODULES");
+  const std::string prior = env ? env : "";
+  ::setenv("LMM_DISABLE_MODULES",
+           (prior.empty() ? "" : prior + ",").append("reference,other").c_str(), 1);
+  const std::vector<std::string> listed = disabled_modules_from_env();
   ModuleRegistry reg({LMM_MODULE_DIR});
-  ::unsetenv("LMM_DISABLE_MODULES");
+  if (env)
+    ::setenv("LMM_DISABLE_MODULES", prior.c_str(), 1);
+  else
+    ::unsetenv("LMM_DISABLE_MODULES");
+  REQUIRE(std::count(listed.begin(), listed.end(), "reference") == 1);
+  REQUIRE(std::count(listed.begin(), listed.end(), "other") == 1);
   const ModuleInfo* ref = nullptr;
   for (const ModuleInfo& m : reg.modules())
     if (m.name == "reference") ref = &m;
@@ -111,9 +124,34 @@ TEST_CASE("modules: LMM_DISABLE_MODULES switches a module off", "[modules]") {
   REQUIRE(ref->disabled);
   REQUIRE_FALSE(ref->usable);
   for (const ModuleInfo& m : reg.modules())
-    if (m.name != "reference") REQUIRE_FALSE(m.disabled);
+    REQUIRE(m.disabled == (std::count(listed.begin(), listed.end(), m.name) == 1));
   REQUIRE_THROWS_WITH(reg.select("reference", "--visibility"),
                       Contains("disabled by LMM_DISABLE_MODULES"));
+}
+
+TEST_CASE("modules: a registry given its own disabled list uses it, not the environment",
+          "[modules]") {
+  // The environment's list is kept in the explicit one (see above), so the
+  // GPU modules stay off where CI switched them off; only embree is probed.
+  std::vector<std::string> off = disabled_modules_from_env();
+  for (const char* n : {"reference", "vk-shadowvolume", "gl-shadowmap"}) off.push_back(n);
+  ModuleRegistry reg({LMM_MODULE_DIR}, off);
+  bool saw_embree = false;
+  for (const ModuleInfo& m : reg.modules()) {
+    const bool listed = std::count(off.begin(), off.end(), m.name) > 0;
+    REQUIRE(m.disabled == listed);
+    REQUIRE(m.probed);
+    if (listed) REQUIRE_FALSE(m.usable);
+    if (m.name == "embree") saw_embree = m.usable;
+  }
+  REQUIRE(saw_embree);
+  REQUIRE_THROWS_WITH(reg.select("reference", "--visibility"), Contains("disabled"));
+  // A module file selected by path is held to the same list.
+  REQUIRE_THROWS_WITH(
+      reg.select((fs::path(LMM_MODULE_DIR) / "lmm_module_reference.so").string(), "--visibility"),
+      Contains("disabled"));
+  REQUIRE(ModuleRegistry({LMM_MODULE_DIR}, {}).select("reference", "--visibility").name ==
+          "reference");
 }
 
 TEST_CASE("modules: a bad file, a wrong ABI version and a missing symbol are clear errors",
