@@ -28,7 +28,7 @@ struct Material {
 struct PointLight {
   glm::vec3 position{0.0f};
   glm::vec3 intensity{0.0f};
-  float radius = 0.0f;  // unused by rt and lmm; kept for other renderers
+  float radius = 0.0f;  // method area's spherical light; unused by rt and lmm
 };
 
 struct Camera {
@@ -54,7 +54,8 @@ struct LightMeshSettings {
 };
 
 struct RenderSettings {
-  std::string method = "lmm";  // "rt" or "lmm"
+  std::string method = "lmm";  // "rt" or "lmm"; "area" from the command line only
+  int light_samples = 64;      // method area: samples per light and shading point
   LightMeshSettings lightmesh;
   std::string visibility = "embree";
   std::string camera_depth = "embree";

@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstring>
 #include <memory>
 #include <optional>
@@ -17,6 +18,7 @@
 
 #include "backends/embree/embree_kernel.h"
 #include "core/error.h"
+#include "pipeline/area_light.h"
 #include "pipeline/camera_depth.h"
 #include "pipeline/camera_rays.h"
 #include "pipeline/lightmesh_method.h"
@@ -166,7 +168,7 @@ void shade_tile(const Tracer& tracer, const LightMeshMethod* lmm, const Scene& s
       for (int k = 0; k < n; ++k) image.set(px[k], py[k], color[k]);
       return;
     }
-    tracer.shadow_rays16(sp, n, need.data(), S.data(), rc);
+    tracer.block_visibility(sp, n, need.data(), S.data(), rc);
     for (int k = 0; k < n; ++k)
       image.set(px[k], py[k], tracer.shade_point(sp[k], dir[k], 0, &need[k * nl], &S[k * nl], rc));
   });
@@ -188,6 +190,7 @@ RenderResult render(const Scene& scene, const RenderOptions& opt) {
   const int W = scene.camera.width, H = scene.camera.height;
   const int ntiles = tile_count(W, H);
   const bool lmm = scene.render.method == "lmm";
+  const bool area = scene.render.method == "area";
 
   // Everything that can be refused is checked before any work is done.
   std::optional<LightMeshGrid> grid;
@@ -208,6 +211,15 @@ RenderResult render(const Scene& scene, const RenderOptions& opt) {
     const double h = *scene.render.lightmesh.h;
     grid = lightmesh_grid_for(scene, h, h * scene.render.lightmesh.r_over_h);
     module_info = registry().select(scene.render.visibility, "--visibility");
+  }
+  if (area) {
+    if (scene.render.light_samples < 1 || scene.render.light_samples > kMaxLightSamples)
+      throw InputError(fmt::format("--light-samples {}: use 1 to {}", scene.render.light_samples,
+                                   kMaxLightSamples));
+    for (size_t l = 0; l < scene.lights.size(); ++l)
+      if (!(scene.lights[l].radius >= 0.0f) || !std::isfinite(scene.lights[l].radius))
+        throw InputError(fmt::format("{}: lights[{}].radius {} is not a finite number >= 0",
+                                     scene.file.string(), l, scene.lights[l].radius));
   }
   if (scene.render.camera_depth != "embree") {
     // camera.depth by a module: "gl" names gl-shadowmap (camera_depth.h).
@@ -247,7 +259,11 @@ RenderResult render(const Scene& scene, const RenderOptions& opt) {
                                                  scene.render.lightmesh.secondary);
       st.add_stage("lightmesh.setup", seconds_since(ts));
     }
-    Tracer shader(scene, es, method.get());
+    std::unique_ptr<AreaLights> area_lights;
+    if (area) area_lights = std::make_unique<AreaLights>(scene, scene.render.light_samples);
+    const LightVisibility* policy =
+        method ? static_cast<const LightVisibility*>(method.get()) : area_lights.get();
+    Tracer shader(scene, es, policy);
     const CameraRays cam(scene.camera);
 
     auto render_start = Clock::now();
@@ -304,6 +320,11 @@ RenderResult render(const Scene& scene, const RenderOptions& opt) {
     const double shade_s = seconds_since(t_shade);
     st.add_stage("shade", shade_s);
     st.render_s = seconds_since(render_start);
+    if (area) {
+      nlohmann::json radii = nlohmann::json::array();
+      for (const PointLight& l : scene.lights) radii.push_back(l.radius);
+      st.extra["area"] = {{"samples", scene.render.light_samples}, {"light_radius", radii}};
+    }
     // Statistics of the render itself, before any benchmark replay below.
     if (method) {
       nlohmann::json lm = method->stats();

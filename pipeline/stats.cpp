@@ -13,6 +13,7 @@ nlohmann::json RenderStats::to_json() const {
   j["stages"] = st;
   j["rays"] = {{"primary", rays.primary},
                {"shadow", rays.shadow},
+               {"area_shadow", rays.area_shadow},
                {"reflection", rays.reflection},
                {"refraction", rays.refraction}};
   j["triangles"] = triangles;
@@ -28,10 +29,12 @@ void RenderStats::print(std::FILE* out) const {
   fmt::print(out, "  Time per stage\n");
   for (const auto& [name, s] : stages) fmt::print(out, "    {:<16} {:9.4f} s\n", name, s);
   fmt::print(out, "    {:<16} {:9.4f} s  (first ray to last pixel)\n", "render", render_s);
-  uint64_t total = rays.primary + rays.shadow + rays.reflection + rays.refraction;
+  uint64_t total =
+      rays.primary + rays.shadow + rays.area_shadow + rays.reflection + rays.refraction;
   fmt::print(out, "  Rays\n");
   fmt::print(out, "    {:<18} {:>12}\n", "primary", rays.primary);
   fmt::print(out, "    {:<18} {:>12}\n", "shadow", rays.shadow);
+  if (rays.area_shadow) fmt::print(out, "    {:<18} {:>12}\n", "area shadow", rays.area_shadow);
   fmt::print(out, "    {:<18} {:>12}\n", "reflection", rays.reflection);
   fmt::print(out, "    {:<18} {:>12}\n", "refraction", rays.refraction);
   fmt::print(out, "    {:<18} {:>12}  ({:.1f} Mrays/s over render)\n", "total", total,

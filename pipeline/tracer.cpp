@@ -1,6 +1,7 @@
 // Whitted shading and shadow transmittance on Embree (see tracer.h).
 #include "pipeline/tracer.h"
 
+#include <algorithm>
 #include <cmath>
 #include <glm/geometric.hpp>
 #include <vector>
@@ -22,6 +23,10 @@ class ShadowRayVisibility final : public LightVisibility {
     for (int l = 0; l < int(t.scene().lights.size()); ++l)
       if (need[l]) S[l] = t.shadow_ray(sp, l, rc);
   }
+  void visibility16(const Tracer& t, const SurfacePoint* sp, int n, const uint8_t* need, float* S,
+                    RayCounters& rc) const override {
+    t.shadow_rays16(sp, n, need, S, rc);
+  }
 };
 
 // Lights per shaded point kept on the stack; more go to the heap.
@@ -30,6 +35,16 @@ constexpr int kStackLights = 16;
 const ShadowRayVisibility kShadowRays;
 
 }  // namespace
+
+void LightVisibility::visibility16(const Tracer& t, const SurfacePoint* sp, int n,
+                                   const uint8_t* need, float* S, RayCounters& rc) const {
+  const size_t nl = t.scene().lights.size();
+  for (int k = 0; k < n; ++k) {
+    const uint8_t* nk = need + size_t(k) * nl;
+    if (std::any_of(nk, nk + nl, [](uint8_t v) { return v != 0; }))
+      visibility(t, sp[k], 0, nk, S + size_t(k) * nl, rc);
+  }
+}
 
 std::vector<KernelObject> kernel_objects(const Scene& scene) {
   std::vector<KernelObject> out;
@@ -41,6 +56,9 @@ std::vector<KernelObject> kernel_objects(const Scene& scene) {
 
 Tracer::Tracer(const Scene& scene, const EmbreeKernel& kernel, const LightVisibility* vis)
     : scene_(scene), k_(kernel), vis_(vis ? vis : &kShadowRays) {
+  cosine_in_S_ = vis_->includes_cosine();
+  for (int l = 0; l < int(scene.lights.size()); ++l)
+    front_margin_.push_back(-vis_->front_margin(l));
   for (uint32_t o = 0; o < scene.objects.size(); ++o) {
     const Material& m = scene.material_of(o);
     shading_.push_back({m.kd, m.ka * m.kd * scene.ambient, m.kd != glm::vec3(0.0f),

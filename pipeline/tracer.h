@@ -18,9 +18,10 @@ namespace lmm {
 // Rays by kind, counted per thread and summed at the end of a stage.
 struct RayCounters {
   uint64_t primary = 0, shadow = 0, reflection = 0, refraction = 0;
-  uint64_t segment = 0;  // light-mesh segment tests V(P, x)
+  uint64_t segment = 0;      // light-mesh segment tests V(P, x)
+  uint64_t area_shadow = 0;  // method area: shadow rays to the lights' sample points
   RayCounters& operator+=(const RayCounters& o) {
-    primary += o.primary, shadow += o.shadow;
+    primary += o.primary, shadow += o.shadow, area_shadow += o.area_shadow;
     reflection += o.reflection, refraction += o.refraction, segment += o.segment;
     return *this;
   }
@@ -78,6 +79,16 @@ class LightVisibility {
   virtual ~LightVisibility() = default;
   virtual void visibility(const Tracer& tracer, const SurfacePoint& sp, int depth,
                           const uint8_t* need, float* S, RayCounters& rc) const = 0;
+  // The same for the n <= 16 primary hits of a pixel block; need and S are
+  // [point][light]. The default asks visibility() point by point.
+  virtual void visibility16(const Tracer& tracer, const SurfacePoint* sp, int n,
+                            const uint8_t* need, float* S, RayCounters& rc) const;
+  // true: S_l already holds the cosine factor of the light's diffuse term
+  // (an area light's cosine varies over the light; the term is their mean).
+  virtual bool includes_cosine() const { return false; }
+  // A light is needed where n.(light - p) > -front_margin: an area light of
+  // radius R lights a point whose tangent plane cuts it.
+  virtual float front_margin(int /*light*/) const { return 0.0f; }
 };
 
 // The kernel's view of the scene's objects (pointers into `scene`).
@@ -107,6 +118,12 @@ class Tracer {
   // as 16-wide packets, one per light: need and S are [point][light].
   void shadow_rays16(const SurfacePoint* sp, int count, const uint8_t* need, float* S,
                      RayCounters& rc) const;
+  // S_l of up to 16 coherent primary hits by this tracer's visibility policy
+  // (rt: shadow_rays16).
+  void block_visibility(const SurfacePoint* sp, int count, const uint8_t* need, float* S,
+                        RayCounters& rc) const {
+    vis_->visibility16(*this, sp, count, need, S, rc);
+  }
   // The closest hit of one ray (no hit: RayHitRecord::hit() is false).
   RayHitRecord closest_hit(glm::vec3 org, glm::vec3 dir) const;
   // Finds the closest hit, then shades it.
@@ -136,6 +153,8 @@ class Tracer {
   const EmbreeKernel& k_;
   const LightVisibility* vis_;
   std::vector<ObjectShading> shading_;  // per object
+  bool cosine_in_S_ = false;            // vis_->includes_cosine()
+  std::vector<float> front_margin_;     // per light: -vis_->front_margin(l)
 };
 
 // Small and called per pixel: inline.
@@ -160,7 +179,8 @@ inline int Tracer::lights_needed(const SurfacePoint& sp, uint8_t* need) const {
     need[l] = 0;
     if (!lit) continue;
     glm::vec3 L = scene_.lights[l].position - sp.p;
-    if (glm::dot(sp.n, L) > 0.0f) need[l] = 1, ++count;
+    // front_margin_ is -0 for point lights: the test is then n.L > 0.
+    if (glm::dot(sp.n, L) > front_margin_[l]) need[l] = 1, ++count;
   }
   return count;
 }
@@ -169,6 +189,13 @@ inline glm::vec3 Tracer::local_term(const SurfacePoint& sp, const uint8_t* need,
                                     const float* S) const {
   const ObjectShading& o = shading_[sp.object];
   glm::vec3 color = o.ambient;
+  if (cosine_in_S_) {
+    // S_l = the mean of cos * T over the light (skipped where exactly 0).
+    for (size_t l = 0; l < scene_.lights.size(); ++l)
+      if (need[l] && (S[l] > 0.0f || S[l] < 0.0f))
+        color += o.kd * scene_.lights[l].intensity * S[l];
+    return color;
+  }
   for (size_t l = 0; l < scene_.lights.size(); ++l) {
     if (!need[l] || !(S[l] > 0.0f)) continue;
     const PointLight& light = scene_.lights[l];

@@ -2,7 +2,7 @@ find_package(Catch2 2 REQUIRED)
 include(Catch)
 file(GLOB LMM_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_executable(lmm_tests ${LMM_TEST_SOURCES})
-target_link_libraries(lmm_tests PRIVATE lmm_pipeline lmm_core lmm_silhouette Catch2::Catch2 tinyexr::tinyexr PkgConfig::STB)
+target_link_libraries(lmm_tests PRIVATE lmm_bench lmm_pipeline lmm_core lmm_silhouette Catch2::Catch2 tinyexr::tinyexr PkgConfig::STB)
 target_compile_definitions(lmm_tests PRIVATE
   LMM_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
   LMM_BINARY="$<TARGET_FILE:lmm>"

@@ -12,8 +12,10 @@
 #include "core/error.h"
 #include "core/metrics.h"
 #include "core/metrics_leak.h"
+#include "core/scene.h"
 #include "pipeline/module_registry.h"
 #include "tests/test_util.h"
+#include "tools/bench/bench.h"
 
 using namespace lmm;
 using namespace lmm::test;
@@ -128,7 +130,9 @@ TEST_CASE("cli: lmm bench --quick writes every output", "[bench][cli]") {
   for (const ModuleInfo& m : reg.modules())
     if (m.usable && m.name != "reference") usable.insert(m.name);
   std::string err;
-  const int rc = run_lmm(fmt::format("bench --quick --out {}", (d / "out").string()), &err);
+  const int rc = run_lmm(fmt::format("bench --quick --out {} --cache-dir {}", (d / "out").string(),
+                                     (d / "cache").string()),
+                         &err);
   ::unsetenv("LMM_MODULE_PATH");
   INFO(err);
   REQUIRE(rc == 0);
@@ -152,17 +156,34 @@ TEST_CASE("cli: lmm bench --quick writes every output", "[bench][cli]") {
     return row.at(size_t(it - header.begin()));
   };
   std::set<std::string> methods;
-  size_t rows = 0;
+  size_t rows = 0, equal_time_rows = 0;
   for (size_t i = 1; i < lines.size(); ++i) {
     if (lines[i].empty()) continue;
     const std::vector<std::string> row = split(lines[i], ',');
     REQUIRE(row.size() == header.size());
-    ++rows;
-    methods.insert(col(row, "method"));
     REQUIRE(col(row, "scene") == "gazebo");
     REQUIRE(col(row, "size") == "256");
     REQUIRE(std::stod(col(row, "total_s")) > 0.0);
-    if (col(row, "method") == "rt") {
+    // Every run is measured against the area reference, and none equals it.
+    REQUIRE(std::stod(col(row, "rmse_vs_area")) > 0.0);
+    REQUIRE(std::stod(col(row, "psnr_vs_area")) ==
+            Approx(-20.0 * std::log10(std::stod(col(row, "rmse_vs_area")))).epsilon(1e-4));
+    const std::string method = col(row, "method");
+    if (!col(row, "equal_time_of").empty()) {
+      REQUIRE(method == "area:" + col(row, "light_samples"));
+      ++equal_time_rows;
+      continue;
+    }
+    ++rows;
+    methods.insert(method);
+    if (method.rfind("area:", 0) == 0) {
+      REQUIRE(method == "area:" + col(row, "light_samples"));
+      REQUIRE(col(row, "h").empty());
+      REQUIRE(col(row, "leak").empty());
+      REQUIRE(std::stod(col(row, "rt_rmse")) > 0.0);  // soft shadows: not rt's image
+      continue;
+    }
+    if (method == "rt") {
       REQUIRE(std::stod(col(row, "rt_rmse")) == 0.0);
       REQUIRE(std::stod(col(row, "leak")) == 0.0);
       REQUIRE(std::stod(col(row, "leak_3d")) == 0.0);
@@ -188,10 +209,12 @@ TEST_CASE("cli: lmm bench --quick writes every output", "[bench][cli]") {
     }
     if (col(row, "method") == "lmm+embree") REQUIRE(std::stod(col(row, "embree_rmse")) == 0.0);
   }
-  std::set<std::string> expected{"rt"};
+  std::set<std::string> expected{"rt", "area:4", "area:16", "area:64"};
   for (const std::string& m : usable) expected.insert("lmm+" + m);
   REQUIRE(methods == expected);
   REQUIRE(rows == expected.size());
+  REQUIRE(equal_time_rows == usable.size());  // one per lmm row
+  REQUIRE_THAT(err, Contains("area reference (256 samples) rendered"));
 
   const std::string html = read_text(d / "out" / "index.html");
   REQUIRE_THAT(html, Contains("src=\"images/gazebo_256_rt.png\"") &&
@@ -201,6 +224,8 @@ TEST_CASE("cli: lmm bench --quick writes every output", "[bench][cli]") {
     REQUIRE(fs::file_size(d / "out" / "images" / img) > 0);
   const std::string md = read_text(d / "out" / "results.md");
   REQUIRE_THAT(md, Contains("| scene | image | h | r/h | RT | LMM | LMM paper |"));
+  REQUIRE_THAT(md, Contains("### Equal time: LMM against sampling the light"));
+  REQUIRE_THAT(read_text(d / "out" / "plot.gp"), Contains("pareto_area.dat"));
 }
 
 TEST_CASE("cli: lmm bench refuses a missing module or scene by name", "[bench][cli]") {
@@ -212,4 +237,43 @@ TEST_CASE("cli: lmm bench refuses a missing module or scene by name", "[bench][c
   REQUIRE(run_lmm(fmt::format("bench --quick --scenes nowhere --out {}", d.path.string()), &err) ==
           1);
   REQUIRE_THAT(err, Contains("nowhere.json") && Contains("does not exist"));
+}
+
+TEST_CASE("bench: the area reference is cached by scene content, size, radii and samples",
+          "[bench][cli][area]") {
+  Scene s = load_scene(fs::path(LMM_SCENES_DIR) / "default.json");
+  s.camera.width = s.camera.height = 32;
+  const std::string key = bench::reference_key(s, 16);
+  REQUIRE(bench::reference_key(s, 16) == key);
+  REQUIRE(bench::reference_key(s, 64) != key);
+  Scene t = s;
+  t.lights[1].radius *= 1.5f;
+  REQUIRE(bench::reference_key(t, 16) != key);
+  t = s;
+  t.camera.width = 33;
+  REQUIRE(bench::reference_key(t, 16) != key);
+  t = s;
+  t.objects[2].positions[0].y += 1e-3f;
+  REQUIRE(bench::reference_key(t, 16) != key);
+
+  TempDir d("bench_cache");
+  const std::string args = fmt::format(
+      "bench --scenes default --sizes 32 --h 2 --r-over-h 2.1 --methods rt --node-samples 0 "
+      "--reference area:16 --out {} --cache-dir {}",
+      (d / "out").string(), (d / "cache").string());
+  std::string err;
+  REQUIRE(run_lmm(args, &err) == 0);
+  REQUIRE_THAT(err, Contains("area reference (16 samples) rendered"));
+  size_t entries = 0;
+  for (const auto& e : fs::directory_iterator(d / "cache" / "references"))
+    entries += e.path().extension() == ".pfm";
+  REQUIRE(entries == 1);
+  REQUIRE(run_lmm(args, &err) == 0);
+  REQUIRE_THAT(err, Contains("area reference (16 samples) read from"));
+  REQUIRE(run_lmm(args + " --no-cache", &err) == 0);
+  REQUIRE_THAT(err, Contains("area reference (16 samples) rendered"));
+  std::string bad = args;
+  bad.replace(bad.find("area:16"), 7, "area:0");
+  REQUIRE(run_lmm(bad, &err) != 0);
+  REQUIRE_THAT(err, Contains("--reference area:0") && Contains("1 to"));
 }

@@ -17,4 +17,14 @@ inline const CLI::Validator kPositiveNumber(
     },
     "POSITIVE");
 
+// A finite number >= 0.
+inline const CLI::Validator kNonNegativeNumber(
+    [](std::string& s) -> std::string {
+      double v = 0;
+      if (!CLI::detail::lexical_cast(s, v) || !(v >= 0) || !std::isfinite(v))
+        return "must be a finite number >= 0, got " + s;
+      return {};
+    },
+    "NONNEGATIVE");
+
 }  // namespace lmm

@@ -1,6 +1,7 @@
 // `lmm`: the command-line renderer. Subcommands:
-//   lmm render SCENE.json -o OUT [--size WxH] [--threads N] [--method rt|lmm]
+//   lmm render SCENE.json -o OUT [--size WxH] [--threads N] [--method rt|lmm|area]
 //              [--quiet] [--stats-json FILE] [--h H] [--r-over-h R]
+//              [--light-radius R] [--light-samples N]
 //              [--visibility NAME] [--camera-depth NAME]
 //   lmm modules
 //   lmm compare A B [--heatmap OUT.png] [--json]
@@ -22,6 +23,7 @@
 #include "core/image.h"
 #include "core/metrics.h"
 #include "core/scene.h"
+#include "pipeline/area_light.h"
 #include "pipeline/module_registry.h"
 #include "pipeline/render.h"
 #include "tools/bench/bench_cli.h"
@@ -46,7 +48,8 @@ extern "C" void on_signal(int sig) {
 
 struct RenderArgs {
   std::string scene, output, size, method, stats_json, visibility, camera_depth, module_options;
-  std::optional<double> h, r_over_h;
+  std::optional<double> h, r_over_h, light_radius;
+  std::optional<int> light_samples;
   int threads = 0;
   bool quiet = false;
   bool replay_shade = false;
@@ -133,6 +136,13 @@ int run_render(const RenderArgs& a) {
     scene.camera.height = std::stoi(m[2]);
   }
   if (!a.method.empty()) scene.render.method = a.method;
+  if ((a.light_radius || a.light_samples) && scene.render.method != "area")
+    throw lmm::InputError(fmt::format(
+        "{} applies to --method area only (this render's method is {}); add --method area",
+        a.light_radius ? "--light-radius" : "--light-samples", scene.render.method));
+  if (a.light_radius)
+    for (lmm::PointLight& l : scene.lights) l.radius = float(*a.light_radius);
+  if (a.light_samples) scene.render.light_samples = *a.light_samples;
   if (a.h) scene.render.lightmesh.h = *a.h;
   if (a.r_over_h) scene.render.lightmesh.r_over_h = *a.r_over_h;
   if (!a.visibility.empty()) scene.render.visibility = a.visibility;
@@ -187,8 +197,11 @@ int main(int argc, char** argv) {
   render->add_option("--size", ra.size, "Image size WIDTHxHEIGHT (overrides the scene's camera)");
   render->add_option("--threads", ra.threads, "Worker threads (default: all cores)")
       ->check(CLI::Range(1, 1024));
-  render->add_option("--method", ra.method, "rt (one shadow ray per light) or lmm (light mesh)")
-      ->check(CLI::IsMember({"rt", "lmm"}));
+  render
+      ->add_option("--method", ra.method,
+                   "rt (one shadow ray per light), lmm (light mesh) or area (each light a "
+                   "sphere of its radius, sampled by shadow rays)")
+      ->check(CLI::IsMember({"rt", "lmm", "area"}));
   render->add_flag("-q,--quiet", ra.quiet, "No progress bar and no statistics on stderr");
   render->add_option("--stats-json", ra.stats_json,
                      "Also write the statistics as JSON to this file");
@@ -196,6 +209,17 @@ int main(int argc, char** argv) {
       ->check(lmm::kPositiveNumber);
   render->add_option("--r-over-h", ra.r_over_h, "lmm: interpolation radius over h (default 2.1)")
       ->check(lmm::kPositiveNumber);
+  render
+      ->add_option("--light-radius", ra.light_radius,
+                   "area: every light's radius in scene units (default: the scene's "
+                   "lights[].radius)")
+      ->check(lmm::kNonNegativeNumber);
+  render
+      ->add_option("--light-samples", ra.light_samples,
+                   fmt::format("area: shadow rays per light and shading point, 1 to {} "
+                               "(default 64; 1 samples the light's centre)",
+                               lmm::kMaxLightSamples))
+      ->check(CLI::Range(1, lmm::kMaxLightSamples));
   render->add_option(
       "--visibility", ra.visibility,
       "lmm: module that fills node visibility (name from `lmm modules`, or a .so path)");

@@ -1,11 +1,16 @@
 // `lmm bench` (issue 6): the paper's experiment on our scenes. Renders a matrix
 // of scene x size x h x r/h with RT and with LMM under every usable visibility
 // module, in-process (pipeline render(), so RenderStats come directly), and
-// measures each run against two references rendered in the same bench:
+// measures each run against three references:
 //   LMM with the `embree` module  the back end's fidelity (image metrics and
 //                                 node-visibility disagreement)
 //   RT                            the method's deviation (image metrics and
 //                                 the leak, core/metrics_leak.h)
+//   area:N (--reference)          the distance from the soft shadows of lights
+//                                 of the scenes' radii: method area with many
+//                                 samples, cached on disk (reference.cpp)
+// Rows area:4, area:16, area:64 (method area) are the obvious alternative to
+// LMM; each LMM row also gets an area run of the same cost (equal time).
 // Outputs under --out: bench.csv, results.md (the paper's table layout with
 // the paper's seconds beside ours), speed_vs_error.png (gnuplot), index.html
 // with images and heat maps. See docs/benchmarks.md for every column.
@@ -18,12 +23,19 @@
 #include <string>
 #include <vector>
 
+#include "core/image.h"
 #include "core/metrics.h"
 #include "core/metrics_leak.h"
+#include "core/scene.h"
 #include "pipeline/module_registry.h"
 #include "pipeline/stats.h"
 
 namespace lmm::bench {
+
+// Chosen from a measured convergence curve (docs/benchmarks.md, "The area
+// reference"): at 1024 samples every bench scene is within a tenth of the
+// smallest RMSE the bench reports of its 4096-sample image.
+inline constexpr int kDefaultReferenceSamples = 1024;
 
 struct Options {
   std::filesystem::path
@@ -33,7 +45,13 @@ struct Options {
   std::vector<int> sizes{1024, 2048};
   std::vector<double> h{2.0, 1.0};  // the paper's row order
   std::vector<double> r_over_h{2.1, 3.1};
-  std::vector<std::string> methods;  // empty: rt, lmm+embree, lmm+<every other usable module>
+  std::vector<std::string> methods;  // empty: rt, lmm+embree, lmm+<every other usable module>,
+                                     // area:4, area:16, area:64
+  std::string reference;             // --reference area:N as given
+  int reference_samples = kDefaultReferenceSamples;  // its N
+  std::filesystem::path cache_dir;                   // empty: default_cache_dir()
+  bool no_cache = false;                             // render the references even when cached
+  bool equal_time = true;                            // an area run at each LMM row's cost
   int repeat = 1;
   int threads = 0;                   // 0: all cores
   double heat_scale = 32.0 / 255.0;  // error shown white in the heat maps
@@ -43,12 +61,15 @@ struct Options {
   std::string command_line;  // for the report
 };
 
-// A method: "rt", or "lmm+<module>".
+// A method: "rt", "lmm+<module>" or "area:<samples>".
 struct Method {
   std::string name;    // "rt" or "lmm+embree", ...
-  std::string module;  // empty for rt
+  std::string module;  // empty for rt and area
   ModuleInfo info;     // the module (lmm only)
+  int samples = 0;     // area: light samples; 0 otherwise
 };
+// "area:N" -> N, throwing InputError naming `what` for anything else.
+int parse_area_method(const std::string& spec, const std::string& what);
 
 struct MethodPlan {
   std::vector<Method> methods;     // rt first, lmm+embree second
@@ -72,6 +93,8 @@ struct Run {
   int size = 0;
   double h = 0, r_over_h = 0;  // 0 for rt
   std::string method, module;
+  int samples = 0;               // area runs: light samples
+  std::string equal_time_of;     // an area run sized to cost the same as this lmm row's method
   std::vector<double> total_s;   // per repetition: sum of the render's stages
   std::vector<double> render_s;  // per repetition: first ray to last pixel
   std::vector<std::pair<std::string, std::vector<double>>> stages;  // per repetition
@@ -82,7 +105,7 @@ struct Run {
   // host's speed between repetitions does not skew it).
   std::vector<double> fill_embree_s, shade_embree_s, fill_ratio, shade_ratio;
   size_t peak_rss = 0;  // bytes, largest over the repetitions (VmHWM, reset before each)
-  std::optional<ImageErrors> vs_embree, vs_rt;
+  std::optional<ImageErrors> vs_embree, vs_rt, vs_area;
   std::optional<NodeDisagreement> nodes;
   std::optional<LeakResult> leak;     // image space: r projected at the pixel's depth
   std::optional<LeakResult> leak_3d;  // scene space: r between hit points
@@ -133,6 +156,22 @@ NodeDisagreement node_disagreement(const Scene& scene, const ModuleInfo& candida
 
 std::string machine_description();
 
+// The area-light reference of one scene at its camera's size (reference.cpp):
+// method area with `samples` samples, read from the cache when a render of
+// the same scene content, size, light radii and samples is there.
+struct Reference {
+  Image image;
+  std::filesystem::path file;  // the cache entry
+  bool from_cache = false;
+  double seconds = 0;  // the render's time when made here
+};
+// $LMM_CACHE_DIR, else $XDG_CACHE_HOME/lmm, else $HOME/.cache/lmm.
+std::filesystem::path default_cache_dir();
+// A digest of everything a render of method area depends on.
+std::string reference_key(const Scene& scene, int samples);
+Reference area_reference(const Scene& scene, const std::string& scene_name, int samples,
+                         const Options& o);
+
 // Reports (report_*.cpp). Writers throw IoError when a file cannot be
 // written; write_plot returns false when gnuplot did not make the PNG (its
 // output is in plot.log).
@@ -151,6 +190,8 @@ struct Table {
   std::vector<std::vector<std::string>> rows;
 };
 std::vector<Table> result_tables(const Report& r);
+// Errors against the area reference, and the equal-time comparison (report_area.cpp).
+std::vector<Table> area_tables(const Report& r);
 std::string to_markdown(const Table& t);
 std::string to_html(const Table& t);
 std::string html_escape(const std::string& s);

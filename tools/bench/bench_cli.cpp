@@ -33,9 +33,21 @@ CLI::App* add_subcommand(CLI::App& app, Options& o) {
       ->check(kPositiveNumber)
       ->capture_default_str();
   b->add_option("--methods", o.methods,
-                "Methods, comma-separated: rt, lmm+MODULE (or MODULE). Default: rt, lmm+embree "
-                "and lmm with every other usable module except the slow `reference`")
+                "Methods, comma-separated: rt, lmm+MODULE (or MODULE), area:N (N light samples). "
+                "Default: rt, lmm+embree, lmm with every other usable module except the slow "
+                "`reference`, area:4, area:16, area:64")
       ->delimiter(',');
+  b->add_option("--reference", o.reference,
+                fmt::format("The soft-shadow reference every run is measured against: area:N, "
+                            "method area with N light samples (default area:{}); cached",
+                            kDefaultReferenceSamples));
+  b->add_option("--cache-dir", o.cache_dir,
+                "Where references are cached (default: $LMM_CACHE_DIR, else "
+                "$XDG_CACHE_HOME/lmm, else ~/.cache/lmm)");
+  b->add_flag("--no-cache", o.no_cache,
+              "Render the references again (and replace the cached ones)");
+  b->add_flag("!--no-equal-time", o.equal_time,
+              "Skip the area run of equal cost that each lmm row otherwise gets");
   b->add_option("--repeat", o.repeat, "Repetitions of each run (median and min..max reported)")
       ->check(CLI::Range(1, 100))
       ->capture_default_str();
@@ -64,7 +76,9 @@ int run_subcommand(const CLI::App& sub, Options& o, int argc, char** argv) {
     if (!sub.count("--h")) o.h = {2.0};
     if (!sub.count("--r-over-h")) o.r_over_h = {2.1};
     if (!sub.count("--node-samples")) o.node_samples = 32;
+    if (!sub.count("--reference")) o.reference = "area:256";
   }
+  if (!o.reference.empty()) o.reference_samples = parse_area_method(o.reference, "--reference");
   o.command_line = "lmm";
   for (int i = 1; i < argc; ++i) o.command_line += std::string(" ") + argv[i];
   return run(o);

@@ -7,6 +7,7 @@
 #include <set>
 
 #include "core/error.h"
+#include "pipeline/area_light.h"
 #include "tools/bench/bench.h"
 
 namespace lmm::bench {
@@ -34,6 +35,19 @@ Method lmm_method(const ModuleInfo& m) {
 
 }  // namespace
 
+int parse_area_method(const std::string& spec, const std::string& what) {
+  const std::string digits = spec.rfind("area:", 0) == 0 ? spec.substr(5) : "";
+  const bool ok =
+      !digits.empty() && digits.size() <= 6 &&
+      std::all_of(digits.begin(), digits.end(), [](char c) { return c >= '0' && c <= '9'; });
+  const int n = ok ? std::stoi(digits) : 0;
+  if (n < 1 || n > kMaxLightSamples)
+    throw InputError(
+        fmt::format("{} {}: expected area:N with N light samples, 1 to {} (e.g. area:64)", what,
+                    spec, kMaxLightSamples));
+  return n;
+}
+
 MethodPlan plan_methods(const Options& o, const ModuleRegistry& reg) {
   MethodPlan plan;
   const ModuleInfo* embree = find(reg, "embree");
@@ -45,11 +59,12 @@ MethodPlan plan_methods(const Options& o, const ModuleRegistry& reg) {
   std::vector<std::string> wanted;
   if (!o.methods.empty()) {
     for (std::string m : o.methods) {
-      if (m != "rt" && m.rfind("lmm+", 0) != 0) m = "lmm+" + m;  // a bare module name
+      if (m != "rt" && m.rfind("lmm+", 0) != 0 && m.rfind("area", 0) != 0)
+        m = "lmm+" + m;  // a bare module name
       if (std::find(wanted.begin(), wanted.end(), m) == wanted.end()) wanted.push_back(m);
     }
   } else {
-    wanted = {"rt", "lmm+embree"};
+    wanted = {"rt", "lmm+embree", "area:4", "area:16", "area:64"};
     std::set<std::string> seen{"embree"};
     for (const ModuleInfo& m : reg.modules()) {
       if (!seen.insert(m.name).second) continue;  // a second file of the same name: the first wins
@@ -77,6 +92,11 @@ MethodPlan plan_methods(const Options& o, const ModuleRegistry& reg) {
   for (const std::string& w : wanted) {
     if (w == "rt") {
       rt = true;
+      continue;
+    }
+    if (w.rfind("area", 0) == 0) {
+      const int n = parse_area_method(w, "--methods");
+      plan.methods.push_back({fmt::format("area:{}", n), "", {}, n});
       continue;
     }
     const std::string name = w.substr(4);

@@ -43,7 +43,8 @@ const char* const kCsvHeader =
     "lazy_nodes,lightmesh_bytes,mask_bytes,peak_rss_bytes,embree_rmse,embree_psnr,"
     "embree_max_abs,embree_frac_over_1_255,node_samples,node_differ,node_disagree,rt_rmse,"
     "rt_psnr,rt_max_abs,rt_frac_over_1_255,leak,leak_pixels,leak_domain,leak_3d,leak_3d_pixels,"
-    "fill_embree_s,shade_embree_s,fill_ratio,shade_ratio,times_s";
+    "fill_embree_s,shade_embree_s,fill_ratio,shade_ratio,times_s,light_samples,rmse_vs_area,"
+    "psnr_vs_area,equal_time_of";
 
 void write_csv(const Report& rep, const std::filesystem::path& file) {
   std::ostringstream out;
@@ -98,6 +99,10 @@ void write_csv(const Report& rep, const std::filesystem::path& file) {
       times += num(t);
     }
     c.push_back(times);
+    c.push_back(r.samples ? std::to_string(r.samples) : "");
+    c.push_back(r.vs_area ? num(r.vs_area->rmse) : "");
+    c.push_back(r.vs_area ? num(r.vs_area->psnr) : "");
+    c.push_back(r.equal_time_of);
     for (size_t i = 0; i < c.size(); ++i) out << (i ? "," : "") << c[i];
     out << "\n";
   }

@@ -59,10 +59,14 @@ void write_html(const Report& rep, const std::filesystem::path& file, bool have_
   for (const std::string& scene : rep.opt.scenes)
     for (int size : rep.opt.sizes) {
       s += fmt::format("<h3>{} {}²</h3>\n", html_escape(scene), size);
+      // rt and the area rows (the equal-time area runs keep no picture).
+      std::string plain;
       for (const Run& r : rep.runs)
-        if (r.module.empty() && r.scene == scene && r.size == size)
-          s +=
-              "<div>" + figure(r.image, fmt::format("rt, {:.3f} s", r.median_total())) + "</div>\n";
+        if (r.module.empty() && !r.image.empty() && r.scene == scene && r.size == size)
+          plain +=
+              figure(r.image, fmt::format("{}, {:.3f} s, RMSE vs area reference {:.4g}", r.method,
+                                          r.median_total(), r.vs_area ? r.vs_area->rmse : 0.0));
+      s += "<div>" + plain + "</div>\n";
       for (double h : rep.opt.h)
         for (double q : rep.opt.r_over_h) {
           std::string row;

@@ -4,6 +4,7 @@
 //   2. average time saved per scene, ours and the paper's
 //   3. errors against RT and against LMM with the embree module
 //   4. stages, rays, nodes and memory
+//   5, 6. against the area-light reference (report_area.cpp)
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -258,12 +259,13 @@ std::vector<Table> result_tables(const Report& rep) {
          lmm ? fmt::format("{:g}", r.r_over_h) : "", r.method, st("bvh.build"),
          st("lightmesh.setup"), st("camera.depth"), st("lightmesh.fill"), st("shade"),
          ratio(r.fill_ratio), ratio(r.shade_ratio),
-         fmt::format("{:.2f} M", r.stats.rays.shadow * 1e-6),
+         fmt::format("{:.2f} M", double(r.stats.rays.shadow + r.stats.rays.area_shadow) * 1e-6),
          lmm ? fmt::format("{:.2f} M", lm.value("segment_tests", uint64_t(0)) * 1e-6) : "—",
          lmm ? std::to_string(touched) : "—", lmm ? fmt::format("{:.1f}", mib) : "—",
          fmt::format("{:.0f}", double(r.peak_rss) / (1024.0 * 1024.0))});
   }
   out.push_back(w);
+  for (Table& x : area_tables(rep)) out.push_back(std::move(x));
   return out;
 }
 

@@ -12,6 +12,7 @@
 #include "core/error.h"
 #include "core/image.h"
 #include "core/scene.h"
+#include "pipeline/area_light.h"
 #include "pipeline/render.h"
 #include "tools/bench/bench.h"
 #include "tools/bench/pictures.h"
@@ -68,7 +69,9 @@ Run render_run(Scene& scene, const std::string& scene_name, const Method& m, dou
   run.r_over_h = m.module.empty() ? 0.0 : q;
   run.method = m.name;
   run.module = m.module;
-  scene.render.method = m.module.empty() ? "rt" : "lmm";
+  run.samples = m.samples;
+  scene.render.method = m.samples ? "area" : m.module.empty() ? "rt" : "lmm";
+  scene.render.light_samples = m.samples ? m.samples : scene.render.light_samples;
   if (!m.module.empty()) {
     scene.render.visibility = m.module;
     scene.render.lightmesh.h = h;
@@ -118,6 +121,8 @@ void print_progress(Progress& p, const Run& r) {
   line += fmt::format("{}: {:.3f} s", r.method, r.median_total());
   if (r.total_s.size() > 1) line += fmt::format(" ({:.3f}..{:.3f})", r.min_total(), r.max_total());
   if (r.vs_rt && !r.module.empty()) line += fmt::format(", rmse vs rt {:.4g}", r.vs_rt->rmse);
+  if (r.vs_area) line += fmt::format(", rmse vs area ref {:.4g}", r.vs_area->rmse);
+  if (!r.equal_time_of.empty()) line += fmt::format(" (equal time of {})", r.equal_time_of);
   if (r.leak && r.leak_3d && !r.module.empty())
     line += fmt::format(", leak {:.4g} (3D {:.4g})", r.leak->share, r.leak_3d->share);
   if (r.vs_embree && r.module != "embree")
@@ -130,8 +135,25 @@ void print_progress(Progress& p, const Run& r) {
 std::string file_stem(const Run& r) {
   std::string m = r.method;
   std::replace(m.begin(), m.end(), '+', '-');
+  std::replace(m.begin(), m.end(), ':', '-');
   if (r.module.empty()) return fmt::format("{}_{}_{}", r.scene, r.size, m);
   return fmt::format("{}_{}_h{}_r{}_{}", r.scene, r.size, fmt_num(r.h), fmt_num(r.r_over_h), m);
+}
+
+// Method area with the sample count whose time, on the line a + b N fitted
+// by least squares to the area rows' median times, is `seconds`.
+Method equal_time_method(const std::vector<Run>& area_rows, double seconds) {
+  double sn = 0, st = 0, snn = 0, snt = 0;
+  const double k = double(area_rows.size());
+  for (const Run& r : area_rows) {
+    const double n = r.samples, t = r.median_total();
+    sn += n, st += t, snn += n * n, snt += n * t;
+  }
+  const double b = (k * snt - sn * st) / (k * snn - sn * sn), a = (st - b * sn) / k;
+  double n = b > 0 ? (seconds - a) / b : 1.0;
+  n = std::clamp(std::round(n), 1.0, double(kMaxLightSamples));
+  const int samples = int(n);
+  return {fmt::format("area:{}", samples), "", {}, samples};
 }
 
 }  // namespace
@@ -175,9 +197,14 @@ int run(const Options& o) {
   const MethodPlan plan = plan_methods(o, reg);
   for (const std::string& n : plan.notes) fmt::print(stderr, "bench: {}\n", n);
 
+  std::vector<const Method*> area_methods, lmm_methods;
+  for (size_t k = 1; k < plan.methods.size(); ++k)
+    (plan.methods[k].samples ? area_methods : lmm_methods).push_back(&plan.methods[k]);
   Progress prog;
   const size_t configs = o.h.size() * o.r_over_h.size();
-  prog.total = int(o.scenes.size() * o.sizes.size() * (1 + configs * (plan.methods.size() - 1)));
+  const bool equal_time = o.equal_time && area_methods.size() >= 2;
+  prog.total = int(o.scenes.size() * o.sizes.size() *
+                   (1 + area_methods.size() + configs * lmm_methods.size() * (equal_time ? 2 : 1)));
   std::vector<Run> runs;
   std::vector<std::string> notes = plan.notes;
   const PictureOptions pic{o.out, o.thumb, o.heat_scale};
@@ -204,18 +231,39 @@ int run(const Options& o) {
       rt.leak = leak_share(rt_img, rt_img, shadows.edge_distance, radius_px(shadows, 0.0));
       rt.leak_3d = leak_share_3d(rt_img, rt_img, shadows.points, shadows.edge, shadows.domain, 0.0);
       rt.image = write_render(pic, rt_img, file_stem(rt), scene.encoding);
+      const Reference area_ref = area_reference(scene, name, o.reference_samples, o);
+      fmt::print(stderr, "bench: area reference ({} samples) {} {}\n", o.reference_samples,
+                 area_ref.from_cache
+                     ? "read from"
+                     : fmt::format("rendered in {:.1f} s, cached in", area_ref.seconds),
+                 area_ref.file.string());
+      rt.vs_area = compare_images(area_ref.image, rt_img);
       print_progress(prog, rt);
       runs.push_back(std::move(rt));
+
+      // Area rows: like rt, once per scene and size.
+      const size_t first_area = runs.size();
+      for (const Method* m : area_methods) {
+        Image img;
+        Run r = render_run(scene, name, *m, 0, 0, o, img);
+        r.vs_rt = compare_images(rt_img, img);
+        r.vs_area = compare_images(area_ref.image, img);
+        r.image = write_render(pic, img, file_stem(r), scene.encoding);
+        print_progress(prog, r);
+        runs.push_back(std::move(r));
+      }
+      const std::vector<Run> area_rows(runs.begin() + long(first_area), runs.end());
 
       for (double h : o.h)
         for (double q : o.r_over_h) {
           Image ref;
-          for (size_t k = 1; k < plan.methods.size(); ++k) {
-            const Method& m = plan.methods[k];
+          for (size_t k = 0; k < lmm_methods.size(); ++k) {
+            const Method& m = *lmm_methods[k];
             Image img;
             Run r = render_run(scene, name, m, h, q, o, img);
             const std::string stem = file_stem(r);
             r.vs_rt = compare_images(rt_img, img);
+            r.vs_area = compare_images(area_ref.image, img);
             const std::vector<float> rpx = radius_px(shadows, h * q);
             r.leak = leak_share(rt_img, img, shadows.edge_distance, rpx);
             r.leak_map =
@@ -224,7 +272,7 @@ int run(const Options& o) {
                 leak_share_3d(rt_img, img, shadows.points, shadows.edge, shadows.domain, h * q);
             r.image = write_render(pic, img, stem, scene.encoding);
             r.heat_rt = write_heatmap(pic, rt_img, img, "heat_rt_" + stem);
-            if (k == 1) {
+            if (k == 0) {
               ref = std::move(img);
               r.vs_embree = compare_images(ref, ref);
             } else {
@@ -234,7 +282,20 @@ int run(const Options& o) {
                                           o.node_samples);
             }
             print_progress(prog, r);
+            const double lmm_time = r.median_total();
+            const std::string of = fmt::format("{} h={:g} r/h={:g}", r.method, h, q);
             runs.push_back(std::move(r));
+            if (!equal_time) continue;
+            // The area sample count of the same cost, from the area rows'
+            // times (a + b N: primary work plus N shadow rays per light).
+            const Method eq = equal_time_method(area_rows, lmm_time);
+            Image area_img;
+            Run a = render_run(scene, name, eq, 0, 0, o, area_img);
+            a.equal_time_of = of;
+            a.vs_rt = compare_images(rt_img, area_img);
+            a.vs_area = compare_images(area_ref.image, area_img);
+            print_progress(prog, a);
+            runs.push_back(std::move(a));
           }
         }
     }

@@ -1,0 +1,102 @@
+// The bench's area-light reference (bench.h): method area with many samples,
+// paid once per machine. Cache entries are PFM files (float, exact) named by
+// the scene and a digest of what the render depends on: the scene's content
+// as loaded (camera and size, lights with their radii, materials, every
+// vertex and triangle), the sample count and the sampling's version.
+#include <fmt/format.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <cstring>
+
+#include "core/error.h"
+#include "pipeline/render.h"
+#include "tools/bench/bench.h"
+
+namespace lmm::bench {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+// Bump when method area's sampling changes: old cache entries then miss.
+constexpr int kAreaSamplingVersion = 1;
+
+// 64-bit FNV-1a over the bytes fed to it.
+struct Digest {
+  uint64_t h = 0xcbf29ce484222325ull;
+  void bytes(const void* p, size_t n) {
+    const auto* c = static_cast<const unsigned char*>(p);
+    for (size_t i = 0; i < n; ++i) h = (h ^ c[i]) * 0x100000001b3ull;
+  }
+  template <class T>
+  void pod(const T& v) {
+    bytes(&v, sizeof v);
+  }
+  template <class T>
+  void vec(const std::vector<T>& v) {
+    pod(v.size());
+    if (!v.empty()) bytes(v.data(), v.size() * sizeof(T));
+  }
+};
+
+}  // namespace
+
+fs::path default_cache_dir() {
+  if (const char* d = std::getenv("LMM_CACHE_DIR"); d && *d) return d;
+  if (const char* d = std::getenv("XDG_CACHE_HOME"); d && *d) return fs::path(d) / "lmm";
+  if (const char* d = std::getenv("HOME"); d && *d) return fs::path(d) / ".cache" / "lmm";
+  return fs::temp_directory_path() / "lmm-cache";
+}
+
+std::string reference_key(const Scene& s, int samples) {
+  Digest d;
+  d.pod(kAreaSamplingVersion), d.pod(samples);
+  const Camera& c = s.camera;
+  d.pod(c.eye), d.pod(c.look_at), d.pod(c.up), d.pod(c.fov_y_deg), d.pod(c.width), d.pod(c.height);
+  d.pod(s.background), d.pod(s.ambient), d.pod(s.max_depth);
+  for (const PointLight& l : s.lights) d.pod(l.position), d.pod(l.intensity), d.pod(l.radius);
+  for (const Material& m : s.materials)
+    d.pod(m.kd), d.pod(m.ka), d.pod(m.ks), d.pod(m.kt), d.pod(m.ior);
+  for (const Object& o : s.objects) {
+    d.pod(o.material), d.pod(o.smooth);
+    d.vec(o.positions), d.vec(o.triangles), d.vec(o.vertex_normals);
+  }
+  return fmt::format("{:016x}", d.h);
+}
+
+Reference area_reference(const Scene& scene, const std::string& scene_name, int samples,
+                         const Options& o) {
+  const fs::path dir = (o.cache_dir.empty() ? default_cache_dir() : o.cache_dir) / "references";
+  Reference ref;
+  ref.file = dir / fmt::format("{}_{}x{}_area{}_{}.pfm", scene_name, scene.camera.width,
+                               scene.camera.height, samples, reference_key(scene, samples));
+  std::error_code ec;
+  if (!o.no_cache && fs::is_regular_file(ref.file, ec)) {
+    try {
+      ref.image = read_image(ref.file);
+      if (ref.image.width == scene.camera.width && ref.image.height == scene.camera.height) {
+        ref.from_cache = true;
+        return ref;
+      }
+    } catch (const std::exception&) {
+      // A damaged entry is rendered again and replaced.
+    }
+  }
+  Scene s = scene;
+  s.render.method = "area";
+  s.render.light_samples = samples;
+  RenderOptions ro;
+  ro.threads = o.threads;
+  const auto t0 = std::chrono::steady_clock::now();
+  ref.image = render(s, ro).image;
+  ref.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  fs::create_directories(dir, ec);
+  if (ec)
+    throw InputError(fmt::format("--cache-dir {}: cannot create {}: {}", dir.parent_path().string(),
+                                 dir.string(), ec.message()));
+  write_image(ref.image, ref.file, Encoding::Linear);
+  return ref;
+}
+
+}  // namespace lmm::bench
