@@ -565,7 +565,9 @@ Scene make_gazebo() {
   s.look_at = {0, 2.6, -1};
   s.fov = 50;
   s.h = 2.0;
-  s.lights = {{{-18, 24, 16}, {0.8, 0.77, 0.7}, 1.0}, {{20, 21, -8}, {0.55, 0.6, 0.7}, 1.0}};
+  // Radius 8: the roof (its underside 4.6 above the ground, the lights 21-24
+  // up) casts a penumbra about r = 2.1 wide (h 1, r/h 2.1); see scenes/README.md.
+  s.lights = {{{-18, 24, 16}, {0.8, 0.77, 0.7}, 8.0}, {{20, 21, -8}, {0.55, 0.6, 0.7}, 8.0}};
   s.mat("grass", diffuse(0.42, 0.58, 0.32));
   s.mat("stone", diffuse(0.72, 0.7, 0.64));
   s.mat("marble", diffuse(0.86, 0.85, 0.8));
@@ -617,7 +619,8 @@ Scene make_park() {
   s.look_at = {-1, 0.5, -1};
   s.fov = 50;
   s.h = 2.0;
-  s.lights = {{{-18, 36, 14}, {0.8, 0.77, 0.7}, 1.5}, {{20, 30, -16}, {0.55, 0.6, 0.7}, 1.5}};
+  // Radius 15: crowns about 4 up, lights 30-36 up: penumbrae about r = 2.1 wide.
+  s.lights = {{{-18, 36, 14}, {0.8, 0.77, 0.7}, 15.0}, {{20, 30, -16}, {0.55, 0.6, 0.7}, 15.0}};
   s.mat("grass", diffuse(0.45, 0.62, 0.33));
   s.mat("wood", diffuse(0.55, 0.38, 0.22));
   s.mat("bark", diffuse(0.4, 0.28, 0.18));
@@ -893,7 +896,8 @@ Scene make_garden() {
   s.look_at = {-1, 1.0, -1};
   s.fov = 50;
   s.h = 2.0;
-  s.lights = {{{-16, 36, 12}, {0.8, 0.77, 0.7}, 1.5}, {{18, 30, -14}, {0.55, 0.6, 0.7}, 1.5}};
+  // Radius 12: crowns about 5 up, lights 30-36 up: penumbrae about r = 2.1 wide.
+  s.lights = {{{-16, 36, 12}, {0.8, 0.77, 0.7}, 12.0}, {{18, 30, -14}, {0.55, 0.6, 0.7}, 12.0}};
   s.mat("grass", diffuse(0.42, 0.6, 0.3));
   s.mat("bark", diffuse(0.38, 0.27, 0.18));
   s.mat("foliage", diffuse(0.2, 0.48, 0.17));
@@ -1032,7 +1036,8 @@ Scene make_default() {
   s.height = 384;
   s.h = 0.25;  // r = 0.525: penumbrae narrower than the boxes, so shadows stay visible
   s.background = {0.6, 0.72, 0.88};
-  s.lights = {{{-4, 10, 5}, {0.8, 0.77, 0.7}, 0.3}, {{6, 9, -3}, {0.5, 0.55, 0.65}, 0.3}};
+  // Radius 2.8: boxes about 1.5 high, lights 9-10 up: penumbrae about r = 0.525 wide.
+  s.lights = {{{-4, 10, 5}, {0.8, 0.77, 0.7}, 2.8}, {{6, 9, -3}, {0.5, 0.55, 0.65}, 2.8}};
   s.mat("floor", diffuse(0.75, 0.73, 0.68));
   s.mat("stone", diffuse(0.62, 0.6, 0.58));
   s.mat("red", diffuse(0.78, 0.2, 0.15));

@@ -33,9 +33,10 @@
 namespace lmm::bench {
 
 // Chosen from a measured convergence curve (docs/benchmarks.md, "The area
-// reference"): at 1024 samples every bench scene is within a tenth of the
-// smallest RMSE the bench reports of its 4096-sample image.
-inline constexpr int kDefaultReferenceSamples = 1024;
+// reference"): the error falls about as N^-0.8, so 32x area:64's samples put
+// the reference within a tenth of the smallest RMSE the bench reports (area:64's)
+// of one with 4x its samples; 16x (1024) falls just short on `default`.
+inline constexpr int kDefaultReferenceSamples = 2048;
 
 struct Options {
   std::filesystem::path
@@ -52,6 +53,7 @@ struct Options {
   std::filesystem::path cache_dir;                   // empty: default_cache_dir()
   bool no_cache = false;                             // render the references even when cached
   bool equal_time = true;                            // an area run at each LMM row's cost
+  bool check_reference = false;  // also render area:4N and report the reference's error
   int repeat = 1;
   int threads = 0;                   // 0: all cores
   double heat_scale = 32.0 / 255.0;  // error shown white in the heat maps

@@ -46,6 +46,9 @@ CLI::App* add_subcommand(CLI::App& app, Options& o) {
                 "$XDG_CACHE_HOME/lmm, else ~/.cache/lmm)");
   b->add_flag("--no-cache", o.no_cache,
               "Render the references again (and replace the cached ones)");
+  b->add_flag("--check-reference", o.check_reference,
+              "Also render the reference with 4x the samples (cached too) and say in the notes "
+              "whether the two differ by less than a tenth of the smallest RMSE reported");
   b->add_flag("!--no-equal-time", o.equal_time,
               "Skip the area run of equal cost that each lmm row otherwise gets");
   b->add_option("--repeat", o.repeat, "Repetitions of each run (median and min..max reported)")

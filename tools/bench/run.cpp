@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <optional>
 
 #include "core/error.h"
 #include "core/image.h"
@@ -238,6 +239,12 @@ int run(const Options& o) {
                      : fmt::format("rendered in {:.1f} s, cached in", area_ref.seconds),
                  area_ref.file.string());
       rt.vs_area = compare_images(area_ref.image, rt_img);
+      std::optional<double> ref_error;  // --check-reference: area:N against area:4N
+      if (o.check_reference && 4 * o.reference_samples <= kMaxLightSamples)
+        ref_error = compare_images(area_reference(scene, name, 4 * o.reference_samples, o).image,
+                                   area_ref.image)
+                        .rmse;
+      const size_t first_run = runs.size();
       print_progress(prog, rt);
       runs.push_back(std::move(rt));
 
@@ -298,6 +305,18 @@ int run(const Options& o) {
             runs.push_back(std::move(a));
           }
         }
+      if (ref_error) {
+        double smallest = INFINITY;
+        for (size_t i = first_run; i < runs.size(); ++i)
+          if (runs[i].vs_area) smallest = std::min(smallest, runs[i].vs_area->rmse);
+        notes.push_back(fmt::format(
+            "reference check, {} {}²: area:{} differs from area:{} by RMSE {:.3g}; the smallest "
+            "RMSE against it reported here is {:.3g}, a tenth of which is {:.3g}: {}",
+            name, size, o.reference_samples, 4 * o.reference_samples, *ref_error, smallest,
+            smallest / 10,
+            *ref_error < smallest / 10 ? "converged enough" : "NOT converged enough"));
+        fmt::print(stderr, "bench: {}\n", notes.back());
+      }
     }
   }
 
