@@ -32,11 +32,11 @@
 
 namespace lmm::bench {
 
-// Chosen from a measured convergence curve (docs/benchmarks.md, "The area
-// reference"): the error falls about as N^-0.8, so 32x area:64's samples put
-// the reference within a tenth of the smallest RMSE the bench reports (area:64's)
-// of one with 4x its samples; 16x (1024) falls just short on `default`.
-inline constexpr int kDefaultReferenceSamples = 2048;
+// Chosen from measured convergence curves (docs/benchmarks.md, "The area
+// reference"): the smallest RMSE the bench reports is area:64's, and 4096
+// samples are the fewest that differ from 4x as many by under a tenth of it
+// on every bench scene (garden's foliage converges slowest, as N^-0.6).
+inline constexpr int kDefaultReferenceSamples = 4096;
 
 struct Options {
   std::filesystem::path
