@@ -74,10 +74,12 @@ std::vector<Table> area_tables(const Report& rep) {
   Table e;
   e.title = "Equal time: LMM against sampling the light";
   e.caption =
-      "For each lmm row, method area with the sample count N whose time, on the line a + b·N "
-      "fitted to the area rows' times of the same scene and size, equals the lmm row's; that "
-      "area run was then rendered and timed in the same bench. Closer = the one with the "
-      "smaller RMSE against the area reference.";
+      "For each lmm row, method area with the most samples N whose time, on the model a + "
+      "p·⌈N/16⌉ + s·N (primary work, 16-wide shadow-ray packets, per-sample set-up) fitted to "
+      "the area rows' times of the same scene and size, is at most the lmm row's; that area "
+      "run was then rendered and timed in the same bench (its time is shown: the machine's "
+      "speed varies between runs). Closer = the one with the smaller RMSE against the area "
+      "reference.";
   e.header = {"scene",    "image",        "h",      "r/h",           "method",
               "time (s)", "RMSE vs area", "area N", "area time (s)", "area RMSE vs area",
               "closer"};

@@ -141,19 +141,50 @@ std::string file_stem(const Run& r) {
   return fmt::format("{}_{}_h{}_r{}_{}", r.scene, r.size, fmt_num(r.h), fmt_num(r.r_over_h), m);
 }
 
-// Method area with the sample count whose time, on the line a + b N fitted
-// by least squares to the area rows' median times, is `seconds`.
+// Method area with the most samples whose modelled time is at most `seconds`.
+// The model is fitted by least squares to the area rows' median times:
+// t(N) = a + p ceil(N / 16) + s N, a for the image's primary work, p per
+// 16-wide packet of shadow rays (a partial packet costs Embree nearly what a
+// full one does) and s per sample's own set-up. With fewer than three rows, or
+// a fit with a negative cost, the packets are left out: t(N) = a + s N.
 Method equal_time_method(const std::vector<Run>& area_rows, double seconds) {
-  double sn = 0, st = 0, snn = 0, snt = 0;
-  const double k = double(area_rows.size());
-  for (const Run& r : area_rows) {
-    const double n = r.samples, t = r.median_total();
-    sn += n, st += t, snn += n * n, snt += n * t;
-  }
-  const double b = (k * snt - sn * st) / (k * snn - sn * sn), a = (st - b * sn) / k;
-  double n = b > 0 ? (seconds - a) / b : 1.0;
-  n = std::clamp(std::round(n), 1.0, double(kMaxLightSamples));
-  const int samples = int(n);
+  auto packets = [](double n) { return std::ceil(n / 16.0); };
+  double a = 0, p = 0, s = 0;
+  auto fit = [&](bool with_packets) {
+    // Normal equations of the columns (1, [packets], N).
+    const int k = with_packets ? 3 : 2;
+    double A[3][4] = {};
+    for (const Run& r : area_rows) {
+      const double n = r.samples, t = r.median_total();
+      const double x[3] = {1.0, with_packets ? packets(n) : n, n};
+      for (int i = 0; i < k; ++i) {
+        for (int j = 0; j < k; ++j) A[i][j] += x[i] * x[j];
+        A[i][k] += x[i] * t;
+      }
+    }
+    for (int c = 0; c < k; ++c) {  // Gauss-Jordan with partial pivoting
+      int piv = c;
+      for (int i = c + 1; i < k; ++i)
+        if (std::fabs(A[i][c]) > std::fabs(A[piv][c])) piv = i;
+      if (std::fabs(A[piv][c]) < 1e-12) return false;
+      std::swap(A[c], A[piv]);
+      for (int i = 0; i < k; ++i) {
+        if (i == c) continue;
+        const double f = A[i][c] / A[c][c];
+        for (int j = c; j <= k; ++j) A[i][j] -= f * A[c][j];
+      }
+    }
+    a = A[0][k] / A[0][0];
+    if (with_packets)
+      p = A[1][k] / A[1][1], s = A[2][k] / A[2][2];
+    else
+      p = 0, s = A[1][k] / A[1][1];
+    return p >= 0 && s >= 0 && (p > 0 || s > 0);
+  };
+  if (!(area_rows.size() >= 3 && fit(true)) && !fit(false)) p = 0, s = 1, a = 0;
+  int samples = 1;
+  for (int n = 2; n <= kMaxLightSamples; ++n)
+    if (a + p * packets(n) + s * n <= seconds) samples = n;
   return {fmt::format("area:{}", samples), "", {}, samples};
 }
 
