@@ -60,62 +60,89 @@ glm::vec2 area_sample_shift(glm::vec3 p, int light) {
   return glm::vec2(float(h >> 40) * k24, float((h >> 16) & 0xFFFFFFu) * k24);
 }
 
-AreaLights::AreaLights(const Scene& scene, int samples) : samples_(samples) {
-  for (const PointLight& l : scene.lights) radius_.push_back(l.radius);
-}
+namespace {
 
-float AreaLights::sampled(const Tracer& t, const SurfacePoint& sp, int light,
-                          RayCounters& rc) const {
-  const glm::vec3 c = t.scene().lights[size_t(light)].position;
-  const float R = radius_[size_t(light)];
+// Shadow rays to a light's sample points, queued lane by lane and traced 16
+// at a time: the lanes of one packet may belong to several shading points (a
+// pixel block's), since each lane's transmittance depends on its own ray
+// only. Each point's sum gets its lanes in sample order, so the sums are the
+// same bits however the lanes are packed.
+class LaneQueue {
+ public:
+  LaneQueue(const EmbreeKernel& k, float* sums, RayCounters& rc) : k_(k), sums_(sums), rc_(rc) {}
+  ~LaneQueue() { flush(); }
+  void push(glm::vec3 org, glm::vec3 q, float cosine, int point) {
+    org_[n_] = org, q_[n_] = q, cos_[n_] = cosine, point_[n_] = point;
+    if (++n_ == 16) flush();
+  }
+  void flush() {
+    if (!n_) return;
+    alignas(64) int valid[16];
+    alignas(64) RTCRay16 r;
+    alignas(64) float T[16];
+    for (int k = 0; k < 16; ++k) {
+      // Unused lanes copy lane 0, masked off: Debian's Embree asserts on garbage.
+      const int j = k < n_ ? k : 0;
+      valid[k] = k < n_ ? -1 : 0;
+      glm::vec3 dir = q_[j] - org_[j];
+      const float dist = glm::length(dir);
+      dir /= dist;
+      r.org_x[k] = org_[j].x, r.org_y[k] = org_[j].y, r.org_z[k] = org_[j].z;
+      r.dir_x[k] = dir.x, r.dir_y[k] = dir.y, r.dir_z[k] = dir.z;
+      r.tnear[k] = 0.0f, r.tfar[k] = shadow_tfar(org_[j], q_[j], dist), r.time[k] = 0.0f;
+      r.mask[k] = 0xFFFFFFFFu, r.flags[k] = 0;
+    }
+    k_.occluded16(valid, r, /*see_transparent=*/false, /*coherent=*/true, T);
+    for (int k = 0; k < n_; ++k) sums_[point_[k]] += cos_[k] * T[k];
+    rc_.area_shadow += uint64_t(n_);
+    n_ = 0;
+  }
+
+ private:
+  const EmbreeKernel& k_;
+  float* sums_;
+  RayCounters& rc_;
+  glm::vec3 org_[16], q_[16];
+  float cos_[16];
+  int point_[16];
+  int n_ = 0;
+};
+
+// Queues point `point`'s N sample rays to light `light` (centre c, radius R).
+void queue_samples(LaneQueue& queue, const SurfacePoint& sp, int point, glm::vec3 c, float R,
+                   int light, int N) {
   const glm::vec3 toc = c - sp.p;
   const float d = glm::length(toc);
   glm::vec3 e1, e2;
   basis(d > 0.0f ? toc / d : sp.n, e1, e2);
   const glm::vec2 shift = area_sample_shift(sp.p, light);
-  const int N = samples_;
-  float sum = 0.0f;
-  for (int base = 0; base < N; base += 16) {
-    const int count = std::min(16, N - base);
-    alignas(64) int valid[16];
-    alignas(64) RTCRay16 r;
-    alignas(64) float T[16];
-    float cosine[16];
-    glm::vec3 org[16], q[16];
-    int first = -1;
-    for (int k = 0; k < count; ++k) {
-      const glm::vec2 s = area_disk_sample(base + k, N, shift.x, shift.y);
-      q[k] = c + R * (s.x * e1 + s.y * e2);
-      const glm::vec3 L = q[k] - sp.p;
-      valid[k] = 0, cosine[k] = 0.0f;
-      if (!(glm::dot(sp.n, L) > 0.0f)) continue;  // θ = 0: this part of the light is behind
-      org[k] = offset_origin(sp.p, side(sp.ng, L), sp.scale);
-      if (!(glm::length(q[k] - org[k]) > 0.0f)) continue;
-      cosine[k] = glm::dot(sp.n, glm::normalize(L));
-      valid[k] = -1;
-      if (first < 0) first = k;
-    }
-    if (first < 0) continue;
-    for (int k = 0; k < 16; ++k) {
-      // Masked lanes copy an active lane: Debian's Embree asserts on garbage.
-      const int j = k < count && valid[k] ? k : first;
-      if (k >= count) valid[k] = 0;
-      glm::vec3 dir = q[j] - org[j];
-      const float dist = glm::length(dir);
-      dir /= dist;
-      r.org_x[k] = org[j].x, r.org_y[k] = org[j].y, r.org_z[k] = org[j].z;
-      r.dir_x[k] = dir.x, r.dir_y[k] = dir.y, r.dir_z[k] = dir.z;
-      r.tnear[k] = 0.0f, r.tfar[k] = shadow_tfar(org[j], q[j], dist), r.time[k] = 0.0f;
-      r.mask[k] = 0xFFFFFFFFu, r.flags[k] = 0;
-    }
-    t.kernel().occluded16(valid, r, /*see_transparent=*/false, /*coherent=*/true, T);
-    for (int k = 0; k < count; ++k)
-      if (valid[k]) {
-        sum += cosine[k] * T[k];
-        ++rc.area_shadow;
-      }
+  for (int i = 0; i < N; ++i) {
+    const glm::vec2 s = area_disk_sample(i, N, shift.x, shift.y);
+    const glm::vec3 q = c + R * (s.x * e1 + s.y * e2);
+    const glm::vec3 L = q - sp.p;
+    if (!(glm::dot(sp.n, L) > 0.0f)) continue;  // θ = 0: this part of the light is behind
+    const glm::vec3 org = offset_origin(sp.p, side(sp.ng, L), sp.scale);
+    if (!(glm::length(q - org) > 0.0f)) continue;
+    queue.push(org, q, glm::dot(sp.n, glm::normalize(L)), point);
   }
-  return sum / float(N);
+}
+
+}  // namespace
+
+AreaLights::AreaLights(const Scene& scene, int samples) : samples_(samples) {
+  // One sample is the centre: the point light, traced as rt traces it.
+  for (const PointLight& l : scene.lights) radius_.push_back(samples > 1 ? l.radius : 0.0f);
+}
+
+float AreaLights::sampled(const Tracer& t, const SurfacePoint& sp, int light,
+                          RayCounters& rc) const {
+  float sum = 0.0f;
+  {
+    LaneQueue queue(t.kernel(), &sum, rc);
+    queue_samples(queue, sp, 0, t.scene().lights[size_t(light)].position, radius_[size_t(light)],
+                  light, samples_);
+  }
+  return sum / float(samples_);
 }
 
 void AreaLights::visibility(const Tracer& t, const SurfacePoint& sp, int, const uint8_t* need,
@@ -137,7 +164,8 @@ void AreaLights::visibility16(const Tracer& t, const SurfacePoint* sp, int n, co
                               float* S, RayCounters& rc) const {
   const auto& lights = t.scene().lights;
   const size_t nl = lights.size();
-  // The point lights as rt's packets, the others sampled point by point.
+  // The point lights as rt's packets; the others' sample rays of the whole
+  // block packed 16 to a packet.
   uint8_t point_need[16 * 64];
   std::vector<uint8_t> big;
   uint8_t* pn = point_need;
@@ -150,15 +178,27 @@ void AreaLights::visibility16(const Tracer& t, const SurfacePoint* sp, int n, co
       any_point |= pn[i] != 0;
     }
   if (any_point) t.shadow_rays16(sp, n, pn, S, rc);
-  for (int k = 0; k < n; ++k)
-    for (size_t l = 0; l < nl; ++l) {
+  for (size_t l = 0; l < nl; ++l) {
+    float sums[16] = {};
+    bool any = false;
+    {
+      LaneQueue queue(t.kernel(), sums, rc);
+      for (int k = 0; k < n; ++k) {
+        const size_t i = size_t(k) * nl + l;
+        if (!need[i] || pn[i]) continue;
+        queue_samples(queue, sp[k], k, lights[l].position, radius_[l], int(l), samples_);
+        any = true;
+      }
+    }
+    for (int k = 0; k < n; ++k) {
       const size_t i = size_t(k) * nl + l;
       if (!need[i]) continue;
       if (pn[i])
         S[i] = glm::dot(sp[k].n, glm::normalize(lights[l].position - sp[k].p)) * S[i];
-      else
-        S[i] = sampled(t, sp[k], int(l), rc);
+      else if (any)
+        S[i] = sums[k] / float(samples_);
     }
+  }
 }
 
 }  // namespace lmm

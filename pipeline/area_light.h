@@ -5,7 +5,8 @@
 //
 // Parameters
 //   samples  N >= 1 points per light and shading point (--light-samples,
-//            default 64). N = 1 samples the light's centre: the point light.
+//            default 64). N = 1 samples the light's centre: the point light,
+//            exactly rt's image.
 //   radius   per light, >= 0 (scene key lights[].radius). 0: the light is a
 //            point, and its term is exactly `rt`'s (one shadow ray).
 //
@@ -20,7 +21,9 @@
 // shifted per point and light by a hash of the point's coordinates
 // (Cranley-Patterson rotation: neighbouring pixels decorrelated, the same bits
 // for any thread count) and mapped onto the disk by Shirley and Chiu's
-// concentric map, which keeps their strata compact.
+// concentric map, which keeps their strata compact. The sample rays of a
+// pixel block's points go 16 to an Embree packet, whichever point they
+// belong to (for N = 4, four points share a packet).
 //
 // Limits: uniform in the disk's area, not in the sphere's solid angle: the
 // two differ by O((R/d)^2) at distance d (under 1% for d > 10 R). A shading

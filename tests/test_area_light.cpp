@@ -59,7 +59,7 @@ Scene box_scene(const TempDir& d, int w, int h) {
 
 }  // namespace
 
-TEST_CASE("area: radius 0 gives rt's image bit for bit", "[area]") {
+TEST_CASE("area: radius 0, or one sample, gives rt's image bit for bit", "[area]") {
   for (const char* name : {"default.json", "park.json"}) {
     INFO(name);
     Scene s = load_scene(fs::path(LMM_SCENES_DIR) / name);
@@ -70,6 +70,8 @@ TEST_CASE("area: radius 0 gives rt's image bit for bit", "[area]") {
     // A real radius must change it, or the test above proves nothing.
     for (PointLight& l : s.lights) l.radius = 0.5f;
     REQUIRE(compare_images(render_scene(s, "area", 16), rt).rmse > 1e-4);
+    // One sample is the centre, whatever the radius: rt again.
+    REQUIRE(same_bits(render_scene(s, "area", 1), rt));
   }
 }
 
