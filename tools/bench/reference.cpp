@@ -19,8 +19,9 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// Bump when method area's sampling changes: old cache entries then miss.
-constexpr int kAreaSamplingVersion = 1;
+// Bump when method area's images change (sampling, ray packing): old cache
+// entries then miss. 2: sample rays packed across a block's points.
+constexpr int kAreaSamplingVersion = 2;
 
 // 64-bit FNV-1a over the bytes fed to it.
 struct Digest {
