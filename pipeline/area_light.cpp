@@ -37,20 +37,24 @@ glm::vec3 side(glm::vec3 ng, glm::vec3 dir) {
 
 glm::vec2 area_disk_sample(int i, int n, float s0, float s1) {
   if (n == 1) return glm::vec2(0.0f);  // one sample: the centre, the point light
-  // R2: generators 1/g and 1/g^2 for the plastic number g (x^3 = x + 1).
-  constexpr double g = 1.32471795724474602596;
-  double u = s0 + i / g, v = s1 + i / (g * g);
+  // R2: generators 1/g and 1/g^2 for the plastic number g (x^3 = x + 1);
+  // in double, so that i / g keeps its fraction for large i.
+  constexpr double a1 = 1.0 / 1.32471795724474602596, a2 = a1 * a1;
+  double u = s0 + i * a1, v = s1 + i * a2;
   u -= std::floor(u), v -= std::floor(v);
-  // Concentric map of [0,1)^2 onto the unit disk.
-  const double a = 2.0 * u - 1.0, b = 2.0 * v - 1.0;
-  if (a == 0.0 && b == 0.0) return glm::vec2(0.0f);
-  constexpr double quarter_pi = 0.78539816339744830962;
-  double r, phi;
-  if (std::fabs(a) > std::fabs(b))
-    r = a, phi = quarter_pi * (b / a);
-  else
-    r = b, phi = 2.0 * quarter_pi - quarter_pi * (a / b);
-  return glm::vec2(float(r * std::cos(phi)), float(r * std::sin(phi)));
+  // Concentric map of [0,1)^2 onto the unit disk: the angle is pi/2 times
+  // the ratio of the smaller coordinate to the larger, its sine and cosine
+  // taken on [-pi/4, pi/4] by Taylor polynomials (errors below 3.2e-7 and
+  // 2.5e-8 there; libm's sincos was a third of our share of the time).
+  const float a = float(2.0 * u - 1.0), b = float(2.0 * v - 1.0);
+  const bool wide = std::fabs(a) > std::fabs(b);
+  const float r = wide ? a : b;
+  if (r == 0.0f) return glm::vec2(0.0f);
+  const float t = 0.78539816f * (wide ? b / a : a / b), t2 = t * t;
+  const float st = t * (1.0f - t2 * (1.0f / 6 - t2 * (1.0f / 120 - t2 * (1.0f / 5040))));
+  const float ct = 1.0f - t2 * (0.5f - t2 * (1.0f / 24 - t2 * (1.0f / 720 - t2 * (1.0f / 40320))));
+  // wide: angle t; otherwise pi/2 - t (cos and sin swap).
+  return wide ? glm::vec2(r * ct, r * st) : glm::vec2(r * st, r * ct);
 }
 
 glm::vec2 area_sample_shift(glm::vec3 p, int light) {
@@ -62,38 +66,42 @@ glm::vec2 area_sample_shift(glm::vec3 p, int light) {
 
 namespace {
 
-// Shadow rays to a light's sample points, queued lane by lane and traced 16
-// at a time: the lanes of one packet may belong to several shading points (a
-// pixel block's), since each lane's transmittance depends on its own ray
-// only. Each point's sum gets its lanes in sample order, so the sums are the
-// same bits however the lanes are packed.
+// Shadow rays to a light's sample points, queued lane by lane straight into
+// a 16-wide packet and traced when it is full: the lanes of one packet may
+// belong to several shading points (a pixel block's), since each lane's
+// transmittance depends on its own ray only. Each point's sum gets its lanes
+// in sample order, so the sums do not depend on the thread count.
 class LaneQueue {
  public:
   LaneQueue(const EmbreeKernel& k, float* sums, RayCounters& rc) : k_(k), sums_(sums), rc_(rc) {}
   ~LaneQueue() { flush(); }
-  void push(glm::vec3 org, glm::vec3 q, float cosine, int point) {
-    org_[n_] = org, q_[n_] = q, cos_[n_] = cosine, point_[n_] = point;
+  // A ray from org to q (dist = |q - org| > 0, dir = (q - org) / dist)
+  // whose transmittance, times `weight`, goes to point `point`'s sum.
+  void push(glm::vec3 org, glm::vec3 dir, float tfar, float weight, int point) {
+    const int k = n_;
+    r_.org_x[k] = org.x, r_.org_y[k] = org.y, r_.org_z[k] = org.z;
+    r_.dir_x[k] = dir.x, r_.dir_y[k] = dir.y, r_.dir_z[k] = dir.z;
+    r_.tfar[k] = tfar;
+    weight_[k] = weight, point_[k] = point;
     if (++n_ == 16) flush();
   }
   void flush() {
     if (!n_) return;
     alignas(64) int valid[16];
-    alignas(64) RTCRay16 r;
     alignas(64) float T[16];
     for (int k = 0; k < 16; ++k) {
-      // Unused lanes copy lane 0, masked off: Debian's Embree asserts on garbage.
-      const int j = k < n_ ? k : 0;
       valid[k] = k < n_ ? -1 : 0;
-      glm::vec3 dir = q_[j] - org_[j];
-      const float dist = glm::length(dir);
-      dir /= dist;
-      r.org_x[k] = org_[j].x, r.org_y[k] = org_[j].y, r.org_z[k] = org_[j].z;
-      r.dir_x[k] = dir.x, r.dir_y[k] = dir.y, r.dir_z[k] = dir.z;
-      r.tnear[k] = 0.0f, r.tfar[k] = shadow_tfar(org_[j], q_[j], dist), r.time[k] = 0.0f;
-      r.mask[k] = 0xFFFFFFFFu, r.flags[k] = 0;
+      r_.tnear[k] = 0.0f, r_.time[k] = 0.0f, r_.mask[k] = 0xFFFFFFFFu, r_.flags[k] = 0;
+      if (k < n_) continue;
+      // Unused lanes copy lane 0, masked off: Debian's Embree asserts on garbage.
+      r_.org_x[k] = r_.org_x[0], r_.org_y[k] = r_.org_y[0], r_.org_z[k] = r_.org_z[0];
+      r_.dir_x[k] = r_.dir_x[0], r_.dir_y[k] = r_.dir_y[0], r_.dir_z[k] = r_.dir_z[0];
+      r_.tfar[k] = r_.tfar[0];
     }
-    k_.occluded16(valid, r, /*see_transparent=*/false, /*coherent=*/true, T);
-    for (int k = 0; k < n_; ++k) sums_[point_[k]] += cos_[k] * T[k];
+    // Incoherent: the rays of one point fan out over the light (measured on
+    // garden 1024², area:16: 1.8 s with this flag, 2.4 s with the coherent one).
+    k_.occluded16(valid, r_, /*see_transparent=*/false, /*coherent=*/false, T);
+    for (int k = 0; k < n_; ++k) sums_[point_[k]] += weight_[k] * T[k];
     rc_.area_shadow += uint64_t(n_);
     n_ = 0;
   }
@@ -102,13 +110,14 @@ class LaneQueue {
   const EmbreeKernel& k_;
   float* sums_;
   RayCounters& rc_;
-  glm::vec3 org_[16], q_[16];
-  float cos_[16];
+  alignas(64) RTCRay16 r_;
+  float weight_[16];
   int point_[16];
   int n_ = 0;
 };
 
 // Queues point `point`'s N sample rays to light `light` (centre c, radius R).
+// Each ray's weight is the cosine of its own direction with the normal.
 void queue_samples(LaneQueue& queue, const SurfacePoint& sp, int point, glm::vec3 c, float R,
                    int light, int N) {
   const glm::vec3 toc = c - sp.p;
@@ -116,14 +125,28 @@ void queue_samples(LaneQueue& queue, const SurfacePoint& sp, int point, glm::vec
   glm::vec3 e1, e2;
   basis(d > 0.0f ? toc / d : sp.n, e1, e2);
   const glm::vec2 shift = area_sample_shift(sp.p, light);
+  // The ray origin depends only on the side of the surface the ray leaves.
+  const glm::vec3 org_front = offset_origin(sp.p, sp.ng, sp.scale);
+  const glm::vec3 org_back = offset_origin(sp.p, -sp.ng, sp.scale);
+  const float m_front = max_abs(org_front), m_back = max_abs(org_back);
+  const float mc = max_abs(c) + R;  // bounds |q| for every sample point
   for (int i = 0; i < N; ++i) {
     const glm::vec2 s = area_disk_sample(i, N, shift.x, shift.y);
     const glm::vec3 q = c + R * (s.x * e1 + s.y * e2);
     const glm::vec3 L = q - sp.p;
     if (!(glm::dot(sp.n, L) > 0.0f)) continue;  // θ = 0: this part of the light is behind
-    const glm::vec3 org = offset_origin(sp.p, side(sp.ng, L), sp.scale);
-    if (!(glm::length(q - org) > 0.0f)) continue;
-    queue.push(org, q, glm::dot(sp.n, glm::normalize(L)), point);
+    const bool front = glm::dot(sp.ng, L) >= 0.0f;
+    const glm::vec3 org = front ? org_front : org_back;
+    glm::vec3 dir = q - org;
+    const float dist = glm::length(dir);
+    if (!(dist > 0.0f)) continue;
+    dir /= dist;
+    // shadow_tfar with a bound on |q| instead of |q| itself: the same
+    // margin to within one ulp, without three more absolute values per ray.
+    const float m = std::max(front ? m_front : m_back, mc);
+    const float tfar =
+        std::max(0.0f, dist - kOffsetUlps * ulp_of(std::max(m, 1e-30f)) - dist * 1e-6f);
+    queue.push(org, dir, tfar, glm::dot(sp.n, dir), point);
   }
 }
 

@@ -20,8 +20,9 @@ namespace fs = std::filesystem;
 namespace {
 
 // Bump when method area's images change (sampling, ray packing): old cache
-// entries then miss. 2: sample rays packed across a block's points.
-constexpr int kAreaSamplingVersion = 2;
+// entries then miss. 2: sample rays packed across a block's points; 3:
+// polynomial sine and cosine, cosine of the ray's own direction.
+constexpr int kAreaSamplingVersion = 3;
 
 // 64-bit FNV-1a over the bytes fed to it.
 struct Digest {
