@@ -29,32 +29,47 @@ void basis(glm::vec3 w, glm::vec3& e1, glm::vec3& e2) {
   e2 = glm::vec3(b, sign + w.y * w.y * a, -w.y);
 }
 
-glm::vec3 side(glm::vec3 ng, glm::vec3 dir) {
-  return glm::dot(ng, dir) >= 0.0f ? ng : -ng;
+}  // namespace
+
+namespace {
+
+// The R2 sequence's i-th point before its shift: generators 1/g and 1/g^2
+// for the plastic number g (x^3 = x + 1), reduced modulo 1 in double so that
+// i / g keeps its fraction for large i.
+inline void r2_point(int i, float& u, float& v) {
+  constexpr double a1 = 1.0 / 1.32471795724474602596, a2 = a1 * a1;
+  const double x = i * a1, y = i * a2;
+  u = float(x - std::floor(x)), v = float(y - std::floor(y));
+}
+
+// Point (u0, v0) of [0,1)^2 shifted by (s0, s1) modulo 1, then the
+// concentric map onto the unit disk; branch-free float code, so that a loop
+// over 16 samples becomes vector code. The angle is pi/4 times the ratio of
+// the smaller coordinate to the larger; its sine and cosine are Taylor
+// polynomials on [-pi/4, pi/4] (errors below 3.2e-7 and 2.5e-8; libm's
+// sincos was a third of our share of the time).
+inline void disk_point(float u0, float v0, float s0, float s1, float& x, float& y) {
+  float u = u0 + s0, v = v0 + s1;
+  u = u >= 1.0f ? u - 1.0f : u, v = v >= 1.0f ? v - 1.0f : v;
+  const float a = 2.0f * u - 1.0f, b = 2.0f * v - 1.0f;
+  const bool wide = std::fabs(a) > std::fabs(b);
+  const float r = wide ? a : b, num = wide ? b : a;
+  const float t = 0.78539816f * (r != 0.0f ? num / r : 0.0f), t2 = t * t;
+  const float st = t * (1.0f - t2 * (1.0f / 6 - t2 * (1.0f / 120 - t2 * (1.0f / 5040))));
+  const float ct = 1.0f - t2 * (0.5f - t2 * (1.0f / 24 - t2 * (1.0f / 720 - t2 * (1.0f / 40320))));
+  // wide: angle t; otherwise pi/2 - t (cosine and sine swap).
+  x = r * (wide ? ct : st), y = r * (wide ? st : ct);
 }
 
 }  // namespace
 
 glm::vec2 area_disk_sample(int i, int n, float s0, float s1) {
   if (n == 1) return glm::vec2(0.0f);  // one sample: the centre, the point light
-  // R2: generators 1/g and 1/g^2 for the plastic number g (x^3 = x + 1);
-  // in double, so that i / g keeps its fraction for large i.
-  constexpr double a1 = 1.0 / 1.32471795724474602596, a2 = a1 * a1;
-  double u = s0 + i * a1, v = s1 + i * a2;
-  u -= std::floor(u), v -= std::floor(v);
-  // Concentric map of [0,1)^2 onto the unit disk: the angle is pi/2 times
-  // the ratio of the smaller coordinate to the larger, its sine and cosine
-  // taken on [-pi/4, pi/4] by Taylor polynomials (errors below 3.2e-7 and
-  // 2.5e-8 there; libm's sincos was a third of our share of the time).
-  const float a = float(2.0 * u - 1.0), b = float(2.0 * v - 1.0);
-  const bool wide = std::fabs(a) > std::fabs(b);
-  const float r = wide ? a : b;
-  if (r == 0.0f) return glm::vec2(0.0f);
-  const float t = 0.78539816f * (wide ? b / a : a / b), t2 = t * t;
-  const float st = t * (1.0f - t2 * (1.0f / 6 - t2 * (1.0f / 120 - t2 * (1.0f / 5040))));
-  const float ct = 1.0f - t2 * (0.5f - t2 * (1.0f / 24 - t2 * (1.0f / 720 - t2 * (1.0f / 40320))));
-  // wide: angle t; otherwise pi/2 - t (cos and sin swap).
-  return wide ? glm::vec2(r * ct, r * st) : glm::vec2(r * st, r * ct);
+  float u, v;
+  r2_point(i, u, v);
+  glm::vec2 p;
+  disk_point(u, v, s0, s1, p.x, p.y);
+  return p;
 }
 
 glm::vec2 area_sample_shift(glm::vec3 p, int light) {
@@ -117,36 +132,49 @@ class LaneQueue {
 };
 
 // Queues point `point`'s N sample rays to light `light` (centre c, radius R).
-// Each ray's weight is the cosine of its own direction with the normal.
+// Each ray's weight is the cosine of its own direction with the normal. The
+// samples are made 16 at a time in vector loops, then queued one by one.
 void queue_samples(LaneQueue& queue, const SurfacePoint& sp, int point, glm::vec3 c, float R,
-                   int light, int N) {
+                   int light, int N, const float* r2u, const float* r2v) {
   const glm::vec3 toc = c - sp.p;
   const float d = glm::length(toc);
   glm::vec3 e1, e2;
   basis(d > 0.0f ? toc / d : sp.n, e1, e2);
   const glm::vec2 shift = area_sample_shift(sp.p, light);
-  // The ray origin depends only on the side of the surface the ray leaves.
-  const glm::vec3 org_front = offset_origin(sp.p, sp.ng, sp.scale);
-  const glm::vec3 org_back = offset_origin(sp.p, -sp.ng, sp.scale);
-  const float m_front = max_abs(org_front), m_back = max_abs(org_back);
-  const float mc = max_abs(c) + R;  // bounds |q| for every sample point
-  for (int i = 0; i < N; ++i) {
-    const glm::vec2 s = area_disk_sample(i, N, shift.x, shift.y);
-    const glm::vec3 q = c + R * (s.x * e1 + s.y * e2);
-    const glm::vec3 L = q - sp.p;
-    if (!(glm::dot(sp.n, L) > 0.0f)) continue;  // θ = 0: this part of the light is behind
-    const bool front = glm::dot(sp.ng, L) >= 0.0f;
-    const glm::vec3 org = front ? org_front : org_back;
-    glm::vec3 dir = q - org;
-    const float dist = glm::length(dir);
-    if (!(dist > 0.0f)) continue;
-    dir /= dist;
-    // shadow_tfar with a bound on |q| instead of |q| itself: the same
-    // margin to within one ulp, without three more absolute values per ray.
-    const float m = std::max(front ? m_front : m_back, mc);
-    const float tfar =
-        std::max(0.0f, dist - kOffsetUlps * ulp_of(std::max(m, 1e-30f)) - dist * 1e-6f);
-    queue.push(org, dir, tfar, glm::dot(sp.n, dir), point);
+  // The ray origin depends only on the side of the surface the ray leaves,
+  // and so does shadow_tfar's margin (taken with max_abs(c) + R, which bounds
+  // every sample point's coordinates).
+  const glm::vec3 of = offset_origin(sp.p, sp.ng, sp.scale);
+  const glm::vec3 ob = offset_origin(sp.p, -sp.ng, sp.scale);
+  const float mc = max_abs(c) + R;
+  const float gap_f = kOffsetUlps * ulp_of(std::max({max_abs(of), mc, 1e-30f}));
+  const float gap_b = kOffsetUlps * ulp_of(std::max({max_abs(ob), mc, 1e-30f}));
+  const glm::vec3 p = sp.p, n = sp.n, ng = sp.ng;
+  for (int base = 0; base < N; base += 16) {
+    const int count = std::min(16, N - base);
+    alignas(64) float ox[16], oy[16], oz[16], dx[16], dy[16], dz[16], tfar[16], w[16];
+    alignas(64) int ok[16];
+    // Past N the table is padded with zeros: those lanes are computed, not queued.
+    for (int k = 0; k < 16; ++k) {
+      float sx, sy;
+      disk_point(r2u[base + k], r2v[base + k], shift.x, shift.y, sx, sy);
+      const float qx = c.x + R * (sx * e1.x + sy * e2.x);
+      const float qy = c.y + R * (sx * e1.y + sy * e2.y);
+      const float qz = c.z + R * (sx * e1.z + sy * e2.z);
+      const float lx = qx - p.x, ly = qy - p.y, lz = qz - p.z;
+      const bool front = (ng.x * lx + ng.y * ly) + ng.z * lz >= 0.0f;
+      ox[k] = front ? of.x : ob.x, oy[k] = front ? of.y : ob.y, oz[k] = front ? of.z : ob.z;
+      const float ux = qx - ox[k], uy = qy - oy[k], uz = qz - oz[k];
+      const float dist = std::sqrt((ux * ux + uy * uy) + uz * uz);
+      const float inv = 1.0f / dist;
+      dx[k] = ux * inv, dy[k] = uy * inv, dz[k] = uz * inv;
+      tfar[k] = std::max(0.0f, dist - (front ? gap_f : gap_b) - dist * 1e-6f);
+      w[k] = (n.x * dx[k] + n.y * dy[k]) + n.z * dz[k];
+      // θ = 0 where this part of the light is behind the surface.
+      ok[k] = ((n.x * lx + n.y * ly) + n.z * lz > 0.0f) & (dist > 0.0f);
+    }
+    for (int k = 0; k < count; ++k)
+      if (ok[k]) queue.push({ox[k], oy[k], oz[k]}, {dx[k], dy[k], dz[k]}, tfar[k], w[k], point);
   }
 }
 
@@ -155,6 +183,9 @@ void queue_samples(LaneQueue& queue, const SurfacePoint& sp, int point, glm::vec
 AreaLights::AreaLights(const Scene& scene, int samples) : samples_(samples) {
   // One sample is the centre: the point light, traced as rt traces it.
   for (const PointLight& l : scene.lights) radius_.push_back(samples > 1 ? l.radius : 0.0f);
+  const size_t padded = (size_t(samples) + 15) / 16 * 16;
+  r2u_.assign(padded, 0.0f), r2v_.assign(padded, 0.0f);
+  for (int i = 0; i < samples; ++i) r2_point(i, r2u_[size_t(i)], r2v_[size_t(i)]);
 }
 
 float AreaLights::sampled(const Tracer& t, const SurfacePoint& sp, int light,
@@ -163,7 +194,7 @@ float AreaLights::sampled(const Tracer& t, const SurfacePoint& sp, int light,
   {
     LaneQueue queue(t.kernel(), &sum, rc);
     queue_samples(queue, sp, 0, t.scene().lights[size_t(light)].position, radius_[size_t(light)],
-                  light, samples_);
+                  light, samples_, r2u_.data(), r2v_.data());
   }
   return sum / float(samples_);
 }
@@ -209,7 +240,8 @@ void AreaLights::visibility16(const Tracer& t, const SurfacePoint* sp, int n, co
       for (int k = 0; k < n; ++k) {
         const size_t i = size_t(k) * nl + l;
         if (!need[i] || pn[i]) continue;
-        queue_samples(queue, sp[k], k, lights[l].position, radius_[l], int(l), samples_);
+        queue_samples(queue, sp[k], k, lights[l].position, radius_[l], int(l), samples_,
+                      r2u_.data(), r2v_.data());
         any = true;
       }
     }

@@ -67,6 +67,7 @@ class AreaLights final : public LightVisibility {
 
   int samples_;
   std::vector<float> radius_;
+  std::vector<float> r2u_, r2v_;  // the R2 points before their shift, padded to 16
 };
 
 }  // namespace lmm
