@@ -21,8 +21,9 @@ namespace {
 
 // Bump when method area's images change (sampling, ray packing): old cache
 // entries then miss. 2: sample rays packed across a block's points; 3:
-// polynomial sine and cosine, cosine of the ray's own direction.
-constexpr int kAreaSamplingVersion = 3;
+// polynomial sine and cosine, cosine of the ray's own direction; 4: the R2
+// shift taken in float.
+constexpr int kAreaSamplingVersion = 4;
 
 // 64-bit FNV-1a over the bytes fed to it.
 struct Digest {
