@@ -3,6 +3,7 @@
 // handler can empty without allocating or locking. Limits: only kSlots writes
 // at once and paths under kPathBytes are registered; others work, unregistered.
 #include <fcntl.h>
+#include <sys/stat.h>
 #include <fmt/format.h>
 #include <unistd.h>
 
@@ -13,6 +14,7 @@
 
 #include "core/error.h"
 #include "core/image.h"
+#include "core/input_file.h"
 
 namespace lmm {
 namespace fs = std::filesystem;
@@ -116,8 +118,7 @@ void fsync_directory(const fs::path& dir) {
 
 }  // namespace
 
-void write_file_atomic(const fs::path& file,
-                       const std::function<void(const fs::path& tmp)>& writer) {
+void check_output_file(const fs::path& file) {
   const fs::path dir = file.parent_path().empty() ? fs::path(".") : file.parent_path();
   std::error_code ec;
   const fs::file_status st = fs::status(dir, ec);
@@ -133,6 +134,30 @@ void write_file_atomic(const fs::path& file,
         fmt::format("cannot write {}: {} is not a directory", file.string(), dir.string()));
   if (!file.has_filename())
     throw IoError(fmt::format("cannot write {}: not a file name", file.string()));
+  if (::access(dir.c_str(), W_OK) != 0)
+    throw IoError(fmt::format("cannot write {}: {}", file.string(), os_reason(errno)));
+  struct stat fst {};
+  if (::stat(file.c_str(), &fst) != 0) return;  // a new file
+  // The file is replaced by a rename: a device or FIFO would be swapped for a
+  // regular file (as root, /dev/null itself).
+  if (!S_ISREG(fst.st_mode))
+    throw IoError(fmt::format(
+        "cannot write {}: it exists and is {}, not a regular file; give the path of a file",
+        file.string(), file_type_name(fst.st_mode)));
+  if ((fst.st_mode & 0222) == 0 || ::access(file.c_str(), W_OK) != 0)
+    throw IoError(fmt::format(
+        "cannot write {}: the file is write-protected; make it writable (chmod u+w) or remove "
+        "it first",
+        file.string()));
+}
+
+void write_file_atomic(const fs::path& file,
+                       const std::function<void(const fs::path& tmp)>& writer) {
+  check_output_file(file);
+  const fs::path dir = file.parent_path().empty() ? fs::path(".") : file.parent_path();
+  std::error_code ec;
+  struct stat old {};
+  const bool replacing = ::stat(file.c_str(), &old) == 0;
 
   // Long names are cut so the temporary stays within NAME_MAX (255 bytes).
   std::string name = file.filename().native();
@@ -149,6 +174,9 @@ void write_file_atomic(const fs::path& file,
     };
     writer(tmp);
     check_interrupt();
+    // A replaced file keeps its permissions.
+    if (replacing && ::chmod(tmp.c_str(), old.st_mode & 07777) != 0)
+      throw IoError(fmt::format("cannot write {}: {}", file.string(), os_reason(errno)));
     fsync_path(tmp, file);
     check_interrupt();
     fs::rename(tmp, file, ec);

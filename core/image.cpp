@@ -25,6 +25,7 @@
 #include <system_error>
 
 #include "core/error.h"
+#include "core/input_file.h"
 
 namespace lmm {
 namespace fs = std::filesystem;
@@ -161,23 +162,8 @@ std::unique_ptr<unsigned char, MallocFree> encode_exr(const Image& img, const fs
 }
 
 std::vector<unsigned char> read_all(const fs::path& file) {
-  const int fd = ::open(file.c_str(), O_RDONLY | O_CLOEXEC);
-  if (fd < 0) throw InputError(fmt::format("{}: cannot read: {}", file.string(), os_reason(errno)));
-  std::vector<unsigned char> data;
-  unsigned char buf[1 << 16];
-  for (;;) {
-    const ssize_t n = ::read(fd, buf, sizeof(buf));
-    if (n == 0) break;
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      const int err = errno;
-      ::close(fd);
-      throw InputError(fmt::format("{}: cannot read: {}", file.string(), os_reason(err)));
-    }
-    data.insert(data.end(), buf, buf + n);
-  }
-  ::close(fd);
-  return data;
+  const std::string d = read_input_file(file, "image", usable_memory_bytes() / 2);
+  return std::vector<unsigned char>(d.begin(), d.end());
 }
 
 Image decode_png(const std::vector<unsigned char>& data, const fs::path& file) {
@@ -403,6 +389,15 @@ void write_image(const Image& img, const fs::path& file, Encoding enc) {
       img.rgb.size() != size_t(img.width) * size_t(img.height) * 3)
     throw InputError(fmt::format("{}: cannot write an image of {}x{} pixels with {} values",
                                  file.string(), img.width, img.height, img.rgb.size()));
+  size_t bad = 0, first = 0;
+  for (size_t i = img.rgb.size(); i-- > 0;)
+    if (!std::isfinite(img.rgb[i])) ++bad, first = i;
+  if (bad)
+    throw InputError(fmt::format(
+        "{}: not written: {} pixel values are not finite ({}, the first at pixel ({}, {})); the "
+        "scene's values overflow float: lower ks or kt (below 1 each), max_depth or the colours",
+        file.string(), bad, std::isnan(img.rgb[first]) ? "NaN" : "infinite",
+        first / 3 % size_t(img.width), first / 3 / size_t(img.width)));
   switch (format) {
     case Format::Png: {
       const std::vector<unsigned char> bytes = encode_png(img, enc, file);

@@ -60,6 +60,11 @@ Image read_image(const std::filesystem::path& file);
 // While a write is in flight its temporary path is registered so that
 // remove_pending_temporaries() (called from a SIGINT/SIGTERM handler) can
 // delete it.
+// Throws IoError unless `file` can be written by write_file_atomic: its
+// directory exists and is writable, and `file` is absent or a writable regular
+// file (a device, a FIFO or a directory is never replaced by a file). For
+// checking every output before the work that makes it.
+void check_output_file(const std::filesystem::path& file);
 void write_file_atomic(const std::filesystem::path& file,
                        const std::function<void(const std::filesystem::path& tmp)>& writer);
 void remove_pending_temporaries() noexcept;

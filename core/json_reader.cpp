@@ -8,6 +8,7 @@
 #include <limits>
 
 #include "core/error.h"
+#include "core/input_limits.h"
 
 namespace lmm {
 
@@ -109,9 +110,17 @@ void JsonObject::finish() const {
   }
 }
 
-void expand_dotted_keys(Json& v, const JsonAt& at) {
+namespace {
+
+void expand_dotted(Json& v, const JsonAt& at, int depth) {
+  // A dotted key adds one level per dot, past the text's own nesting bound.
+  if (depth > kMaxJsonDepth && (v.is_array() || v.is_object()))
+    at.fail(fmt::format(
+        "arrays and objects nested more than {} deep (a dot in a key counts as a level); a "
+        "scene needs about 6",
+        kMaxJsonDepth));
   if (v.is_array()) {
-    for (size_t i = 0; i < v.size(); ++i) expand_dotted_keys(v[i], at.child(i));
+    for (size_t i = 0; i < v.size(); ++i) expand_dotted(v[i], at.child(i), depth + 1);
     return;
   }
   if (!v.is_object()) return;
@@ -135,7 +144,34 @@ void expand_dotted_keys(Json& v, const JsonAt& at) {
       at.child(key).fail(fmt::format("given twice: as \"{}\" and inside \"{}\"", key, head));
     parent[rest] = std::move(value);
   }
-  for (auto it = v.begin(); it != v.end(); ++it) expand_dotted_keys(*it, at.child(it.key()));
+  for (auto it = v.begin(); it != v.end(); ++it) expand_dotted(*it, at.child(it.key()), depth + 1);
+}
+
+}  // namespace
+
+void expand_dotted_keys(Json& v, const JsonAt& at) {
+  expand_dotted(v, at, 1);
+}
+
+std::optional<size_t> json_too_deep(std::string_view text) {
+  int depth = 0;
+  bool in_string = false;
+  for (size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (in_string) {
+      if (c == '\\')
+        ++i;
+      else if (c == '"')
+        in_string = false;
+    } else if (c == '"') {
+      in_string = true;
+    } else if (c == '[' || c == '{') {
+      if (++depth > kMaxJsonDepth) return i;
+    } else if (c == ']' || c == '}') {
+      --depth;
+    }
+  }
+  return std::nullopt;
 }
 
 }  // namespace lmm

@@ -4,8 +4,10 @@
 #pragma once
 #include <glm/vec3.hpp>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <set>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace lmm {
@@ -51,5 +53,14 @@ class JsonObject {
 // ({"output": {"encoding": ...}}); both spellings are accepted, a clash is an
 // error. Applied recursively to every object.
 void expand_dotted_keys(Json& v, const JsonAt& at);
+
+}  // namespace lmm
+
+namespace lmm {
+
+// The byte offset of the first '[' or '{' nested deeper than kMaxJsonDepth
+// (core/input_limits.h) in JSON text, or none: checked before parsing, so
+// that no reader recurses without bound.
+std::optional<size_t> json_too_deep(std::string_view text);
 
 }  // namespace lmm

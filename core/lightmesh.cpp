@@ -15,6 +15,15 @@ namespace {
 // The brick index alone may not exceed this (per light); beyond it the grid is
 // refused with a message instead of running out of memory.
 constexpr uint64_t kMaxIndexBytes = uint64_t(1) << 30;
+
+// Bytes of the brick index (4 x 2 x 4 nodes a brick, 8 bytes a brick) of the
+// grid over [lo, hi] (already grown by r), as NodeStore lays it out.
+double index_bytes_for(glm::dvec3 lo, glm::dvec3 hi, double h) {
+  double bricks = 1.0;
+  const double per[3] = {4.0, 2.0, 4.0};
+  for (int a = 0; a < 3; ++a) bricks *= std::ceil((std::floor((hi[a] - lo[a]) / h) + 3.0) / per[a]);
+  return bricks * 8.0;
+}
 }  // namespace
 
 LightMeshGrid LightMeshGrid::make(glm::dvec3 lo, glm::dvec3 hi, double h, double r,
@@ -23,6 +32,19 @@ LightMeshGrid LightMeshGrid::make(glm::dvec3 lo, glm::dvec3 hi, double h, double
   g.h = h;
   lo -= glm::dvec3(r), hi += glm::dvec3(r);
   const glm::dvec3 phase = lattice_point ? *lattice_point : lo + h * glm::dvec3(kLatticePhase);
+  if (lattice_point) {
+    // The lattice is moved from the given node to the scene in double; far
+    // away, double's spacing there decides where the nodes land, not h.
+    const double far = std::max({std::fabs(phase.x), std::fabs(phase.y), std::fabs(phase.z)});
+    const double spacing = std::nextafter(far, INFINITY) - far;
+    if (spacing > h * 1e-6)
+      throw InputError(fmt::format(
+          "render.lightmesh.origin [{:g}, {:g}, {:g}]: too far from the origin for h = {:g} (double's "
+          "spacing there, {:.2g}, exceeds h/1e6, so the lattice through it is undefined); give a "
+          "node within {:.3g} units of the origin (the lattice repeats every h), or leave origin "
+          "out",
+          phase.x, phase.y, phase.z, h, spacing, h * 1e-6 * std::ldexp(1.0, 52)));
+  }
   double nodes = 1.0;
   for (int a = 0; a < 3; ++a) {
     double first = std::floor((lo[a] - phase[a]) / h);
@@ -36,13 +58,29 @@ LightMeshGrid LightMeshGrid::make(glm::dvec3 lo, glm::dvec3 hi, double h, double
   const double bricks =
       std::ceil(g.dims.x / 4.0) * std::ceil(g.dims.y / 2.0) * std::ceil(g.dims.z / 4.0);
   const double index_bytes = bricks * 8.0;
-  if (!(index_bytes <= double(kMaxIndexBytes)) || !std::isfinite(nodes))
+  if (!(index_bytes <= double(kMaxIndexBytes)) || !std::isfinite(nodes)) {
+    const double extent = std::max({hi.x - lo.x, hi.y - lo.y, hi.z - lo.z}) - 2.0 * r;
+    if (2.0 * r > extent && extent > 0)
+      throw InputError(fmt::format(
+          "{} = {} with r/h = {:g}: the interpolation radius r = {:.3g} is larger than the shaded "
+          "surfaces ({:.3g} units across), so the light mesh would have {:.3g} nodes; use a "
+          "smaller --r-over-h (the default is 2.1)",
+          what, h, r / h, r, extent, nodes));
+    // The smallest h (to 1%) whose grid fits, r growing with it at the same r/h.
+    const glm::dvec3 lo0 = lo + glm::dvec3(r), hi0 = hi - glm::dvec3(r);
+    double h2 = h;
+    for (int i = 0; i < 200 && !(index_bytes_for(lo0 - glm::dvec3(r / h * h2),
+                                                 hi0 + glm::dvec3(r / h * h2), h2) <=
+                                 double(kMaxIndexBytes));
+         ++i)
+      h2 *= 1.01;
     throw InputError(fmt::format(
         "{} = {}: the light mesh over the shaded surfaces ({:.4g} x {:.4g} x {:.4g} units) would "
         "have {:.3g} nodes; its brick index alone would need {:.3g} GiB per light (and {:.3g} GiB "
         "if every node were used). Use a larger h (e.g. {:.3g}).",
-        what, h, hi.x - lo.x, hi.y - lo.y, hi.z - lo.z, nodes, index_bytes / (1 << 30),
-        nodes * 2.0 / (1 << 30), h * std::cbrt(index_bytes / double(kMaxIndexBytes)) * 1.01));
+        what, h, hi.x - lo.x, hi.y - lo.y, hi.z - lo.z, nodes,
+        index_bytes / (1 << 30), nodes * 2.0 / (1 << 30), h2 * 1.01));
+  }
   return g;
 }
 

@@ -19,6 +19,7 @@
 #include <system_error>
 
 #include "core/error.h"
+#include "core/input_file.h"
 #include "core/mesh_io_detail.h"
 
 namespace lmm {
@@ -76,29 +77,10 @@ namespace {
 using mesh_detail::fail;
 
 std::string read_whole_file(const std::filesystem::path& file) {
-  std::unique_ptr<std::FILE, int (*)(std::FILE*)> f(std::fopen(file.c_str(), "rb"), &std::fclose);
-  if (!f)
-    fail(file, fmt::format("cannot open mesh file: {}; check the path (a relative mesh path is "
-                           "taken from the scene file's folder)",
-                           std::strerror(errno)));
-
-  // Read straight into a buffer of the expected size; the loop still copes
-  // with a file that grows meanwhile or is not a regular file.
-  std::string data;
-  std::error_code ec;
-  const auto expected = std::filesystem::file_size(file, ec);
-  data.resize(ec ? std::size_t{1} << 16 : static_cast<std::size_t>(expected) + 1);
-  std::size_t used = 0;
-  for (;;) {
-    used += std::fread(data.data() + used, 1, data.size() - used, f.get());
-    if (used < data.size()) break;
-    data.resize(data.size() * 2);
-  }
-  data.resize(used);
-  // A directory opens fine with fopen and only fails here (EISDIR).
-  if (std::ferror(f.get()))
-    fail(file, fmt::format("cannot read mesh file: {}", std::strerror(errno)));
-  return data;
+  // The readers support 2^32 - 1 vertices; no mesh file near that is plausible
+  // beyond half the machine's memory.
+  return read_input_file(file, "mesh file",
+                         std::min<uint64_t>(usable_memory_bytes() / 2, uint64_t(1) << 40));
 }
 
 void check_parsed(const std::filesystem::path& file, const mesh_detail::ParsedMesh& parsed) {

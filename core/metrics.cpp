@@ -28,10 +28,26 @@ double pixel_error(const Image& a, const Image& b, size_t p) {
   return m;
 }
 
+// NaN compares false with everything: it would be skipped by max and pass
+// every threshold, so an all-NaN image would "match" any other.
+void check_finite(const Image& img, const char* which) {
+  for (size_t i = 0; i < img.rgb.size(); ++i)
+    if (!std::isfinite(img.rgb[i])) {
+      size_t bad = 0;
+      for (float v : img.rgb) bad += !std::isfinite(v);
+      throw InputError(fmt::format(
+          "the {} image has {} values that are NaN or infinite (the first at pixel ({}, {})); "
+          "errors are defined between finite images only",
+          which, bad, i / 3 % size_t(img.width), i / 3 / size_t(img.width)));
+    }
+}
+
 }  // namespace
 
 ImageErrors compare_images(const Image& a, const Image& b) {
   check_sizes(a, b);
+  check_finite(a, "first");
+  check_finite(b, "second");
   ImageErrors e;
   const size_t n = size_t(a.width) * a.height;
   double sum2 = 0;
@@ -52,6 +68,8 @@ ImageErrors compare_images(const Image& a, const Image& b) {
 
 Image error_heatmap(const Image& a, const Image& b, double scale) {
   check_sizes(a, b);
+  check_finite(a, "first");
+  check_finite(b, "second");
   const size_t n = size_t(a.width) * a.height;
   if (scale <= 0) {
     for (size_t p = 0; p < n; ++p) scale = std::max(scale, pixel_error(a, b, p));

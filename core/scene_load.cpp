@@ -6,14 +6,16 @@
 
 #include <cmath>
 #include <cstring>
-#include <fstream>
 #include <glm/geometric.hpp>
 #include <map>
-#include <sstream>
+#include <optional>
 
 #include "core/error.h"
+#include "core/input_file.h"
+#include "core/input_limits.h"
 #include "core/json_reader.h"
 #include "core/mesh_io.h"
+#include "core/ray_tree.h"
 #include "core/scene.h"
 #include "core/transform.h"
 
@@ -40,20 +42,40 @@ glm::vec3 to_f(glm::dvec3 v) {
 double read_nonneg(const Json& v, const JsonAt& at) {
   double d = read_number(v, at);
   if (d < 0) at.fail(fmt::format("must be >= 0, got {}", d));
+  if (d > kMaxColour)
+    at.fail(fmt::format("must be <= {:g} (so that pixels stay finite), got {:g}", kMaxColour, d));
   return d;
 }
 
 glm::dvec3 read_nonneg_rgb(const Json& v, const JsonAt& at) {
   glm::dvec3 c = read_rgb(v, at);
-  for (int i = 0; i < 3; ++i)
+  for (int i = 0; i < 3; ++i) {
     if (c[i] < 0) at.fail(fmt::format("colour components must be >= 0, got {}", c[i]));
+    if (c[i] > kMaxColour)
+      at.fail(fmt::format(
+          "colour components must be <= {:g} (so that pixels stay finite), got {:g}; scale "
+          "the scene's colours down",
+          kMaxColour, c[i]));
+  }
   return c;
+}
+
+// A position the float kernels can trace (core/input_limits.h).
+glm::dvec3 read_point(const Json& v, const JsonAt& at) {
+  const glm::dvec3 p = read_vec3(v, at);
+  for (int i = 0; i < 3; ++i)
+    if (std::fabs(p[i]) > kMaxCoordinate)
+      at.child(size_t(i)).fail(fmt::format(
+          "{:g} is beyond the largest coordinate lmm traces (|x| <= {:g}, docs/input-limits.md); "
+          "move the scene closer to the origin or use smaller units",
+          p[i], kMaxCoordinate));
+  return p;
 }
 
 Camera read_camera(JsonObject o) {
   Camera c;
-  c.eye = read_vec3(o.require("eye"), o.at("eye"));
-  c.look_at = read_vec3(o.require("look_at"), o.at("look_at"));
+  c.eye = read_point(o.require("eye"), o.at("eye"));
+  c.look_at = read_point(o.require("look_at"), o.at("look_at"));
   if (const Json* v = o.find("up")) c.up = read_vec3(*v, o.at("up"));
   c.fov_y_deg = read_number(o.require("fov_y_deg"), o.at("fov_y_deg"));
   c.width = read_int(o.require("width"), o.at("width"));
@@ -84,7 +106,7 @@ PointLight read_light(JsonObject o) {
   std::string type = read_string(o.require("type"), o.at("type"));
   if (type != "point")
     o.at("type").fail(fmt::format("unknown light type \"{}\"; only \"point\" exists", type));
-  l.position = to_f(read_vec3(o.require("position"), o.at("position")));
+  l.position = to_f(read_point(o.require("position"), o.at("position")));
   l.intensity = to_f(read_nonneg_rgb(o.require("intensity"), o.at("intensity")));
   if (const Json* v = o.find("radius")) l.radius = float(read_nonneg(*v, o.at("radius")));
   o.finish();
@@ -103,7 +125,10 @@ Material read_material(JsonObject o, std::string name) {
   }
   if (const Json* v = o.find("ior")) {
     m.ior = float(read_number(*v, o.at("ior")));
-    if (!(m.ior > 0)) o.at("ior").fail(fmt::format("must be > 0, got {}", m.ior));
+    if (!(m.ior >= kMinIor && m.ior <= kMaxIor))
+      o.at("ior").fail(fmt::format(
+          "must be in [{:g}, {:g}] (Snell's law squares it in float), got {:g}", kMinIor,
+          kMaxIor, read_number(*v, o.at("ior"))));
   }
   o.finish();
   return m;
@@ -131,7 +156,7 @@ void read_render(JsonObject o, RenderSettings& r) {
         lm.at("r_over_h")
             .fail(fmt::format("must be > 0 (the default is 2.1), got {}", r.lightmesh.r_over_h));
     }
-    if (const Json* q = lm.find("origin")) r.lightmesh.origin = read_vec3(*q, lm.at("origin"));
+    if (const Json* q = lm.find("origin")) r.lightmesh.origin = read_point(*q, lm.at("origin"));
     if (const Json* q = lm.find("secondary"))
       r.lightmesh.secondary = read_bool(*q, lm.at("secondary"));
     lm.finish();
@@ -144,9 +169,11 @@ void read_render(JsonObject o, RenderSettings& r) {
 size_t drop_degenerate(Object& obj) {
   size_t kept = 0;
   for (const glm::u32vec3& t : obj.triangles) {
-    glm::vec3 n = glm::cross(obj.positions[t[1]] - obj.positions[t[0]],
-                             obj.positions[t[2]] - obj.positions[t[0]]);
-    if (glm::dot(n, n) > 0.0f && std::isfinite(glm::dot(n, n))) obj.triangles[kept++] = t;
+    // In double: a float cross product's square overflows for edges over ~1e9.
+    const glm::dvec3 p0 = obj.positions[t[0]];
+    const glm::dvec3 n = glm::cross(glm::dvec3(obj.positions[t[1]]) - p0,
+                                    glm::dvec3(obj.positions[t[2]]) - p0);
+    if (glm::dot(n, n) > 0.0) obj.triangles[kept++] = t;
   }
   size_t dropped = obj.triangles.size() - kept;
   obj.triangles.resize(kept);
@@ -173,13 +200,21 @@ void compute_vertex_normals(Object& obj) {
 
 Scene load_scene(const std::filesystem::path& file) {
   const std::string fname = file.string();
-  std::ifstream in(file, std::ios::binary);
-  if (!in)
-    throw InputError(fmt::format("{}: cannot open the scene file: {}; check the path", fname,
-                                 std::strerror(errno)));
-  std::stringstream ss;
-  ss << in.rdbuf();
-  const std::string text = ss.str();
+  // Scenes are a few kilobytes; meshes live in their own files.
+  const std::string text = read_input_file(file, "the scene file", uint64_t(256) << 20);
+  if (const std::optional<size_t> deep = json_too_deep(text)) {
+    size_t line = 1, col = 1;
+    for (size_t i = 0; i < *deep; ++i) {
+      if (text[i] == '\n')
+        ++line, col = 1;
+      else
+        ++col;
+    }
+    throw InputError(
+        fmt::format("{}:{}:{}: malformed JSON: arrays and objects nested more than {} deep; a "
+                    "scene needs about 6",
+                    fname, line, col, kMaxJsonDepth));
+  }
 
   Json root;
   try {
@@ -323,14 +358,14 @@ Scene load_scene(const std::filesystem::path& file) {
     apply_transform(ops, pos, o.at("transform"));
     obj.positions.reserve(pos.size());
     for (size_t k = 0; k < pos.size(); ++k) {
-      glm::vec3 p = glm::vec3(pos[k]);
-      if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
-        o.at("transform")
-            .fail(fmt::format(
-                "vertex {} of {} is not finite after the transform (beyond float's 3.4e38); use "
-                "a smaller scale or translation",
-                k, mpath.string()));
-      obj.positions.push_back(p);
+      for (int a = 0; a < 3; ++a)
+        if (!(std::fabs(pos[k][a]) <= kMaxCoordinate))
+          o.at(ops.empty() ? "mesh" : "transform")
+              .fail(fmt::format(
+                  "vertex {} of {} is at {} = {:g}, beyond the largest coordinate lmm traces "
+                  "(|x| <= {:g}, docs/input-limits.md); use a smaller scale or translation",
+                  k, mpath.string(), "xyz"[a], pos[k][a], kMaxCoordinate));
+      obj.positions.push_back(glm::vec3(pos[k]));
     }
     obj.triangles = cached->second.triangles;
     scene.dropped_degenerate += drop_degenerate(obj);
@@ -341,6 +376,18 @@ Scene load_scene(const std::filesystem::path& file) {
   if (const Json* v = top.find("render"))
     read_render(JsonObject(*v, top.at("render")), scene.render);
   top.finish();
+
+  std::vector<Material> used;
+  for (const Object& o : scene.objects) used.push_back(scene.materials[o.material]);
+  if (const double rays = worst_ray_tree(used, scene.max_depth); !(rays <= kMaxRayTree)) {
+    int depth = scene.max_depth;
+    while (depth > 0 && !(worst_ray_tree(used, depth) <= kMaxRayTree)) --depth;
+    top.at("max_depth").fail(fmt::format(
+        "{}: a pixel's ray tree could grow to {:.3g} rays through these mirrors and glass "
+        "(branches stop at max_depth or where their product of ks and kt falls below 2^-20); "
+        "at most {:.3g} are traced: lower max_depth to {} or less, or lower ks or kt",
+        scene.max_depth, rays, kMaxRayTree, depth));
+  }
 
   if (scene.triangle_count() == 0)
     top.at("objects").fail(

@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstring>
 #include <memory>
 #include <optional>
@@ -21,6 +22,7 @@
 #include "pipeline/camera_rays.h"
 #include "pipeline/lightmesh_method.h"
 #include "pipeline/local_terms.h"
+#include "pipeline/memory_estimate.h"
 #include "pipeline/module_registry.h"
 #include "pipeline/shade_block.h"
 #include "pipeline/tiles.h"
@@ -205,8 +207,13 @@ RenderResult render(const Scene& scene, const RenderOptions& opt) {
           fmt::format("{}: method lmm needs the grid step: set render.lightmesh.h in the "
                       "scene or pass --h",
                       scene.file.string()));
-    const double h = *scene.render.lightmesh.h;
-    grid = lightmesh_grid_for(scene, h, h * scene.render.lightmesh.r_over_h);
+    const double h = *scene.render.lightmesh.h, q = scene.render.lightmesh.r_over_h;
+    if (!(q <= kMaxROverH))
+      throw InputError(fmt::format(
+          "{}: render.lightmesh.r_over_h (--r-over-h) = {:g}: at most {:g}; each shaded point "
+          "tests (2 r/h + 1)^3 = {:.3g} candidate nodes at {:g} (the paper uses 2.1 and 3.1)",
+          scene.file.string(), q, kMaxROverH, std::pow(std::floor(2 * q) + 1, 3.0), q));
+    grid = lightmesh_grid_for(scene, h, h * q);
     module_info = registry().select(scene.render.visibility, "--visibility");
   }
   if (scene.render.camera_depth != "embree") {
@@ -223,6 +230,8 @@ RenderResult render(const Scene& scene, const RenderOptions& opt) {
           "or gl",
           scene.render.camera_depth, depth_info->name));
   }
+
+  check_render_memory(scene, grid ? &*grid : nullptr, threads);
 
   tbb::task_arena arena(threads);
   arena.execute([&] {

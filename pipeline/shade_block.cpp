@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "pipeline/local_terms.h"
+#include "pipeline/ray_weight.h"
 
 namespace lmm {
 
@@ -14,6 +15,7 @@ struct Node {
   SurfacePoint sp;
   glm::vec3 dir;
   int depth;
+  float weight;  // pipeline/ray_weight.h
   bool hit;
   int child[2];  // reflection, refraction; -1: none
 };
@@ -41,7 +43,7 @@ void shade_block_lmm(const Tracer& tracer, const LightMeshMethod& lmm, int n,
   nodes.clear();
   nneed.assign(need, need + size_t(n) * nl);
   nS.assign(S, S + size_t(n) * nl);
-  for (int k = 0; k < n; ++k) nodes.push_back({sp[k], dir[k], 0, true, {-1, -1}});
+  for (int k = 0; k < n; ++k) nodes.push_back({sp[k], dir[k], 0, 1.0f, true, {-1, -1}});
 
   SurfacePoint batch[16];
   int batch_node[16];
@@ -59,12 +61,16 @@ void shade_block_lmm(const Tracer& tracer, const LightMeshMethod& lmm, int n,
       for (size_t i = begin; i < end; ++i) {
         const Tracer::Secondary& s = sec[i - begin];
         if (!(kind == 0 ? s.reflect : s.refract)) continue;
+        const Material& m = scene.material_of(nodes[i].sp.object);
+        const float w = kind == 0 ? reflect_weight(nodes[i].weight, m)
+                                  : refract_weight(nodes[i].weight, m);
+        if (w < kMinRayWeight) continue;
         const glm::vec3 o = kind == 0 ? s.reflect_org : s.refract_org;
         const glm::vec3 d = kind == 0 ? s.reflect_dir : s.refract_dir;
         ++(kind == 0 ? rc.reflection : rc.refraction);
         const RayHitRecord h = tracer.closest_hit(o, d);
         Node c{};
-        c.dir = d, c.depth = nodes[i].depth + 1, c.hit = h.hit(), c.child[0] = c.child[1] = -1;
+        c.dir = d, c.depth = nodes[i].depth + 1, c.weight = w, c.hit = h.hit(), c.child[0] = c.child[1] = -1;
         nneed.resize(nneed.size() + nl, 0);
         nS.resize(nS.size() + nl, 0.0f);
         if (c.hit) {

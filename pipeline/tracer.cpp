@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "core/ray_offset.h"
+#include "pipeline/ray_weight.h"
 
 namespace lmm {
 
@@ -93,12 +94,13 @@ RayHitRecord Tracer::closest_hit(glm::vec3 org, glm::vec3 dir) const {
   return h;
 }
 
-glm::vec3 Tracer::trace(glm::vec3 org, glm::vec3 dir, int depth, RayCounters& rc) const {
-  return shade(org, dir, closest_hit(org, dir), depth, rc);
+glm::vec3 Tracer::trace(glm::vec3 org, glm::vec3 dir, int depth, RayCounters& rc,
+                        float weight) const {
+  return shade(org, dir, closest_hit(org, dir), depth, rc, -1, weight);
 }
 
 glm::vec3 Tracer::shade(glm::vec3, glm::vec3 dir, const RayHitRecord& h, int depth, RayCounters& rc,
-                        int64_t pixel) const {
+                        int64_t pixel, float weight) const {
   if (!h.hit()) return scene_.background;
   SurfacePoint sp = surface_point(h, dir);
   sp.pixel = pixel;
@@ -114,7 +116,7 @@ glm::vec3 Tracer::shade(glm::vec3, glm::vec3 dir, const RayHitRecord& h, int dep
     need = need_big.data(), S = S_big.data();
   }
   if (lights_needed(sp, need) > 0) vis_->visibility(*this, sp, depth, need, S, rc);
-  return shade_point(sp, dir, depth, need, S, rc);
+  return shade_point(sp, dir, depth, need, S, rc, weight);
 }
 
 Tracer::Secondary Tracer::secondary_rays(const SurfacePoint& sp, glm::vec3 dir) const {
@@ -142,18 +144,19 @@ Tracer::Secondary Tracer::secondary_rays(const SurfacePoint& sp, glm::vec3 dir) 
 }
 
 glm::vec3 Tracer::shade_point(const SurfacePoint& sp, glm::vec3 dir, int depth, const uint8_t* need,
-                              const float* S, RayCounters& rc) const {
+                              const float* S, RayCounters& rc, float weight) const {
   glm::vec3 color = local_term(sp, need, S);
   if (depth >= scene_.max_depth) return color;
   const Material& m = scene_.material_of(sp.object);
   const Secondary s = secondary_rays(sp, dir);
-  if (s.reflect) {
+  const float wr = reflect_weight(weight, m), wt = refract_weight(weight, m);
+  if (s.reflect && wr >= kMinRayWeight) {
     ++rc.reflection;
-    color += m.ks * trace(s.reflect_org, s.reflect_dir, depth + 1, rc);
+    color += m.ks * trace(s.reflect_org, s.reflect_dir, depth + 1, rc, wr);
   }
-  if (s.refract) {
+  if (s.refract && wt >= kMinRayWeight) {
     ++rc.refraction;
-    color += m.kt * trace(s.refract_org, s.refract_dir, depth + 1, rc);
+    color += m.kt * trace(s.refract_org, s.refract_dir, depth + 1, rc, wt);
   }
   return color;
 }

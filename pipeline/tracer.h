@@ -90,10 +90,12 @@ class Tracer {
   // Radiance of a ray (org, dir) at recursion depth `depth` whose closest hit is `h`.
   // `pixel` identifies a camera pixel's primary hit (-1 otherwise).
   glm::vec3 shade(glm::vec3 org, glm::vec3 dir, const RayHitRecord& h, int depth, RayCounters& rc,
-                  int64_t pixel = -1) const;
+                  int64_t pixel = -1, float weight = 1.0f) const;
   // The local term with S_l given, then reflection and refraction.
+  // `weight`: the product of ks (largest channel) and kt along the path to
+  // sp; a branch whose weight would fall below kMinRayWeight is not traced.
   glm::vec3 shade_point(const SurfacePoint& sp, glm::vec3 dir, int depth, const uint8_t* need,
-                        const float* S, RayCounters& rc) const;
+                        const float* S, RayCounters& rc, float weight = 1.0f) const;
   // The local term alone (ambient + diffuse with S_l given).
   glm::vec3 local_term(const SurfacePoint& sp, const uint8_t* need, const float* S) const;
   // The reflection and refraction rays shade_point traces at sp, hit from
@@ -110,7 +112,8 @@ class Tracer {
   // The closest hit of one ray (no hit: RayHitRecord::hit() is false).
   RayHitRecord closest_hit(glm::vec3 org, glm::vec3 dir) const;
   // Finds the closest hit, then shades it.
-  glm::vec3 trace(glm::vec3 org, glm::vec3 dir, int depth, RayCounters& rc) const;
+  glm::vec3 trace(glm::vec3 org, glm::vec3 dir, int depth, RayCounters& rc,
+                  float weight = 1.0f) const;
 
   SurfacePoint surface_point(const RayHitRecord& h, glm::vec3 dir) const;
   // The same in two steps: what camera.depth stores, and the point from it.

@@ -100,7 +100,7 @@ TEST_CASE("hard.input: deeply nested JSON is refused, not a stack overflow",
   std::string err;
   for (int depth : {65, 30000, 100000}) {
     INFO(depth);
-    write_text(d / "scene.json", std::string(size_t(depth), '['));
+    write_text(d / "scene.json", std::string(size_t(depth), '[') + std::string(size_t(depth), ']'));
     CHECK(run_lmm(fmt::format("render {} -o {}", (d / "scene.json").string(),
                               (d / "o.png").string()),
                   &err) == 1);
@@ -109,13 +109,199 @@ TEST_CASE("hard.input: deeply nested JSON is refused, not a stack overflow",
     CHECK_FALSE(fs::exists(d / "o.png"));
   }
   // The same depth of objects, through a dotted key (expand_dotted_keys).
-  std::string text;
-  for (int i = 0; i < 100000; ++i) text += "{\"a.b\":";
-  write_text(d / "scene.json", text);
+  // One key of 100,000 dots: shallow text, 100,000 levels once expanded.
+  std::string key = "a";
+  for (int i = 0; i < 100000; ++i) key += ".a";
+  write_text(d / "scene.json", "{\"" + key + "\": 1}");
   try {
     load_scene(d / "scene.json");
     FAIL("accepted");
   } catch (const InputError& e) {
-    CHECK_THAT(e.what(), Contains("nested more than 64 deep"));
+    CHECK_THAT(e.what(), Contains("nested more than 64 deep (a dot in a key counts as a level)"));
   }
+}
+
+namespace {
+
+// A closed glass box (the default scene's glass: ks 0.08, kt 0.88) between
+// the camera and a mirror: rays bounce inside it, each hit branching.
+Json glass_scene(const TempDir& d, int max_depth, double ks, double kt) {
+  write_box_obj(d / "box.obj", {-1, 0, -1}, {1, 2, 1});
+  Json j = minimal_scene();
+  j["max_depth"] = max_depth;
+  j["camera"]["eye"] = {0, 1, 5};
+  j["camera"]["look_at"] = {0, 1, 0};
+  j["objects"].push_back({{"mesh", "box.obj"},
+                          {"material", {{"kd", 0.03}, {"ks", ks}, {"kt", kt}, {"ior", 1.5}}}});
+  return j;
+}
+
+}  // namespace
+
+TEST_CASE("hard.input: max_depth 64 through glass is bounded by the branch weight",
+          "[hard][input]") {
+  TempDir d("tree");
+  std::string err;
+  // Without the weight cutoff this tree has 2^65 nodes: it never finished.
+  Json j = glass_scene(d, 64, 0.08, 0.88);
+  const auto t0 = std::chrono::steady_clock::now();
+  for (const char* method : {"rt", "lmm --h 0.5"}) {
+    INFO(method);
+    REQUIRE(render_cli(d, j, fmt::format("--method {} --stats-json {}", method,
+                                         (d / "stats.json").string()),
+                       &err) == 0);
+    const Json st = Json::parse(read_text(d / "stats.json"));
+    const double secondary =
+        st["rays"]["reflection"].get<double>() + st["rays"]["refraction"].get<double>();
+    // The bound of core/ray_tree.h for these materials, per pixel.
+    CHECK(secondary <= 48 * 2473929.0);
+    CHECK(secondary > 48 * 5.0);
+  }
+  CHECK(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() < 60.0);
+  // ks = kt = 0.99 keeps every branch above the cutoff: refused up front.
+  j = glass_scene(d, 64, 0.99, 0.99);
+  CHECK(render_cli(d, j, "--method rt", &err) == 1);
+  CHECK_THAT(err, Contains("/max_depth: 64: a pixel's ray tree could grow to") &&
+                      Contains("lower max_depth to 23 or less"));
+}
+
+TEST_CASE("hard.input: devices, FIFOs and directories are not read as input files",
+          "[hard][input][errors]") {
+  TempDir d("devices");
+  std::string err;
+  Json j = minimal_scene();
+  const auto t0 = std::chrono::steady_clock::now();
+  fs::create_symlink("/dev/zero", d / "zero.obj");
+  fs::create_symlink("/dev/urandom", d / "urandom.ply");
+  REQUIRE(::mkfifo((d / "fifo.obj").c_str(), 0600) == 0);
+  for (const char* mesh : {"zero.obj", "urandom.ply", "fifo.obj"}) {
+    INFO(mesh);
+    j["objects"][0]["mesh"] = mesh;
+    CHECK(render_cli(d, j, "--method rt", &err) == 1);
+    CHECK_THAT(err, Contains("/objects/0/mesh") && Contains("not a regular file; check the path"));
+  }
+  write_text(d / "scene.json", "{}");
+  for (std::string scene : {std::string("/dev/zero"), (d / "fifo.obj").string(), d.path.string()}) {
+    INFO(scene);
+    CHECK(run_lmm(fmt::format("render {} -o {}", scene, (d / "o.png").string()), &err) == 1);
+    CHECK_THAT(err, Contains(scene + ": cannot read the scene file: it is a") &&
+                        Contains("not a regular file"));
+    CHECK_FALSE(fs::exists(d / "o.png"));
+  }
+  CHECK(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() < 10.0);
+}
+
+TEST_CASE("hard.input: a render that cannot fit in memory is refused before it starts",
+          "[hard][input][errors]") {
+  TempDir d("memory");
+  std::string err;
+  const Json j = minimal_scene();
+  // 65536^2 pixels: 190 GB of hit buffer and image, more than any test machine.
+  CHECK(render_cli(d, j, "--method rt --size 65536x65536", &err) == 1);
+  CHECK_THAT(err, Contains("a 65536x65536 render would need about") &&
+                      Contains("GB (image 51.5 GB, hit buffer 189 GB)") &&
+                      Contains("use a smaller --size"));
+  for (const char* bad : {"0x0", "100000x100000", "99999x99999"}) {
+    INFO(bad);
+    CHECK(render_cli(d, j, fmt::format("--size {}", bad), &err) == 1);
+    CHECK_THAT(err, Contains(fmt::format("--size {}: width and height must be in 1..65536 pixels",
+                                         bad)));
+  }
+  CHECK(render_cli(d, j, "--method lmm --h 0.5 --r-over-h 50", &err) == 1);
+  CHECK_THAT(err, Contains("render.lightmesh.r_over_h (--r-over-h) = 50: at most 20"));
+  CHECK(render_cli(d, j, "--method lmm --h 0.5 --r-over-h 1e6", &err) == 1);
+  CHECK_THAT(err, Contains("= 1e+06: at most 20") && !Contains("larger h"));
+}
+
+TEST_CASE("hard.input: no silent wrong answers from NaN, infinite or far values",
+          "[hard][input][errors]") {
+  TempDir d("silent");
+  std::string err;
+  Json j = minimal_scene();
+  REQUIRE(render_cli(d, j, "--method rt", &err) == 0);
+  fs::rename(d / "out.pfm", d / "real.pfm");
+  // An all-NaN PFM of the same size (8x6, little-endian).
+  std::string pfm = "PF\n8 6\n-1.0\n";
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  for (int i = 0; i < 8 * 6 * 3; ++i) pfm.append(reinterpret_cast<const char*>(&nan), 4);
+  write_text(d / "nan.pfm", pfm);
+  CHECK(run_lmm(fmt::format("compare {} {}", (d / "real.pfm").string(), (d / "nan.pfm").string()),
+                &err) == 1);
+  CHECK_THAT(err, Contains("the second image has 144 values that are NaN or infinite (the first "
+                           "at pixel (0, 0))"));
+  for (const char* key : {"background", "ambient"}) {
+    j = minimal_scene();
+    j[key] = 1e308;
+    CHECK_THAT(load_error(d, j), Contains(fmt::format("/{}: colour components must be <= 1e+09", key)));
+  }
+  j = minimal_scene();
+  j["lights"][0]["intensity"] = 1e308;
+  CHECK_THAT(load_error(d, j), Contains("/lights/0/intensity: colour components must be <= 1e+09"));
+  j = minimal_scene();
+  j["objects"][0]["material"] = {{"kd", 1e308}};
+  CHECK_THAT(load_error(d, j), Contains("/objects/0/material/kd: colour components must be"));
+  // Within the bounds, ks > 1 still overflows after enough bounces: refused
+  // when the image is written, not written with +inf pixels.
+  j = glass_scene(d, 12, 1e9, 0.5);
+  j["ambient"] = 1e9;
+  CHECK(render_cli(d, j, "--method rt", &err) == 1);
+  CHECK_THAT(err, Contains("out.pfm: not written:") && Contains("pixel values are not finite"));
+  // A lattice point so far away that double cannot place the nodes by h.
+  j = minimal_scene();
+  j["render"] = {{"lightmesh", {{"h", 0.25}, {"origin", {1e30, 0, 0}}}}};
+  CHECK_THAT(load_error(d, j), Contains("/render/lightmesh/origin/0: 1e+30 is beyond"));
+  j["render"]["lightmesh"]["origin"] = {1e11, 0, 0};
+  CHECK(render_cli(d, j, "--method lmm", &err) == 1);
+  CHECK_THAT(err, Contains("render.lightmesh.origin [1e+11, 0, 0]: too far from the origin for "
+                           "h = 0.25") &&
+                      Contains("give a node within 1.13e+09 units"));
+  j["render"]["lightmesh"]["origin"] = {1e9 + 0.125, 0, 0};  // on the lattice through 0.125
+  CHECK(render_cli(d, j, "--method lmm", &err) == 0);
+}
+
+TEST_CASE("hard.input: outputs that are not regular files are refused before rendering",
+          "[hard][input][errors]") {
+  TempDir d("outputs");
+  std::string err;
+  const Json j = minimal_scene();
+  REQUIRE(::mkfifo((d / "fifo.json").c_str(), 0600) == 0);
+  CHECK(render_cli(d, j, fmt::format("--stats-json {}", (d / "fifo.json").string()), &err) == 1);
+  CHECK_THAT(err, Contains("fifo.json: it exists and is a FIFO (named pipe), not a regular file"));
+  CHECK(fs::is_fifo(d / "fifo.json"));
+  // /dev/null is never replaced (as root the rename would succeed).
+  CHECK(render_cli(d, j, "--stats-json /dev/null", &err) == 1);
+  CHECK_THAT(err, Contains("cannot write /dev/null: it exists and is a character device"));
+  // An unwritable stats path is found before the render: no image is left.
+  CHECK(render_cli(d, j, fmt::format("--stats-json {}", (d / "no/s.json").string()), &err) == 1);
+  CHECK_THAT(err, Contains("directory") && Contains("does not exist"));
+  // A write-protected output is left as it is.
+  write_text(d / "out.pfm", "keep");
+  ::chmod((d / "out.pfm").c_str(), 0444);
+  write_quad_obj(d / "quad.obj", 2.0);
+  write_text(d / "scene.json", j.dump());
+  CHECK(run_lmm(fmt::format("render {} -o {}", (d / "scene.json").string(),
+                            (d / "out.pfm").string()),
+                &err) == 1);
+  CHECK_THAT(err, Contains("out.pfm: the file is write-protected"));
+  CHECK(read_text(d / "out.pfm") == "keep");
+  CHECK((fs::status(d / "out.pfm").permissions() & fs::perms::all) == fs::perms(0444));
+  // A writable one keeps its mode when replaced.
+  ::chmod((d / "out.pfm").c_str(), 0640);
+  CHECK(run_lmm(fmt::format("render {} -o {}", (d / "scene.json").string(),
+                            (d / "out.pfm").string()),
+                &err) == 0);
+  CHECK((fs::status(d / "out.pfm").permissions() & fs::perms::all) == fs::perms(0640));
+}
+
+TEST_CASE("hard.input: a failed bench leaves no empty folders", "[hard][input][errors]") {
+  TempDir d("benchout");
+  std::string err;
+  CHECK(run_lmm(fmt::format("bench --quick --scenes nosuch --out {}", (d / "b").string()), &err) !=
+        0);
+  CHECK_FALSE(fs::exists(d / "b"));
+  // An error after the folders are made (an unusable visibility module).
+  CHECK(run_lmm(fmt::format("bench --quick --methods lmm+nosuch --out {}", (d / "c").string()),
+                &err) != 0);
+  CHECK_FALSE(fs::exists(d / "c" / "images"));
+  CHECK_FALSE(fs::exists(d / "c"));
 }

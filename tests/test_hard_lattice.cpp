@@ -113,8 +113,10 @@ TEST_CASE("hard.h_huge: h far larger than the scene gives a sane image", "[hard]
   TempDir d("hhuge");
   write_quad_obj(d / "floor.obj", 3.0);
   write_box_obj(d / "box.obj", {-0.5, 0.0, -0.5}, {0.5, 1.0, 0.5});
+  int lmm_backends = 0;
   for (const Backend& b : hard_backends(true)) {
     if (b.method != "lmm") continue;
+    ++lmm_backends;
     const Json j = lattice_scene({0, 0, 0}, 1e4, 32);
     const Image img = render_with(d, j, b);
     const Image rt = render_with(d, j, {"rt", ""});
@@ -131,4 +133,6 @@ TEST_CASE("hard.h_huge: h far larger than the scene gives a sane image", "[hard]
     REQUIRE(bad == 0);
     REQUIRE(darker == 0);
   }
+  // The embree module is always built: a run without it checked nothing.
+  REQUIRE(lmm_backends >= 1);
 }

@@ -203,9 +203,9 @@ TEST_CASE("hard.light_in_box: nothing outside a closed box around the light is l
 
 // A wall 0.02 thick casting a long shadow. rt: the floor behind it gets
 // exactly nothing. lmm: a floor point's set only holds nodes it sees, so a
-// node on the lit side never leaks through; the leak (largest S behind the
-// wall) is measured for h = 0.25 (much thicker than the wall) and must be 0
-// for h = 0.01 (below the thickness).
+// node on the lit side never leaks through: the leak (largest S behind the
+// wall) must be 0 both for h = 0.25 (much coarser than the wall) and for
+// h = 0.01 (finer than it).
 TEST_CASE("hard.thin_wall: the leak through a wall thinner than h", "[hard][shadow]") {
   TempDir d("thinwall");
   const double t = 0.02;

@@ -19,6 +19,7 @@
 
 #include "core/error.h"
 #include "core/image.h"
+#include "tests/test_util.h"
 
 namespace fs = std::filesystem;
 using Catch::Matchers::Contains;
@@ -336,10 +337,7 @@ TEST_CASE("image: missing output directory throws IoError and leaves nothing") {
 }
 
 TEST_CASE("image: unwritable directory throws IoError and leaves nothing") {
-  if (::geteuid() == 0) {
-    WARN("skipped: root ignores directory permissions");
-    return;
-  }
+  if (::geteuid() == 0) LMM_SKIP_TEST("root ignores directory permissions");
   TempDir dir;
   const fs::path locked = dir.path / "locked";
   fs::create_directory(locked);
@@ -359,7 +357,9 @@ TEST_CASE("image: a target that cannot be replaced throws IoError and leaves no 
   put_text(file / "keep", "x");
   CHECK_THROWS_MATCHES(
       lmm::write_image(Image(2, 2), file, Encoding::Linear), lmm::IoError,
-      Catch::Matchers::Message("cannot write " + file.string() + ": Is a directory"));
+      Catch::Matchers::Message("cannot write " + file.string() +
+                               ": it exists and is a directory, not a regular file; give the "
+                               "path of a file"));
   CHECK(dir.entries() == std::vector<std::string>{"out.png"});
   CHECK(file_bytes(file / "keep") == bytes_of("x"));
 

@@ -17,4 +17,15 @@ inline const CLI::Validator kPositiveNumber(
     },
     "POSITIVE");
 
+// A thread count: a whole number in 1..1024. CLI11's Range says "not in
+// range" for a value that is not a number at all.
+inline const CLI::Validator kThreadCount(
+    [](std::string& s) -> std::string {
+      long v = 0;
+      if (!CLI::detail::lexical_cast(s, v) || v < 1 || v > 1024)
+        return "must be a whole number in 1..1024, got " + s;
+      return {};
+    },
+    "1..1024");
+
 }  // namespace lmm

@@ -34,7 +34,8 @@ double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
-// SIGINT/SIGTERM: delete any temporary output in flight and leave at once.
+// SIGINT, SIGTERM, SIGHUP (terminal closed), SIGQUIT (Ctrl-\): delete any
+// temporary output in flight and leave at once.
 // Nothing has been renamed into place unless it was complete.
 extern "C" void on_signal(int sig) {
   lmm::remove_pending_temporaries();
@@ -121,16 +122,23 @@ int run_render(const RenderArgs& a) {
     throw lmm::InputError(
         fmt::format("-o {}: the directory {} does not exist", a.output, parent.string()));
 
+  // Every output is checked before the render, not found unwritable after it.
+  lmm::check_output_file(out);
+  if (!a.stats_json.empty()) lmm::check_output_file(a.stats_json);
+
   auto t0 = Clock::now();
   lmm::Scene scene = lmm::load_scene(a.scene);
   double load_s = seconds_since(t0);
   if (!a.size.empty()) {
     std::smatch m;
-    if (!std::regex_match(a.size, m, std::regex(R"((\d{1,5})x(\d{1,5}))")) ||
-        std::stoi(m[1]) == 0 || std::stoi(m[2]) == 0)
+    if (!std::regex_match(a.size, m, std::regex(R"((\d{1,9})x(\d{1,9}))")))
       throw lmm::InputError(fmt::format("--size {}: expected WIDTHxHEIGHT, e.g. 1024x768", a.size));
-    scene.camera.width = std::stoi(m[1]);
-    scene.camera.height = std::stoi(m[2]);
+    const long w = std::stol(m[1]), h = std::stol(m[2]);
+    if (w < 1 || w > 65536 || h < 1 || h > 65536)
+      throw lmm::InputError(fmt::format(
+          "--size {}: width and height must be in 1..65536 pixels, got {}x{}", a.size, w, h));
+    scene.camera.width = int(w);
+    scene.camera.height = int(h);
   }
   if (!a.method.empty()) scene.render.method = a.method;
   if (a.h) scene.render.lightmesh.h = *a.h;
@@ -154,11 +162,18 @@ int run_render(const RenderArgs& a) {
   r.stats.add_stage("write", seconds_since(tw));
   if (!a.stats_json.empty()) {
     std::string text = r.stats.to_json().dump(2) + "\n";
-    lmm::write_file_atomic(a.stats_json, [&](const std::filesystem::path& tmp) {
-      std::ofstream f(tmp, std::ios::binary);
-      f << text;
-      if (!f.flush()) throw lmm::IoError(fmt::format("cannot write {}", a.stats_json));
-    });
+    try {
+      lmm::write_file_atomic(a.stats_json, [&](const std::filesystem::path& tmp) {
+        std::ofstream f(tmp, std::ios::binary);
+        f << text;
+        if (!f.flush()) throw lmm::IoError(fmt::format("cannot write {}", a.stats_json));
+      });
+    } catch (...) {
+      // One failed command leaves no half of its outputs behind.
+      std::error_code ignored;
+      std::filesystem::remove(out, ignored);
+      throw;
+    }
   }
   if (!a.quiet) {
     r.stats.print(stderr);
@@ -170,8 +185,7 @@ int run_render(const RenderArgs& a) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::signal(SIGINT, on_signal);
-  std::signal(SIGTERM, on_signal);
+  for (int sig : {SIGINT, SIGTERM, SIGHUP, SIGQUIT}) std::signal(sig, on_signal);
 
   CLI::App app{
       "lmm: Whitted ray tracing with soft shadows from point lights by the Light Meshes Method.\n"
@@ -186,7 +200,7 @@ int main(int argc, char** argv) {
       ->required();
   render->add_option("--size", ra.size, "Image size WIDTHxHEIGHT (overrides the scene's camera)");
   render->add_option("--threads", ra.threads, "Worker threads (default: all cores)")
-      ->check(CLI::Range(1, 1024));
+      ->check(lmm::kThreadCount);
   render->add_option("--method", ra.method, "rt (one shadow ray per light) or lmm (light mesh)")
       ->check(CLI::IsMember({"rt", "lmm"}));
   render->add_flag("-q,--quiet", ra.quiet, "No progress bar and no statistics on stderr");

@@ -157,7 +157,14 @@ KernelHitPoint EmbreeKernel::hit_point(unsigned object, unsigned prim, float u, 
   KernelHitPoint h;
   double du = u, dv = v, dw = 1.0 - du - dv;
   h.p = glm::vec3(dw * glm::dvec3(a) + du * glm::dvec3(b) + dv * glm::dvec3(c));
-  h.ng = glm::normalize(glm::cross(b - a, c - a));
+  const glm::vec3 n = glm::cross(b - a, c - a);
+  const float n2 = glm::dot(n, n);
+  // The float square overflows for edges over ~4e9 and underflows for tiny
+  // ones; those triangles are normalized in double.
+  h.ng = n2 > 1e-30f && n2 < 1e30f
+             ? glm::normalize(n)
+             : glm::vec3(glm::normalize(glm::cross(glm::dvec3(b) - glm::dvec3(a),
+                                                   glm::dvec3(c) - glm::dvec3(a))));
   h.scale = std::max({max_abs(a), max_abs(b), max_abs(c), max_abs(h.p)});
   return h;
 }

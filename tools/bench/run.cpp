@@ -157,7 +157,9 @@ double Run::median_stage(const std::string& name) const {
   return -1.0;
 }
 
-int run(const Options& o) {
+namespace {
+
+int run_in_out(const Options& o) {
   const fs::path dir = scenes_dir(o);
   for (const std::string& s : o.scenes)
     if (!fs::exists(dir / (s + ".json")))
@@ -255,6 +257,22 @@ int run(const Options& o) {
     return 1;
   }
   return 0;
+}
+
+}  // namespace
+
+int run(const Options& o) {
+  // A bench that fails leaves none of the folders it made: images/ and --out
+  // are removed again where they are still empty.
+  const bool had_out = fs::exists(o.out), had_images = fs::exists(o.out / "images");
+  try {
+    return run_in_out(o);
+  } catch (...) {
+    std::error_code ignored;
+    if (!had_images) fs::remove(o.out / "images", ignored);
+    if (!had_out) fs::remove(o.out, ignored);
+    throw;
+  }
 }
 
 }  // namespace lmm::bench
