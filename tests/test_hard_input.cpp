@@ -56,7 +56,8 @@ TEST_CASE("hard.input: coordinates beyond what the float kernels trace are refus
     INFO(method);
     CHECK(render_cli(d, j, fmt::format("--method {}", method), &err) == 1);
     CHECK_THAT(err, Contains("/lights/0/position/0: 3.5e+38 is beyond the largest coordinate "
-                             "lmm traces (|x| <= 1e+12)"));
+                             "lmm traces (|x| <= 1e+12, docs/input-limits.md); move the scene "
+                             "closer to the origin"));
   }
   j = minimal_scene();
   j["camera"]["eye"] = {1e19, 5e18, 9e18};
@@ -87,7 +88,8 @@ TEST_CASE("hard.input: an index of refraction that float cannot square is refuse
   Json j = minimal_scene();
   j["objects"][0]["material"] = {{"kt", 0.9}, {"ior", 1e20}};
   CHECK(render_cli(d, j, "--method rt", &err) == 1);
-  CHECK_THAT(err, Contains("/objects/0/material/ior: must be in [0.0001, 10000], got 1e+20"));
+  CHECK_THAT(err, Contains("/objects/0/material/ior: must be in [0.0001, 10000] (Snell's law squares "
+                           "it in float), got 1e+20"));
   j["objects"][0]["material"]["ior"] = 1e-20;
   CHECK_THAT(load_error(d, j), Contains("/objects/0/material/ior: must be in [0.0001, 10000]"));
   j["objects"][0]["material"]["ior"] = 1e4;
@@ -160,6 +162,7 @@ TEST_CASE("hard.input: max_depth 64 through glass is bounded by the branch weigh
   CHECK(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() < 60.0);
   // ks = kt = 0.99 keeps every branch above the cutoff: refused up front.
   j = glass_scene(d, 64, 0.99, 0.99);
+  fs::remove(d / "out.pfm");
   CHECK(render_cli(d, j, "--method rt", &err) == 1);
   CHECK_THAT(err, Contains("/max_depth: 64: a pixel's ray tree could grow to") &&
                       Contains("lower max_depth to 23 or less"));
@@ -279,7 +282,7 @@ TEST_CASE("hard.input: outputs that are not regular files are refused before ren
   ::chmod((d / "out.pfm").c_str(), 0444);
   write_quad_obj(d / "quad.obj", 2.0);
   write_text(d / "scene.json", j.dump());
-  CHECK(run_lmm(fmt::format("render {} -o {}", (d / "scene.json").string(),
+  CHECK(run_lmm(fmt::format("render {} -o {} --method rt", (d / "scene.json").string(),
                             (d / "out.pfm").string()),
                 &err) == 1);
   CHECK_THAT(err, Contains("out.pfm: the file is write-protected"));
@@ -287,7 +290,7 @@ TEST_CASE("hard.input: outputs that are not regular files are refused before ren
   CHECK((fs::status(d / "out.pfm").permissions() & fs::perms::all) == fs::perms(0444));
   // A writable one keeps its mode when replaced.
   ::chmod((d / "out.pfm").c_str(), 0640);
-  CHECK(run_lmm(fmt::format("render {} -o {}", (d / "scene.json").string(),
+  CHECK(run_lmm(fmt::format("render {} -o {} --method rt", (d / "scene.json").string(),
                             (d / "out.pfm").string()),
                 &err) == 0);
   CHECK((fs::status(d / "out.pfm").permissions() & fs::perms::all) == fs::perms(0640));
