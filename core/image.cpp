@@ -389,15 +389,6 @@ void write_image(const Image& img, const fs::path& file, Encoding enc) {
       img.rgb.size() != size_t(img.width) * size_t(img.height) * 3)
     throw InputError(fmt::format("{}: cannot write an image of {}x{} pixels with {} values",
                                  file.string(), img.width, img.height, img.rgb.size()));
-  size_t bad = 0, first = 0;
-  for (size_t i = img.rgb.size(); i-- > 0;)
-    if (!std::isfinite(img.rgb[i])) ++bad, first = i;
-  if (bad)
-    throw InputError(fmt::format(
-        "{}: not written: {} pixel values are not finite ({}, the first at pixel ({}, {})); the "
-        "scene's values overflow float: lower ks or kt (below 1 each), max_depth or the colours",
-        file.string(), bad, std::isnan(img.rgb[first]) ? "NaN" : "infinite",
-        first / 3 % size_t(img.width), first / 3 / size_t(img.width)));
   switch (format) {
     case Format::Png: {
       const std::vector<unsigned char> bytes = encode_png(img, enc, file);

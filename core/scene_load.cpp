@@ -169,11 +169,17 @@ void read_render(JsonObject o, RenderSettings& r) {
 size_t drop_degenerate(Object& obj) {
   size_t kept = 0;
   for (const glm::u32vec3& t : obj.triangles) {
-    // In double: a float cross product's square overflows for edges over ~1e9.
-    const glm::dvec3 p0 = obj.positions[t[0]];
-    const glm::dvec3 n = glm::cross(glm::dvec3(obj.positions[t[1]]) - p0,
-                                    glm::dvec3(obj.positions[t[2]]) - p0);
-    if (glm::dot(n, n) > 0.0) obj.triangles[kept++] = t;
+    glm::vec3 n = glm::cross(obj.positions[t[1]] - obj.positions[t[0]],
+                             obj.positions[t[2]] - obj.positions[t[0]]);
+    const float n2 = glm::dot(n, n);
+    // A huge triangle's float square overflows (edges over ~1e9): it has an
+    // area, which double shows; a tiny one's underflow drops it.
+    const bool has_area =
+        std::isfinite(n2)
+            ? n2 > 0.0f
+            : glm::length(glm::cross(glm::dvec3(obj.positions[t[1]] - obj.positions[t[0]]),
+                                     glm::dvec3(obj.positions[t[2]] - obj.positions[t[0]]))) > 0.0;
+    if (has_area) obj.triangles[kept++] = t;
   }
   size_t dropped = obj.triangles.size() - kept;
   obj.triangles.resize(kept);

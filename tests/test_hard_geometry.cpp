@@ -150,7 +150,8 @@ TEST_CASE("hard.nonfinite: NaN and infinite vertices are rejected with a message
   jt["objects"][0]["transform"] = {{{"scale", 1e10}}};
   write_text(d / "scene.json", jt.dump());
   REQUIRE(run_lmm(cmd, &err) == 1);
-  REQUIRE_THAT(err, Contains("/objects/0/transform") && Contains("not finite after the transform"));
+  REQUIRE_THAT(err, Contains("/objects/0/transform") &&
+                        Contains("beyond the largest coordinate lmm traces"));
 }
 
 // Occluders that are not closed solids: a box without its top, a fin of three

@@ -475,7 +475,8 @@ TEST_CASE("image: garbage and missing files throw InputError naming the file") {
   const fs::path missing = dir.path / "missing.exr";
   CHECK_THROWS_MATCHES(
       lmm::read_image(missing), lmm::InputError,
-      Catch::Matchers::Message(missing.string() + ": cannot read: No such file or directory"));
+      Catch::Matchers::Message(missing.string() +
+                               ": cannot open image: No such file or directory; check the path"));
   CHECK_THROWS_WITH(lmm::read_image(dir.path / "a.tiff"),
                     Contains("unsupported image format '.tiff'"));
 }

@@ -157,6 +157,17 @@ int run_render(const RenderArgs& a) {
   lmm::RenderResult r = lmm::render(scene, opt);
   r.stats.stages.insert(r.stats.stages.begin(), {"load", load_s});
 
+  // A pixel that overflowed is an answer no output format can hold.
+  size_t bad = 0, first = 0;
+  for (size_t i = r.image.rgb.size(); i-- > 0;)
+    if (!std::isfinite(r.image.rgb[i])) ++bad, first = i;
+  if (bad)
+    throw lmm::InputError(fmt::format(
+        "{}: not written: {} pixel values are not finite ({}, the first at pixel ({}, {})); the "
+        "scene's values overflow float: lower ks or kt (below 1 each), max_depth or the colours",
+        a.output, bad, std::isnan(r.image.rgb[first]) ? "NaN" : "infinite",
+        first / 3 % size_t(r.image.width), first / 3 / size_t(r.image.width)));
+
   auto tw = Clock::now();
   lmm::write_image(r.image, out, scene.encoding);
   r.stats.add_stage("write", seconds_since(tw));
