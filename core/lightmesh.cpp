@@ -66,20 +66,29 @@ LightMeshGrid LightMeshGrid::make(glm::dvec3 lo, glm::dvec3 hi, double h, double
           "surfaces ({:.3g} units across), so the light mesh would have {:.3g} nodes; use a "
           "smaller --r-over-h (the default is 2.1)",
           what, h, r / h, r, extent, nodes));
-    // The smallest h (to 1%) whose grid fits, r growing with it at the same r/h.
+    // The smallest h (to 1%) whose grid fits, r growing with it at the same
+    // r/h: doubled until it fits, then bisected; rounded up to 3 digits, as
+    // printed, so that the suggestion itself is accepted.
     const glm::dvec3 lo0 = lo + glm::dvec3(r), hi0 = hi - glm::dvec3(r);
-    double h2 = h;
-    for (int i = 0; i < 200 && !(index_bytes_for(lo0 - glm::dvec3(r / h * h2),
-                                                 hi0 + glm::dvec3(r / h * h2), h2) <=
-                                 double(kMaxIndexBytes));
-         ++i)
-      h2 *= 1.01;
+    const auto fits = [&](double hh) {
+      const glm::dvec3 rr(r / h * hh);
+      return index_bytes_for(lo0 - rr, hi0 + rr, hh) <= double(kMaxIndexBytes);
+    };
+    double h_hi = h;
+    while (!fits(h_hi) && h_hi < 1e300) h_hi *= 2.0;
+    double h_lo = h_hi / 2.0;
+    for (int i = 0; i < 60; ++i) {
+      const double mid = std::sqrt(h_lo * h_hi);
+      (fits(mid) ? h_hi : h_lo) = mid;
+    }
+    const double unit = std::pow(10.0, std::floor(std::log10(h_hi * 1.01)) - 2.0);
+    const double h2 = std::ceil(h_hi * 1.01 / unit) * unit;
     throw InputError(fmt::format(
         "{} = {}: the light mesh over the shaded surfaces ({:.4g} x {:.4g} x {:.4g} units) would "
         "have {:.3g} nodes; its brick index alone would need {:.3g} GiB per light (and {:.3g} GiB "
         "if every node were used). Use a larger h (e.g. {:.3g}).",
         what, h, hi.x - lo.x, hi.y - lo.y, hi.z - lo.z, nodes,
-        index_bytes / (1 << 30), nodes * 2.0 / (1 << 30), h2 * 1.01));
+        index_bytes / (1 << 30), nodes * 2.0 / (1 << 30), h2));
   }
   return g;
 }

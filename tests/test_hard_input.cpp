@@ -7,7 +7,9 @@
 #include <unistd.h>
 
 #include <catch2/catch.hpp>
+#include <algorithm>
 #include <chrono>
+#include <csignal>
 
 #include "core/error.h"
 #include "core/scene.h"
@@ -307,4 +309,53 @@ TEST_CASE("hard.input: a failed bench leaves no empty folders", "[hard][input][e
                 &err) != 0);
   CHECK_FALSE(fs::exists(d / "c" / "images"));
   CHECK_FALSE(fs::exists(d / "c"));
+}
+
+TEST_CASE("hard.input: SIGHUP and SIGQUIT clean up like SIGINT and SIGTERM", "[hard][input]") {
+  TempDir d("signals");
+  const fs::path scene = fs::path(LMM_SCENES_DIR) / "default.json";
+  for (const char* sig : {"INT", "TERM", "HUP", "QUIT"}) {
+    INFO(sig);
+    // A render of several seconds, signalled while it runs.
+    const std::string cmd = fmt::format(
+        "cd {} && ({} render {} -o {} --size 1536x1536 --method lmm --threads 1 2>err.txt & "
+        "pid=$!; sleep 0.7; kill -{} $pid; wait $pid; echo $? > rc.txt)",
+        d.path.string(), LMM_BINARY, scene.string(), (d / "out.png").string(), sig);
+    REQUIRE(std::system(cmd.c_str()) == 0);
+    const int signo = std::string(sig) == "INT"    ? SIGINT
+                      : std::string(sig) == "TERM" ? SIGTERM
+                      : std::string(sig) == "HUP"  ? SIGHUP
+                                                   : SIGQUIT;
+    CHECK(std::stoi(read_text(d / "rc.txt")) == 128 + signo);
+    CHECK_THAT(read_text(d / "err.txt"), Contains("lmm: interrupted; no output file was written"));
+    std::vector<std::string> left;
+    for (const auto& e : fs::directory_iterator(d.path)) left.push_back(e.path().filename());
+    std::sort(left.begin(), left.end());
+    CHECK(left == std::vector<std::string>{"err.txt", "rc.txt"});
+    fs::remove(d / "core");  // SIGQUIT's default action, before the fix
+  }
+}
+
+TEST_CASE("hard.input: messages name the real problem", "[hard][input][errors]") {
+  TempDir d("msgs");
+  std::string err;
+  Json j = minimal_scene();
+  j["render"] = {{"method", "rt"}};
+  CHECK(render_cli(d, j, "--threads abc", &err) != 0);
+  CHECK_THAT(err, Contains("--threads: must be a whole number in 1..1024, got abc"));
+  // A triangle with edges of 1e10 has an area (its float |n|^2 overflowed).
+  write_obj(d / "huge.obj", {{-1e10, 0, -1e10}, {1e10, 0, -1e10}, {0, 0, 1e10}}, {{0, 1, 2}});
+  j["objects"][0]["mesh"] = "huge.obj";
+  write_text(d / "scene.json", j.dump());
+  const Scene s = load_scene(d / "scene.json");
+  CHECK(s.dropped_degenerate == 0);
+  CHECK(s.triangle_count() == 1);
+  // The h that the refusal of a tiny h suggests is accepted.
+  j = minimal_scene();
+  CHECK(render_cli(d, j, "--method lmm --h 1e-9", &err) == 1);
+  const size_t at = err.find("Use a larger h (e.g. ");
+  REQUIRE(at != std::string::npos);
+  const std::string h = err.substr(at + 21, err.find(')', at) - at - 21);
+  INFO("suggested h " << h);
+  CHECK(render_cli(d, j, "--method lmm --h " + h, &err) == 0);
 }
