@@ -3,8 +3,8 @@
 // handler can empty without allocating or locking. Limits: only kSlots writes
 // at once and paths under kPathBytes are registered; others work, unregistered.
 #include <fcntl.h>
-#include <sys/stat.h>
 #include <fmt/format.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <atomic>

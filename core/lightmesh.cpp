@@ -39,7 +39,8 @@ LightMeshGrid LightMeshGrid::make(glm::dvec3 lo, glm::dvec3 hi, double h, double
     const double spacing = std::nextafter(far, INFINITY) - far;
     if (spacing > h * 1e-6)
       throw InputError(fmt::format(
-          "render.lightmesh.origin [{:g}, {:g}, {:g}]: too far from the origin for h = {:g} (double's "
+          "render.lightmesh.origin [{:g}, {:g}, {:g}]: too far from the origin for h = {:g} "
+          "(double's "
           "spacing there, {:.2g}, exceeds h/1e6, so the lattice through it is undefined); give a "
           "node within {:.3g} units of the origin (the lattice repeats every h), or leave origin "
           "out",
@@ -87,8 +88,8 @@ LightMeshGrid LightMeshGrid::make(glm::dvec3 lo, glm::dvec3 hi, double h, double
         "{} = {}: the light mesh over the shaded surfaces ({:.4g} x {:.4g} x {:.4g} units) would "
         "have {:.3g} nodes; its brick index alone would need {:.3g} GiB per light (and {:.3g} GiB "
         "if every node were used). Use a larger h (e.g. {:.3g}).",
-        what, h, hi.x - lo.x, hi.y - lo.y, hi.z - lo.z, nodes,
-        index_bytes / (1 << 30), nodes * 2.0 / (1 << 30), h2));
+        what, h, hi.x - lo.x, hi.y - lo.y, hi.z - lo.z, nodes, index_bytes / (1 << 30),
+        nodes * 2.0 / (1 << 30), h2));
   }
   return g;
 }

@@ -126,9 +126,9 @@ Material read_material(JsonObject o, std::string name) {
   if (const Json* v = o.find("ior")) {
     m.ior = float(read_number(*v, o.at("ior")));
     if (!(m.ior >= kMinIor && m.ior <= kMaxIor))
-      o.at("ior").fail(fmt::format(
-          "must be in [{:g}, {:g}] (Snell's law squares it in float), got {:g}", kMinIor,
-          kMaxIor, read_number(*v, o.at("ior"))));
+      o.at("ior").fail(
+          fmt::format("must be in [{:g}, {:g}] (Snell's law squares it in float), got {:g}",
+                      kMinIor, kMaxIor, read_number(*v, o.at("ior"))));
   }
   o.finish();
   return m;
@@ -388,11 +388,12 @@ Scene load_scene(const std::filesystem::path& file) {
   if (const double rays = worst_ray_tree(used, scene.max_depth); !(rays <= kMaxRayTree)) {
     int depth = scene.max_depth;
     while (depth > 0 && !(worst_ray_tree(used, depth) <= kMaxRayTree)) --depth;
-    top.at("max_depth").fail(fmt::format(
-        "{}: a pixel's ray tree could grow to {:.3g} rays through these mirrors and glass "
-        "(branches stop at max_depth or where their product of ks and kt falls below 2^-20); "
-        "at most {:.3g} are traced: lower max_depth to {} or less, or lower ks or kt",
-        scene.max_depth, rays, kMaxRayTree, depth));
+    top.at("max_depth")
+        .fail(fmt::format(
+            "{}: a pixel's ray tree could grow to {:.3g} rays through these mirrors and glass "
+            "(branches stop at max_depth or where their product of ks and kt falls below 2^-20); "
+            "at most {:.3g} are traced: lower max_depth to {} or less, or lower ks or kt",
+            scene.max_depth, rays, kMaxRayTree, depth));
   }
 
   if (scene.triangle_count() == 0)

@@ -16,8 +16,8 @@ MemoryEstimate estimate_render_memory(const Scene& scene, const LightMeshGrid* g
   MemoryEstimate e;
   const double W = scene.camera.width, H = scene.camera.height;
   // The hit buffer and the masks have a slot per pixel of whole tiles.
-  const double slots = double(tile_count(scene.camera.width, scene.camera.height)) *
-                       (kTileSize * kTileSize);
+  const double slots =
+      double(tile_count(scene.camera.width, scene.camera.height)) * (kTileSize * kTileSize);
   e.image = W * H * 3 * sizeof(float);
   e.hits = slots * sizeof(HitSurface);
   if (grid) {
@@ -37,8 +37,8 @@ void check_render_memory(const Scene& scene, const LightMeshGrid* grid, int thre
   const MemoryEstimate e = estimate_render_memory(scene, grid, threads);
   const double limit = double(usable_memory_bytes());
   if (e.total() <= limit) return;
-  std::string parts = fmt::format("image {:.3g} GB, hit buffer {:.3g} GB", e.image / 1e9,
-                                  e.hits / 1e9);
+  std::string parts =
+      fmt::format("image {:.3g} GB, hit buffer {:.3g} GB", e.image / 1e9, e.hits / 1e9);
   if (grid)
     parts += fmt::format(", interpolation sets {:.3g} GB at r/h = {:g}, light-mesh index {:.3g} GB",
                          e.sets / 1e9, scene.render.lightmesh.r_over_h, e.grid / 1e9);

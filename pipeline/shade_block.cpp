@@ -62,15 +62,16 @@ void shade_block_lmm(const Tracer& tracer, const LightMeshMethod& lmm, int n,
         const Tracer::Secondary& s = sec[i - begin];
         if (!(kind == 0 ? s.reflect : s.refract)) continue;
         const Material& m = scene.material_of(nodes[i].sp.object);
-        const float w = kind == 0 ? reflect_weight(nodes[i].weight, m)
-                                  : refract_weight(nodes[i].weight, m);
+        const float w =
+            kind == 0 ? reflect_weight(nodes[i].weight, m) : refract_weight(nodes[i].weight, m);
         if (w < kMinRayWeight) continue;
         const glm::vec3 o = kind == 0 ? s.reflect_org : s.refract_org;
         const glm::vec3 d = kind == 0 ? s.reflect_dir : s.refract_dir;
         ++(kind == 0 ? rc.reflection : rc.refraction);
         const RayHitRecord h = tracer.closest_hit(o, d);
         Node c{};
-        c.dir = d, c.depth = nodes[i].depth + 1, c.weight = w, c.hit = h.hit(), c.child[0] = c.child[1] = -1;
+        c.dir = d, c.depth = nodes[i].depth + 1, c.weight = w, c.hit = h.hit(),
+        c.child[0] = c.child[1] = -1;
         nneed.resize(nneed.size() + nl, 0);
         nS.resize(nS.size() + nl, 0.0f);
         if (c.hit) {

@@ -6,8 +6,8 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-#include <catch2/catch.hpp>
 #include <algorithm>
+#include <catch2/catch.hpp>
 #include <chrono>
 #include <csignal>
 
@@ -67,8 +67,8 @@ TEST_CASE("hard.input: coordinates beyond what the float kernels trace are refus
   CHECK_THAT(err, Contains("/camera/eye/0: 1e+19 is beyond the largest coordinate"));
   j = minimal_scene();
   j["camera"]["eye"] = {1e308, 0, 0};
-  CHECK_THAT(load_error(d, j), Contains("/camera/eye/0: 1e+308 is beyond") &&
-                                   !Contains("same point"));
+  CHECK_THAT(load_error(d, j),
+             Contains("/camera/eye/0: 1e+308 is beyond") && !Contains("same point"));
   j = minimal_scene();
   j["camera"]["look_at"] = {0, -2e12, 0};
   CHECK_THAT(load_error(d, j), Contains("/camera/look_at/1: -2e+12 is beyond"));
@@ -90,8 +90,9 @@ TEST_CASE("hard.input: an index of refraction that float cannot square is refuse
   Json j = minimal_scene();
   j["objects"][0]["material"] = {{"kt", 0.9}, {"ior", 1e20}};
   CHECK(render_cli(d, j, "--method rt", &err) == 1);
-  CHECK_THAT(err, Contains("/objects/0/material/ior: must be in [0.0001, 10000] (Snell's law squares "
-                           "it in float), got 1e+20"));
+  CHECK_THAT(err,
+             Contains("/objects/0/material/ior: must be in [0.0001, 10000] (Snell's law squares "
+                      "it in float), got 1e+20"));
   j["objects"][0]["material"]["ior"] = 1e-20;
   CHECK_THAT(load_error(d, j), Contains("/objects/0/material/ior: must be in [0.0001, 10000]"));
   j["objects"][0]["material"]["ior"] = 1e4;
@@ -105,9 +106,9 @@ TEST_CASE("hard.input: deeply nested JSON is refused, not a stack overflow",
   for (int depth : {65, 30000, 100000}) {
     INFO(depth);
     write_text(d / "scene.json", std::string(size_t(depth), '[') + std::string(size_t(depth), ']'));
-    CHECK(run_lmm(fmt::format("render {} -o {}", (d / "scene.json").string(),
-                              (d / "o.png").string()),
-                  &err) == 1);
+    CHECK(
+        run_lmm(fmt::format("render {} -o {}", (d / "scene.json").string(), (d / "o.png").string()),
+                &err) == 1);
     CHECK_THAT(err, Contains("scene.json:1:65: malformed JSON: arrays and objects nested more "
                              "than 64 deep"));
     CHECK_FALSE(fs::exists(d / "o.png"));
@@ -135,8 +136,8 @@ Json glass_scene(const TempDir& d, int max_depth, double ks, double kt) {
   j["max_depth"] = max_depth;
   j["camera"]["eye"] = {0, 1, 5};
   j["camera"]["look_at"] = {0, 1, 0};
-  j["objects"].push_back({{"mesh", "box.obj"},
-                          {"material", {{"kd", 0.03}, {"ks", ks}, {"kt", kt}, {"ior", 1.5}}}});
+  j["objects"].push_back(
+      {{"mesh", "box.obj"}, {"material", {{"kd", 0.03}, {"ks", ks}, {"kt", kt}, {"ior", 1.5}}}});
   return j;
 }
 
@@ -151,9 +152,10 @@ TEST_CASE("hard.input: max_depth 64 through glass is bounded by the branch weigh
   const auto t0 = std::chrono::steady_clock::now();
   for (const char* method : {"rt", "lmm --h 0.5"}) {
     INFO(method);
-    REQUIRE(render_cli(d, j, fmt::format("--method {} --stats-json {}", method,
-                                         (d / "stats.json").string()),
-                       &err) == 0);
+    REQUIRE(
+        render_cli(d, j,
+                   fmt::format("--method {} --stats-json {}", method, (d / "stats.json").string()),
+                   &err) == 0);
     const Json st = Json::parse(read_text(d / "stats.json"));
     const double secondary =
         st["rays"]["reflection"].get<double>() + st["rays"]["refraction"].get<double>();
@@ -209,8 +211,8 @@ TEST_CASE("hard.input: a render that cannot fit in memory is refused before it s
   for (const char* bad : {"0x0", "100000x100000", "99999x99999"}) {
     INFO(bad);
     CHECK(render_cli(d, j, fmt::format("--size {}", bad), &err) == 1);
-    CHECK_THAT(err, Contains(fmt::format("--size {}: width and height must be in 1..65536 pixels",
-                                         bad)));
+    CHECK_THAT(
+        err, Contains(fmt::format("--size {}: width and height must be in 1..65536 pixels", bad)));
   }
   CHECK(render_cli(d, j, "--method lmm --h 0.5 --r-over-h 50", &err) == 1);
   CHECK_THAT(err, Contains("render.lightmesh.r_over_h (--r-over-h) = 50: at most 20"));
@@ -237,7 +239,8 @@ TEST_CASE("hard.input: no silent wrong answers from NaN, infinite or far values"
   for (const char* key : {"background", "ambient"}) {
     j = minimal_scene();
     j[key] = 1e308;
-    CHECK_THAT(load_error(d, j), Contains(fmt::format("/{}: colour components must be <= 1e+09", key)));
+    CHECK_THAT(load_error(d, j),
+               Contains(fmt::format("/{}: colour components must be <= 1e+09", key)));
   }
   j = minimal_scene();
   j["lights"][0]["intensity"] = 1e308;
@@ -273,6 +276,12 @@ TEST_CASE("hard.input: outputs that are not regular files are refused before ren
   CHECK(render_cli(d, j, fmt::format("--stats-json {}", (d / "fifo.json").string()), &err) == 1);
   CHECK_THAT(err, Contains("fifo.json: it exists and is a FIFO (named pipe), not a regular file"));
   CHECK(fs::is_fifo(d / "fifo.json"));
+  REQUIRE(::mkfifo((d / "fifo.pfm").c_str(), 0600) == 0);
+  CHECK(run_lmm(fmt::format("render {} -o {} --quiet", (d / "scene.json").string(),
+                            (d / "fifo.pfm").string()),
+                &err) == 1);
+  CHECK_THAT(err, Contains("fifo.pfm: it exists and is a FIFO (named pipe), not a regular file"));
+  CHECK(fs::is_fifo(d / "fifo.pfm"));
   // /dev/null is never replaced (as root the rename would succeed).
   CHECK(render_cli(d, j, "--stats-json /dev/null", &err) == 1);
   CHECK_THAT(err, Contains("cannot write /dev/null: it exists and is a character device"));

@@ -408,9 +408,9 @@ TEST_CASE("mesh_io: unknown extension, missing file, directory", "[mesh_io]") {
 
   const fs::path folder = dir.path() / "folder.ply";
   fs::create_directory(folder);
-  CHECK_THAT(error_of(folder),
-             Contains(folder.string() +
-                      ": cannot read mesh file: it is a directory, not a regular file"));
+  CHECK_THAT(
+      error_of(folder),
+      Contains(folder.string() + ": cannot read mesh file: it is a directory, not a regular file"));
 }
 
 TEST_CASE("mesh_io: a file without faces is an error", "[mesh_io]") {

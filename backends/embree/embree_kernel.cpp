@@ -163,8 +163,8 @@ KernelHitPoint EmbreeKernel::hit_point(unsigned object, unsigned prim, float u, 
   // ones; those triangles are normalized in double.
   h.ng = n2 > 1e-30f && n2 < 1e30f
              ? glm::normalize(n)
-             : glm::vec3(glm::normalize(glm::cross(glm::dvec3(b) - glm::dvec3(a),
-                                                   glm::dvec3(c) - glm::dvec3(a))));
+             : glm::vec3(glm::normalize(
+                   glm::cross(glm::dvec3(b) - glm::dvec3(a), glm::dvec3(c) - glm::dvec3(a))));
   h.scale = std::max({max_abs(a), max_abs(b), max_abs(c), max_abs(h.p)});
   return h;
 }
