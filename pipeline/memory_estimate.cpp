@@ -46,7 +46,10 @@ void check_render_memory(const Scene& scene, const LightMeshGrid* grid, int thre
       "{}: a {}x{} render would need about {:.3g} GB ({}), more than the {:.3g} GB this machine "
       "has; use a smaller --size{}",
       scene.file.string(), scene.camera.width, scene.camera.height, e.total() / 1e9, parts,
-      limit / 1e9, grid ? ", --r-over-h or a larger --h" : ""));
+      limit / 1e9,
+      e.sets > 0.25 * e.total()   ? " or --r-over-h"
+      : e.grid > 0.25 * e.total() ? " or a larger --h"
+                                  : ""));
 }
 
 }  // namespace lmm

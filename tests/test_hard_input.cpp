@@ -208,6 +208,10 @@ TEST_CASE("hard.input: a render that cannot fit in memory is refused before it s
   CHECK_THAT(err, Contains("a 65536x65536 render would need about") &&
                       Contains("GB (image 51.5 GB, hit buffer 189 GB)") &&
                       Contains("use a smaller --size"));
+  // The interpolation-set masks: (2·20 + 1)^3 bits a pixel, 145 GB at 4096^2.
+  CHECK(render_cli(d, j, "--method lmm --h 0.5 --size 4096x4096 --r-over-h 20", &err) == 1);
+  CHECK_THAT(err, Contains("interpolation sets 145 GB at r/h = 20") &&
+                      Contains("use a smaller --size or --r-over-h"));
   for (const char* bad : {"0x0", "100000x100000", "99999x99999"}) {
     INFO(bad);
     CHECK(render_cli(d, j, fmt::format("--size {}", bad), &err) == 1);
