@@ -5,7 +5,6 @@
 #include <fmt/format.h>
 
 #include <cmath>
-#include <cstring>
 #include <glm/geometric.hpp>
 #include <map>
 #include <optional>
@@ -124,11 +123,12 @@ Material read_material(JsonObject o, std::string name) {
     if (m.kt < 0 || m.kt > 1) o.at("kt").fail(fmt::format("must be in [0, 1], got {}", m.kt));
   }
   if (const Json* v = o.find("ior")) {
-    m.ior = float(read_number(*v, o.at("ior")));
-    if (!(m.ior >= kMinIor && m.ior <= kMaxIor))
+    const double ior = read_number(*v, o.at("ior"));
+    if (!(ior >= kMinIor && ior <= kMaxIor))
       o.at("ior").fail(
           fmt::format("must be in [{:g}, {:g}] (Snell's law squares it in float), got {:g}",
-                      kMinIor, kMaxIor, read_number(*v, o.at("ior"))));
+                      kMinIor, kMaxIor, ior));
+    m.ior = float(ior);
   }
   o.finish();
   return m;

@@ -95,8 +95,10 @@ TEST_CASE("hard.input: an index of refraction that float cannot square is refuse
                       "it in float), got 1e+20"));
   j["objects"][0]["material"]["ior"] = 1e-20;
   CHECK_THAT(load_error(d, j), Contains("/objects/0/material/ior: must be in [0.0001, 10000]"));
-  j["objects"][0]["material"]["ior"] = 1e4;
-  CHECK(render_cli(d, j, "--method rt", &err) == 0);
+  for (double ior : {1e-4, 1e4}) {  // the bounds themselves are traced
+    j["objects"][0]["material"]["ior"] = ior;
+    CHECK(render_cli(d, j, "--method rt", &err) == 0);
+  }
 }
 
 TEST_CASE("hard.input: deeply nested JSON is refused, not a stack overflow",
