@@ -40,10 +40,9 @@ LightMeshGrid LightMeshGrid::make(glm::dvec3 lo, glm::dvec3 hi, double h, double
     if (spacing > h * 1e-6)
       throw InputError(fmt::format(
           "render.lightmesh.origin [{:g}, {:g}, {:g}]: too far from the origin for h = {:g} "
-          "(double's "
-          "spacing there, {:.2g}, exceeds h/1e6, so the lattice through it is undefined); give a "
-          "node within {:.3g} units of the origin (the lattice repeats every h), or leave origin "
-          "out",
+          "(double's spacing there, {:.2g}, exceeds h/1e6, so the lattice through it is "
+          "undefined); give a node within {:.3g} units of the origin (the lattice repeats every "
+          "h), or leave origin out",
           phase.x, phase.y, phase.z, h, spacing, h * 1e-6 * std::ldexp(1.0, 52)));
   }
   double nodes = 1.0;
@@ -60,13 +59,6 @@ LightMeshGrid LightMeshGrid::make(glm::dvec3 lo, glm::dvec3 hi, double h, double
       std::ceil(g.dims.x / 4.0) * std::ceil(g.dims.y / 2.0) * std::ceil(g.dims.z / 4.0);
   const double index_bytes = bricks * 8.0;
   if (!(index_bytes <= double(kMaxIndexBytes)) || !std::isfinite(nodes)) {
-    const double extent = std::max({hi.x - lo.x, hi.y - lo.y, hi.z - lo.z}) - 2.0 * r;
-    if (2.0 * r > extent && extent > 0)
-      throw InputError(fmt::format(
-          "{} = {} with r/h = {:g}: the interpolation radius r = {:.3g} is larger than the shaded "
-          "surfaces ({:.3g} units across), so the light mesh would have {:.3g} nodes; use a "
-          "smaller --r-over-h (the default is 2.1)",
-          what, h, r / h, r, extent, nodes));
     // The smallest h (to 1%) whose grid fits, r growing with it at the same
     // r/h: doubled until it fits, then bisected; rounded up to 3 digits, as
     // printed, so that the suggestion itself is accepted.
