@@ -4,6 +4,7 @@
 // names the key and says what to do, with exit 1 and no output file.
 #include <fmt/format.h>
 #include <sys/stat.h>
+#include <sys/sysmacros.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -288,9 +289,13 @@ TEST_CASE("hard.input: outputs that are not regular files are refused before ren
                 &err) == 1);
   CHECK_THAT(err, Contains("fifo.pfm: it exists and is a FIFO (named pipe), not a regular file"));
   CHECK(fs::is_fifo(d / "fifo.pfm"));
-  // /dev/null is never replaced (as root the rename would succeed).
-  CHECK(render_cli(d, j, "--stats-json /dev/null", &err) == 1);
-  CHECK_THAT(err, Contains("cannot write /dev/null: it exists and is a character device"));
+  // A character device (as root, the rename would replace even /dev/null;
+  // a copy of it is used here, made where mknod is allowed).
+  if (::mknod((d / "null").c_str(), S_IFCHR | 0666, makedev(1, 3)) == 0) {
+    CHECK(render_cli(d, j, fmt::format("--stats-json {}", (d / "null").string()), &err) == 1);
+    CHECK_THAT(err, Contains("null: it exists and is a character device, not a regular file"));
+    CHECK(fs::is_character_file(d / "null"));
+  }
   // An unwritable stats path is found before the render: no image is left.
   CHECK(render_cli(d, j, fmt::format("--stats-json {}", (d / "no/s.json").string()), &err) == 1);
   CHECK_THAT(err, Contains("directory") && Contains("does not exist"));
