@@ -215,7 +215,7 @@ TEST_CASE("hard.input: a render that cannot fit in memory is refused before it s
   CHECK(render_cli(d, j, "--method lmm --h 0.5 --size 4096x4096 --r-over-h 20", &err) == 1);
   CHECK_THAT(err, Contains("interpolation sets 145 GB at r/h = 20") &&
                       Contains("use a smaller --size or --r-over-h"));
-  for (const char* bad : {"0x0", "100000x100000", "99999x99999"}) {
+  for (const char* bad : {"0x0", "100000x100000", "99999x99999", "12345678901234567890x5"}) {
     INFO(bad);
     CHECK(render_cli(d, j, fmt::format("--size {}", bad), &err) == 1);
     CHECK_THAT(

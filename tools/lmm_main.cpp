@@ -131,12 +131,14 @@ int run_render(const RenderArgs& a) {
   double load_s = seconds_since(t0);
   if (!a.size.empty()) {
     std::smatch m;
-    if (!std::regex_match(a.size, m, std::regex(R"((\d{1,9})x(\d{1,9}))")))
+    if (!std::regex_match(a.size, m, std::regex(R"((\d+)x(\d+))")))
       throw lmm::InputError(fmt::format("--size {}: expected WIDTHxHEIGHT, e.g. 1024x768", a.size));
-    const long w = std::stol(m[1]), h = std::stol(m[2]);
+    // More than 9 digits is out of range whatever they say.
+    const auto dim = [](const std::string& d) { return d.size() > 9 ? 1L << 40 : std::stol(d); };
+    const long w = dim(m[1]), h = dim(m[2]);
     if (w < 1 || w > 65536 || h < 1 || h > 65536)
-      throw lmm::InputError(fmt::format(
-          "--size {}: width and height must be in 1..65536 pixels, got {}x{}", a.size, w, h));
+      throw lmm::InputError(
+          fmt::format("--size {}: width and height must be in 1..65536 pixels each", a.size));
     scene.camera.width = int(w);
     scene.camera.height = int(h);
   }
