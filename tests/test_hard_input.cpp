@@ -131,16 +131,20 @@ TEST_CASE("hard.input: deeply nested JSON is refused, not a stack overflow",
 
 namespace {
 
-// A closed glass box (the default scene's glass: ks 0.08, kt 0.88) between
-// the camera and a mirror: rays bounce inside it, each hit branching.
+// A closed glass box (the default scene's glass: ks 0.08, kt 0.88 unless
+// given) in a closed mirror room (ks 0.9) around the camera and the light:
+// every ray that leaves the glass meets a mirror, so each hit on the glass
+// branches and no branch escapes.
 Json glass_scene(const TempDir& d, int max_depth, double ks, double kt) {
   write_box_obj(d / "box.obj", {-1, 0, -1}, {1, 2, 1});
+  write_box_obj(d / "room.obj", {-4, -1, -4}, {4, 6, 8});
   Json j = minimal_scene();
   j["max_depth"] = max_depth;
   j["camera"]["eye"] = {0, 1, 5};
   j["camera"]["look_at"] = {0, 1, 0};
-  j["objects"].push_back(
-      {{"mesh", "box.obj"}, {"material", {{"kd", 0.03}, {"ks", ks}, {"kt", kt}, {"ior", 1.5}}}});
+  j["objects"].push_back({{"mesh", "box.obj"},
+                          {"material", {{"kd", 0.03}, {"ks", ks}, {"kt", kt}, {"ior", 1.5}}}});
+  j["objects"].push_back({{"mesh", "room.obj"}, {"material", {{"kd", 0.04}, {"ks", 0.9}}}});
   return j;
 }
 
@@ -150,7 +154,8 @@ TEST_CASE("hard.input: max_depth 64 through glass is bounded by the branch weigh
           "[hard][input]") {
   TempDir d("tree");
   std::string err;
-  // Without the weight cutoff this tree has 2^65 nodes: it never finished.
+  // Without the weight cutoff this tree has up to 2^65 nodes a pixel: it ran
+  // past 20 s and was stopped; with it, 34,876 secondary rays for 48 pixels.
   Json j = glass_scene(d, 64, 0.08, 0.88);
   const auto t0 = std::chrono::steady_clock::now();
   for (const char* method : {"rt", "lmm --h 0.5"}) {
