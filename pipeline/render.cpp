@@ -18,11 +18,13 @@
 
 #include "backends/embree/embree_kernel.h"
 #include "core/error.h"
+#include "core/input_limits.h"
 #include "pipeline/area_light.h"
 #include "pipeline/camera_depth.h"
 #include "pipeline/camera_rays.h"
 #include "pipeline/lightmesh_method.h"
 #include "pipeline/local_terms.h"
+#include "pipeline/memory_estimate.h"
 #include "pipeline/module_registry.h"
 #include "pipeline/shade_block.h"
 #include "pipeline/tiles.h"
@@ -208,18 +210,36 @@ RenderResult render(const Scene& scene, const RenderOptions& opt) {
           fmt::format("{}: method lmm needs the grid step: set render.lightmesh.h in the "
                       "scene or pass --h",
                       scene.file.string()));
-    const double h = *scene.render.lightmesh.h;
-    grid = lightmesh_grid_for(scene, h, h * scene.render.lightmesh.r_over_h);
+    const double h = *scene.render.lightmesh.h, q = scene.render.lightmesh.r_over_h;
+    if (!(q <= kMaxROverH))
+      throw InputError(fmt::format(
+          "{}: render.lightmesh.r_over_h (--r-over-h) = {:g}: at most {:g}; each shaded point "
+          "tests (2 r/h + 1)^3 = {:.3g} candidate nodes at {:g} (the paper uses 2.1 and 3.1)",
+          scene.file.string(), q, kMaxROverH, std::pow(std::floor(2 * q) + 1, 3.0), q));
+    grid = lightmesh_grid_for(scene, h, h * q);
     module_info = registry().select(scene.render.visibility, "--visibility");
   }
   if (area) {
     if (scene.render.light_samples < 1 || scene.render.light_samples > kMaxLightSamples)
       throw InputError(fmt::format("--light-samples {}: use 1 to {}", scene.render.light_samples,
                                    kMaxLightSamples));
-    for (size_t l = 0; l < scene.lights.size(); ++l)
-      if (!(scene.lights[l].radius >= 0.0f) || !std::isfinite(scene.lights[l].radius))
+    for (size_t l = 0; l < scene.lights.size(); ++l) {
+      const PointLight& light = scene.lights[l];
+      if (!(light.radius >= 0.0f) || !std::isfinite(light.radius))
         throw InputError(fmt::format("{}: lights[{}].radius {} is not a finite number >= 0",
-                                     scene.file.string(), l, scene.lights[l].radius));
+                                     scene.file.string(), l, light.radius));
+      // The sample points lie within the light's sphere: it must stay where
+      // the float kernels can trace (core/input_limits.h).
+      const glm::dvec3 c(light.position);
+      const double reach =
+          std::max({std::fabs(c.x), std::fabs(c.y), std::fabs(c.z)}) + light.radius;
+      if (!(reach <= kMaxCoordinate))
+        throw InputError(fmt::format(
+            "{}: lights[{}] with radius {:g} (scene or --light-radius) reaches {:g} from the "
+            "origin, beyond the largest coordinate lmm traces (|x| <= {:g}, "
+            "docs/input-limits.md); use a smaller radius",
+            scene.file.string(), l, light.radius, reach, kMaxCoordinate));
+    }
   }
   if (scene.render.camera_depth != "embree") {
     // camera.depth by a module: "gl" names gl-shadowmap (camera_depth.h).
@@ -235,6 +255,8 @@ RenderResult render(const Scene& scene, const RenderOptions& opt) {
           "or gl",
           scene.render.camera_depth, depth_info->name));
   }
+
+  check_render_memory(scene, grid ? &*grid : nullptr, threads);
 
   tbb::task_arena arena(threads);
   arena.execute([&] {

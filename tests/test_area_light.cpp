@@ -190,9 +190,9 @@ TEST_CASE("area: bad --light-samples and --light-radius are one clear line, exit
   write_text(d / "scene.json", minimal_scene().dump());
   const std::string base = fmt::format("render {} -o {} --method area ",
                                        (d / "scene.json").string(), (d / "out.png").string());
-  for (const char* bad :
-       {"--light-samples 0", "--light-samples -1", "--light-samples 1000000000",
-        "--light-samples abc", "--light-radius -1", "--light-radius nan", "--light-radius inf"}) {
+  for (const char* bad : {"--light-samples 0", "--light-samples -1", "--light-samples 1000000000",
+                          "--light-samples abc", "--light-samples 2.5", "--light-radius -1",
+                          "--light-radius nan", "--light-radius inf", "--light-radius 1e30"}) {
     INFO(bad);
     std::string err;
     REQUIRE(run_lmm(base + bad, &err) != 0);

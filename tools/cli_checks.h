@@ -27,4 +27,28 @@ inline const CLI::Validator kNonNegativeNumber(
     },
     "NONNEGATIVE");
 
+// A whole number in lo..hi, said as such for anything else.
+inline CLI::Validator whole_number_in(long lo, long hi) {
+  return CLI::Validator(
+      [lo, hi](std::string& s) -> std::string {
+        long v = 0;
+        if (!CLI::detail::lexical_cast(s, v) || v < lo || v > hi)
+          return "must be a whole number in " + std::to_string(lo) + ".." + std::to_string(hi) +
+                 ", got " + s;
+        return {};
+      },
+      std::to_string(lo) + ".." + std::to_string(hi));
+}
+
+// A thread count: a whole number in 1..1024. CLI11's Range says "not in
+// range" for a value that is not a number at all.
+inline const CLI::Validator kThreadCount(
+    [](std::string& s) -> std::string {
+      long v = 0;
+      if (!CLI::detail::lexical_cast(s, v) || v < 1 || v > 1024)
+        return "must be a whole number in 1..1024, got " + s;
+      return {};
+    },
+    "1..1024");
+
 }  // namespace lmm
