@@ -106,11 +106,11 @@ bool write_plot(const Report& rep, const std::filesystem::path& dir) {
   std::replace(machine.begin(), machine.end(), '\'', ' ');
   std::string gp = fmt::format(
       "# Made by lmm bench; rerun with: gnuplot plot.gp\n"
-      "set terminal pngcairo size 2000,640 font 'Sans,10' noenhanced\n"
+      "set terminal pngcairo size 2400,700 font 'Sans,10' noenhanced\n"
       "set output 'speed_vs_error.png'\n"
       "set datafile missing '?'\n"
       "set multiplot layout 1,3 title 'lmm bench: speed against error ({})'\n"
-      "set logscale x\nset grid\nset key outside bottom center maxrows 5\n"
+      "set logscale x\nset grid\nunset key\n"
       "set xlabel 'time / RT time (same scene and size; log scale)'\n"
       "set ylabel 'RMSE against RT (0-1 scale)'\n{}"
       "set title 'RMSE'\n"
@@ -120,6 +120,7 @@ bool write_plot(const Report& rep, const std::filesystem::path& dir) {
       "plot {}, \\\n     'pareto_leak.dat' using 1:2 {}\n"
       "set ylabel 'RMSE against the area-light reference (0-1 scale)'\n"
       "set title 'RMSE against real soft shadows (area reference)'\n{}"
+      "set key outside right top vertical font 'Sans,9' title 'method, scene (all panels)'\n"
       "plot {}, \\\n     'pareto_area.dat' using 1:2 {}\n"
       "unset multiplot\n",
       machine, yrange(&Point::rmse), plot_rmse, front_style, yrange(&Point::leak), plot_leak,
