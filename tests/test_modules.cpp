@@ -4,8 +4,10 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <atomic>
 #include <catch2/catch.hpp>
 #include <cstdlib>
+#include <thread>
 
 #include "core/error.h"
 #include "core/scene.h"
@@ -217,4 +219,38 @@ TEST_CASE("modules: lmm modules lists every module and its probe", "[modules][cl
   std::string text = read_text(out);
   REQUIRE_THAT(text, Contains("embree") && Contains("reference") && Contains("Embree 3.13") &&
                          Contains("transparent-occluders"));
+}
+
+TEST_CASE("modules: the embree module's errors are safe from threads querying at once",
+          "[modules][errors]") {
+  // It declares LMM_CAP_THREAD_SAFE_QUERY, so failing queries on several
+  // threads must each get a whole message (the message was once a shared
+  // std::string that concurrent failures wrote to: 1 run in 3 of this test
+  // then read 1198 whole messages of 1200).
+  TempDir d("mod_threads");
+  const Scene s = small_scene(d);
+  ModuleRegistry reg({LMM_MODULE_DIR}, {});
+  VisibilityModule m(reg.select("embree", "--visibility"), "");
+  m.set_scene(s, 1e-4f);
+  REQUIRE(m.thread_safe());
+  const std::vector<glm::vec3> pts = probe_points();
+  std::atomic<int> good{0}, bad{0};
+  std::vector<std::thread> threads;
+  for (int t = 0; t < 4; ++t)
+    threads.emplace_back([&, t] {
+      std::vector<float> out(pts.size());
+      for (int i = 0; i < 300; ++i) {
+        m.query(uint32_t(i % 2), pts.data(), pts.size(), out.data());
+        good += std::all_of(out.begin(), out.end(), [](float v) { return v >= 0 && v <= 1; });
+        try {
+          m.query(uint32_t(7 + t), pts.data(), 3, out.data());
+        } catch (const std::exception& e) {
+          const std::string msg = e.what();
+          bad += msg.find("does not exist (the scene has 2") != std::string::npos;
+        }
+      }
+    });
+  for (std::thread& th : threads) th.join();
+  REQUIRE(good == 1200);
+  REQUIRE(bad == 1200);
 }

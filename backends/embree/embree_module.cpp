@@ -29,8 +29,14 @@
 
 namespace {
 
+// Errors: last_error returns `error`, an atomic pointer, because query runs
+// on many threads at once (LMM_CAP_THREAD_SAFE_QUERY). It points at "", at
+// `call_error` (set_scene's message: set_scene never runs beside a query),
+// or at the failing thread's own g_query_error: no thread ever writes a
+// string another thread may be reading.
 struct Context {
-  std::string error;
+  std::atomic<const char*> error{""};
+  std::string call_error;
   int threads = 0;
   std::vector<std::vector<glm::vec3>> positions;
   std::vector<std::vector<glm::u32vec3>> triangles;
@@ -42,9 +48,18 @@ struct Context {
 };
 
 thread_local std::string g_create_error;
+thread_local std::string g_query_error;
 
+// set_scene's failures.
 int fail(Context* c, std::string msg) {
-  c->error = std::move(msg);
+  c->call_error = std::move(msg);
+  c->error = c->call_error.c_str();
+  return 1;
+}
+// query's failures, from any thread.
+int fail_query(Context* c, std::string msg) {
+  g_query_error = std::move(msg);
+  c->error = g_query_error.c_str();
   return 1;
 }
 
@@ -54,7 +69,7 @@ int probe(char* reason, size_t size) {
   return 1;
 }
 
-void* create(const char* options) {
+void* create_context(const char* options) {
   auto c = std::make_unique<Context>();
   std::string opts = options ? options : "";
   size_t pos = 0;
@@ -80,12 +95,21 @@ void* create(const char* options) {
   return c.release();
 }
 
+void* create(const char* options) {
+  try {
+    return create_context(options);
+  } catch (const std::exception& e) {
+    g_create_error = std::string("embree: create failed: ") + e.what();
+    return nullptr;
+  }
+}
+
 void destroy(void* ctx) {
   delete static_cast<Context*>(ctx);
 }
 
-int set_scene(void* ctx, const lmm_scene_desc* s) {
-  auto* c = static_cast<Context*>(ctx);
+int set_scene_desc(Context* c, const lmm_scene_desc* s) {
+  c->error = "";
   if (!s || s->struct_size < sizeof(lmm_scene_desc))
     return fail(c, "embree: set_scene: scene description missing or from an older host");
   c->kernel.reset();
@@ -121,12 +145,13 @@ int set_scene(void* ctx, const lmm_scene_desc* s) {
   return 0;
 }
 
-int query(void* ctx, uint32_t light, const float* points, uint32_t count, float* out) {
-  auto* c = static_cast<Context*>(ctx);
-  if (!c->kernel) return fail(c, "embree: query before set_scene");
+int query_points(Context* c, uint32_t light, const float* points, uint32_t count, float* out) {
+  if (!c->kernel) return fail_query(c, "embree: query before set_scene");
+  if (count && (!points || !out)) return fail_query(c, "embree: query: points or out is NULL");
   if (light >= c->lights.size())
-    return fail(c, "embree: light " + std::to_string(light) + " does not exist (the scene has " +
-                       std::to_string(c->lights.size()) + ")");
+    return fail_query(c, "embree: light " + std::to_string(light) +
+                             " does not exist (the scene has " + std::to_string(c->lights.size()) +
+                             ")");
   const glm::vec3 L = c->lights[light];
   uint64_t rays = 0, packets = 0;
   for (uint32_t base = 0; base < count; base += 16) {
@@ -163,8 +188,30 @@ int query(void* ctx, uint32_t light, const float* points, uint32_t count, float*
   return 0;
 }
 
+// No exception may cross the C ABI: one becomes an error return.
+int set_scene(void* ctx, const lmm_scene_desc* s) {
+  auto* c = static_cast<Context*>(ctx);
+  try {
+    return set_scene_desc(c, s);
+  } catch (const std::exception& e) {
+    c->kernel.reset();
+    return fail(c, std::string("embree: set_scene failed: ") + e.what());
+  }
+}
+
+int query(void* ctx, uint32_t light, const float* points, uint32_t count, float* out) {
+  auto* c = static_cast<Context*>(ctx);
+  try {
+    return query_points(c, light, points, count, out);
+  } catch (const std::exception& e) {
+    return fail_query(c, std::string("embree: query failed: ") + e.what());
+  } catch (...) {
+    return fail_query(c, "embree: query failed with an unknown exception");
+  }
+}
+
 const char* last_error(void* ctx) {
-  return ctx ? static_cast<Context*>(ctx)->error.c_str() : g_create_error.c_str();
+  return ctx ? static_cast<Context*>(ctx)->error.load() : g_create_error.c_str();
 }
 
 const char* stats_json(void* ctx) {
