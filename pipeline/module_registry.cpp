@@ -33,11 +33,16 @@ std::vector<std::string> disabled_modules_from_env() {
   return env ? split(env, ',') : std::vector<std::string>{};
 }
 
-std::string capability_names(uint32_t caps) {
+std::vector<std::string> capability_list(uint32_t caps) {
   std::vector<std::string> names;
   if (caps & LMM_CAP_TRANSPARENT_OCCLUDERS) names.push_back("transparent-occluders");
   if (caps & LMM_CAP_THREAD_SAFE_QUERY) names.push_back("thread-safe");
   if (caps & LMM_CAP_CAMERA_DEPTH) names.push_back("camera-depth");
+  return names;
+}
+
+std::string capability_names(uint32_t caps) {
+  const std::vector<std::string> names = capability_list(caps);
   return names.empty() ? "none" : fmt::format("{}", fmt::join(names, ", "));
 }
 

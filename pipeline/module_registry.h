@@ -43,7 +43,9 @@ void probe_module(ModuleInfo& m);
 // The names in LMM_DISABLE_MODULES (comma-separated; empty when unset).
 std::vector<std::string> disabled_modules_from_env();
 
-// Comma-separated capability names, e.g. "transparent-occluders, thread-safe".
+// Capability names, e.g. {"transparent-occluders", "thread-safe"}.
+std::vector<std::string> capability_list(uint32_t caps);
+// The same comma-separated ("none" for none).
 std::string capability_names(uint32_t caps);
 
 class ModuleRegistry {

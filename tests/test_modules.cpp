@@ -254,3 +254,27 @@ TEST_CASE("modules: the embree module's errors are safe from threads querying at
   REQUIRE(good == 1200);
   REQUIRE(bad == 1200);
 }
+
+TEST_CASE("modules: lmm modules --json lists every module and every load failure",
+          "[modules][cli]") {
+  TempDir d("mod_json");
+  // The environment's disabled list is kept (CI's leak pass switches the GPU
+  // modules off there); a bad-ABI file on the path must show as a failure.
+  const std::string cmd =
+      fmt::format("LMM_MODULE_PATH={}/lmm_test_bad_abi.so {} modules --json > {}", LMM_FIXTURE_DIR,
+                  LMM_BINARY, (d / "out.json").string());
+  REQUIRE(std::system(cmd.c_str()) == 0);
+  const Json j = Json::parse(read_text(d / "out.json"));
+  const Json* embree = nullptr;
+  for (const Json& m : j.at("modules"))
+    if (m.at("name") == "embree") embree = &m;
+  REQUIRE(embree);
+  REQUIRE(embree->at("usable") == true);
+  REQUIRE(embree->at("abi").at("version") == LMM_MODULE_ABI_VERSION);
+  REQUIRE(embree->at("capabilities") == Json({"transparent-occluders", "thread-safe"}));
+  REQUIRE_THAT(embree->at("path").get<std::string>(), Contains("lmm_module_embree.so"));
+  REQUIRE_THAT(embree->at("reason").get<std::string>(), Contains("Embree"));
+  REQUIRE(j.at("failures").size() == 1);
+  REQUIRE_THAT(j.at("failures")[0].at("reason").get<std::string>(), Contains("ABI version 999"));
+  REQUIRE_THAT(j.at("search_path")[0].get<std::string>(), Contains("lmm_test_bad_abi.so"));
+}

@@ -3,7 +3,7 @@
 //              [--quiet] [--stats-json FILE] [--h H] [--r-over-h R]
 //              [--light-radius R] [--light-samples N]
 //              [--visibility NAME] [--camera-depth NAME]
-//   lmm modules
+//   lmm modules [--json]
 //   lmm compare A B [--heatmap OUT.png] [--json]
 //   lmm bench [--quick] [--scenes ..] [--sizes ..] [--h ..] [--r-over-h ..]
 //             [--methods ..] [--repeat N] [--out DIR]   (tools/bench/)
@@ -87,9 +87,35 @@ int run_compare(const CompareArgs& c) {
   return 0;
 }
 
+// `lmm modules --json`: the same as one JSON object, for scripts.
+int run_modules_json(const lmm::ModuleRegistry& reg) {
+  nlohmann::json mods = nlohmann::json::array(), fails = nlohmann::json::array();
+  for (const lmm::ModuleInfo& m : reg.modules()) {
+    mods.push_back(
+        {{"name", m.name},
+         {"version", m.version},
+         {"abi", {{"version", m.table->abi_version}, {"table_bytes", m.table->struct_size}}},
+         {"usable", m.usable},
+         {"disabled", m.disabled},
+         {"reason", m.probe_message},
+         {"description", m.description},
+         {"capabilities", lmm::capability_list(m.capabilities)},
+         {"path", m.file.string()}});
+  }
+  for (const lmm::ModuleLoadFailure& f : reg.failures())
+    fails.push_back({{"path", f.file.string()}, {"reason", f.reason}});
+  nlohmann::json search = nlohmann::json::array();
+  for (const auto& p : lmm::ModuleRegistry::default_search_path()) search.push_back(p.string());
+  fmt::print(
+      "{}\n",
+      nlohmann::json{{"search_path", search}, {"modules", mods}, {"failures", fails}}.dump(2));
+  return 0;
+}
+
 // `lmm modules`: every module found, with its probe result.
-int run_modules() {
+int run_modules(bool json) {
   lmm::ModuleRegistry reg(lmm::ModuleRegistry::default_search_path());
+  if (json) return run_modules_json(reg);
   fmt::print("Search path (LMM_MODULE_PATH first):\n");
   for (const auto& p : lmm::ModuleRegistry::default_search_path()) fmt::print("  {}\n", p.string());
   fmt::print("\n{:<18} {:<8} {:<9} {:<36} {}\n", "module", "version", "usable", "capabilities",
@@ -276,6 +302,10 @@ int main(int argc, char** argv) {
 
   CLI::App* modules = app.add_subcommand(
       "modules", "List the visibility modules found and whether they can run here");
+  bool modules_json = false;
+  modules->add_flag("--json", modules_json,
+                    "One JSON object: search_path, modules (name, version, abi, usable, disabled, "
+                    "reason, description, capabilities, path) and failures (path, reason)");
 
   lmm::bench::Options bo;
   CLI::App* bench = lmm::bench::add_subcommand(app, bo);
@@ -287,7 +317,7 @@ int main(int argc, char** argv) {
   }
   try {
     if (*render) return run_render(ra);
-    if (*modules) return run_modules();
+    if (*modules) return run_modules(modules_json);
     if (*compare) return run_compare(ca);
     if (*bench) return lmm::bench::run_subcommand(*bench, bo, argc, argv);
   } catch (const lmm::InputError& e) {
