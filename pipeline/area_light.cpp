@@ -29,10 +29,6 @@ void basis(glm::vec3 w, glm::vec3& e1, glm::vec3& e2) {
   e2 = glm::vec3(b, sign + w.y * w.y * a, -w.y);
 }
 
-}  // namespace
-
-namespace {
-
 // The R2 sequence's i-th point before its shift: generators 1/g and 1/g^2
 // for the plastic number g (x^3 = x + 1), reduced modulo 1 in double so that
 // i / g keeps its fraction for large i.
@@ -131,6 +127,12 @@ class LaneQueue {
   int n_ = 0;
 };
 
+// A point light's factor: rt's cosine times rt's transmittance S, the same
+// operations as Tracer::local_term, so radius 0 gives rt's bits.
+float point_light_term(const SurfacePoint& sp, glm::vec3 light, float S) {
+  return glm::dot(sp.n, glm::normalize(light - sp.p)) * S;
+}
+
 // Queues point `point`'s N sample rays to light `light` (centre c, radius R).
 // Each ray's weight is the cosine of its own direction with the normal. The
 // samples are made 16 at a time in vector loops, then queued one by one.
@@ -204,13 +206,9 @@ void AreaLights::visibility(const Tracer& t, const SurfacePoint& sp, int, const 
   const auto& lights = t.scene().lights;
   for (size_t l = 0; l < lights.size(); ++l) {
     if (!need[l]) continue;
-    if (radius_[l] > 0.0f) {
-      S[l] = sampled(t, sp, int(l), rc);
-    } else {
-      // A point: rt's shadow ray times rt's cosine, the same operations.
-      const float cosine = glm::dot(sp.n, glm::normalize(lights[l].position - sp.p));
-      S[l] = cosine * t.shadow_ray(sp, int(l), rc);
-    }
+    S[l] = radius_[l] > 0.0f
+               ? sampled(t, sp, int(l), rc)
+               : point_light_term(sp, lights[l].position, t.shadow_ray(sp, int(l), rc));
   }
 }
 
@@ -234,7 +232,6 @@ void AreaLights::visibility16(const Tracer& t, const SurfacePoint* sp, int n, co
   if (any_point) t.shadow_rays16(sp, n, pn, S, rc);
   for (size_t l = 0; l < nl; ++l) {
     float sums[16] = {};
-    bool any = false;
     {
       LaneQueue queue(t.kernel(), sums, rc);
       for (int k = 0; k < n; ++k) {
@@ -242,16 +239,12 @@ void AreaLights::visibility16(const Tracer& t, const SurfacePoint* sp, int n, co
         if (!need[i] || pn[i]) continue;
         queue_samples(queue, sp[k], k, lights[l].position, radius_[l], int(l), samples_,
                       r2u_.data(), r2v_.data());
-        any = true;
       }
     }
     for (int k = 0; k < n; ++k) {
       const size_t i = size_t(k) * nl + l;
       if (!need[i]) continue;
-      if (pn[i])
-        S[i] = glm::dot(sp[k].n, glm::normalize(lights[l].position - sp[k].p)) * S[i];
-      else if (any)
-        S[i] = sums[k] / float(samples_);
+      S[i] = pn[i] ? point_light_term(sp[k], lights[l].position, S[i]) : sums[k] / float(samples_);
     }
   }
 }

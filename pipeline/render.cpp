@@ -19,6 +19,7 @@
 #include "backends/embree/embree_kernel.h"
 #include "core/error.h"
 #include "core/input_limits.h"
+#include "core/ray_offset.h"
 #include "pipeline/area_light.h"
 #include "pipeline/camera_depth.h"
 #include "pipeline/camera_rays.h"
@@ -230,9 +231,7 @@ RenderResult render(const Scene& scene, const RenderOptions& opt) {
                                      scene.file.string(), l, light.radius));
       // The sample points lie within the light's sphere: it must stay where
       // the float kernels can trace (core/input_limits.h).
-      const glm::dvec3 c(light.position);
-      const double reach =
-          std::max({std::fabs(c.x), std::fabs(c.y), std::fabs(c.z)}) + light.radius;
+      const double reach = double(max_abs(light.position)) + light.radius;
       if (!(reach <= kMaxCoordinate))
         throw InputError(fmt::format(
             "{}: lights[{}] with radius {:g} (scene or --light-radius) reaches {:g} from the "

@@ -327,7 +327,7 @@ int run_in_out(const Options& o) {
             runs.push_back(std::move(r));
             if (!equal_time) continue;
             // The area sample count of the same cost, from the area rows'
-            // times (a + b N: primary work plus N shadow rays per light).
+            // times (equal_time_method's cost model).
             const Method eq = equal_time_method(area_rows, lmm_time);
             Image area_img;
             Run a = render_run(scene, name, eq, 0, 0, o, area_img);
