@@ -5,14 +5,6 @@
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
-#if defined(__AVX512F__)
-#include <immintrin.h>
-// GCC 12 warns about its own _mm512_undefined_* inside the gather and
-// compress intrinsics (GCC bug 105593): not our variables.
-#pragma GCC diagnostic ignored "-Wuninitialized"
-#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
-#endif
-
 #include <algorithm>
 #include <bit>
 #include <chrono>
@@ -39,14 +31,6 @@ uint64_t brick_order(glm::ivec3 n) {
 }
 
 constexpr size_t kBatch = 4096;
-
-// Nodes within kOnPlane * h of a surface (the tolerance render() gives the
-// module too) are treated alike whichever side of it they lie on, so a node
-// layer exactly in a surface's plane gives the image of the lattice shifted
-// by a hair either way (tests/test_hard_lattice.cpp): rule (2)'s half-space
-// test drops nodes within it of P's tangent plane, and the segment P -> x
-// ignores surfaces within it of x.
-constexpr double kOnPlane = 1e-4;
 
 }  // namespace
 
@@ -97,213 +81,6 @@ glm::ivec3 LightMeshMethod::base_of(glm::vec3 p) const {
 
 glm::ivec3 LightMeshMethod::node_of(glm::ivec3 base, int bit) const {
   return base + offsets_[bit];
-}
-
-int LightMeshMethod::interpolation_set(const SurfacePoint& sp, glm::ivec3* base, uint64_t* bits,
-                                       RayCounters& rc) const {
-  int m = 0;
-  interpolation_sets(&sp, 1, base, bits, &m, rc);
-  return m;
-}
-
-void LightMeshMethod::interpolation_sets(const SurfacePoint* sp, int count, glm::ivec3* base,
-                                         uint64_t* bits, int* m, RayCounters& rc) const {
-  const EmbreeKernel& kernel = tracer_.kernel();
-  // The points in structure-of-arrays form, padded to 16 lanes (padding
-  // fails every test): candidates.h tests them a vector at a time. The
-  // portable tests of single points (reflection and refraction hits) run 4
-  // lanes wide: they cost per lane, used or not.
-  const int lanes_tested = count <= 4 ? 4 : 16;
-  const double q2 = (r_ * r_) / (grid_.h * grid_.h);
-  CandidateLanes c;
-  alignas(64) float ox[16], oy[16], oz[16];  // 16 for the gathers of phase 2
-  // All 16 lanes are set: the AVX-512 tests read them whatever lanes_tested is.
-  for (int i = 0; i < 16; ++i) {
-    if (i < count) {
-      std::fill(bits + size_t(i) * words_, bits + size_t(i + 1) * words_, 0);
-      base[i] = base_of(sp[i].p);
-      const glm::vec3 o = offset_origin(sp[i].p, sp[i].ngf, sp[i].scale);
-      ox[i] = o.x, oy[i] = o.y, oz[i] = o.z;
-      m[i] = 0;
-      const glm::dvec3 f = (glm::dvec3(sp[i].p) - grid_.origin) / grid_.h - glm::dvec3(base[i]);
-      c.fx[i] = f.x, c.fy[i] = f.y, c.fz[i] = f.z;
-      c.nx[i] = sp[i].n.x, c.ny[i] = sp[i].n.y, c.nz[i] = sp[i].n.z;
-      // Offsets whose nodes lie inside the lattice.
-      c.lox[i] = std::max(0, -base[i].x), c.hix[i] = std::min(K_ - 1, grid_.dims.x - 1 - base[i].x);
-      c.loy[i] = std::max(0, -base[i].y), c.hiy[i] = std::min(K_ - 1, grid_.dims.y - 1 - base[i].y);
-      c.loz[i] = std::max(0, -base[i].z), c.hiz[i] = std::min(K_ - 1, grid_.dims.z - 1 - base[i].z);
-    } else {
-      c.fx[i] = c.fy[i] = c.fz[i] = c.nx[i] = c.ny[i] = c.nz[i] = 0.0;
-      c.lox[i] = c.loy[i] = c.loz[i] = 1.0, c.hix[i] = c.hiy[i] = c.hiz[i] = 0.0;  // empty
-      ox[i] = oy[i] = oz[i] = 0.0f;
-    }
-  }
-
-  // Phase 1: for each candidate offset (bit), the points whose set may hold
-  // it: inside the sphere, strictly in front, inside the lattice.
-  thread_local std::vector<uint16_t> pass;
-  pass.resize(offsets_.size());
-  candidate_masks(c, lanes_tested, K_, q2, kOnPlane, pass.data());
-
-  // Blocks whose points all lie on one plane (a ground, a floor) send
-  // nearly parallel rays from nearly one point: Embree's coherent mode is
-  // faster for those (garden 1024^2, fill 0.440 -> 0.412 s, gazebo 0.109 ->
-  // 0.104, park 0.293 -> 0.279: medians of 6 interleaved runs), its
-  // incoherent mode for all others (all coherent: garden fill 0.51 s; all
-  // points on one non-planar object: 0.49 s).
-  bool coherent = count > 1 && planar_.group_of(sp[0].object) >= 0;
-  for (int i = 1; i < count && coherent; ++i)
-    coherent = planar_.group_of(sp[i].object) == planar_.group_of(sp[0].object);
-
-  // Phase 2: the segment rays, offset by offset (lanes of one packet go from
-  // neighbouring points to the same relative node), queued and traced 16 at
-  // a time; the queue holds up to 31 (a flush leaves the overflow).
-  uint64_t tests = 0;
-  int lanes = 0;
-  alignas(64) int lane_point[32], lane_bit[32], lane_nx[32], lane_ny[32], lane_nz[32];
-  alignas(64) int valid[16];
-  alignas(64) RTCRay16 rays;
-  for (int k = 0; k < 16; ++k) {  // the fields Embree does not write, once
-    rays.tnear[k] = 0.0f, rays.time[k] = 0.0f;
-    rays.mask[k] = 0xFFFFFFFFu, rays.flags[k] = 0;
-  }
-  const float end_tol = float(kOnPlane * grid_.h);
-  const float* tx = node_x_.data();
-  const float* ty = node_y_.data();
-  const float* tzz = node_z_.data();
-  auto flush = [&] {
-    const int n = std::min(lanes, 16);
-    for (int k = n; k < 16; ++k)  // unused lanes repeat lane 0 (Embree asserts on garbage)
-      lane_point[k] = lane_point[0], lane_bit[k] = lane_bit[0], lane_nx[k] = lane_nx[0],
-      lane_ny[k] = lane_ny[0], lane_nz[k] = lane_nz[0];
-    uint32_t live;  // lanes with a segment to test: a node at the ray origin
-                    // itself has none (and is no member of the set)
-#if defined(__AVX512F__)
-    {
-      const __m512i P = _mm512_load_si512(lane_point);
-      const __m512 OX = _mm512_i32gather_ps(P, ox, 4), OY = _mm512_i32gather_ps(P, oy, 4),
-                   OZ = _mm512_i32gather_ps(P, oz, 4);
-      const __m512 DX = _mm512_sub_ps(_mm512_i32gather_ps(_mm512_load_si512(lane_nx), tx, 4), OX);
-      const __m512 DY = _mm512_sub_ps(_mm512_i32gather_ps(_mm512_load_si512(lane_ny), ty, 4), OY);
-      const __m512 DZ = _mm512_sub_ps(_mm512_i32gather_ps(_mm512_load_si512(lane_nz), tzz, 4), OZ);
-      const __m512 D = _mm512_sqrt_ps(_mm512_add_ps(
-          _mm512_add_ps(_mm512_mul_ps(DX, DX), _mm512_mul_ps(DY, DY)), _mm512_mul_ps(DZ, DZ)));
-      const __mmask16 used = __mmask16((1u << n) - 1u);
-      const __mmask16 lm = used & _mm512_cmp_ps_mask(D, _mm512_setzero_ps(), _CMP_GT_OQ);
-      const __mmask16 dead = used & __mmask16(~lm);  // get a sane direction, masked
-      const __m512 zero = _mm512_setzero_ps();
-      _mm512_store_ps(rays.org_x, OX), _mm512_store_ps(rays.org_y, OY);
-      _mm512_store_ps(rays.org_z, OZ);
-      _mm512_store_ps(rays.dir_x, _mm512_mask_mov_ps(_mm512_div_ps(DX, D), dead, zero));
-      _mm512_store_ps(rays.dir_y, _mm512_mask_mov_ps(_mm512_div_ps(DY, D), dead, zero));
-      _mm512_store_ps(rays.dir_z,
-                      _mm512_mask_mov_ps(_mm512_div_ps(DZ, D), dead, _mm512_set1_ps(1.0f)));
-      // max(d - tol, 0) = (d - tol > 0) ? d - tol : 0, as std::max(0.0f, d - tol)
-      _mm512_store_ps(rays.tfar, _mm512_mask_mov_ps(
-                                     _mm512_max_ps(_mm512_sub_ps(D, _mm512_set1_ps(end_tol)), zero),
-                                     dead, zero));
-      _mm512_store_si512(valid, _mm512_maskz_set1_epi32(lm, -1));
-      live = lm;
-    }
-#else
-    live = 0;
-    for (int k = 0; k < 16; ++k) {
-      const int i = lane_point[k];
-      const float dx = tx[lane_nx[k]] - ox[i], dy = ty[lane_ny[k]] - oy[i],
-                  dz = tzz[lane_nz[k]] - oz[i];
-      const float d = std::sqrt(dx * dx + dy * dy + dz * dz);  // glm::length's order
-      rays.org_x[k] = ox[i], rays.org_y[k] = oy[i], rays.org_z[k] = oz[i];
-      valid[k] = 0;
-      if (k < n && d > 0.0f) {
-        rays.dir_x[k] = dx / d, rays.dir_y[k] = dy / d, rays.dir_z[k] = dz / d;
-        rays.tfar[k] = std::max(0.0f, d - end_tol);
-        valid[k] = -1, live |= 1u << k;
-      } else if (k < n) {  // a sane direction, masked
-        rays.dir_x[k] = 0.0f, rays.dir_y[k] = 0.0f, rays.dir_z[k] = 1.0f, rays.tfar[k] = 0.0f;
-      } else {
-        rays.dir_x[k] = dx / d, rays.dir_y[k] = dy / d, rays.dir_z[k] = dz / d;
-        rays.tfar[k] = std::max(0.0f, d - end_tol);
-      }
-    }
-#endif
-    if (live) {
-      // Incoherent unless the block is planar (above): measured faster than
-      // Embree's coherent packet mode in general (garden 1024^2: replayed
-      // segment rays 0.335-0.345 s against 0.385-0.40 s), as lanes often
-      // start on different leaves or depths.
-      kernel.occluded16(valid, rays, /*see_transparent=*/true, coherent);
-      uint32_t members = 0;
-#if defined(__AVX512F__)
-      members =
-          live & _mm512_cmp_ps_mask(_mm512_load_ps(rays.tfar), _mm512_setzero_ps(), _CMP_GE_OQ);
-#else
-      for (int k = 0; k < n; ++k)
-        if (rays.tfar[k] >= 0.0f) members |= live & (1u << k);
-#endif
-      for (; members; members &= members - 1) {
-        const int k = std::countr_zero(members);
-        const int i = lane_point[k], bit = lane_bit[k];
-        bits[size_t(i) * words_ + (bit >> 6)] |= uint64_t(1) << (bit & 63);
-        ++m[i];
-      }
-    }
-    tests += uint64_t(std::popcount(live));
-    if (lanes > 16) {  // the overflow moves to the front
-#if defined(__AVX512F__)
-      for (int* a : {lane_point, lane_bit, lane_nx, lane_ny, lane_nz})
-        _mm512_store_si512(a, _mm512_load_si512(a + 16));
-#else
-      for (int k = 16; k < lanes; ++k)
-        lane_point[k - 16] = lane_point[k], lane_bit[k - 16] = lane_bit[k],
-                       lane_nx[k - 16] = lane_nx[k], lane_ny[k - 16] = lane_ny[k],
-                       lane_nz[k - 16] = lane_nz[k];
-#endif
-    }
-    lanes -= n;
-  };
-#if defined(__AVX512F__)
-  // Queue each offset's points with compress-stores (ascending point order,
-  // as the scalar loop below).
-  alignas(64) int bx[16], by[16], bz[16];
-  for (int i = 0; i < 16; ++i)
-    bx[i] = i < count ? base[i].x : 0, by[i] = i < count ? base[i].y : 0,
-    bz[i] = i < count ? base[i].z : 0;
-  const __m512i IOTA = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
-  const __m512i BX = _mm512_load_si512(bx), BY = _mm512_load_si512(by), BZ = _mm512_load_si512(bz);
-  for (int bit = 0; bit < int(pass.size()); ++bit) {
-    const __mmask16 pm = pass[size_t(bit)];
-    if (!pm) continue;
-    const glm::ivec3 off = offsets_[size_t(bit)];
-    const __m512i NX = _mm512_add_epi32(BX, _mm512_set1_epi32(off.x));
-    const __m512i NY = _mm512_add_epi32(BY, _mm512_set1_epi32(off.y));
-    const __m512i NZ = _mm512_add_epi32(BZ, _mm512_set1_epi32(off.z));
-    // Compressed in registers, stored whole: the queue has room (lanes < 16).
-    _mm512_storeu_si512(lane_point + lanes, _mm512_maskz_compress_epi32(pm, IOTA));
-    _mm512_storeu_si512(lane_bit + lanes, _mm512_set1_epi32(bit));
-    _mm512_storeu_si512(lane_nx + lanes, _mm512_maskz_compress_epi32(pm, NX));
-    _mm512_storeu_si512(lane_ny + lanes, _mm512_maskz_compress_epi32(pm, NY));
-    _mm512_storeu_si512(lane_nz + lanes, _mm512_maskz_compress_epi32(pm, NZ));
-    lanes += std::popcount(uint32_t(pm));
-    if (lanes >= 16) flush();
-  }
-#else
-  for (int bit = 0; bit < int(pass.size()); ++bit) {
-    const glm::ivec3 off = offsets_[size_t(bit)];
-    const uint32_t pm = pass[size_t(bit)];
-    for (uint32_t pts = pm; pts; pts &= pts - 1) {
-      const int i = std::countr_zero(pts);
-      lane_point[lanes] = i, lane_bit[lanes] = bit;
-      lane_nx[lanes] = base[i].x + off.x, lane_ny[lanes] = base[i].y + off.y,
-      lane_nz[lanes] = base[i].z + off.z;
-      if (++lanes == 16) flush();
-    }
-  }
-#endif
-  while (lanes) flush();
-  rc.segment += tests;
-  sets_.fetch_add(uint64_t(count), std::memory_order_relaxed);
-  for (int i = 0; i < count; ++i)
-    if (m[i] == 0) empty_sets_.fetch_add(1, std::memory_order_relaxed);
 }
 
 void LightMeshMethod::compute_nodes(int l, const std::vector<glm::ivec3>& nodes) const {
@@ -527,51 +304,45 @@ void LightMeshMethod::fill(const HitBuffer& hits, const std::atomic<bool>* cance
   const size_t nl = scene_.lights.size();
   masks_.resize(hits.slots() * words_);  // uninitialised: see mask_valid_
   mask_valid_.assign(hits.slots(), 0);   // indexed as the hit buffer
+
+  // Pass 1: the nodes of every set's candidates, claimed per light and
+  // computed: fill_sets reads them (see uniform_sets.cpp).
   tbb::enumerable_thread_specific<std::vector<std::vector<glm::ivec3>>> requests(
       [nl] { return std::vector<std::vector<glm::ivec3>>(nl); });
-  tbb::enumerable_thread_specific<RayCounters> counters;
-
-  for_each_tile(W, H, false, cancel, tiles_done, [&](const Tile& t) {
+  for_each_tile(W, H, false, cancel, nullptr, [&](const Tile& t) {
     auto& req = requests.local();
-    RayCounters& rc = counters.local();
     std::vector<uint8_t> needs(16 * nl);
     SurfacePoint sp[16];
     size_t px[16];
-    glm::ivec3 base[16];
-    int m[16];
-    thread_local std::vector<uint64_t> bits;
-    bits.resize(size_t(16) * words_);
-    // 4x4 pixel blocks: their sets are built together (shared packets).
+    int cm[16];
+    thread_local std::vector<uint64_t> cbits;
+    cbits.resize(size_t(16) * words_);
     for_each_block(t, [&](const Tile& b) {
       const int n = block_points(hits, b, sp, needs.data(), px);
       if (!n) return;
-      interpolation_sets(sp, n, base, bits.data(), m, rc);
-      for (int i = 0; i < n; ++i) {
-        std::copy(&bits[size_t(i) * words_], &bits[size_t(i + 1) * words_],
-                  &masks_[px[i] * words_]);
-        mask_valid_[px[i]] = 1;
-      }
-      // Claim each node once per block and light: neighbouring sets share
-      // most of their nodes. When every point with a set needs the same
+      Candidates cd;
+      candidates(sp, n, cd);
+      candidate_bits(cd, cbits.data(), cm);
+      // Claim each node once per block and light: neighbouring points
+      // share most of their candidates. When every point needs the same
       // lights (the usual case), one union serves them all.
       bool same = true;
       for (int i = 1; i < n && same; ++i)
         same = std::equal(&needs[0], &needs[nl], &needs[size_t(i) * nl]);
       if (same) {
-        for_each_block_node(base, bits.data(), m, needs.data(), nl, n, [&](glm::ivec3 node) {
+        for_each_block_node(cd.base, cbits.data(), cm, needs.data(), nl, n, [&](glm::ivec3 node) {
           for (size_t l = 0; l < nl; ++l)
             if (needs[l] && stores_[l]->claim(node)) req[l].push_back(node);
         });
       } else {
         for (size_t l = 0; l < nl; ++l)
-          for_each_block_node(base, bits.data(), m, needs.data() + l, nl, n, [&](glm::ivec3 node) {
-            if (stores_[l]->claim(node)) req[l].push_back(node);
-          });
+          for_each_block_node(cd.base, cbits.data(), cm, needs.data() + l, nl, n,
+                              [&](glm::ivec3 node) {
+                                if (stores_[l]->claim(node)) req[l].push_back(node);
+                              });
       }
     });
   });
-  for (const RayCounters& rc : counters) segment_tests_ += rc.segment;
-
   for (size_t l = 0; l < nl; ++l) {
     std::vector<glm::ivec3> nodes;
     for (auto& r : requests) nodes.insert(nodes.end(), r[l].begin(), r[l].end());
@@ -590,6 +361,40 @@ void LightMeshMethod::fill(const HitBuffer& hits, const std::atomic<bool>* cance
       tbb::parallel_for(size_t(0), batches, run);
     else
       for (size_t i = 0; i < batches; ++i) run(i);
+  }
+
+  // Pass 2: the sets, kept per pixel for shade.
+  tbb::enumerable_thread_specific<SetCounts> counts;
+  for_each_tile(W, H, false, cancel, tiles_done, [&](const Tile& t) {
+    SetCounts& sc = counts.local();
+    std::vector<uint8_t> needs(16 * nl);
+    SurfacePoint sp[16];
+    size_t px[16];
+    glm::ivec3 base[16];
+    int m[16];
+    thread_local std::vector<uint64_t> bits;
+    bits.resize(size_t(16) * words_);
+    for_each_block(t, [&](const Tile& b) {
+      const int n = block_points(hits, b, sp, needs.data(), px);
+      if (!n) return;
+      fill_sets(sp, n, needs.data(), base, bits.data(), m, sc);
+      for (int i = 0; i < n; ++i) {
+        std::copy(&bits[size_t(i) * words_], &bits[size_t(i + 1) * words_],
+                  &masks_[px[i] * words_]);
+        mask_valid_[px[i]] = 1;
+      }
+      sets_.fetch_add(uint64_t(n), std::memory_order_relaxed);
+      for (int i = 0; i < n; ++i)
+        if (m[i] == 0) empty_sets_.fetch_add(1, std::memory_order_relaxed);
+    });
+  });
+  for (const SetCounts& sc : counts) {
+    segment_tests_ += sc.traced;
+    fill_asked_ += sc.asked;
+    fill_uniform_ += sc.uniform;
+    fill_streamed_ += sc.streamed;
+    fill_traced_ += sc.traced;
+    fill_proofs_failed_ += sc.proofs_failed;
   }
 }
 
@@ -622,10 +427,10 @@ LightMeshMethod::Replay LightMeshMethod::replay_fill(const HitBuffer& hits, int 
       glm::ivec3 base[16];
       int m[16];
       std::vector<uint64_t> bits(size_t(16) * words_);
-      RayCounters rc;
+      SetCounts sc;
       for_each_block(t, [&](const Tile& b) {
         const int n = block_points(hits, b, sp, needs.data(), px);
-        if (n) interpolation_sets(sp, n, base, bits.data(), m, rc);
+        if (n) fill_sets(sp, n, needs.data(), base, bits.data(), m, sc);
       });
     }
     const auto t0 = std::chrono::steady_clock::now();
@@ -687,6 +492,12 @@ nlohmann::json LightMeshMethod::stats() const {
           {"node_rays", node_queries_.load()},
           {"lazy_nodes", lazy_nodes_.load()},
           {"segment_tests", segment_tests_.load()},
+          {"fill_segment_tests",
+           {{"asked", fill_asked_.load()},
+            {"one_value", fill_uniform_.load()},
+            {"traced", fill_traced_.load()},
+            {"traced_in_streams", fill_streamed_.load()},
+            {"one_value_proofs_failed", fill_proofs_failed_.load()}}},
           {"sets", sets_.load()},
           {"empty_sets", empty_sets_.load()},
           {"bytes", bytes},

@@ -22,6 +22,7 @@
 
 #include "core/lightmesh.h"
 #include "pipeline/camera_depth.h"
+#include "pipeline/candidates.h"
 #include "pipeline/cube_cache.h"
 #include "pipeline/local_terms.h"
 #include "pipeline/planar_groups.h"
@@ -65,6 +66,16 @@ class LightMeshMethod final : public LightVisibility {
 
   nlohmann::json stats() const;
 
+  // The fill stage's two exact accelerations, both on by default; off, the
+  // same image at the cost of every segment traced in 16-wide packets (for
+  // tests and benchmarks): the one-value rule of fill_sets, and Embree's
+  // stream calls for blocks not on one plane.
+  struct Shortcuts {
+    bool one_value = true;
+    bool streams = true;
+  };
+  void set_shortcuts(Shortcuts s) { shortcuts_ = s; }
+
   // Benchmarks: the segment rays of the fill stage, logged tile by tile
   // (sets built again, untimed) and replayed alone (timed): the floor of the
   // stage's ray tracing. embree_s is the replay time summed over tiles and
@@ -94,6 +105,58 @@ class LightMeshMethod final : public LightVisibility {
   int words() const { return words_; }
 
  private:
+  // Nodes within kOnPlane * h of a surface (the tolerance render() gives the
+  // module too) are treated alike whichever side of it they lie on, so a node
+  // layer exactly in a surface's plane gives the image of the lattice shifted
+  // by a hair either way (tests/test_hard_lattice.cpp): rule (2)'s half-space
+  // test drops nodes within it of P's tangent plane, and the segment P -> x
+  // ignores surfaces within it of x.
+  static constexpr double kOnPlane = 1e-4;
+
+  // Rule (2) before its segment tests, for up to 16 points (a pixel block):
+  // their bases and ray origins, padded to 16 lanes, and per offset bit of
+  // the candidate cube the lanes whose set may hold that node (pass, the
+  // calling thread's: valid until its next call of candidates()).
+  struct Candidates {
+    int count = 0;
+    bool coherent = false;  // all points on one planar group
+    glm::ivec3 base[16];
+    alignas(64) float ox[16], oy[16], oz[16];
+    CandidateLanes c;
+    const uint16_t* pass = nullptr;
+  };
+  void candidates(const SurfacePoint* sp, int count, Candidates& cd) const;
+  // The segment tests of the (lane, offset) pairs in trace[bit], 16 to an
+  // Embree packet: a member's bit is set in bits (words_ per lane) and
+  // counted in m. Returns the rays traced.
+  uint64_t trace_segments(const Candidates& cd, const uint16_t* trace, uint64_t* bits,
+                          int* m) const;
+  // The same rays in one call of Embree's stream API: for blocks not on one
+  // plane, whose rays start on scattered surfaces.
+  uint64_t trace_segments_stream(const Candidates& cd, const uint16_t* trace, uint64_t* bits,
+                                 int* m) const;
+  // The sets of one fill block (the nodes of its candidates computed): rule
+  // (2), except that a point whose candidates all hold one value, 0 or 1, for
+  // every light it needs takes all its candidates as its set once one segment
+  // test has found a member (formula (3) then gives that value whichever
+  // nodes the set holds). needs is [point][light].
+  // counts gets the segment tests asked (every candidate), answered by that
+  // rule without a ray, and traced.
+  struct SetCounts {
+    // streamed: of those traced; proofs_failed: one-value points whose
+    // first test found no member (then tested in full)
+    uint64_t asked = 0, uniform = 0, traced = 0, streamed = 0, proofs_failed = 0;
+  };
+  void fill_sets(const SurfacePoint* sp, int count, const uint8_t* needs, glm::ivec3* base,
+                 uint64_t* bits, int* m, SetCounts& counts) const;
+  // Per point of cd, its candidates as a set (words_ each); returns in cm
+  // how many.
+  void candidate_bits(const Candidates& cd, uint64_t* cbits, int* cm) const;
+  // The lanes of cd (bit i: point i) whose candidates all hold one value, 0
+  // or 1, for every light the point needs (all known), from cbits.
+  uint32_t uniform_lanes(const Candidates& cd, const uint64_t* cbits, const int* cm,
+                         const uint8_t* needs) const;
+
   template <int W>
   bool primary_block_w(const BlockPoints& pts, size_t slot0, const uint16_t* need, float* S) const;
   glm::ivec3 base_of(glm::vec3 p) const;
@@ -139,11 +202,16 @@ class LightMeshMethod final : public LightVisibility {
   bool host_transparency_;                          // the module ignores kt: apply it here
   std::vector<std::unique_ptr<NodeStore>> stores_;  // one per light
   PlanarGroups planar_;                             // blocks on one plane get coherent packets
+  Shortcuts shortcuts_;
   // Per pixel, words_ each; read only where mask_valid_ is set.
   std::vector<uint64_t, UninitHugePageAllocator<uint64_t>> masks_;
   std::vector<uint8_t, HugePageAllocator<uint8_t>> mask_valid_;
   mutable std::atomic<uint64_t> node_queries_{0}, segment_tests_{0}, empty_sets_{0}, sets_{0};
   mutable std::atomic<uint64_t> lazy_nodes_{0};
+  // The fill stage's segment tests: asked (candidates of every set) and
+  // answered by the one-value rule of fill_sets without a ray.
+  mutable std::atomic<uint64_t> fill_asked_{0}, fill_uniform_{0}, fill_traced_{0},
+      fill_streamed_{0}, fill_proofs_failed_{0};
   // Process-unique, never 0: keys this mesh's per-thread CubeCache.
   static inline std::atomic<uint64_t> next_id_{0};
   uint64_t id_;

@@ -35,6 +35,9 @@ struct RenderOptions {
   // Benchmarks: the same for the lightmesh.fill stage's segment rays
   // (stats "fill_replay").
   bool replay_fill = false;
+  // Benchmarks and tests: the lightmesh.fill stage's exact shortcuts off
+  // (LightMeshMethod::Shortcuts): the same image, every segment traced.
+  bool fill_shortcuts = true;
 };
 
 // Thrown when RenderOptions::cancel was set during a render.

@@ -55,6 +55,7 @@ struct RenderArgs {
   bool quiet = false;
   bool replay_shade = false;
   bool replay_fill = false;
+  bool no_fill_shortcuts = false;
 };
 
 struct CompareArgs {
@@ -191,6 +192,7 @@ int run_render(const RenderArgs& a) {
   opt.module_options = a.module_options;
   opt.replay_shade = a.replay_shade;
   opt.replay_fill = a.replay_fill;
+  opt.fill_shortcuts = !a.no_fill_shortcuts;
   if (!a.quiet && ::isatty(2)) opt.progress = progress_bar;
   lmm::RenderResult r = lmm::render(scene, opt);
   r.stats.stages.insert(r.stats.stages.begin(), {"load", load_s});
@@ -289,6 +291,9 @@ int main(int argc, char** argv) {
   render->add_flag("--replay-fill", ra.replay_fill,
                    "Benchmarks: the same for the lightmesh.fill stage's segment rays "
                    "(statistics: fill_replay)");
+  render->add_flag("--no-fill-shortcuts", ra.no_fill_shortcuts,
+                   "Benchmarks: lmm's fill stage traces every segment test in 16-wide packets "
+                   "(no one-value sets, no stream calls): the same image, for comparing costs");
 
   CompareArgs ca;
   CLI::App* compare = app.add_subcommand(

@@ -5,6 +5,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <glm/geometric.hpp>
@@ -183,6 +184,7 @@ size_t RayLog::rays() const {
   size_t n = intersect1.size() + occluded1.size();
   for (const Packet& p : occluded16)
     for (int k = 0; k < 16; ++k) n += p.valid[k] != 0;
+  for (const std::vector<RTCRay>& s : occluded_streams) n += s.size();
   return n;
 }
 
@@ -214,6 +216,10 @@ size_t EmbreeKernel::replay(const RayLog& log) const {
     kc.mode = p.see_transparent ? KernelContext::SeeAll : KernelContext::Accumulate;
     kc.reset();
     rtcOccluded16(q.valid, all_, &kc.ctx, &q.rays);
+  }
+  for (const std::vector<RTCRay>& s : log.occluded_streams) {
+    std::vector<RTCRay> q = s;
+    occludedN(q.data(), q.size());
   }
   return log.rays();
 }
@@ -261,6 +267,23 @@ void EmbreeKernel::occluded16(const int* valid, RTCRay16& rays, bool see_transpa
   rtcOccluded16(valid, all_, &kc.ctx, &rays);
   if (T)
     for (int k = 0; k < 16; ++k) T[k] = rays.tfar[k] < 0.0f ? 0.0f : kc.T[k];
+}
+
+}  // namespace lmm
+
+namespace lmm {
+
+void EmbreeKernel::occludedN(RTCRay* rays, size_t n) const {
+  if (t_log) t_log->occluded_streams.emplace_back(rays, rays + n);
+  KernelContext kc;
+  rtcInitIntersectContext(&kc.ctx);  // incoherent
+  kc.mode = KernelContext::SeeAll;
+  kc.reset();
+  for (size_t off = 0; off < n;) {  // M is an unsigned int
+    const unsigned m = unsigned(std::min<size_t>(n - off, 1u << 20));
+    rtcOccluded1M(all_, &kc.ctx, rays + off, m, sizeof(RTCRay));
+    off += m;
+  }
 }
 
 }  // namespace lmm

@@ -47,6 +47,7 @@ struct RayLog {
   std::vector<RTCRayHit> intersect1;
   std::vector<RTCRay> occluded1;  // transmittance (accumulating) queries
   std::vector<Packet> occluded16;
+  std::vector<std::vector<RTCRay>> occluded_streams;  // occludedN calls
   size_t rays() const;
   // Installs `log` for the calling thread for the scope's lifetime.
   struct Scope {
@@ -85,6 +86,12 @@ class EmbreeKernel {
   // an opaque surface blocks).
   void occluded16(const int* valid, RTCRay16& rays, bool see_transparent, bool coherent,
                   float* T = nullptr) const;
+
+  // n independent occlusion rays in one call (Embree's stream API, in its
+  // incoherent mode: it regroups the rays itself); every surface blocks,
+  // tfar < 0 on return where blocked. Faster than 16-wide packets for
+  // short rays that start on scattered surfaces (foliage).
+  void occludedN(RTCRay* rays, size_t n) const;
 
   size_t object_count() const { return objects_.size(); }
 

@@ -1,0 +1,112 @@
+// Method lmm, stage lightmesh.fill: its exact shortcuts (the one-value rule of
+// pipeline/uniform_sets.cpp, Embree stream calls for blocks not on one plane)
+// give the image that tracing every segment test in packets gives, bit for
+// bit, with every back end that runs on the CPU, while answering a share of
+// the tests without a ray.
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <cstring>
+
+#include "pipeline/render.h"
+#include "tests/test_util.h"
+
+using namespace lmm;
+using namespace lmm::test;
+using Json = nlohmann::json;
+
+namespace {
+
+// A floor, a box, a glass slab (node values other than 0 and 1), a cloud of
+// small tilted triangles (foliage: blocks on no plane, mixed visibility) and a
+// plate, two lights, seen from above at an angle.
+fs::path foliage_scene(const TempDir& d, int size) {
+  write_quad_obj(d / "floor.obj", 10.0);
+  write_box_obj(d / "box.obj", {-2.5, 0.0, -1.0}, {-1.0, 1.5, 0.5});
+  write_box_obj(d / "glass.obj", {1.5, 0.3, -2.5}, {2.5, 1.0, -1.5});
+  std::vector<glm::dvec3> v;
+  std::vector<glm::u32vec3> f;
+  uint32_t s = 12345u;
+  auto rnd = [&s] {  // a fixed LCG: the same cloud on every machine
+    s = s * 1664525u + 1013904223u;
+    return double(s >> 8) / double(1u << 24);
+  };
+  for (int k = 0; k < 400; ++k) {
+    const glm::dvec3 c(1.0 + 2.0 * rnd(), 1.5 + 1.5 * rnd(), 0.5 + 2.0 * rnd());
+    const uint32_t i = uint32_t(v.size());
+    v.push_back(c);
+    v.push_back(c + glm::dvec3(0.25 * rnd() - 0.05, 0.2 * rnd(), 0.25 * rnd()));
+    v.push_back(c + glm::dvec3(0.25 * rnd(), 0.2 * rnd() - 0.1, 0.25 * rnd() - 0.05));
+    f.push_back({i, i + 1, i + 2});
+  }
+  // A small plate just above the open floor: under it rt's shadow ray is
+  // blocked and so is the node above P that the one-value rule tests first,
+  // while the other nodes (lit) are in sight.
+  const uint32_t p = uint32_t(v.size());
+  for (glm::dvec3 c : {glm::dvec3(-1.5, 0.05, 3.0), glm::dvec3(-1.5, 0.05, 3.5),
+                       glm::dvec3(-1.0, 0.05, 3.5), glm::dvec3(-1.0, 0.05, 3.0)})
+    v.push_back(c);
+  f.push_back({p, p + 1, p + 2}), f.push_back({p, p + 2, p + 3});
+  write_obj(d / "leaves.obj", v, f);
+  Json j{{"format", "whitted-scene-1"},
+         {"camera",
+          {{"eye", {1.0, 9, 7}},
+           {"look_at", {0, 0.5, 0}},
+           {"fov_y_deg", 55},
+           {"width", size},
+           {"height", size}}},
+         {"ambient", 0.1},
+         {"lights",
+          {{{"type", "point"}, {"position", {3, 8, 2}}, {"intensity", 0.7}},
+           {{"type", "point"}, {"position", {-4, 6, -3}}, {"intensity", 0.4}}}},
+         {"objects",
+          {{{"mesh", "floor.obj"}, {"material", {{"kd", 0.8}}}},
+           {{"mesh", "box.obj"}, {"material", {{"kd", {0.7, 0.3, 0.2}}}}},
+           {{"mesh", "glass.obj"}, {"material", {{"kd", 0.0}, {"kt", 0.8}, {"ior", 1.5}}}},
+           {{"mesh", "leaves.obj"}, {"material", {{"kd", {0.2, 0.5, 0.2}}}}}}},
+         {"render", {{"method", "lmm"}, {"lightmesh", {{"h", 0.5}, {"r_over_h", 2.1}}}}}};
+  write_text(d / "scene.json", j.dump());
+  return d / "scene.json";
+}
+
+RenderResult render_with(const fs::path& file, const std::string& module, bool shortcuts) {
+  Scene s = load_scene(file);
+  s.render.visibility = module;
+  RenderOptions opt;
+  opt.threads = 2;
+  opt.module_search = {LMM_MODULE_DIR};
+  opt.fill_shortcuts = shortcuts;
+  return render(s, opt);
+}
+
+}  // namespace
+
+TEST_CASE("lmm: the fill stage's shortcuts give the image of every segment traced", "[lmm][fill]") {
+  TempDir d("fillcut");
+  const fs::path f = foliage_scene(d, 96);
+  for (const std::string module : {"embree", "reference"}) {
+    INFO("module " << module);
+    const RenderResult on = render_with(f, module, true);
+    const RenderResult off = render_with(f, module, false);
+    REQUIRE(on.image.rgb.size() == off.image.rgb.size());
+    size_t differ = 0;
+    for (size_t i = 0; i < on.image.rgb.size(); ++i) differ += on.image.rgb[i] != off.image.rgb[i];
+    CHECK(differ == 0);  // bit for bit: tolerance 0
+
+    const Json a = on.stats.extra["lightmesh"]["fill_segment_tests"];
+    const Json b = off.stats.extra["lightmesh"]["fill_segment_tests"];
+    INFO("with shortcuts " << a.dump() << ", without " << b.dump());
+    // The same tests asked; without shortcuts all are traced, none in streams.
+    REQUIRE(a["asked"].get<uint64_t>() == b["asked"].get<uint64_t>());
+    REQUIRE(b["traced"].get<uint64_t>() == b["asked"].get<uint64_t>());
+    REQUIRE(b["one_value"].get<uint64_t>() == 0);
+    REQUIRE(b["traced_in_streams"].get<uint64_t>() == 0);
+    // With them: each test either answered by the rule or traced; the rule
+    // answers at least a tenth here (open floor, lit or in the box's shadow),
+    // and the foliage's and box's blocks go to streams.
+    REQUIRE(a["one_value"].get<uint64_t>() + a["traced"].get<uint64_t>() ==
+            a["asked"].get<uint64_t>());
+    REQUIRE(a["one_value"].get<double>() > 0.1 * a["asked"].get<double>());
+    REQUIRE(a["traced_in_streams"].get<double>() > 0.05 * a["traced"].get<double>());
+    REQUIRE(a["one_value_proofs_failed"].get<uint64_t>() > 0);  // the plate's points
+  }
+}
