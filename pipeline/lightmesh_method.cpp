@@ -304,45 +304,69 @@ void LightMeshMethod::fill(const HitBuffer& hits, const std::atomic<bool>* cance
   const size_t nl = scene_.lights.size();
   masks_.resize(hits.slots() * words_);  // uninitialised: see mask_valid_
   mask_valid_.assign(hits.slots(), 0);   // indexed as the hit buffer
-
-  // Pass 1: the nodes of every set's candidates, claimed per light and
-  // computed: fill_sets reads them (see uniform_sets.cpp).
   tbb::enumerable_thread_specific<std::vector<std::vector<glm::ivec3>>> requests(
       [nl] { return std::vector<std::vector<glm::ivec3>>(nl); });
-  for_each_tile(W, H, false, cancel, nullptr, [&](const Tile& t) {
+  tbb::enumerable_thread_specific<SetCounts> counts;
+  const bool compute_now = shortcuts_.one_value && module_.thread_safe();
+
+  for_each_tile(W, H, false, cancel, tiles_done, [&](const Tile& t) {
     auto& req = requests.local();
+    SetCounts& sc = counts.local();
     std::vector<uint8_t> needs(16 * nl);
     SurfacePoint sp[16];
     size_t px[16];
-    int cm[16];
-    thread_local std::vector<uint64_t> cbits;
-    cbits.resize(size_t(16) * words_);
+    glm::ivec3 base[16];
+    int m[16];
+    thread_local std::vector<uint64_t> bits;
+    bits.resize(size_t(16) * words_);
+    // 4x4 pixel blocks: their sets are built together (shared packets).
     for_each_block(t, [&](const Tile& b) {
       const int n = block_points(hits, b, sp, needs.data(), px);
       if (!n) return;
-      Candidates cd;
-      candidates(sp, n, cd);
-      candidate_bits(cd, cbits.data(), cm);
-      // Claim each node once per block and light: neighbouring points
-      // share most of their candidates. When every point needs the same
-      // lights (the usual case), one union serves them all.
+      fill_sets(sp, n, needs.data(), base, bits.data(), m, sc);
+      for (int i = 0; i < n; ++i) {
+        std::copy(&bits[size_t(i) * words_], &bits[size_t(i + 1) * words_],
+                  &masks_[px[i] * words_]);
+        mask_valid_[px[i]] = 1;
+      }
+      sets_.fetch_add(uint64_t(n), std::memory_order_relaxed);
+      for (int i = 0; i < n; ++i)
+        if (m[i] == 0) empty_sets_.fetch_add(1, std::memory_order_relaxed);
+      // Claim each node once per block and light: neighbouring sets share
+      // most of their nodes. When every point with a set needs the same
+      // lights (the usual case), one union serves them all. Nodes the
+      // one-value rule computed already are known: no claim.
       bool same = true;
       for (int i = 1; i < n && same; ++i)
         same = std::equal(&needs[0], &needs[nl], &needs[size_t(i) * nl]);
       if (same) {
-        for_each_block_node(cd.base, cbits.data(), cm, needs.data(), nl, n, [&](glm::ivec3 node) {
+        for_each_block_node(base, bits.data(), m, needs.data(), nl, n, [&](glm::ivec3 node) {
           for (size_t l = 0; l < nl; ++l)
             if (needs[l] && stores_[l]->claim(node)) req[l].push_back(node);
         });
       } else {
         for (size_t l = 0; l < nl; ++l)
-          for_each_block_node(cd.base, cbits.data(), cm, needs.data() + l, nl, n,
-                              [&](glm::ivec3 node) {
-                                if (stores_[l]->claim(node)) req[l].push_back(node);
-                              });
+          for_each_block_node(base, bits.data(), m, needs.data() + l, nl, n, [&](glm::ivec3 node) {
+            if (stores_[l]->claim(node)) req[l].push_back(node);
+          });
       }
+      // With the one-value rule the nodes are computed as they are claimed:
+      // a node claimed and left for later would be unknown to the rule in
+      // every block after this one.
+      if (compute_now)
+        for (size_t l = 0; l < nl; ++l)
+          if (!req[l].empty()) compute_nodes(int(l), req[l]), req[l].clear();
     });
   });
+  for (const SetCounts& sc : counts) {
+    segment_tests_ += sc.traced;
+    fill_asked_ += sc.asked;
+    fill_uniform_ += sc.uniform;
+    fill_streamed_ += sc.streamed;
+    fill_traced_ += sc.traced;
+    fill_proofs_failed_ += sc.proofs_failed;
+  }
+
   for (size_t l = 0; l < nl; ++l) {
     std::vector<glm::ivec3> nodes;
     for (auto& r : requests) nodes.insert(nodes.end(), r[l].begin(), r[l].end());
@@ -361,40 +385,6 @@ void LightMeshMethod::fill(const HitBuffer& hits, const std::atomic<bool>* cance
       tbb::parallel_for(size_t(0), batches, run);
     else
       for (size_t i = 0; i < batches; ++i) run(i);
-  }
-
-  // Pass 2: the sets, kept per pixel for shade.
-  tbb::enumerable_thread_specific<SetCounts> counts;
-  for_each_tile(W, H, false, cancel, tiles_done, [&](const Tile& t) {
-    SetCounts& sc = counts.local();
-    std::vector<uint8_t> needs(16 * nl);
-    SurfacePoint sp[16];
-    size_t px[16];
-    glm::ivec3 base[16];
-    int m[16];
-    thread_local std::vector<uint64_t> bits;
-    bits.resize(size_t(16) * words_);
-    for_each_block(t, [&](const Tile& b) {
-      const int n = block_points(hits, b, sp, needs.data(), px);
-      if (!n) return;
-      fill_sets(sp, n, needs.data(), base, bits.data(), m, sc);
-      for (int i = 0; i < n; ++i) {
-        std::copy(&bits[size_t(i) * words_], &bits[size_t(i + 1) * words_],
-                  &masks_[px[i] * words_]);
-        mask_valid_[px[i]] = 1;
-      }
-      sets_.fetch_add(uint64_t(n), std::memory_order_relaxed);
-      for (int i = 0; i < n; ++i)
-        if (m[i] == 0) empty_sets_.fetch_add(1, std::memory_order_relaxed);
-    });
-  });
-  for (const SetCounts& sc : counts) {
-    segment_tests_ += sc.traced;
-    fill_asked_ += sc.asked;
-    fill_uniform_ += sc.uniform;
-    fill_streamed_ += sc.streamed;
-    fill_traced_ += sc.traced;
-    fill_proofs_failed_ += sc.proofs_failed;
   }
 }
 

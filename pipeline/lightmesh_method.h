@@ -69,7 +69,7 @@ class LightMeshMethod final : public LightVisibility {
   // The fill stage's two exact accelerations, both on by default; off, the
   // same image at the cost of every segment traced in 16-wide packets (for
   // tests and benchmarks): the one-value rule of fill_sets, and Embree's
-  // stream calls for blocks not on one plane.
+  // stream calls for blocks of scattered normals (Candidates::scattered).
   struct Shortcuts {
     bool one_value = true;
     bool streams = true;
@@ -117,9 +117,11 @@ class LightMeshMethod final : public LightVisibility {
   // their bases and ray origins, padded to 16 lanes, and per offset bit of
   // the candidate cube the lanes whose set may hold that node (pass, the
   // calling thread's: valid until its next call of candidates()).
+  static constexpr float kScatteredCos = 0.7f;
   struct Candidates {
     int count = 0;
-    bool coherent = false;  // all points on one planar group
+    bool coherent = false;   // all points on one planar group
+    bool scattered = false;  // normals more than kScatteredCos apart: streams
     glm::ivec3 base[16];
     alignas(64) float ox[16], oy[16], oz[16];
     CandidateLanes c;
@@ -131,8 +133,8 @@ class LightMeshMethod final : public LightVisibility {
   // counted in m. Returns the rays traced.
   uint64_t trace_segments(const Candidates& cd, const uint16_t* trace, uint64_t* bits,
                           int* m) const;
-  // The same rays in one call of Embree's stream API: for blocks not on one
-  // plane, whose rays start on scattered surfaces.
+  // The same rays in one call of Embree's stream API: for scattered blocks,
+  // whose rays start on scattered surfaces in scattered directions.
   uint64_t trace_segments_stream(const Candidates& cd, const uint16_t* trace, uint64_t* bits,
                                  int* m) const;
   // The sets of one fill block (the nodes of its candidates computed): rule

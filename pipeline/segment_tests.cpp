@@ -88,11 +88,19 @@ void LightMeshMethod::candidates(const SurfacePoint* sp, int count, Candidates& 
   for (int i = 1; i < count && coherent; ++i)
     coherent = planar_.group_of(sp[i].object) == planar_.group_of(sp[0].object);
   cd.coherent = coherent;
+  // Blocks whose normals spread by more than about 45 degrees (foliage,
+  // edges) send rays from scattered surfaces in scattered directions:
+  // Embree's stream call, which regroups them, beats 16-wide packets there
+  // (garden), while on smooth curved surfaces (gazebo's columns) packets
+  // win. Measured on the bench scenes; see docs/benchmarks.md.
+  float spread = 1.0f;
+  for (int i = 1; i < count; ++i) spread = std::min(spread, glm::dot(sp[i].n, sp[0].n));
+  cd.scattered = !coherent && spread < kScatteredCos;
 }
 
 uint64_t LightMeshMethod::trace_segments(const Candidates& cd, const uint16_t* trace,
                                          uint64_t* bits, int* m) const {
-  if (!cd.coherent && shortcuts_.streams) return trace_segments_stream(cd, trace, bits, m);
+  if (cd.scattered && shortcuts_.streams) return trace_segments_stream(cd, trace, bits, m);
   // Phase 2: the segment rays, offset by offset (lanes of one packet go from
   // neighbouring points to the same relative node), queued and traced 16 at
   // a time; the queue holds up to 31 (a flush leaves the overflow).

@@ -6,9 +6,11 @@
 // segment test that finds a member (else it is tested in full: an empty
 // set means a shadow ray), and its stored set is all its candidates; the
 // sums over either set are m/m = 1 or 0/m = 0 exactly, so the image is the
-// same bit for bit. The candidates' nodes are computed before the sets
-// (LightMeshMethod::fill), which costs a few more node queries: the nodes
-// of candidates whose segment is blocked.
+// same bit for bit. The candidates' nodes are computed here, as the rule
+// needs them, in one batch per block and light (thread-safe modules only:
+// a serial, GPU one gets all nodes in one batch after the stage, so the rule
+// finds nothing known and stays idle); that costs a few node queries more,
+// the nodes of candidates whose segment is blocked.
 #include <algorithm>
 #include <bit>
 #include <cmath>
@@ -39,33 +41,62 @@ uint32_t LightMeshMethod::uniform_lanes(const Candidates& cd, const uint64_t* cb
   uint32_t lanes = 0;
   for (int i = 0; i < cd.count; ++i)
     if (cm[i]) lanes |= 1u << i;
+  // A serial module (a GPU one) computes nodes in one large batch after the
+  // stage: none is known here, and small batches would cost it a pass each.
+  const bool lazy = module_.thread_safe();
   CubeCache& cache = CubeCache::local(id_, words_);
   const glm::ivec3* offsets = offsets_.data();
+  thread_local std::vector<uint64_t> uni_v;
+  uni_v.resize(size_t(ng) * W);
+  uint64_t* uni = uni_v.data();
+  thread_local std::vector<glm::ivec3> missing;
   for (size_t l = 0; l < nl && lanes; ++l) {
     const NodeStore& store = *stores_[l];
-    for (int g = 0; g < ng; ++g) {
-      // Entries are fetched and used one at a time: another base may map
-      // to the same slot.
-      const CubeCache::Entry e = cache.get(int(l), gbase[g]);
-      for (uint32_t b = lanes; b; b &= b - 1) {
-        const int i = std::countr_zero(b);
-        if (group[i] != g || !needs[size_t(i) * nl + l]) continue;
-        const uint64_t* cb = cbits + size_t(i) * W;
-        bool known = true;
-        for (size_t w = 0; w < W && known; ++w)
-          for (uint64_t u = cb[w] & ~e.known[w]; u; u &= u - 1) {
-            const size_t bit = w * 64 + size_t(std::countr_zero(u));
-            const uint16_t st = store.state(gbase[g] + offsets[bit]);
-            if (!NodeStore::known(st)) {
-              known = false;
-              break;
-            }
-            note_node(e, bit, store, st);
-          }
-        uint64_t not_one = 0, not_zero = 0;
+    uint32_t want = 0;  // the lanes still in play that need light l
+    for (uint32_t b = lanes; b; b &= b - 1)
+      if (needs[size_t(std::countr_zero(b)) * nl + l]) want |= b & -b;
+    if (!want) continue;
+    // Per base, the union of its lanes' candidates; the nodes no thread
+    // has computed yet are computed here (claimed first: a node another
+    // thread claimed stays unknown, and its lanes are tested in full).
+    std::fill(uni, uni + size_t(ng) * W, 0);
+    for (uint32_t b = want; b; b &= b - 1) {
+      const int i = std::countr_zero(b);
+      for (size_t w = 0; w < W; ++w) uni[size_t(group[i]) * W + w] |= cbits[size_t(i) * W + w];
+    }
+    missing.clear();
+    // Entries are fetched and used one at a time: another base may map to
+    // the same slot.
+    for (int pass = 0; pass < (lazy ? 2 : 1); ++pass) {
+      for (int g = 0; g < ng; ++g) {
+        const CubeCache::Entry e = cache.get(int(l), gbase[g]);
         for (size_t w = 0; w < W; ++w)
+          for (uint64_t u = uni[size_t(g) * W + w] & ~e.known[w]; u; u &= u - 1) {
+            const size_t bit = w * 64 + size_t(std::countr_zero(u));
+            const glm::ivec3 node = gbase[g] + offsets[bit];
+            const uint16_t st = store.state(node);
+            if (NodeStore::known(st))
+              note_node(e, bit, store, st);
+            else if (pass == 0 && lazy && stores_[l]->claim(node))
+              missing.push_back(node);
+          }
+      }
+      if (missing.empty()) break;
+      compute_nodes(int(l), missing);
+      missing.clear();
+    }
+    for (int g = 0; g < ng; ++g) {
+      const CubeCache::Entry e = cache.get(int(l), gbase[g]);
+      for (uint32_t b = want; b; b &= b - 1) {
+        const int i = std::countr_zero(b);
+        if (group[i] != g) continue;
+        const uint64_t* cb = cbits + size_t(i) * W;
+        uint64_t unknown = 0, not_one = 0, not_zero = 0;
+        for (size_t w = 0; w < W; ++w) {
+          unknown |= cb[w] & ~e.known[w];
           not_one |= cb[w] & ~e.ones[w], not_zero |= cb[w] & (e.ones[w] | e.other[w]);
-        if (!known || (not_one && not_zero)) lanes &= ~(1u << i);
+        }
+        if (unknown || (not_one && not_zero)) lanes &= ~(1u << i);
       }
     }
   }
@@ -132,7 +163,7 @@ void LightMeshMethod::fill_sets(const SurfacePoint* sp, int count, const uint8_t
     traced += trace_segments(cd, trace, bits, m);
   }
   counts.traced += traced;
-  if (!cd.coherent && shortcuts_.streams) counts.streamed += traced;
+  if (cd.scattered && shortcuts_.streams) counts.streamed += traced;
   for (int i = 0; i < count; ++i) counts.asked += uint64_t(cm[i]);
 }
 

@@ -1,5 +1,5 @@
 // Method lmm, stage lightmesh.fill: its exact shortcuts (the one-value rule of
-// pipeline/uniform_sets.cpp, Embree stream calls for blocks not on one plane)
+// pipeline/uniform_sets.cpp, Embree stream calls for blocks of scattered normals)
 // give the image that tracing every segment test in packets gives, bit for
 // bit, with every back end that runs on the CPU, while answering a share of
 // the tests without a ray.
