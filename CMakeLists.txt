@@ -42,6 +42,7 @@ find_package(CLI11 REQUIRED)
 find_package(fmt REQUIRED)
 find_package(tinyobjloader REQUIRED)
 find_package(tinyexr REQUIRED)
+find_package(assimp 5 REQUIRED)  # glTF 2.0 and other model files (core/mesh_assimp.cpp)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
 

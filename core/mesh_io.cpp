@@ -20,6 +20,7 @@
 
 #include "core/error.h"
 #include "core/input_file.h"
+#include "core/mesh_assimp.h"
 #include "core/mesh_io_detail.h"
 
 namespace lmm {
@@ -136,10 +137,16 @@ MeshData load_mesh(const std::filesystem::path& file) {
     parse = &mesh_detail::parse_off;
   } else if (ext == ".ply") {
     parse = &mesh_detail::parse_ply;
+  } else if (is_model_extension(file)) {
+    // All the model's triangles, node transforms applied (core/mesh_assimp.h).
+    return std::move(load_model(file).mesh);
   } else if (ext.empty()) {
-    fail(file, "unknown mesh format (no file extension); use .obj, .off or .ply");
+    fail(file,
+         "unknown mesh format (no file extension); use .obj, .off, .ply, .gltf or .glb (or "
+         "another format Assimp reads, docs/scenes-gltf.md)");
   } else {
-    fail(file, fmt::format("unknown mesh format '{}'; use .obj, .off or .ply",
+    fail(file, fmt::format("unknown mesh format '{}'; use .obj, .off, .ply, .gltf or .glb (or "
+                           "another format Assimp reads, docs/scenes-gltf.md)",
                            file.extension().string()));
   }
 

@@ -6,11 +6,14 @@
 #include <cstdint>
 #include <filesystem>
 #include <glm/vec3.hpp>
+#include <map>
+#include <nlohmann/json_fwd.hpp>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "core/image.h"
+#include "core/mesh_io.h"
 
 namespace lmm {
 
@@ -74,6 +77,9 @@ struct Scene {
   RenderSettings render;
 
   size_t dropped_degenerate = 0;  // zero-area triangles removed at load
+  // What the mesh readers could not map (textures ignored, ...), once per
+  // mesh file: `lmm render` prints them as warnings.
+  std::vector<std::string> warnings;
   size_t triangle_count() const;
   bool has_transparency() const;  // any object whose material has kt > 0
   const Material& material_of(uint32_t object) const { return materials[objects[object].material]; }
@@ -82,5 +88,14 @@ struct Scene {
 // Loads and validates a scene file. Throws InputError naming the file and the
 // JSON path (or line and column for malformed JSON) of the first problem.
 Scene load_scene(const std::filesystem::path& file);
+
+// Mesh files already read, by normalized path (the loader reads each once).
+using MeshCache = std::map<std::filesystem::path, MeshData>;
+
+// The same from a parsed document: `file` names it in messages and is what
+// relative mesh paths are relative to; meshes found in `cache` are not read
+// again (core/scene_from_model.cpp hands over the model it has read).
+Scene load_scene_value(const nlohmann::json& root, const std::filesystem::path& file,
+                       MeshCache cache = {});
 
 }  // namespace lmm

@@ -186,6 +186,27 @@ size_t drop_degenerate(Object& obj) {
   return dropped;
 }
 
+// The triangles of one material of a model file, with only the vertices
+// they use (renumbered in order of first use).
+MeshData select_material(const MeshData& mesh, uint32_t material) {
+  MeshData part;
+  std::vector<uint32_t> index(mesh.positions.size(), UINT32_MAX);
+  for (size_t t = 0; t < mesh.triangles.size(); ++t) {
+    if (mesh.triangle_material[t] != material) continue;
+    glm::u32vec3 tri;
+    for (int k = 0; k < 3; ++k) {
+      uint32_t& i = index[mesh.triangles[t][k]];
+      if (i == UINT32_MAX) {
+        i = uint32_t(part.positions.size());
+        part.positions.push_back(mesh.positions[mesh.triangles[t][k]]);
+      }
+      tri[k] = i;
+    }
+    part.triangles.push_back(tri);
+  }
+  return part;
+}
+
 void compute_vertex_normals(Object& obj) {
   std::vector<glm::dvec3> acc(obj.positions.size(), glm::dvec3(0.0));
   for (const glm::u32vec3& t : obj.triangles) {
@@ -261,6 +282,13 @@ Scene load_scene(const std::filesystem::path& file) {
     throw InputError(fmt::format("{}: malformed JSON: {}", fname, e.what()));
   }
 
+  return load_scene_value(root, file);
+}
+
+Scene load_scene_value(const Json& document, const std::filesystem::path& file,
+                       MeshCache mesh_cache) {
+  const std::string fname = file.string();
+  Json root = document;
   JsonAt at{&fname, ""};
   expand_dotted_keys(root, at);
   JsonObject top(root, at);
@@ -315,7 +343,6 @@ Scene load_scene(const std::filesystem::path& file) {
   }
 
   const std::filesystem::path base = file.parent_path();
-  std::map<std::filesystem::path, MeshData> mesh_cache;
   const Json& objects = read_array(top.require("objects"), top.at("objects"));
   for (size_t i = 0; i < objects.size(); ++i) {
     JsonObject o(objects[i], top.at("objects").child(i));
@@ -344,6 +371,14 @@ Scene load_scene(const std::filesystem::path& file) {
       }
     }
     if (const Json* v = o.find("smooth")) obj.smooth = read_bool(*v, o.at("smooth"));
+    // Extension (docs/scenes-gltf.md): the triangles of one of a model file's
+    // materials, so that --print-scene can keep a model's materials apart.
+    std::optional<int> mesh_material;
+    if (const Json* v = o.find("mesh_material")) {
+      mesh_material = read_int(*v, o.at("mesh_material"));
+      if (*mesh_material < 0)
+        o.at("mesh_material").fail(fmt::format("must be >= 0, got {}", *mesh_material));
+    }
     std::vector<TransformOp> ops;
     if (const Json* v = o.find("transform")) ops = read_transform(*v, o.at("transform"));
     o.finish();
@@ -359,8 +394,25 @@ Scene load_scene(const std::filesystem::path& file) {
         throw InputError(fmt::format("{}: {}: {}\n  (mesh of object \"{}\")", fname,
                                      o.at("mesh").path, e.what(), obj.name));
       }
+      for (const std::string& note : cached->second.notes)
+        scene.warnings.push_back(fmt::format("{}: {}", mpath.string(), note));
     }
-    std::vector<glm::dvec3> pos = cached->second.positions;
+    const MeshData* source = &cached->second;
+    MeshData part;
+    if (mesh_material) {
+      if (source->triangle_material.empty())
+        o.at("mesh_material")
+            .fail(fmt::format("{} has no materials to select from; mesh_material applies to "
+                              "model files (.gltf, .glb, ...) only, remove it",
+                              mpath.string()));
+      if (uint32_t(*mesh_material) >= source->material_count)
+        o.at("mesh_material")
+            .fail(fmt::format("{} has {} materials (numbered from 0), got {}", mpath.string(),
+                              source->material_count, *mesh_material));
+      part = select_material(*source, uint32_t(*mesh_material));
+      source = &part;
+    }
+    std::vector<glm::dvec3> pos = source->positions;
     apply_transform(ops, pos, o.at("transform"));
     obj.positions.reserve(pos.size());
     for (size_t k = 0; k < pos.size(); ++k) {
@@ -373,7 +425,7 @@ Scene load_scene(const std::filesystem::path& file) {
                   k, mpath.string(), "xyz"[a], pos[k][a], kMaxCoordinate));
       obj.positions.push_back(glm::vec3(pos[k]));
     }
-    obj.triangles = cached->second.triangles;
+    obj.triangles = source->triangles;
     scene.dropped_degenerate += drop_degenerate(obj);
     if (obj.smooth) compute_vertex_normals(obj);
     if (!obj.triangles.empty()) scene.objects.push_back(std::move(obj));

@@ -1,5 +1,6 @@
 // `lmm`: the command-line renderer. Subcommands:
-//   lmm render SCENE.json -o OUT [--size WxH] [--threads N] [--method rt|lmm|area]
+//   lmm render SCENE.json|MODEL.glb -o OUT [--print-scene FILE] [--size WxH] [--threads N]
+//   [--method rt|lmm|area]
 //              [--quiet] [--stats-json FILE] [--h H] [--r-over-h R]
 //              [--light-radius R] [--light-samples N]
 //              [--visibility NAME] [--camera-depth NAME]
@@ -23,6 +24,7 @@
 #include "core/image.h"
 #include "core/metrics.h"
 #include "core/scene.h"
+#include "core/scene_from_model.h"
 #include "pipeline/area_light.h"
 #include "pipeline/module_registry.h"
 #include "pipeline/render.h"
@@ -49,6 +51,7 @@ extern "C" void on_signal(int sig) {
 
 struct RenderArgs {
   std::string scene, output, size, method, stats_json, visibility, camera_depth, module_options;
+  std::string print_scene;
   std::optional<double> h, r_over_h, light_radius;
   std::optional<int> light_samples;
   int threads = 0;
@@ -140,7 +143,40 @@ void progress_bar(const char* stage, double f) {
   std::fflush(stderr);
 }
 
+// `lmm render MODEL --print-scene FILE`: the whitted-scene-1 document that
+// `lmm render MODEL` renders, naming the model relative to FILE's folder.
+int write_model_scene(const RenderArgs& a) {
+  if (!lmm::is_model_file(a.scene))
+    throw lmm::InputError(fmt::format(
+        "--print-scene {}: {} is not a model file (.gltf, .glb, .obj, ...); a scene file is "
+        "already its own whitted-scene-1 document",
+        a.print_scene, a.scene));
+  const std::filesystem::path dest(a.print_scene);
+  lmm::check_output_file(dest);
+  nlohmann::json doc;
+  const lmm::Scene scene = lmm::load_model_scene(a.scene, &doc, dest.parent_path());
+  for (const std::string& w : scene.warnings) fmt::print(stderr, "lmm: warning: {}\n", w);
+  const std::string text = doc.dump(2) + "\n";
+  lmm::write_file_atomic(dest, [&](const std::filesystem::path& tmp) {
+    std::ofstream f(tmp, std::ios::binary);
+    f << text;
+    if (!f.flush()) throw lmm::IoError(fmt::format("cannot write {}", a.print_scene));
+  });
+  if (!a.quiet) fmt::print(stderr, "wrote {}\n", a.print_scene);
+  return 0;
+}
+
 int run_render(const RenderArgs& a) {
+  if (!a.print_scene.empty()) {
+    if (!a.output.empty())
+      throw lmm::InputError(fmt::format(
+          "-o {} and --print-scene {}: give one; --print-scene writes the scene and renders "
+          "nothing",
+          a.output, a.print_scene));
+    return write_model_scene(a);
+  }
+  if (a.output.empty())
+    throw lmm::InputError("render: -o OUT is required (or --print-scene FILE for a model)");
   const std::filesystem::path out(a.output);
   if (!lmm::is_supported_image_extension(out))
     throw lmm::InputError(
@@ -156,8 +192,11 @@ int run_render(const RenderArgs& a) {
   if (!a.stats_json.empty()) lmm::check_output_file(a.stats_json);
 
   auto t0 = Clock::now();
-  lmm::Scene scene = lmm::load_scene(a.scene);
+  lmm::Scene scene =
+      lmm::is_model_file(a.scene) ? lmm::load_model_scene(a.scene) : lmm::load_scene(a.scene);
   double load_s = seconds_since(t0);
+  // Said even with --quiet: they are about the picture, not the statistics.
+  for (const std::string& w : scene.warnings) fmt::print(stderr, "lmm: warning: {}\n", w);
   if (!a.size.empty()) {
     std::smatch m;
     if (!std::regex_match(a.size, m, std::regex(R"((\d+)x(\d+))")))
@@ -244,9 +283,15 @@ int main(int argc, char** argv) {
   RenderArgs ra;
   CLI::App* render =
       app.add_subcommand("render", "Render a scene to an image (.png, .pfm or .exr)");
-  render->add_option("scene", ra.scene, "Scene file (whitted-scene-1 JSON)")->required();
-  render->add_option("-o,--output", ra.output, "Output image; the format follows the extension")
+  render
+      ->add_option("scene", ra.scene,
+                   "Scene file (whitted-scene-1 JSON), or a model: .gltf, .glb, .obj, .off, "
+                   ".ply or another format Assimp reads (docs/scenes-gltf.md)")
       ->required();
+  render->add_option("-o,--output", ra.output, "Output image; the format follows the extension");
+  render->add_option("--print-scene", ra.print_scene,
+                     "Model files: write the equivalent whitted-scene-1 JSON to this file (to "
+                     "edit and render later) instead of rendering");
   render->add_option("--size", ra.size, "Image size WIDTHxHEIGHT (overrides the scene's camera)");
   render->add_option("--threads", ra.threads, "Worker threads (default: all cores)")
       ->check(lmm::kThreadCount);
