@@ -80,11 +80,14 @@ class StringStream : public Assimp::IOStream {
 // first refusal's message is kept, since Assimp only says it "could not open".
 class VettingIOSystem : public Assimp::DefaultIOSystem {
  public:
+  explicit VettingIOSystem(std::filesystem::path model) : model_(std::move(model)) {}
   Assimp::IOStream* Open(const char* path, const char* mode) override {
     if (std::strchr(mode, 'w') || std::strchr(mode, 'a') || std::strchr(mode, '+')) return nullptr;
     try {
       const uint64_t limit = std::min<uint64_t>(usable_memory_bytes() / 2, uint64_t(1) << 40);
-      return new StringStream(read_input_file(path, "model file", limit));
+      const char* what =
+          std::filesystem::path(path) == model_ ? "model file" : "file the model refers to";
+      return new StringStream(read_input_file(path, what, limit));
     } catch (const InputError& e) {
       if (refusal.empty()) refusal = e.what();
       return nullptr;
@@ -92,6 +95,9 @@ class VettingIOSystem : public Assimp::DefaultIOSystem {
   }
   void Close(Assimp::IOStream* stream) override { delete stream; }
   std::string refusal;
+
+ private:
+  std::filesystem::path model_;
 };
 
 // Assimp reports some problems only as log warnings and goes on; the one that
@@ -442,7 +448,7 @@ Model load_model(const std::filesystem::path& file) {
   std::vector<std::string> log;
   LoggerScope logger(&log);
   Assimp::Importer importer;
-  auto* io = new VettingIOSystem;  // owned by the importer
+  auto* io = new VettingIOSystem(file);  // owned by the importer
   importer.SetIOHandler(io);
   // No post-processing: the glTF importer already gives triangles, and the
   // fan split of other formats' polygons is ours (the documented rule).
@@ -450,8 +456,8 @@ Model load_model(const std::filesystem::path& file) {
   if (!s) {
     std::string why = importer.GetErrorString();
     if (!io->refusal.empty()) why = io->refusal + " (" + why + ")";
-    fail(file,
-         fmt::format("{} cannot read it: {}", out.is_gltf ? "the glTF importer" : "Assimp", why));
+    fail(file, fmt::format("{} cannot read it: {}; fix or re-export the file",
+                           out.is_gltf ? "the glTF importer" : "Assimp", why));
   }
   for (const std::string& m : log)
     if (m.find("out-of-range indices") != std::string::npos)

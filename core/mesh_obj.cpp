@@ -1,13 +1,17 @@
 // OBJ through tinyobjloader: only `v` and `f` are used; groups, materials,
-// normals, texture coordinates, lines and points are ignored. Limits: a face
-// may have at most 255 vertices (tinyobjloader stores the count in a byte), and
-// a face line may not end in a '#' comment (tinyobjloader rejects it).
+// normals, texture coordinates, lines and points are ignored. A face of more
+// than 255 vertices (tinyobjloader stores the count in a byte) is handed to it
+// as several fans that share its first vertex, which are the same triangles
+// as its own fan (0,k,k+1). Limit: a face line may not end in a '#' comment
+// (tinyobjloader rejects it).
 #include <fmt/format.h>
 #include <tiny_obj_loader.h>
 
+#include <algorithm>
 #include <istream>
 #include <streambuf>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/mesh_io_detail.h"
@@ -25,9 +29,23 @@ constexpr std::size_t kMaxFaceVertices = 255;
 struct Prescan {
   std::vector<glm::dvec3> positions;
   std::vector<std::uint64_t> vertex_lines;
-  std::size_t faces = 0;
+  std::size_t faces = 0;  // as tinyobjloader will count them (long ones split)
   std::size_t face_corners = 0;
+  // Face lines of more than kMaxFaceVertices corners: [offset, size) in the data.
+  std::vector<std::pair<std::size_t, std::size_t>> long_faces;
 };
+
+// Sub-faces of a face of `n` corners: corner 0 and a run of at most
+// kMaxFaceVertices - 1 further corners, each run starting at the previous
+// one's last corner, so that the fans together are the face's own fan.
+template <class Emit>
+void split_face(std::size_t n, Emit emit) {
+  for (std::size_t s = 1; s + 1 < n;) {
+    const std::size_t e = std::min(n, s + kMaxFaceVertices - 1);
+    emit(s, e);  // the sub-face is corner 0 and corners [s, e)
+    s = e - 1;
+  }
+}
 
 void scan_vertex(const std::filesystem::path& file, std::uint64_t line, Tokens& tokens,
                  Prescan& scan) {
@@ -139,14 +157,15 @@ Prescan prescan(const std::filesystem::path& file, std::string_view data) {
                         count_of(static_cast<std::int64_t>(corners), "vertex", "vertices")));
       }
       if (corners > kMaxFaceVertices) {
-        fail_at_line(
-            file, lines.number(),
-            fmt::format("face has {} vertices; tinyobjloader reads at most {}, triangulate "
-                        "this polygon in the exporter",
-                        corners, kMaxFaceVertices));
+        scan.long_faces.emplace_back(std::size_t(line.data() - data.data()), line.size());
+        split_face(corners, [&](std::size_t s, std::size_t e) {
+          ++scan.faces;
+          scan.face_corners += 1 + (e - s);
+        });
+      } else {
+        ++scan.faces;
+        scan.face_corners += corners;
       }
-      ++scan.faces;
-      scan.face_corners += corners;
     }
   }
   if (max_index > static_cast<std::int64_t>(scan.positions.size())) {
@@ -167,6 +186,38 @@ class ViewStreamBuf : public std::streambuf {
   }
 };
 
+// The data with each long face line replaced by its sub-faces (split_face),
+// one per line. Only the long lines change; a later line's number in a
+// tinyobjloader message may then be off, which the pre-scan's checks (with
+// the right numbers) make rare.
+std::string split_long_faces(std::string_view data, const Prescan& scan) {
+  std::string out;
+  out.reserve(data.size() + data.size() / 8);
+  std::size_t done = 0;
+  for (const auto& [offset, size] : scan.long_faces) {
+    out.append(data.substr(done, offset - done));
+    std::vector<std::string_view> corners;
+    Tokens tokens(data.substr(offset, size));
+    std::string_view token;
+    tokens.next(token);  // "f"
+    while (tokens.next(token)) corners.push_back(token);
+    std::string lines;
+    split_face(corners.size(), [&](std::size_t s, std::size_t e) {
+      if (!lines.empty()) lines += '\n';
+      lines += "f ";
+      lines += corners[0];
+      for (std::size_t k = s; k < e; ++k) {
+        lines += ' ';
+        lines += corners[k];
+      }
+    });
+    out += lines;
+    done = offset + size;
+  }
+  out.append(data.substr(done));
+  return out;
+}
+
 std::string first_line(std::string_view text) {
   text = text.substr(0, text.find('\n'));
   return std::string(text);
@@ -176,8 +227,10 @@ std::string first_line(std::string_view text) {
 
 ParsedMesh parse_obj(const std::filesystem::path& file, std::string_view data) {
   Prescan scan = prescan(file, data);
+  std::string split;
+  if (!scan.long_faces.empty()) split = split_long_faces(data, scan);
 
-  ViewStreamBuf buf(data);
+  ViewStreamBuf buf(split.empty() ? data : std::string_view(split));
   std::istream in(&buf);
   tinyobj::attrib_t attrib;
   std::vector<tinyobj::shape_t> shapes;

@@ -1,6 +1,8 @@
 // PLY 1.0: ascii, binary_little_endian and binary_big_endian, any element and
 // property layout. Uses `x,y,z` of element `vertex` and the list `vertex_indices`
-// (or `vertex_index`) of element `face`; everything else is skipped.
+// (or `vertex_index`) of element `face`; everything else is skipped. A header
+// line that is not a PLY keyword is read as a comment before the first
+// `element` line (with a note), an error after it.
 // Limits: ascii data must hold one element per line; triangle strips are rejected.
 #include <fmt/format.h>
 
@@ -91,6 +93,7 @@ struct Header {
   std::size_t data_offset = 0;  // first byte after the end_header line
   std::uint64_t lines = 0;      // header lines, so ascii data lines keep their file numbers
   std::uint64_t vertex_count = 0;
+  std::vector<std::string> notes;  // what was read leniently, said once
 };
 
 // --- header ---------------------------------------------------------------
@@ -140,6 +143,7 @@ void assign_roles(const Path& file, Header& header) {
   bool have_vertex = false;
   bool have_face = false;
   bool have_strips = false;
+  const Element* vertex_element = nullptr;
   for (Element& e : header.elements) {
     if (e.name == "vertex" && !have_vertex) {
       have_vertex = true;
@@ -159,6 +163,7 @@ void assign_roles(const Path& file, Header& header) {
         }
         it->role = role;
       }
+      vertex_element = &e;
     } else if (e.name == "face" && !have_face) {
       have_face = true;
       e.kind = Kind::face;
@@ -181,6 +186,21 @@ void assign_roles(const Path& file, Header& header) {
     }
   }
   if (!have_vertex) fail(file, "the PLY header declares no 'vertex' element");
+  if (!have_face) {
+    // issue623.ply (from Assimp's test models): the face list was declared
+    // under 'vertex' and the 'face' element is missing, so no faces exist; the
+    // vertex lines hold no list either. Said as such, not as a short line.
+    for (const Property& p : vertex_element->properties)
+      if (p.is_list && (p.name == "vertex_indices" || p.name == "vertex_index"))
+        fail_at_line(file, vertex_element->line,
+                     fmt::format("the face list '{}' is declared as a property of element "
+                                 "'vertex', and the header has no 'face' element: the file "
+                                 "holds {} and no faces (other readers load it as a point "
+                                 "cloud); export the mesh again with 'element face N'",
+                                 p.name,
+                                 count_of(static_cast<std::int64_t>(vertex_element->count),
+                                          "vertex", "vertices")));
+  }
   if (!have_face && have_strips) {
     fail(file,
          "triangle strips (element 'tristrips') are not supported; export the mesh with a "
@@ -266,6 +286,13 @@ Header parse_header(const Path& file, std::string_view data) {
                      "'property' before any 'element' line; declare the element (e.g. "
                      "'element vertex 8') first");
       parse_property(file, line_no, tokens, header.elements.back());
+    } else if (header.elements.empty()) {
+      // Before the first element nothing can be misread by skipping a line:
+      // Blender 2.47 wrote its "Created by Blender3D ..." line there without
+      // 'comment'. A typo further down still fails (it would shift the data).
+      header.notes.push_back(
+          fmt::format("header line {} starts with {}, not a PLY keyword; read as a comment",
+                      line_no, quoted(keyword)));
     } else {
       fail_at_line(file, line_no,
                    fmt::format("unknown PLY header line starting with {}; a header line is one of "
@@ -604,6 +631,7 @@ class AsciiReader {
 ParsedMesh parse_ply(const Path& file, std::string_view data) {
   const Header header = parse_header(file, data);
   ParsedMesh out;
+  out.mesh.notes = header.notes;
   if (header.format == Format::ascii) {
     AsciiReader(file, data, header, out).read();
   } else {

@@ -19,10 +19,21 @@
 namespace lmm {
 namespace {
 
-using Json = nlohmann::json;
+// Ordered, so that the printed scene reads like the hand-written ones.
+using Json = nlohmann::ordered_json;
 
 Json vec(const glm::dvec3& v) {
   return Json::array({v.x, v.y, v.z});
+}
+
+// A float value as the shortest decimal that rounds to it ("0.2", not
+// 0.20000000298023224): what the file said, and the same float when read back.
+double shortest(float f) {
+  return std::stod(fmt::format("{}", f));
+}
+
+Json vec(const glm::vec3& v) {
+  return Json::array({shortest(v.x), shortest(v.y), shortest(v.z)});
 }
 
 struct Bounds {
@@ -71,11 +82,11 @@ std::string lower_extension(const std::filesystem::path& file) {
 }
 
 Json material_json(const Material& m) {
-  Json j{{"kd", vec(glm::dvec3(m.kd))}};
-  if (m.ks != glm::vec3(0.0f)) j["ks"] = vec(glm::dvec3(m.ks));
+  Json j{{"kd", vec(m.kd)}};
+  if (m.ks != glm::vec3(0.0f)) j["ks"] = vec(m.ks);
   if (m.kt > 0.0f) {
-    j["kt"] = double(m.kt);
-    j["ior"] = double(m.ior);
+    j["kt"] = shortest(m.kt);
+    j["ior"] = shortest(m.ior);
   }
   return j;
 }
@@ -87,8 +98,8 @@ bool is_model_file(const std::filesystem::path& file) {
   return ext == ".obj" || ext == ".off" || ext == ".ply" || is_model_extension(file);
 }
 
-Json model_scene_json(const Model& model, const std::string& mesh_ref,
-                      std::vector<std::string>& notes) {
+nlohmann::ordered_json model_scene_json(const Model& model, const std::string& mesh_ref,
+                                        std::vector<std::string>& notes) {
   const Bounds box = bounds_of(model.mesh);
   const glm::dvec3 centre = box.centre();
   const double radius = box.radius();
@@ -196,7 +207,7 @@ Json model_scene_json(const Model& model, const std::string& mesh_ref,
   return doc;
 }
 
-Scene load_model_scene(const std::filesystem::path& file, Json* document,
+Scene load_model_scene(const std::filesystem::path& file, nlohmann::ordered_json* document,
                        const std::filesystem::path& document_dir) {
   Model model;
   if (is_model_extension(file)) {
@@ -228,7 +239,7 @@ Scene load_model_scene(const std::filesystem::path& file, Json* document,
   MeshCache cache;
   model.mesh.notes.clear();  // said once, below
   cache.emplace(key, std::move(model.mesh));
-  Scene scene = load_scene_value(doc, file, std::move(cache));
+  Scene scene = load_scene_value(nlohmann::json::parse(doc.dump()), file, std::move(cache));
   for (const std::string& n : notes)
     scene.warnings.push_back(fmt::format("{}: {}", file.string(), n));
   return scene;

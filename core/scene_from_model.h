@@ -21,14 +21,15 @@ bool is_model_file(const std::filesystem::path& file);
 // the model file (relative to where the document will live). `notes` gets
 // what the mapping changed (spot lights as points, a directional light as a
 // far point light, a default camera or light).
-nlohmann::json model_scene_json(const Model& model, const std::string& mesh_ref,
-                                std::vector<std::string>& notes);
+nlohmann::ordered_json model_scene_json(const Model& model, const std::string& mesh_ref,
+                                        std::vector<std::string>& notes);
 
 // Reads `file` as a model and returns the scene `lmm render` renders, with
 // the reader's and the mapping's notes in Scene::warnings. When `document` is
 // given it receives the equivalent whitted-scene-1 document, naming the model
 // relative to `document_dir`.
-Scene load_model_scene(const std::filesystem::path& file, nlohmann::json* document = nullptr,
+Scene load_model_scene(const std::filesystem::path& file,
+                       nlohmann::ordered_json* document = nullptr,
                        const std::filesystem::path& document_dir = {});
 
 }  // namespace lmm

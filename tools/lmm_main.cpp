@@ -153,7 +153,7 @@ int write_model_scene(const RenderArgs& a) {
         a.print_scene, a.scene));
   const std::filesystem::path dest(a.print_scene);
   lmm::check_output_file(dest);
-  nlohmann::json doc;
+  nlohmann::ordered_json doc;
   const lmm::Scene scene = lmm::load_model_scene(a.scene, &doc, dest.parent_path());
   for (const std::string& w : scene.warnings) fmt::print(stderr, "lmm: warning: {}\n", w);
   const std::string text = doc.dump(2) + "\n";
