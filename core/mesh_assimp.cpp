@@ -149,6 +149,10 @@ glm::dvec3 direction(const glm::dmat4& m, const aiVector3D& v) {
   return glm::dvec3(m * glm::dvec4(double(v.x), double(v.y), double(v.z), 0.0));
 }
 
+std::string count_of(size_t n, std::string_view one, std::string_view many) {
+  return std::to_string(n) + " " + std::string(n == 1 ? one : many);
+}
+
 std::string node_name(const aiNode* n) {
   return n->mName.length ? std::string(n->mName.C_Str()) : std::string("(unnamed node)");
 }
@@ -484,12 +488,13 @@ Model load_model(const std::filesystem::path& file) {
     out.mesh.notes.push_back(
         fmt::format("{} point and line primitives are ignored", flat.non_triangles));
   if (out.mesh.triangles.empty())
-    fail(file, fmt::format("the file has no triangles to render ({} nodes, {} meshes{}); "
-                           "points and lines cannot be rendered, export the surfaces",
-                           out.nodes, out.meshes,
-                           flat.non_triangles
-                               ? fmt::format(", {} point or line primitives", flat.non_triangles)
-                               : std::string()));
+    fail(file, fmt::format(
+                   "the file has no triangles to render ({}, {}{}); points and lines "
+                   "cannot be rendered, export the surfaces",
+                   count_of(out.nodes, "node", "nodes"), count_of(out.meshes, "mesh", "meshes"),
+                   flat.non_triangles ? ", " + count_of(flat.non_triangles, "point or line segment",
+                                                        "points or line segments")
+                                      : std::string()));
   read_lights(file, s, flat, out);
   read_camera(file, s, flat, out);
   return out;

@@ -48,7 +48,8 @@ struct Model {
   std::vector<ModelLight> lights;
   bool is_gltf = false;
   // Counts for messages and docs: nodes in the hierarchy, meshes of the file
-  // (Assimp splits a glTF mesh into one mesh per primitive), placed instances.
+  // (Assimp makes one mesh of each glTF primitive), and placed meshes (one
+  // node placing a glTF mesh of 3 primitives counts 3).
   std::size_t nodes = 0, meshes = 0, instances = 0;
 };
 

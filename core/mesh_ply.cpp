@@ -94,7 +94,19 @@ struct Header {
   std::uint64_t lines = 0;      // header lines, so ascii data lines keep their file numbers
   std::uint64_t vertex_count = 0;
   std::vector<std::string> notes;  // what was read leniently, said once
+  // The first header line read as a comment (0: none) and its first word: when
+  // the header then lacks its vertex element, that line was a typo of one.
+  std::uint64_t free_text_line = 0;
+  std::string free_text_word;
 };
+
+[[noreturn]] void fail_unknown_header_line(const Path& file, std::uint64_t line,
+                                           std::string_view keyword) {
+  fail_at_line(file, line,
+               fmt::format("unknown PLY header line starting with {}; a header line is one of "
+                           "format, element, property, comment, obj_info or end_header",
+                           quoted(keyword)));
+}
 
 // --- header ---------------------------------------------------------------
 
@@ -185,7 +197,11 @@ void assign_roles(const Path& file, Header& header) {
       have_strips = true;
     }
   }
-  if (!have_vertex) fail(file, "the PLY header declares no 'vertex' element");
+  if (!have_vertex) {
+    if (header.free_text_line)
+      fail_unknown_header_line(file, header.free_text_line, header.free_text_word);
+    fail(file, "the PLY header declares no 'vertex' element");
+  }
   if (!have_face) {
     // issue623.ply (from Assimp's test models): the face list was declared
     // under 'vertex' and the 'face' element is missing, so no faces exist; the
@@ -289,15 +305,17 @@ Header parse_header(const Path& file, std::string_view data) {
     } else if (header.elements.empty()) {
       // Before the first element nothing can be misread by skipping a line:
       // Blender 2.47 wrote its "Created by Blender3D ..." line there without
-      // 'comment'. A typo further down still fails (it would shift the data).
+      // 'comment'. A typo further down still fails (it would shift the data),
+      // and so does one here if the header then has no vertex element.
+      if (!header.free_text_line) {
+        header.free_text_line = line_no;
+        header.free_text_word = std::string(keyword);
+      }
       header.notes.push_back(
           fmt::format("header line {} starts with {}, not a PLY keyword; read as a comment",
                       line_no, quoted(keyword)));
     } else {
-      fail_at_line(file, line_no,
-                   fmt::format("unknown PLY header line starting with {}; a header line is one of "
-                               "format, element, property, comment, obj_info or end_header",
-                               quoted(keyword)));
+      fail_unknown_header_line(file, line_no, keyword);
     }
   }
 }

@@ -142,8 +142,8 @@ Json glass_scene(const TempDir& d, int max_depth, double ks, double kt) {
   j["max_depth"] = max_depth;
   j["camera"]["eye"] = {0, 1, 5};
   j["camera"]["look_at"] = {0, 1, 0};
-  j["objects"].push_back({{"mesh", "box.obj"},
-                          {"material", {{"kd", 0.03}, {"ks", ks}, {"kt", kt}, {"ior", 1.5}}}});
+  j["objects"].push_back(
+      {{"mesh", "box.obj"}, {"material", {{"kd", 0.03}, {"ks", ks}, {"kt", kt}, {"ior", 1.5}}}});
   j["objects"].push_back({{"mesh", "room.obj"}, {"material", {{"kd", 0.04}, {"ks", 0.9}}}});
   return j;
 }
@@ -196,7 +196,15 @@ TEST_CASE("hard.input: devices, FIFOs and directories are not read as input file
     CHECK_THAT(err, Contains("/objects/0/mesh") && Contains("not a regular file; check the path"));
   }
   write_text(d / "scene.json", "{}");
-  for (std::string scene : {std::string("/dev/zero"), (d / "fifo.obj").string(), d.path.string()}) {
+  // `lmm render X.obj` renders the mesh as a model (docs/scenes-gltf.md): a
+  // FIFO named so is refused as a mesh file; one named .json as a scene.
+  CHECK(run_lmm(fmt::format("render {} -o {}", (d / "fifo.obj").string(), (d / "o.png").string()),
+                &err) == 1);
+  CHECK_THAT(err, Contains((d / "fifo.obj").string() + ": cannot read mesh file: it is a FIFO"));
+  CHECK_FALSE(fs::exists(d / "o.png"));
+  REQUIRE(::mkfifo((d / "fifo.json").c_str(), 0600) == 0);
+  for (std::string scene :
+       {std::string("/dev/zero"), (d / "fifo.json").string(), d.path.string()}) {
     INFO(scene);
     CHECK(run_lmm(fmt::format("render {} -o {}", scene, (d / "o.png").string()), &err) == 1);
     CHECK_THAT(err, Contains(scene + ": cannot read the scene file: it is a") &&

@@ -397,7 +397,9 @@ TEST_CASE("mesh_io: 234k-triangle binary PLY loads completely", "[mesh_io]") {
 TEST_CASE("mesh_io: unknown extension, missing file, directory", "[mesh_io]") {
   TempDir dir;
   const auto xyz = dir.write("points.xyz", "1 2 3\n");
-  CHECK(error_of(xyz) == xyz.string() + ": unknown mesh format '.xyz'; use .obj, .off or .ply");
+  CHECK(error_of(xyz) == xyz.string() +
+                             ": unknown mesh format '.xyz'; use .obj, .off, .ply, .gltf or .glb "
+                             "(or another format Assimp reads, docs/scenes-gltf.md)");
   const auto bare = dir.write("noext", "1 2 3\n");
   CHECK_THAT(error_of(bare), Contains(bare.string() + ": unknown mesh format (no file extension)"));
 
@@ -495,12 +497,14 @@ TEST_CASE("mesh_io: bad OBJ faces are errors with the line", "[mesh_io]") {
   const auto comment = dir.write("comment.obj", v + "f 1 2 3 # first\n");
   CHECK_THAT(error_of(comment), Contains(comment.string() + ":4: comment after the face indices"));
 
+  // Past tinyobjloader's 255 vertices a face is read too (issue 20; its fan
+  // is checked in test_gltf.cpp), and its errors keep their line.
   std::string big = v + "f";
   for (int i = 0; i < 256; ++i) big += (i % 3 == 0) ? " 1" : (i % 3 == 1) ? " 2" : " 3";
   const auto huge = dir.write("huge_face.obj", big + "\n");
-  CHECK_THAT(
-      error_of(huge),
-      Contains(huge.string() + ":4: face has 256 vertices; tinyobjloader reads at most 255"));
+  CHECK(lmm::load_mesh(huge).triangles.size() == 254);
+  const auto huge_bad = dir.write("huge_bad.obj", big + " 9\n");
+  CHECK_THAT(error_of(huge_bad), Contains(huge_bad.string() + ":4: face uses vertex 9"));
 }
 
 // --- OFF errors ----------------------------------------------------------------
