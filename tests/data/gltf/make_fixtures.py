@@ -20,10 +20,10 @@ def quad(y, half, dx=0.0):
 
 
 def build(quads, extra):
-    """quads: list of (positions, material or None, mode); one mesh and node each."""
+    """quads: list of (positions, material or None, mode[, node extras]); one mesh and node each."""
     buf = b''
     views, accessors, meshes, nodes = [], [], [], []
-    for i, (pos, mat, mode) in enumerate(quads):
+    for i, (pos, mat, mode, *node_extra) in enumerate(quads):
         p = b''.join(struct.pack('<3f', *v) for v in pos)
         views.append({"buffer": 0, "byteOffset": len(buf), "byteLength": len(p)})
         lo = [min(v[k] for v in pos) for k in range(3)]
@@ -42,7 +42,7 @@ def build(quads, extra):
         if mat is not None:
             prim["material"] = mat
         meshes.append({"name": f"mesh{i}", "primitives": [prim]})
-        nodes.append({"name": f"node{i}", "mesh": i})
+        nodes.append({"name": f"node{i}", "mesh": i, **(node_extra[0] if node_extra else {})})
     d = {"asset": {"version": "2.0", "generator": "lmm tests/data/gltf/make_fixtures.py"},
          "scene": 0, "scenes": [{"nodes": list(range(len(nodes)))}], "nodes": nodes,
          "meshes": meshes, "accessors": accessors, "bufferViews": views}
@@ -79,7 +79,7 @@ def write(path, data):
 
 
 lights, lights_buf = build(
-    [(quad(0, 2), 0, 4), ([(x, y + 0.5, z) for x, y, z in quad(1, 0.5)], 1, 4)],
+    [(quad(0, 2), 0, 4), (quad(1, 0.5), 1, 4, {"translation": [0, 0.5, 0]})],
     {"extensionsUsed": ["KHR_lights_punctual", "KHR_materials_transmission", "KHR_materials_ior"],
      "nodes": [
          {"name": "cam", "camera": 0, "translation": [0, 3, 6],
