@@ -62,10 +62,17 @@ TEST_CASE("hard.fuzz: a number beyond double's range in the scene JSON", "[hard]
                         Contains("give a finite value"));
 }
 
+TEST_CASE("hard.fuzz: a glTF data: URI with a bad base64 character", "[hard][fuzz][errors]") {
+  // fuzz_gltf: Assimp's decoder throws (and leaks its buffer: tests/asan/
+  // lsan.supp); lmm reports the file as one the importer cannot read.
+  const std::string msg = regression_error("gltf", "assimp_base64_leak.gltf");
+  REQUIRE_THAT(msg, Contains("the glTF importer cannot read it: Invalid base64 char value"));
+}
+
 // Every stored regression input, including any added without its own case.
 TEST_CASE("hard.fuzz: every stored crash input is a clean InputError", "[hard][fuzz][errors]") {
   int n = 0;
-  for (const char* target : {"scene", "obj", "off", "ply"}) {
+  for (const char* target : {"scene", "obj", "off", "ply", "gltf"}) {
     if (!fs::exists(kRegressions / target)) continue;
     for (const auto& e : fs::directory_iterator(kRegressions / target)) {
       INFO(e.path());

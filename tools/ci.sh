@@ -3,7 +3,7 @@
 #   1. the `asan` preset (AddressSanitizer + UndefinedBehaviorSanitizer, leak
 #      checking on) builds everything and runs the whole test suite: any
 #      error or leak fails the test that caused it;
-#   2. tests/fuzz/run.sh runs each libFuzzer target (scene, obj, off, ply) for
+#   2. tests/fuzz/run.sh runs each libFuzzer target (scene, obj, off, ply, gltf) for
 #      LMM_CI_FUZZ_SECONDS (default 20) over its committed corpus.
 # LMM_ASAN_TESTS=REGEX limits step 1 to the matching CTest names (default:
 # all). GPU-emulating tests (llvmpipe, lavapipe) see LMM_TEST_SMALL=1 and are

@@ -5,15 +5,18 @@
 # input that did it is left in build/fuzz/artifacts/ (add it as a regression
 # test in tests/test_hard_fuzz_regressions.cpp, and copy it to
 # tests/fuzz/regressions/<target>/, which seeds every later run).
-#   tests/fuzz/run.sh [SECONDS_PER_TARGET] [TARGET...]   (default 30 s; scene obj off ply)
+#   tests/fuzz/run.sh [SECONDS_PER_TARGET] [TARGET...]   (default 30 s; scene obj off ply gltf)
 # LMM_FUZZ_JOBS=N runs N targets side by side (default 1: CI machines are small).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 seconds=${1:-30}
 shift || true
 targets=("$@")
-((${#targets[@]})) || targets=(scene obj off ply)
+((${#targets[@]})) || targets=(scene obj off ply gltf)
 
+# Leaks inside system libraries that are theirs to fix (tests/asan/lsan.supp
+# says which and why); tools/ci.sh sets the same.
+export LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=$PWD/tests/asan/lsan.supp:print_suppressions=0}
 cmake --preset fuzz >/dev/null
 cmake --build --preset fuzz -j2
 out=build/fuzz

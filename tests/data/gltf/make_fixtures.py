@@ -7,7 +7,8 @@ how they were made:
   materials.gltf four quads whose materials test the mirror rule, and one
                  with a base-colour texture (ignored)
   points.gltf    only a POINTS primitive: no triangles
-  ../../fuzz/corpus/gltf/{lights.gltf,quad.glb,points.gltf}
+  ../../fuzz/corpus/gltf/{lights.gltf,quad.glb,points.gltf,external.gltf}
+                 (external.gltf reads b.bin, which fuzz_gltf writes beside it)
 """
 import base64, json, os, struct
 
@@ -125,3 +126,15 @@ write(os.path.join(SEEDS, 'points.gltf'), embed(pts, pts_buf))
 
 q, q_buf = build([(quad(0, 1), None, 4)], {})
 write(os.path.join(SEEDS, 'quad.glb'), glb(q, q_buf))
+
+# The quad of fuzz_gltf's b.bin: 4 float vertices, then 6 16-bit indices.
+ext = {"asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}],
+       "nodes": [{"mesh": 0, "translation": [1, 2, 3]}],
+       "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1}]}],
+       "buffers": [{"byteLength": 64, "uri": "b.bin"}],
+       "bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": 48},
+                       {"buffer": 0, "byteOffset": 48, "byteLength": 12}],
+       "accessors": [{"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3",
+                      "min": [0, 0, 0], "max": [1, 1, 0]},
+                     {"bufferView": 1, "componentType": 5123, "count": 6, "type": "SCALAR"}]}
+write(os.path.join(SEEDS, 'external.gltf'), json.dumps(ext, indent=1) + '\n')
