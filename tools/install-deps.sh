@@ -8,6 +8,9 @@ PKGS=(
   libembree-dev libtbb-dev libglm-dev catch2
   nlohmann-json3-dev libcli11-dev libfmt-dev
   libstb-dev libtinyobjloader-dev libtinyexr-dev
+  # glTF 2.0 and other model files (core/mesh_assimp.cpp); Assimp's test
+  # models are the corpus of tests/test_gltf.cpp (/usr/share/assimp/models)
+  libassimp-dev assimp-testmodels
   # GL shadow-map module: headless EGL (Mesa llvmpipe when there is no GPU)
   libepoxy-dev libegl-dev libgl-dev libegl-mesa0 libgl1-mesa-dri
   # Vulkan shadow-volume module (lavapipe when there is no GPU), CGAL silhouettes
