@@ -250,6 +250,7 @@ class Flattener {
       : file_(file), s_(s), out_(out) {}
 
   void run() {
+    check_size();
     // An explicit stack: a deep hierarchy must not overflow ours.
     std::vector<std::pair<const aiNode*, glm::dmat4>> stack{
         {s_->mRootNode, to_dmat4(s_->mRootNode->mTransformation)}};
@@ -276,6 +277,37 @@ class Flattener {
   size_t non_triangles = 0;
 
  private:
+  // Flattening multiplies each mesh by the nodes that place it: a small file
+  // can ask for more than memory holds. Counted first, refused before any
+  // allocation (the bound of docs/input-limits.md: half the usable memory).
+  void check_size() const {
+    uint64_t vertices = 0, faces = 0, placed = 0;
+    std::vector<const aiNode*> stack{s_->mRootNode};
+    while (!stack.empty()) {
+      const aiNode* node = stack.back();
+      stack.pop_back();
+      for (unsigned i = 0; i < node->mNumMeshes; ++i) {
+        if (node->mMeshes[i] >= s_->mNumMeshes || !s_->mMeshes[node->mMeshes[i]]) continue;
+        const aiMesh* m = s_->mMeshes[node->mMeshes[i]];
+        vertices += m->mNumVertices;
+        faces += m->mNumFaces;
+        ++placed;
+      }
+      for (unsigned i = 0; i < node->mNumChildren; ++i)
+        if (node->mChildren[i]) stack.push_back(node->mChildren[i]);
+    }
+    // Per vertex: double position here, float in the scene; per face: its
+    // triangle and material here, the triangle in the scene (fans counted as
+    // one triangle: a lower bound).
+    const double bytes = double(vertices) * (24 + 12) + double(faces) * (12 + 4 + 12);
+    const double limit = double(usable_memory_bytes()) / 2;
+    if (vertices > UINT32_MAX || bytes > limit)
+      fail(file_, fmt::format("the model places {} vertices and {} faces ({} placed meshes), "
+                              "{:.3g} GB once flattened, more than lmm loads ({:.3g} GB, half "
+                              "the usable memory; docs/scenes-gltf.md); use fewer instances",
+                              vertices, faces, placed, bytes / 1e9, limit / 1e9));
+  }
+
   void add_instance(const aiNode* node, const glm::dmat4& world, unsigned mesh_index) {
     if (mesh_index >= s_->mNumMeshes || !s_->mMeshes[mesh_index])
       fail(file_, fmt::format("node \"{}\" refers to mesh {}, but the file has {}", node_name(node),
