@@ -230,9 +230,12 @@ Material map_material(const std::filesystem::path& file, const aiMaterial* am, u
   return m;
 }
 
-// Reads the JSON of a .gltf, or the JSON chunk of a .glb, to bound its nesting
-// before Assimp's recursive parser sees it (kMaxJsonDepth).
-void check_json_depth(const std::filesystem::path& file, const std::string& bytes) {
+// Reads the JSON of a .gltf, or the JSON chunk of a .glb, before Assimp does:
+// its nesting is bounded (kMaxJsonDepth: Assimp's parser recurses), and no
+// node may have two parents. glTF requires disjoint trees, and Assimp copies a
+// shared node once per path to it: 20 nested "diamonds" made 3.1 M nodes,
+// 52 s and 3.7 GB before this check. Anything else wrong is left to Assimp.
+void check_gltf_json(const std::filesystem::path& file, const std::string& bytes) {
   std::string_view json = bytes;
   if (bytes.size() >= 20 && bytes.compare(0, 4, "glTF") == 0) {
     uint32_t length = 0;
@@ -242,6 +245,25 @@ void check_json_depth(const std::filesystem::path& file, const std::string& byte
   if (const std::optional<size_t> deep = json_too_deep(json))
     fail(file, fmt::format("byte {} of the JSON: arrays and objects nested more than {} deep",
                            *deep, kMaxJsonDepth));
+  const Json doc = Json::parse(json, nullptr, /*allow_exceptions=*/false);
+  if (!doc.is_object() || !doc.contains("nodes") || !doc["nodes"].is_array()) return;
+  const Json& nodes = doc["nodes"];
+  std::vector<int64_t> parent(nodes.size(), -1);
+  for (size_t i = 0; i < nodes.size(); ++i) {
+    if (!nodes[i].is_object() || !nodes[i].contains("children")) continue;
+    const Json& children = nodes[i]["children"];
+    if (!children.is_array()) continue;
+    for (const Json& c : children) {
+      if (!c.is_number_unsigned() || c.get<uint64_t>() >= nodes.size()) continue;
+      const size_t k = c.get<size_t>();
+      if (parent[k] >= 0 && size_t(parent[k]) != i)
+        fail(file, fmt::format("nodes[{}] is a child of both nodes[{}] and nodes[{}]; glTF "
+                               "requires the node hierarchy to be disjoint trees (give each "
+                               "parent its own node, which may share the mesh)",
+                               k, parent[k], i));
+      parent[k] = int64_t(i);
+    }
+  }
 }
 
 class Flattener {
@@ -479,7 +501,7 @@ Model load_model(const std::filesystem::path& file) {
   // a device gets read_input_file's message, and glTF's JSON is bounded.
   const uint64_t limit = std::min<uint64_t>(usable_memory_bytes() / 2, uint64_t(1) << 40);
   const std::string bytes = read_input_file(file, "model file", limit);
-  if (out.is_gltf) check_json_depth(file, bytes);
+  if (out.is_gltf) check_gltf_json(file, bytes);
 
   std::vector<std::string> log;
   LoggerScope logger(&log);

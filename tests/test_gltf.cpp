@@ -305,6 +305,21 @@ TEST_CASE("gltf: hostile files: a buffer that is a device, JSON nested without e
   write_text(d / "zero.gltf", text);
   CHECK_THAT(model_error(d / "zero.gltf"),
              StartsWith((d / "zero.gltf").string() + ": ") && Contains("not a regular file"));
+  // A node with two parents: Assimp would copy it once per path (2^20 nodes
+  // for a chain of 20 such pairs); glTF forbids it.
+  Json dag = Json::parse(read_text(fixture("points.gltf")));
+  // Node 2i has children 2i+1 and 2i+2, node 2i+1 has child 2i+2: 20 diamonds.
+  dag["nodes"] = Json::array();
+  for (int i = 0; i < 20; ++i) {
+    dag["nodes"].push_back({{"children", {2 * i + 1, 2 * i + 2}}});
+    dag["nodes"].push_back({{"children", {2 * i + 2}}});
+  }
+  dag["nodes"].push_back({{"mesh", 0}});
+  dag["scenes"][0]["nodes"] = {0};
+  write_text(d / "dag.gltf", dag.dump());
+  CHECK_THAT(model_error(d / "dag.gltf"),
+             StartsWith((d / "dag.gltf").string() + ": nodes[2] is a child of both nodes[0] and "
+                                                    "nodes[1]"));
   // 100,000 nested arrays: refused by the depth bound, not by a stack overflow.
   write_text(d / "deep.gltf", "{\"asset\": " + std::string(100000, '[') + "}");
   CHECK_THAT(model_error(d / "deep.gltf"),
