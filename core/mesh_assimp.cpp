@@ -264,6 +264,28 @@ void check_gltf_json(const std::filesystem::path& file, const std::string& bytes
       parent[k] = int64_t(i);
     }
   }
+  // Assimp also recurses once per level of the hierarchy: a chain of 100,000
+  // nodes overflowed its stack (a crash). Real scenes nest a few dozen deep.
+  constexpr size_t kMaxNodeDepth = 1000;
+  std::vector<int64_t> depth(nodes.size(), -1);  // levels above the node, once known
+  std::vector<size_t> path;
+  for (size_t k = 0; k < nodes.size(); ++k) {
+    path.clear();
+    size_t top = k;
+    while (depth[top] < 0 && parent[top] >= 0 && path.size() <= nodes.size()) {
+      path.push_back(top);
+      top = size_t(parent[top]);
+    }
+    if (path.size() > nodes.size()) return;  // a cycle: Assimp names it ("recursive reference")
+    int64_t d = depth[top] < 0 ? 0 : depth[top];
+    if (depth[top] < 0) depth[top] = 0;
+    for (size_t j = path.size(); j-- > 0;) depth[path[j]] = ++d;
+    if (size_t(d) > kMaxNodeDepth)
+      fail(file, fmt::format("nodes[{}] is nested {} levels deep; lmm reads node hierarchies up "
+                             "to {} levels (real scenes use a few dozen): flatten the hierarchy "
+                             "in the exporter",
+                             path.front(), d, kMaxNodeDepth));
+  }
 }
 
 class Flattener {

@@ -320,6 +320,15 @@ TEST_CASE("gltf: hostile files: a buffer that is a device, JSON nested without e
   CHECK_THAT(model_error(d / "dag.gltf"),
              StartsWith((d / "dag.gltf").string() + ": nodes[2] is a child of both nodes[0] and "
                                                     "nodes[1]"));
+  // A chain of 100,000 nodes: Assimp's recursion overflowed the stack.
+  Json chain = Json::parse(read_text(fixture("points.gltf")));
+  chain["nodes"] = Json::array();
+  for (int i = 0; i < 100000; ++i) chain["nodes"].push_back({{"children", {i + 1}}});
+  chain["nodes"].push_back({{"mesh", 0}});
+  chain["scenes"][0]["nodes"] = {0};
+  write_text(d / "chain.gltf", chain.dump());
+  CHECK_THAT(model_error(d / "chain.gltf"),
+             StartsWith((d / "chain.gltf").string() + ": nodes[1001] is nested 1001 levels deep"));
   // 100,000 nested arrays: refused by the depth bound, not by a stack overflow.
   write_text(d / "deep.gltf", "{\"asset\": " + std::string(100000, '[') + "}");
   CHECK_THAT(model_error(d / "deep.gltf"),
