@@ -1,9 +1,11 @@
 // load_model: runs Assimp on a model file and flattens what it returns into
 // world-space triangles, lmm materials, lights and a camera
 // (core/mesh_assimp.h). Written by hand here only what Assimp does not do:
-// vetting every file it opens (regular file, size bound), turning the warnings
-// it only logs (faces dropped for out-of-range indices) into errors, composing
-// node transforms in double, and checking coordinates against the scene limits.
+// vetting every file it opens (regular file, size bound), bounding what its
+// recursion and copying would blow up on (glTF JSON nesting, node depth, nodes
+// with two parents, the flattened size), turning the warnings it only logs
+// (faces dropped for out-of-range indices) into errors, composing node
+// transforms in double, and checking coordinates against the scene limits.
 #include "core/mesh_assimp.h"
 
 #include <assimp/DefaultIOSystem.h>
