@@ -294,7 +294,7 @@ TEST_CASE("gltf: --print-scene writes the scene that lmm render renders", "[gltf
   CHECK_FALSE(fs::exists(d / "x.json"));
 }
 
-TEST_CASE("gltf: hostile files: a buffer that is a device, JSON nested without end", "[gltf]") {
+TEST_CASE("gltf: hostile files: a device as buffer, shared and deep nodes, deep JSON", "[gltf]") {
   TempDir d("gltfhostile");
   // A buffer naming /dev/zero is refused before a byte of it is read.
   fs::create_symlink("/dev/zero", d / "zero.bin");
