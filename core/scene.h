@@ -49,6 +49,11 @@ struct Object {
   std::vector<glm::vec3> vertex_normals;  // only when smooth; normalized
 };
 
+// Anti-aliasing: the largest aa (render.aa, --aa) and the default threshold
+// (docs/benchmarks.md, "Anti-aliasing", says how it was chosen).
+inline constexpr int kMaxAa = 16;
+inline constexpr double kDefaultAaThreshold = 0.3;
+
 struct LightMeshSettings {
   std::optional<double> h;  // required for method lmm
   double r_over_h = 2.1;
@@ -59,6 +64,10 @@ struct LightMeshSettings {
 struct RenderSettings {
   std::string method = "lmm";  // "rt" or "lmm"; "area" from the command line only
   int light_samples = 64;      // method area: samples per light and shading point
+  // Adaptive supersampling (pipeline/antialias.h): up to aa x aa sub-samples
+  // where a pixel differs from a neighbour by more than aa_threshold.
+  int aa = 1;
+  double aa_threshold = kDefaultAaThreshold;
   LightMeshSettings lightmesh;
   std::string visibility = "embree";
   std::string camera_depth = "embree";

@@ -141,6 +141,19 @@ void read_render(JsonObject o, RenderSettings& r) {
       o.at("method").fail(fmt::format("unknown method \"{}\"; use \"rt\" or \"lmm\"", r.method));
   }
   if (const Json* v = o.find("visibility")) r.visibility = read_string(*v, o.at("visibility"));
+  if (const Json* v = o.find("aa")) {
+    r.aa = read_int(*v, o.at("aa"));
+    if (r.aa < 1 || r.aa > kMaxAa)
+      o.at("aa").fail(
+          fmt::format("sub-samples per pixel side: use 1 (off) to {}, got {}", kMaxAa, r.aa));
+  }
+  if (const Json* v = o.find("aa_threshold")) {
+    r.aa_threshold = read_number(*v, o.at("aa_threshold"));
+    if (!(r.aa_threshold >= 0.0 && r.aa_threshold <= 1.0))
+      o.at("aa_threshold")
+          .fail(fmt::format("use 0 (every pixel) to 1 (a difference on the 0-1 scale), got {:g}",
+                            r.aa_threshold));
+  }
   if (const Json* v = o.find("camera_depth"))
     r.camera_depth = read_string(*v, o.at("camera_depth"));
   if (const Json* v = o.find("lightmesh")) {

@@ -30,6 +30,13 @@ class CameraRays {
   glm::vec3 direction(int i, int j) const {
     return glm::vec3(glm::normalize(f_ + xs_[size_t(i)] * r_ + ys_[size_t(j)] * u_));
   }
+  // Through the image point (x, y) in pixels from the top-left corner (a
+  // pixel's centre is (i + 0.5, j + 0.5): the same bits as direction(i, j)).
+  glm::vec3 direction_at(double x, double y) const {
+    const double sx = (2.0 * x / w_ - 1.0) * t_ * double(w_) / double(h_);
+    const double sy = (1.0 - 2.0 * y / h_) * t_;
+    return glm::vec3(glm::normalize(f_ + sx * r_ + sy * u_));
+  }
 
  private:
   int w_, h_;

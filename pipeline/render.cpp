@@ -20,6 +20,7 @@
 #include "core/error.h"
 #include "core/input_limits.h"
 #include "core/ray_offset.h"
+#include "pipeline/antialias.h"
 #include "pipeline/area_light.h"
 #include "pipeline/camera_depth.h"
 #include "pipeline/camera_rays.h"
@@ -28,6 +29,7 @@
 #include "pipeline/memory_estimate.h"
 #include "pipeline/module_registry.h"
 #include "pipeline/shade_block.h"
+#include "pipeline/shade_points.h"
 #include "pipeline/tiles.h"
 #include "pipeline/tracer.h"
 #include "pipeline/visibility_module.h"
@@ -120,8 +122,6 @@ void shade_tile(const Tracer& tracer, const LightMeshMethod* lmm, const Scene& s
                 RayCounters& rc) {
   const size_t nl = scene.lights.size();
   std::vector<uint8_t> need(16 * nl);
-  std::vector<float> S(16 * nl), qS(16 * nl);
-  std::vector<uint8_t> qneed(16 * nl);
   std::vector<uint16_t> fast_need(nl);
   std::vector<float> fast_S(16 * nl);
   SurfacePoint sp[16];
@@ -148,32 +148,9 @@ void shade_tile(const Tracer& tracer, const LightMeshMethod* lmm, const Scene& s
         ++n;
       }
     if (!n) return;
-    if (lmm) {
-      // Only points that need S_l (kd != 0, a light in front) have sets;
-      // when all do (the usual case) they are passed as they are.
-      int idx[16], nq = 0;
-      for (int k = 0; k < n; ++k)
-        if (std::any_of(&need[k * nl], &need[(k + 1) * nl], [](uint8_t v) { return v != 0; }))
-          idx[nq++] = k;
-      if (nq == n) {
-        lmm->visibility_block(sp, n, need.data(), S.data(), rc);
-      } else if (nq) {
-        SurfacePoint q[16];
-        for (int j = 0; j < nq; ++j) {
-          q[j] = sp[idx[j]];
-          std::copy(&need[idx[j] * nl], &need[(idx[j] + 1) * nl], &qneed[j * nl]);
-        }
-        lmm->visibility_block(q, nq, qneed.data(), qS.data(), rc);
-        for (int j = 0; j < nq; ++j) std::copy(&qS[j * nl], &qS[(j + 1) * nl], &S[idx[j] * nl]);
-      }
-      glm::vec3 color[16];
-      shade_block_lmm(tracer, *lmm, n, sp, dir, need.data(), S.data(), color, rc);
-      for (int k = 0; k < n; ++k) image.set(px[k], py[k], color[k]);
-      return;
-    }
-    tracer.block_visibility(sp, n, need.data(), S.data(), rc);
-    for (int k = 0; k < n; ++k)
-      image.set(px[k], py[k], tracer.shade_point(sp[k], dir[k], 0, &need[k * nl], &S[k * nl], rc));
+    glm::vec3 color[16];
+    shade_points(tracer, lmm, n, sp, dir, need.data(), color, rc);
+    for (int k = 0; k < n; ++k) image.set(px[k], py[k], color[k]);
   });
 }
 
@@ -341,6 +318,23 @@ RenderResult render(const Scene& scene, const RenderOptions& opt) {
     });
     const double shade_s = seconds_since(t_shade);
     st.add_stage("shade", shade_s);
+    check_cancel(opt);
+    uint64_t aa_samples = 0;
+    if (scene.render.aa > 1) {
+      auto ta = Clock::now();
+      const std::vector<uint32_t> px = aa_pixels(res.image, scene.render.aa_threshold);
+      done = 0;
+      with_progress(opt, "aa", std::max<int>(int(px.size()), 1), done, [&] {
+        aa_samples = supersample(shader, method.get(), cam, scene.background, scene.render.aa, px,
+                                 res.image, counters.local(), &done, opt.cancel);
+      });
+      st.add_stage("aa", seconds_since(ta));
+      st.extra["aa"] = {{"n", scene.render.aa},
+                        {"threshold", scene.render.aa_threshold},
+                        {"pixels", px.size()},
+                        {"samples", aa_samples},
+                        {"sub_pixel_hits", "embree"}};
+    }
     st.render_s = seconds_since(render_start);
     if (area) {
       nlohmann::json radii = nlohmann::json::array();
@@ -388,7 +382,7 @@ RenderResult render(const Scene& scene, const RenderOptions& opt) {
     check_cancel(opt);
     RayCounters sum;
     counters.combine_each([&](const RayCounters& c) { sum += c; });
-    sum.primary = uint64_t(W) * H;
+    sum.primary = uint64_t(W) * H + aa_samples;
     st.rays = sum;
   });
   return res;

@@ -1,5 +1,7 @@
 // Command-line checks shared by `lmm render` and `lmm bench`.
 #pragma once
+#include <fmt/format.h>
+
 #include <CLI/CLI.hpp>
 #include <cmath>
 #include <string>
@@ -26,6 +28,20 @@ inline const CLI::Validator kNonNegativeNumber(
       return {};
     },
     "NONNEGATIVE");
+
+// A number in [lo, hi] (NaN and infinities refused: CLI11's Range lets NaN
+// through, every comparison with it being false).
+inline CLI::Validator number_in(double lo, double hi) {
+  const std::string range = fmt::format("[{:g}, {:g}]", lo, hi);
+  return CLI::Validator(
+      [lo, hi, range](std::string& s) -> std::string {
+        double v = 0;
+        if (!CLI::detail::lexical_cast(s, v) || !(v >= lo && v <= hi))
+          return "must be a number in " + range + ", got " + s;
+        return {};
+      },
+      range);
+}
 
 // A whole number in lo..hi, said as such for anything else.
 inline CLI::Validator whole_number_in(long lo, long hi) {

@@ -2,7 +2,7 @@
 //   lmm render SCENE.json|MODEL.glb -o OUT [--print-scene FILE] [--size WxH] [--threads N]
 //   [--method rt|lmm|area]
 //              [--quiet] [--stats-json FILE] [--h H] [--r-over-h R]
-//              [--light-radius R] [--light-samples N]
+//              [--light-radius R] [--light-samples N] [--aa N] [--aa-threshold T]
 //              [--visibility NAME] [--camera-depth NAME]
 //   lmm modules [--json]
 //   lmm compare A B [--heatmap OUT.png] [--json]
@@ -54,6 +54,8 @@ struct RenderArgs {
   std::string print_scene;
   std::optional<double> h, r_over_h, light_radius;
   std::optional<int> light_samples;
+  std::optional<int> aa;
+  std::optional<double> aa_threshold;
   int threads = 0;
   bool quiet = false;
   bool replay_shade = false;
@@ -219,6 +221,8 @@ int run_render(const RenderArgs& a) {
   if (a.light_radius)
     for (lmm::PointLight& l : scene.lights) l.radius = float(*a.light_radius);
   if (a.light_samples) scene.render.light_samples = *a.light_samples;
+  if (a.aa) scene.render.aa = *a.aa;
+  if (a.aa_threshold) scene.render.aa_threshold = *a.aa_threshold;
   if (a.h) scene.render.lightmesh.h = *a.h;
   if (a.r_over_h) scene.render.lightmesh.r_over_h = *a.r_over_h;
   if (!a.visibility.empty()) scene.render.visibility = a.visibility;
@@ -320,6 +324,20 @@ int main(int argc, char** argv) {
                                "(default 64; 1 samples the light's centre)",
                                lmm::kMaxLightSamples))
       ->check(lmm::whole_number_in(1, lmm::kMaxLightSamples));
+  render
+      ->add_option("--aa", ra.aa,
+                   fmt::format("Anti-aliasing: up to N x N sub-samples in pixels that differ from "
+                               "a neighbour by more than --aa-threshold, 1 (off, the default) to "
+                               "{} (render.aa)",
+                               lmm::kMaxAa))
+      ->check(lmm::whole_number_in(1, lmm::kMaxAa));
+  render
+      ->add_option("--aa-threshold", ra.aa_threshold,
+                   fmt::format("Anti-aliasing: the difference (largest channel, 0-1 scale) that "
+                               "makes a pixel supersampled; 0 = every pixel (default {:g}, "
+                               "render.aa_threshold)",
+                               lmm::kDefaultAaThreshold))
+      ->check(lmm::number_in(0.0, 1.0));
   render->add_option(
       "--visibility", ra.visibility,
       "lmm: module that fills node visibility (name from `lmm modules`, or a .so path)");

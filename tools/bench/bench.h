@@ -59,6 +59,8 @@ struct Options {
   double heat_scale = 32.0 / 255.0;  // error shown white in the heat maps
   int thumb = 512;                   // longest side of the pictures in the report; 0: full size
   int node_samples = 64;             // pixels per side sampled for node-visibility disagreement
+  int aa = 1;                        // --aa: sub-samples per pixel side (1: one at the centre)
+  double aa_threshold = kDefaultAaThreshold;
   bool quick = false;
   std::string command_line;  // for the report
 };

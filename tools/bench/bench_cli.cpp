@@ -66,6 +66,13 @@ CLI::App* add_subcommand(CLI::App& app, Options& o) {
                 "Pixels per side sampled for the node-visibility disagreement (0: skip)")
       ->check(CLI::Range(0, 1024))
       ->capture_default_str();
+  b->add_option("--aa", o.aa,
+                "Anti-aliasing of every run, as lmm render --aa (default 1: one sample per "
+                "pixel at its centre, as the paper's images)")
+      ->check(whole_number_in(1, kMaxAa))
+      ->capture_default_str();
+  b->add_option("--aa-threshold", o.aa_threshold, "Anti-aliasing threshold, as lmm render's")
+      ->check(number_in(0.0, 1.0));
   b->add_flag("--quick", o.quick,
               "Small preset (gazebo at 256x256, h 2, r/h 2.1, one repetition) unless filters "
               "say otherwise; a couple of minutes at most");

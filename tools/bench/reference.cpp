@@ -58,6 +58,7 @@ std::string reference_key(const Scene& s, int samples) {
   const Camera& c = s.camera;
   d.pod(c.eye), d.pod(c.look_at), d.pod(c.up), d.pod(c.fov_y_deg), d.pod(c.width), d.pod(c.height);
   d.pod(s.background), d.pod(s.ambient), d.pod(s.max_depth);
+  if (s.render.aa > 1) d.pod(s.render.aa), d.pod(s.render.aa_threshold);  // 1: the keys before AA
   for (const PointLight& l : s.lights) d.pod(l.position), d.pod(l.intensity), d.pod(l.radius);
   for (const Material& m : s.materials)
     d.pod(m.kd), d.pod(m.ka), d.pod(m.ks), d.pod(m.kt), d.pod(m.ior);

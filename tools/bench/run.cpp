@@ -241,11 +241,16 @@ int run_in_out(const Options& o) {
                    (1 + area_methods.size() + configs * lmm_methods.size() * (equal_time ? 2 : 1)));
   std::vector<Run> runs;
   std::vector<std::string> notes = plan.notes;
+  notes.push_back(o.aa > 1 ? fmt::format("anti-aliasing: up to {0}x{0} sub-samples where a pixel "
+                                         "differs from a neighbour by more than {1:g} (--aa {0})",
+                                         o.aa, o.aa_threshold)
+                           : "anti-aliasing: none, one sample at each pixel's centre (--aa 1)");
   const PictureOptions pic{o.out, o.thumb, o.heat_scale};
 
   bool warm = false;
   for (const std::string& name : o.scenes) {
     Scene scene = load_scene(dir / (name + ".json"));
+    scene.render.aa = o.aa, scene.render.aa_threshold = o.aa_threshold;
     if (!warm) {
       // Untimed: the first render of a process pays one-off costs (TBB's
       // worker threads, Embree's first device) that belong to no method.
