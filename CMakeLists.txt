@@ -54,12 +54,17 @@ if(LMM_FUZZ)
   add_subdirectory(tests/fuzz)
   return()
 endif()
+# Install layout: bin/lmm and lib/lmm/modules are fixed (the host finds its
+# modules at ../lib/lmm/modules from its own folder); the header and the CMake
+# package follow GNUInstallDirs (cmake/lmm_package.cmake).
+include(GNUInstallDirs)
 add_subdirectory(core)
 add_subdirectory(silhouette)  # CGAL silhouettes and shadow volumes (vk-shadowvolume)
 add_subdirectory(backends)
 add_subdirectory(pipeline)
 add_subdirectory(tools)
 add_subdirectory(scenes)
+include(cmake/lmm_package.cmake)
 if(LMM_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

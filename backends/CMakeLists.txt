@@ -9,10 +9,21 @@ add_library(lmm_embree_kernel STATIC embree/embree_kernel.cpp)
 target_include_directories(lmm_embree_kernel PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(lmm_embree_kernel PUBLIC embree glm::glm fmt::fmt)
 
+# The contract as a target: all a module needs from lmm. Exported as
+# lmm::module_api in the installed package (cmake/lmm_package.cmake), and
+# aliased here so that reference/ links the same name in the tree and out.
+add_library(lmm_module_api INTERFACE)
+add_library(lmm::module_api ALIAS lmm_module_api)
+set_target_properties(lmm_module_api PROPERTIES EXPORT_NAME module_api)
+target_include_directories(lmm_module_api INTERFACE
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/lmm>)
+install(TARGETS lmm_module_api EXPORT lmmTargets COMPONENT sdk)
+install(FILES lmm_module.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/lmm COMPONENT sdk)
+
 add_subdirectory(embree)
 add_subdirectory(gl_shadowmap)
 add_subdirectory(vk_shadowvolume)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/reference/CMakeLists.txt)
   add_subdirectory(reference)
 endif()
-install(FILES lmm_module.h DESTINATION include/lmm)

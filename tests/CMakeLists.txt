@@ -37,7 +37,8 @@ endif()
 target_compile_definitions(lmm_tests PRIVATE
   LMM_MODULE_DIR="${CMAKE_BINARY_DIR}/lib/lmm/modules"
   LMM_FIXTURE_DIR="${CMAKE_CURRENT_BINARY_DIR}/fixtures"
-  LMM_CMAKE_COMMAND="${CMAKE_COMMAND}")
+  LMM_CMAKE_COMMAND="${CMAKE_COMMAND}"
+  LMM_BUILD_DIR="${CMAKE_BINARY_DIR}")  # installed to a temp prefix by test_modules.cpp
 if(TARGET lmm_module_vk_shadowvolume)  # not built without Vulkan headers / glslang
   add_dependencies(lmm_tests lmm_module_vk_shadowvolume)
 endif()

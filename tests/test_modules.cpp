@@ -1,15 +1,18 @@
 // The module contract as the host enforces it: discovery, selection, clear
-// errors for bad files, and a module built out of tree against the header
-// alone giving exactly the embree module's node visibility.
+// errors for bad files, and the reference module copied out of the tree and
+// built against an installed lmm (find_package(lmm)) giving exactly the
+// embree module's node visibility and the in-tree module's image.
 #include <fmt/format.h>
 
 #include <algorithm>
 #include <atomic>
 #include <catch2/catch.hpp>
+#include <cmath>
 #include <cstdlib>
 #include <thread>
 
 #include "core/error.h"
+#include "core/image.h"
 #include "core/scene.h"
 #include "pipeline/module_registry.h"
 #include "pipeline/visibility_module.h"
@@ -63,6 +66,36 @@ std::vector<glm::vec3> probe_points() {
       for (int i = 0; i < 14; ++i)
         pts.push_back({-4.93f + 0.71f * i, 0.137f + 0.31f * j, -4.87f + 0.69f * k});
   return pts;
+}
+
+// backends/README.md's "Build it out of tree", as a stranger runs it: this
+// build installed to <d>/prefix, backends/reference copied alone to <d>/mine
+// and built there with find_package(lmm) against the prefix. The commands
+// are the README's, with its placeholders filled in. Returns the .so. (Two
+// such tests running at once both rewrite <build>/install_manifest.txt, the
+// list cmake --install leaves behind; nothing reads it.)
+struct OutOfTreeModule {
+  fs::path prefix, so;
+};
+OutOfTreeModule build_copy_against_installed_lmm(const TempDir& d) {
+  const fs::path prefix = d / "prefix", mine = d / "mine", log = d / "commands.log";
+  fs::copy(fs::path(LMM_SOURCE_DIR) / "backends/reference", mine, fs::copy_options::recursive);
+  const std::string cmd = fmt::format(
+      "{0} --install {1} --prefix {2} >{5} 2>&1 && "
+      "{0} -S {3} -B {4} -DCMAKE_PREFIX_PATH={2} -DCMAKE_BUILD_TYPE=Release >>{5} 2>&1 && "
+      "{0} --build {4} >>{5} 2>&1",
+      LMM_CMAKE_COMMAND, LMM_BUILD_DIR, prefix.string(), mine.string(), (mine / "build").string(),
+      log.string());
+  const int rc = std::system(cmd.c_str());
+  INFO(cmd << "\n" << read_text(log));
+  REQUIRE(rc == 0);
+  // The header, and the program the README's third command runs (the package
+  // files were needed by the configure step above).
+  REQUIRE(fs::exists(prefix / "include/lmm/lmm_module.h"));
+  REQUIRE(fs::exists(prefix / "bin/lmm"));
+  const fs::path so = mine / "build/lmm_module_reference.so";
+  REQUIRE(fs::exists(so));
+  return {prefix, so};
 }
 
 }  // namespace
@@ -173,18 +206,12 @@ TEST_CASE("modules: a bad file, a wrong ABI version and a missing symbol are cle
   REQUIRE(reg.failures().size() == 2);
 }
 
-TEST_CASE("modules: out-of-tree reference module equals the embree module on an opaque scene",
-          "[modules]") {
+TEST_CASE(
+    "modules: a copy of backends/reference built against the installed package equals "
+    "the embree module on an opaque scene",
+    "[modules][package]") {
   TempDir d("oot");
-  // Build backends/reference as a stranger would: its own project, the header only.
-  const std::string cmd = fmt::format(
-      "{0} -S {1}/backends/reference -B {2} -DCMAKE_BUILD_TYPE=Release >{2}.log 2>&1 && "
-      "{0} --build {2} >>{2}.log 2>&1",
-      LMM_CMAKE_COMMAND, LMM_SOURCE_DIR, (d / "build").string());
-  INFO(read_text(d.path / "build.log"));
-  REQUIRE(std::system(cmd.c_str()) == 0);
-  const fs::path so = d / "build/lmm_module_reference.so";
-  REQUIRE(fs::exists(so));
+  const fs::path so = build_copy_against_installed_lmm(d).so;
 
   Scene scene = small_scene(d);
   ModuleRegistry reg({LMM_MODULE_DIR});
@@ -208,6 +235,56 @@ TEST_CASE("modules: out-of-tree reference module equals the embree module on an 
   // The scene must exercise both answers for the comparison to mean something.
   REQUIRE(lit > 500);
   REQUIRE(shadowed > 200);
+}
+
+TEST_CASE(
+    "modules: the installed lmm renders with the copied reference module bit for bit as "
+    "the tree's lmm with its own",
+    "[modules][package]") {
+  TempDir d("oot_render");
+  const OutOfTreeModule oot = build_copy_against_installed_lmm(d);
+  // small_scene's boxes and plate, and a glass pane over them: the module's
+  // transparency (kt products) is compared too, not only opaque shadows.
+  small_scene(d);  // writes scene.json and its meshes into d
+  Json j = Json::parse(read_text(d / "scene.json"));
+  write_box_obj(d / "pane.obj", {-2.5, 2.6, -2.5}, {0.5, 2.7, 0.5});
+  j["objects"].push_back(
+      {{"mesh", "pane.obj"}, {"material", {{"kd", 0.0}, {"kt", 0.6}, {"ior", 1.0}}}});
+  write_text(d / "scene.json", j.dump());
+  const std::string args = fmt::format(
+      "render {} --size 40x30 --method lmm --h 0.25 --threads 2 -q", (d / "scene.json").string());
+  // The README's third command, with the installed program...
+  const std::string cmd =
+      fmt::format("{} {} -o {} --visibility {} 2>{}", (oot.prefix / "bin/lmm").string(), args,
+                  (d / "oot.exr").string(), oot.so.string(), (d / "oot.log").string());
+  const int rc = std::system(cmd.c_str());
+  INFO(cmd << "\n" << read_text(d / "oot.log"));
+  REQUIRE(rc == 0);
+  // ...and the tree's program with the tree's module, the answer it must equal.
+  std::string err;
+  const int tree_rc = run_lmm(
+      fmt::format("{} -o {} --visibility reference", args, (d / "tree.exr").string()), &err);
+  INFO(err);
+  REQUIRE(tree_rc == 0);
+  const Image a = read_image(d / "oot.exr"), b = read_image(d / "tree.exr");
+  REQUIRE(a.width == 40);
+  REQUIRE(a.height == 30);
+  REQUIRE(b.width == a.width);
+  REQUIRE(b.height == a.height);
+  // Tolerance 0: the same C source in double precision, compiled without
+  // contracted multiply-adds in both builds (C11 mode; -ffp-contract=off in
+  // the tree), gives the same bits.
+  size_t differ = 0;
+  float lo = INFINITY, hi = 0;
+  for (size_t i = 0; i < a.rgb.size(); ++i) {
+    differ += a.rgb[i] != b.rgb[i];
+    lo = std::min(lo, a.rgb[i]);
+    hi = std::max(hi, a.rgb[i]);
+  }
+  REQUIRE(differ == 0);
+  // A picture with shadows in it, not a blank one that any module would match.
+  REQUIRE(hi > 0.1f);
+  REQUIRE(lo < 0.25f * hi);
 }
 
 TEST_CASE("modules: lmm modules lists every module and its probe", "[modules][cli]") {

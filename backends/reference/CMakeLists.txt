@@ -1,29 +1,33 @@
 # The `reference` visibility module: a project of its own, built against the
-# contract header only (no lmm library, no Embree).
+# module contract only (lmm::module_api: the header; no lmm library, no Embree).
 #
-# Standalone:   cmake -S backends/reference -B /tmp/refmod && cmake --build /tmp/refmod
-#   -> /tmp/refmod/lmm_module_reference.so
-# A copy outside the source tree finds an installed header in
-# <prefix>/include/lmm/ (pass -DCMAKE_PREFIX_PATH=<prefix>) or takes
-# -DLMM_INCLUDE_DIR=<folder holding lmm_module.h>.
-# Inside lmm (add_subdirectory), the .so goes to ${LMM_MODULE_OUTPUT_DIR}.
+# Inside lmm (add_subdirectory from backends/) it links the tree's
+# lmm::module_api and its .so goes to ${LMM_MODULE_OUTPUT_DIR}, where the host
+# finds it. Copied anywhere else, it builds unchanged against an installed lmm
+# (backends/README.md, "Build it out of tree"):
+#   cmake --install <lmm-build> --prefix <prefix>
+#   cmake -S . -B build -DCMAKE_PREFIX_PATH=<prefix> && cmake --build build
+#   -> build/lmm_module_reference.so
+# tests/test_modules.cpp runs exactly this on a copy of this folder.
 cmake_minimum_required(VERSION 3.20)
 project(lmm_module_reference C)
 
-find_path(LMM_INCLUDE_DIR lmm_module.h
-  HINTS "${CMAKE_CURRENT_LIST_DIR}/.."
-  PATH_SUFFIXES lmm
-  DOC "Folder holding lmm_module.h (the source tree's backends/, or <prefix>/include/lmm)")
-if(NOT LMM_INCLUDE_DIR OR NOT EXISTS "${LMM_INCLUDE_DIR}/lmm_module.h")
-  message(FATAL_ERROR
-    "lmm_module.h not found (LMM_INCLUDE_DIR=${LMM_INCLUDE_DIR}). Pass "
-    "-DLMM_INCLUDE_DIR=<folder holding lmm_module.h>, e.g. <prefix>/include/lmm "
-    "of an lmm installation or backends/ of its source tree, or "
-    "-DCMAKE_PREFIX_PATH=<prefix>.")
+# Not find_package when the target exists already: in lmm's tree (or in any
+# project that found lmm before adding this folder) that one is used.
+if(NOT TARGET lmm::module_api)
+  # Major 1 = the module ABI version this file is written for; the package
+  # accepts 1.x only (lmmConfigVersion.cmake, SameMajorVersion).
+  find_package(lmm 1 CONFIG)
+  if(NOT lmm_FOUND)
+    message(FATAL_ERROR
+      "lmm's CMake package (lmmConfig.cmake, module ABI 1.x) was not found. "
+      "Install lmm (cmake --install <lmm-build> --prefix <prefix>) and pass "
+      "-DCMAKE_PREFIX_PATH=<prefix> (or -Dlmm_DIR=<folder holding lmmConfig.cmake>).")
+  endif()
 endif()
 
 add_library(lmm_module_reference MODULE reference_module.c)
-target_include_directories(lmm_module_reference PRIVATE "${LMM_INCLUDE_DIR}")
+target_link_libraries(lmm_module_reference PRIVATE lmm::module_api)
 set_target_properties(lmm_module_reference PROPERTIES
   PREFIX ""                    # lmm_module_reference.so, not liblmm_...
   OUTPUT_NAME lmm_module_reference
