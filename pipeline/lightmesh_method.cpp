@@ -307,7 +307,6 @@ void LightMeshMethod::fill(const HitBuffer& hits, const std::atomic<bool>* cance
   tbb::enumerable_thread_specific<std::vector<std::vector<glm::ivec3>>> requests(
       [nl] { return std::vector<std::vector<glm::ivec3>>(nl); });
   tbb::enumerable_thread_specific<SetCounts> counts;
-  const bool compute_now = shortcuts_.one_value && module_.thread_safe();
 
   for_each_tile(W, H, false, cancel, tiles_done, [&](const Tile& t) {
     auto& req = requests.local();
@@ -323,7 +322,7 @@ void LightMeshMethod::fill(const HitBuffer& hits, const std::atomic<bool>* cance
     for_each_block(t, [&](const Tile& b) {
       const int n = block_points(hits, b, sp, needs.data(), px);
       if (!n) return;
-      fill_sets(sp, n, needs.data(), base, bits.data(), m, sc);
+      fill_sets(sp, n, base, bits.data(), m, sc);
       for (int i = 0; i < n; ++i) {
         std::copy(&bits[size_t(i) * words_], &bits[size_t(i + 1) * words_],
                   &masks_[px[i] * words_]);
@@ -334,8 +333,7 @@ void LightMeshMethod::fill(const HitBuffer& hits, const std::atomic<bool>* cance
         if (m[i] == 0) empty_sets_.fetch_add(1, std::memory_order_relaxed);
       // Claim each node once per block and light: neighbouring sets share
       // most of their nodes. When every point with a set needs the same
-      // lights (the usual case), one union serves them all. Nodes the
-      // one-value rule computed already are known: no claim.
+      // lights (the usual case), one union serves them all.
       bool same = true;
       for (int i = 1; i < n && same; ++i)
         same = std::equal(&needs[0], &needs[nl], &needs[size_t(i) * nl]);
@@ -350,21 +348,12 @@ void LightMeshMethod::fill(const HitBuffer& hits, const std::atomic<bool>* cance
             if (stores_[l]->claim(node)) req[l].push_back(node);
           });
       }
-      // With the one-value rule the nodes are computed as they are claimed:
-      // a node claimed and left for later would be unknown to the rule in
-      // every block after this one.
-      if (compute_now)
-        for (size_t l = 0; l < nl; ++l)
-          if (!req[l].empty()) compute_nodes(int(l), req[l]), req[l].clear();
     });
   });
   for (const SetCounts& sc : counts) {
     segment_tests_ += sc.traced;
-    fill_asked_ += sc.asked;
-    fill_uniform_ += sc.uniform;
     fill_streamed_ += sc.streamed;
     fill_traced_ += sc.traced;
-    fill_proofs_failed_ += sc.proofs_failed;
   }
 
   for (size_t l = 0; l < nl; ++l) {
@@ -420,7 +409,7 @@ LightMeshMethod::Replay LightMeshMethod::replay_fill(const HitBuffer& hits, int 
       SetCounts sc;
       for_each_block(t, [&](const Tile& b) {
         const int n = block_points(hits, b, sp, needs.data(), px);
-        if (n) fill_sets(sp, n, needs.data(), base, bits.data(), m, sc);
+        if (n) fill_sets(sp, n, base, bits.data(), m, sc);
       });
     }
     const auto t0 = std::chrono::steady_clock::now();
@@ -483,11 +472,7 @@ nlohmann::json LightMeshMethod::stats() const {
           {"lazy_nodes", lazy_nodes_.load()},
           {"segment_tests", segment_tests_.load()},
           {"fill_segment_tests",
-           {{"asked", fill_asked_.load()},
-            {"one_value", fill_uniform_.load()},
-            {"traced", fill_traced_.load()},
-            {"traced_in_streams", fill_streamed_.load()},
-            {"one_value_proofs_failed", fill_proofs_failed_.load()}}},
+           {{"traced", fill_traced_.load()}, {"traced_in_streams", fill_streamed_.load()}}},
           {"sets", sets_.load()},
           {"empty_sets", empty_sets_.load()},
           {"bytes", bytes},

@@ -66,12 +66,10 @@ class LightMeshMethod final : public LightVisibility {
 
   nlohmann::json stats() const;
 
-  // The fill stage's two exact accelerations, both on by default; off, the
-  // same image at the cost of every segment traced in 16-wide packets (for
-  // tests and benchmarks): the one-value rule of fill_sets, and Embree's
-  // stream calls for blocks of scattered normals (Candidates::scattered).
+  // Embree's stream calls for the segment rays of blocks of scattered
+  // normals (Candidates::scattered), on by default; off, the same image with
+  // every segment traced in 16-wide packets (for tests and benchmarks).
   struct Shortcuts {
-    bool one_value = true;
     bool streams = true;
   };
   void set_shortcuts(Shortcuts s) { shortcuts_ = s; }
@@ -137,27 +135,13 @@ class LightMeshMethod final : public LightVisibility {
   // whose rays start on scattered surfaces in scattered directions.
   uint64_t trace_segments_stream(const Candidates& cd, const uint16_t* trace, uint64_t* bits,
                                  int* m) const;
-  // The sets of one fill block (the nodes of its candidates computed): rule
-  // (2), except that a point whose candidates all hold one value, 0 or 1, for
-  // every light it needs takes all its candidates as its set once one segment
-  // test has found a member (formula (3) then gives that value whichever
-  // nodes the set holds). needs is [point][light].
-  // counts gets the segment tests asked (every candidate), answered by that
-  // rule without a ray, and traced.
+  // The sets of one fill block: rule (2), as interpolation_sets, with
+  // counts of the segment rays traced and of those in stream calls.
   struct SetCounts {
-    // streamed: of those traced; proofs_failed: one-value points whose
-    // first test found no member (then tested in full)
-    uint64_t asked = 0, uniform = 0, traced = 0, streamed = 0, proofs_failed = 0;
+    uint64_t traced = 0, streamed = 0;
   };
-  void fill_sets(const SurfacePoint* sp, int count, const uint8_t* needs, glm::ivec3* base,
-                 uint64_t* bits, int* m, SetCounts& counts) const;
-  // Per point of cd, its candidates as a set (words_ each); returns in cm
-  // how many.
-  void candidate_bits(const Candidates& cd, uint64_t* cbits, int* cm) const;
-  // The lanes of cd (bit i: point i) whose candidates all hold one value, 0
-  // or 1, for every light the point needs (all known), from cbits.
-  uint32_t uniform_lanes(const Candidates& cd, const uint64_t* cbits, const int* cm,
-                         const uint8_t* needs) const;
+  void fill_sets(const SurfacePoint* sp, int count, glm::ivec3* base, uint64_t* bits, int* m,
+                 SetCounts& counts) const;
 
   template <int W>
   bool primary_block_w(const BlockPoints& pts, size_t slot0, const uint16_t* need, float* S) const;
@@ -210,10 +194,8 @@ class LightMeshMethod final : public LightVisibility {
   std::vector<uint8_t, HugePageAllocator<uint8_t>> mask_valid_;
   mutable std::atomic<uint64_t> node_queries_{0}, segment_tests_{0}, empty_sets_{0}, sets_{0};
   mutable std::atomic<uint64_t> lazy_nodes_{0};
-  // The fill stage's segment tests: asked (candidates of every set) and
-  // answered by the one-value rule of fill_sets without a ray.
-  mutable std::atomic<uint64_t> fill_asked_{0}, fill_uniform_{0}, fill_traced_{0},
-      fill_streamed_{0}, fill_proofs_failed_{0};
+  // The fill stage's segment rays, and those of them in stream calls.
+  mutable std::atomic<uint64_t> fill_traced_{0}, fill_streamed_{0};
   // Process-unique, never 0: keys this mesh's per-thread CubeCache.
   static inline std::atomic<uint64_t> next_id_{0};
   uint64_t id_;

@@ -35,8 +35,8 @@ struct RenderOptions {
   // Benchmarks: the same for the lightmesh.fill stage's segment rays
   // (stats "fill_replay").
   bool replay_fill = false;
-  // Benchmarks and tests: the lightmesh.fill stage's exact shortcuts off
-  // (LightMeshMethod::Shortcuts): the same image, every segment traced.
+  // Benchmarks and tests: the lightmesh.fill stage's stream calls off
+  // (LightMeshMethod::Shortcuts): the same image, every segment in packets.
   bool fill_shortcuts = true;
 };
 

@@ -39,6 +39,18 @@ void LightMeshMethod::interpolation_sets(const SurfacePoint* sp, int count, glm:
     if (m[i] == 0) empty_sets_.fetch_add(1, std::memory_order_relaxed);
 }
 
+void LightMeshMethod::fill_sets(const SurfacePoint* sp, int count, glm::ivec3* base, uint64_t* bits,
+                                int* m, SetCounts& counts) const {
+  Candidates cd;
+  candidates(sp, count, cd);
+  std::fill(bits, bits + size_t(count) * words_, 0);
+  std::fill(m, m + count, 0);
+  std::copy(cd.base, cd.base + count, base);
+  const uint64_t traced = trace_segments(cd, cd.pass, bits, m);
+  counts.traced += traced;
+  if (cd.scattered && shortcuts_.streams) counts.streamed += traced;
+}
+
 void LightMeshMethod::candidates(const SurfacePoint* sp, int count, Candidates& cd) const {
   // The points in structure-of-arrays form, padded to 16 lanes (padding
   // fails every test): candidates.h tests them a vector at a time. The

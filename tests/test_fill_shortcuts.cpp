@@ -1,8 +1,6 @@
-// Method lmm, stage lightmesh.fill: its exact shortcuts (the one-value rule of
-// pipeline/uniform_sets.cpp, Embree stream calls for blocks of scattered normals)
-// give the image that tracing every segment test in packets gives, bit for
-// bit, with every back end that runs on the CPU, while answering a share of
-// the tests without a ray.
+// Method lmm, stage lightmesh.fill: Embree stream calls for the segment rays
+// of blocks of scattered normals give the image that 16-wide packets give,
+// bit for bit, with every back end that runs on the CPU.
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <cstring>
@@ -38,9 +36,8 @@ fs::path foliage_scene(const TempDir& d, int size) {
     v.push_back(c + glm::dvec3(0.25 * rnd(), 0.2 * rnd() - 0.1, 0.25 * rnd() - 0.05));
     f.push_back({i, i + 1, i + 2});
   }
-  // A small plate just above the open floor: under it rt's shadow ray is
-  // blocked and so is the node above P that the one-value rule tests first,
-  // while the other nodes (lit) are in sight.
+  // A small plate just above the open floor: a thin occluder between
+  // points and their nearest nodes.
   const uint32_t p = uint32_t(v.size());
   for (glm::dvec3 c : {glm::dvec3(-1.5, 0.05, 3.0), glm::dvec3(-1.5, 0.05, 3.5),
                        glm::dvec3(-1.0, 0.05, 3.5), glm::dvec3(-1.0, 0.05, 3.0)})
@@ -80,7 +77,7 @@ RenderResult render_with(const fs::path& file, const std::string& module, bool s
 
 }  // namespace
 
-TEST_CASE("lmm: the fill stage's shortcuts give the image of every segment traced", "[lmm][fill]") {
+TEST_CASE("lmm: the fill stage's stream calls give the image of packets", "[lmm][fill]") {
   TempDir d("fillcut");
   const fs::path f = foliage_scene(d, 96);
   for (const std::string module : {"embree", "reference"}) {
@@ -94,19 +91,11 @@ TEST_CASE("lmm: the fill stage's shortcuts give the image of every segment trace
 
     const Json a = on.stats.extra["lightmesh"]["fill_segment_tests"];
     const Json b = off.stats.extra["lightmesh"]["fill_segment_tests"];
-    INFO("with shortcuts " << a.dump() << ", without " << b.dump());
-    // The same tests asked; without shortcuts all are traced, none in streams.
-    REQUIRE(a["asked"].get<uint64_t>() == b["asked"].get<uint64_t>());
-    REQUIRE(b["traced"].get<uint64_t>() == b["asked"].get<uint64_t>());
-    REQUIRE(b["one_value"].get<uint64_t>() == 0);
+    INFO("with streams " << a.dump() << ", without " << b.dump());
+    // The same rays either way; with streams the foliage's and the box
+    // edges' blocks go to stream calls, without them none does.
+    REQUIRE(a["traced"].get<uint64_t>() == b["traced"].get<uint64_t>());
     REQUIRE(b["traced_in_streams"].get<uint64_t>() == 0);
-    // With them: each test either answered by the rule or traced; the rule
-    // answers at least a tenth here (open floor, lit or in the box's shadow),
-    // and the foliage's and box's blocks go to streams.
-    REQUIRE(a["one_value"].get<uint64_t>() + a["traced"].get<uint64_t>() ==
-            a["asked"].get<uint64_t>());
-    REQUIRE(a["one_value"].get<double>() > 0.1 * a["asked"].get<double>());
     REQUIRE(a["traced_in_streams"].get<double>() > 0.05 * a["traced"].get<double>());
-    REQUIRE(a["one_value_proofs_failed"].get<uint64_t>() > 0);  // the plate's points
   }
 }

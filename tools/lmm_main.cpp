@@ -356,7 +356,7 @@ int main(int argc, char** argv) {
                    "(statistics: fill_replay)");
   render->add_flag("--no-fill-shortcuts", ra.no_fill_shortcuts,
                    "Benchmarks: lmm's fill stage traces every segment test in 16-wide packets "
-                   "(no one-value sets, no stream calls): the same image, for comparing costs");
+                   "(no stream calls): the same image, for comparing costs");
 
   CompareArgs ca;
   CLI::App* compare = app.add_subcommand(
