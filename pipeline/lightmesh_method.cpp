@@ -322,15 +322,13 @@ void LightMeshMethod::fill(const HitBuffer& hits, const std::atomic<bool>* cance
     for_each_block(t, [&](const Tile& b) {
       const int n = block_points(hits, b, sp, needs.data(), px);
       if (!n) return;
-      fill_sets(sp, n, base, bits.data(), m, sc);
+      build_sets(sp, n, base, bits.data(), m, sc);
+      note_sets(m, n);
       for (int i = 0; i < n; ++i) {
         std::copy(&bits[size_t(i) * words_], &bits[size_t(i + 1) * words_],
                   &masks_[px[i] * words_]);
         mask_valid_[px[i]] = 1;
       }
-      sets_.fetch_add(uint64_t(n), std::memory_order_relaxed);
-      for (int i = 0; i < n; ++i)
-        if (m[i] == 0) empty_sets_.fetch_add(1, std::memory_order_relaxed);
       // Claim each node once per block and light: neighbouring sets share
       // most of their nodes. When every point with a set needs the same
       // lights (the usual case), one union serves them all.
@@ -409,7 +407,7 @@ LightMeshMethod::Replay LightMeshMethod::replay_fill(const HitBuffer& hits, int 
       SetCounts sc;
       for_each_block(t, [&](const Tile& b) {
         const int n = block_points(hits, b, sp, needs.data(), px);
-        if (n) fill_sets(sp, n, base, bits.data(), m, sc);
+        if (n) build_sets(sp, n, base, bits.data(), m, sc);
       });
     }
     const auto t0 = std::chrono::steady_clock::now();

@@ -69,10 +69,7 @@ class LightMeshMethod final : public LightVisibility {
   // Embree's stream calls for the segment rays of blocks of scattered
   // normals (Candidates::scattered), on by default; off, the same image with
   // every segment traced in 16-wide packets (for tests and benchmarks).
-  struct Shortcuts {
-    bool streams = true;
-  };
-  void set_shortcuts(Shortcuts s) { shortcuts_ = s; }
+  void set_streams(bool on) { streams_ = on; }
 
   // Benchmarks: the segment rays of the fill stage, logged tile by tile
   // (sets built again, untimed) and replayed alone (timed): the floor of the
@@ -135,13 +132,16 @@ class LightMeshMethod final : public LightVisibility {
   // whose rays start on scattered surfaces in scattered directions.
   uint64_t trace_segments_stream(const Candidates& cd, const uint16_t* trace, uint64_t* bits,
                                  int* m) const;
-  // The sets of one fill block: rule (2), as interpolation_sets, with
-  // counts of the segment rays traced and of those in stream calls.
+  // Rule (2) for up to 16 points, as interpolation_sets, counting in counts
+  // the segment rays traced and those of them in stream calls (no set
+  // statistics: note_sets adds those).
   struct SetCounts {
     uint64_t traced = 0, streamed = 0;
   };
-  void fill_sets(const SurfacePoint* sp, int count, glm::ivec3* base, uint64_t* bits, int* m,
-                 SetCounts& counts) const;
+  void build_sets(const SurfacePoint* sp, int count, glm::ivec3* base, uint64_t* bits, int* m,
+                  SetCounts& counts) const;
+  // Counts count sets (m: their sizes) in the statistics sets, empty_sets.
+  void note_sets(const int* m, int count) const;
 
   template <int W>
   bool primary_block_w(const BlockPoints& pts, size_t slot0, const uint16_t* need, float* S) const;
@@ -188,7 +188,7 @@ class LightMeshMethod final : public LightVisibility {
   bool host_transparency_;                          // the module ignores kt: apply it here
   std::vector<std::unique_ptr<NodeStore>> stores_;  // one per light
   PlanarGroups planar_;                             // blocks on one plane get coherent packets
-  Shortcuts shortcuts_;
+  bool streams_ = true;                             // see set_streams
   // Per pixel, words_ each; read only where mask_valid_ is set.
   std::vector<uint64_t, UninitHugePageAllocator<uint64_t>> masks_;
   std::vector<uint8_t, HugePageAllocator<uint8_t>> mask_valid_;

@@ -255,7 +255,7 @@ RenderResult render(const Scene& scene, const RenderOptions& opt) {
       method = std::make_unique<LightMeshMethod>(scene, tracer, *module, *grid,
                                                  scene.render.lightmesh.r_over_h,
                                                  scene.render.lightmesh.secondary);
-      if (!opt.fill_shortcuts) method->set_shortcuts({.streams = false});
+      method->set_streams(opt.fill_streams);
       st.add_stage("lightmesh.setup", seconds_since(ts));
     }
     std::unique_ptr<AreaLights> area_lights;

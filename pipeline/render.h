@@ -35,9 +35,9 @@ struct RenderOptions {
   // Benchmarks: the same for the lightmesh.fill stage's segment rays
   // (stats "fill_replay").
   bool replay_fill = false;
-  // Benchmarks and tests: the lightmesh.fill stage's stream calls off
-  // (LightMeshMethod::Shortcuts): the same image, every segment in packets.
-  bool fill_shortcuts = true;
+  // Benchmarks and tests: false turns the lightmesh.fill stage's stream calls
+  // off (LightMeshMethod::set_streams): the same image, every segment in packets.
+  bool fill_streams = true;
 };
 
 // Thrown when RenderOptions::cancel was set during a render.

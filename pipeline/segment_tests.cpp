@@ -1,6 +1,7 @@
 // Method lmm, rule (2) for a block of up to 16 points: the candidate tests
-// (pipeline/candidates.h) and the segment tests V(P, x) as 16-wide Embree
-// packets (see LightMeshMethod::candidates and trace_segments).
+// (pipeline/candidates.h) and the segment tests V(P, x), as 16-wide Embree
+// packets or, for blocks of scattered normals, one Embree stream call (see
+// LightMeshMethod::candidates, trace_segments and trace_segments_stream).
 #include <algorithm>
 #include <bit>
 #include <cmath>
@@ -28,19 +29,20 @@ int LightMeshMethod::interpolation_set(const SurfacePoint& sp, glm::ivec3* base,
 
 void LightMeshMethod::interpolation_sets(const SurfacePoint* sp, int count, glm::ivec3* base,
                                          uint64_t* bits, int* m, RayCounters& rc) const {
-  Candidates cd;
-  candidates(sp, count, cd);
-  std::fill(bits, bits + size_t(count) * words_, 0);
-  std::fill(m, m + count, 0);
-  std::copy(cd.base, cd.base + count, base);
-  rc.segment += trace_segments(cd, cd.pass, bits, m);
+  SetCounts sc;
+  build_sets(sp, count, base, bits, m, sc);
+  rc.segment += sc.traced;
+  note_sets(m, count);
+}
+
+void LightMeshMethod::note_sets(const int* m, int count) const {
   sets_.fetch_add(uint64_t(count), std::memory_order_relaxed);
   for (int i = 0; i < count; ++i)
     if (m[i] == 0) empty_sets_.fetch_add(1, std::memory_order_relaxed);
 }
 
-void LightMeshMethod::fill_sets(const SurfacePoint* sp, int count, glm::ivec3* base, uint64_t* bits,
-                                int* m, SetCounts& counts) const {
+void LightMeshMethod::build_sets(const SurfacePoint* sp, int count, glm::ivec3* base,
+                                 uint64_t* bits, int* m, SetCounts& counts) const {
   Candidates cd;
   candidates(sp, count, cd);
   std::fill(bits, bits + size_t(count) * words_, 0);
@@ -48,7 +50,7 @@ void LightMeshMethod::fill_sets(const SurfacePoint* sp, int count, glm::ivec3* b
   std::copy(cd.base, cd.base + count, base);
   const uint64_t traced = trace_segments(cd, cd.pass, bits, m);
   counts.traced += traced;
-  if (cd.scattered && shortcuts_.streams) counts.streamed += traced;
+  if (cd.scattered && streams_) counts.streamed += traced;
 }
 
 void LightMeshMethod::candidates(const SurfacePoint* sp, int count, Candidates& cd) const {
@@ -112,7 +114,7 @@ void LightMeshMethod::candidates(const SurfacePoint* sp, int count, Candidates& 
 
 uint64_t LightMeshMethod::trace_segments(const Candidates& cd, const uint16_t* trace,
                                          uint64_t* bits, int* m) const {
-  if (cd.scattered && shortcuts_.streams) return trace_segments_stream(cd, trace, bits, m);
+  if (cd.scattered && streams_) return trace_segments_stream(cd, trace, bits, m);
   // Phase 2: the segment rays, offset by offset (lanes of one packet go from
   // neighbouring points to the same relative node), queued and traced 16 at
   // a time; the queue holds up to 31 (a flush leaves the overflow).

@@ -60,7 +60,7 @@ struct RenderArgs {
   bool quiet = false;
   bool replay_shade = false;
   bool replay_fill = false;
-  bool no_fill_shortcuts = false;
+  bool no_fill_streams = false;
 };
 
 struct CompareArgs {
@@ -235,7 +235,7 @@ int run_render(const RenderArgs& a) {
   opt.module_options = a.module_options;
   opt.replay_shade = a.replay_shade;
   opt.replay_fill = a.replay_fill;
-  opt.fill_shortcuts = !a.no_fill_shortcuts;
+  opt.fill_streams = !a.no_fill_streams;
   if (!a.quiet && ::isatty(2)) opt.progress = progress_bar;
   lmm::RenderResult r = lmm::render(scene, opt);
   r.stats.stages.insert(r.stats.stages.begin(), {"load", load_s});
@@ -354,7 +354,7 @@ int main(int argc, char** argv) {
   render->add_flag("--replay-fill", ra.replay_fill,
                    "Benchmarks: the same for the lightmesh.fill stage's segment rays "
                    "(statistics: fill_replay)");
-  render->add_flag("--no-fill-shortcuts", ra.no_fill_shortcuts,
+  render->add_flag("--no-fill-streams", ra.no_fill_streams,
                    "Benchmarks: lmm's fill stage traces every segment test in 16-wide packets "
                    "(no stream calls): the same image, for comparing costs");
 

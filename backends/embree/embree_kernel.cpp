@@ -269,10 +269,6 @@ void EmbreeKernel::occluded16(const int* valid, RTCRay16& rays, bool see_transpa
     for (int k = 0; k < 16; ++k) T[k] = rays.tfar[k] < 0.0f ? 0.0f : kc.T[k];
 }
 
-}  // namespace lmm
-
-namespace lmm {
-
 void EmbreeKernel::occludedN(RTCRay* rays, size_t n) const {
   if (t_log) t_log->occluded_streams.emplace_back(rays, rays + n);
   KernelContext kc;

@@ -65,13 +65,13 @@ fs::path foliage_scene(const TempDir& d, int size) {
   return d / "scene.json";
 }
 
-RenderResult render_with(const fs::path& file, const std::string& module, bool shortcuts) {
+RenderResult render_with(const fs::path& file, const std::string& module, bool streams) {
   Scene s = load_scene(file);
   s.render.visibility = module;
   RenderOptions opt;
   opt.threads = 2;
   opt.module_search = {LMM_MODULE_DIR};
-  opt.fill_shortcuts = shortcuts;
+  opt.fill_streams = streams;
   return render(s, opt);
 }
 
