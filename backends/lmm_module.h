@@ -1,4 +1,4 @@
-/* lmm visibility-module contract, ABI version 1 (minor 2).
+/* lmm visibility-module contract, ABI version 1 (minor 3).
  *
  * A visibility module is a shared library that answers one question for the
  * renderer's `lightmesh.fill` stage: how much of point light L reaches each
@@ -38,7 +38,7 @@ extern "C" {
 
 #define LMM_MODULE_ABI_VERSION 1u
 /* Minor versions append members (struct_size tells which are present). */
-#define LMM_MODULE_ABI_MINOR 2u
+#define LMM_MODULE_ABI_MINOR 3u
 #define LMM_MODULE_ENTRY_SYMBOL "lmm_module_entry_v1"
 
 /* Capability flags. */
@@ -51,7 +51,11 @@ enum {
   LMM_CAP_THREAD_SAFE_QUERY = 1u << 1,
   /* The module also serves the camera.depth stage: lmm_module_v1 has the
    * camera_depth call (ABI 1.2) and it is not NULL. */
-  LMM_CAP_CAMERA_DEPTH = 1u << 2
+  LMM_CAP_CAMERA_DEPTH = 1u << 2,
+  /* The module also returns, per point, the distance to the first opaque
+   * blocker: lmm_module_v1 has the query_blockers call (ABI 1.3) and it is
+   * not NULL. Used by `--penumbra light` (a host without it traces them). */
+  LMM_CAP_BLOCKER_DISTANCE = 1u << 3
 };
 
 typedef struct lmm_object_desc {
@@ -141,11 +145,24 @@ typedef struct lmm_module_v1 {
    * rounding of) triangle edges. Serialised like query. 0 = ok. */
   int (*camera_depth)(void* ctx, const lmm_camera_desc* cam, uint32_t w, uint32_t h,
                       uint32_t* object_ids, uint32_t* triangle_ids);
+
+  /* Since ABI 1.3 (present when struct_size >= LMM_MODULE_SIZE_V1_3; used
+   * only with LMM_CAP_BLOCKER_DISTANCE; NULL otherwise). As query, writing
+   * out[count] the same values, and also dist[count]: the distance from each
+   * point to the first opaque surface (kt == 0) on the segment to the light,
+   * hits within `tolerance` of the point not counted, as query's; INFINITY
+   * where there is none (the point is lit, or only transparent surfaces lie
+   * between). For penumbrae sized by the blocker's distance (the host's
+   * `--penumbra light`): exact to the float precision of the module's rays is
+   * enough. Serialised like query. 0 = ok. */
+  int (*query_blockers)(void* ctx, uint32_t light, const float* points, uint32_t count,
+                        float* out, float* dist);
 } lmm_module_v1;
 
 /* Table sizes by minor version: a 1.0/1.1 module has no camera_depth. */
 #define LMM_MODULE_SIZE_V1_0 (offsetof(lmm_module_v1, stats_json) + sizeof(void*))
 #define LMM_MODULE_SIZE_V1_2 (offsetof(lmm_module_v1, camera_depth) + sizeof(void*))
+#define LMM_MODULE_SIZE_V1_3 (offsetof(lmm_module_v1, query_blockers) + sizeof(void*))
 
 /* The one symbol a module exports. */
 typedef const lmm_module_v1* (*lmm_module_entry_v1_fn)(void);

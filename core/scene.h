@@ -59,6 +59,10 @@ struct LightMeshSettings {
   double r_over_h = 2.1;
   std::optional<glm::dvec3> origin;  // chosen by the renderer when absent
   bool secondary = true;
+  // "fixed": one radius r = r_over_h * h (the paper's method); "light": a
+  // radius per point from the light's radius and its blockers' distance
+  // (pipeline/penumbra.h).
+  std::string penumbra = "fixed";
 };
 
 struct RenderSettings {

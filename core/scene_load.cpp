@@ -172,6 +172,15 @@ void read_render(JsonObject o, RenderSettings& r) {
     if (const Json* q = lm.find("origin")) r.lightmesh.origin = read_point(*q, lm.at("origin"));
     if (const Json* q = lm.find("secondary"))
       r.lightmesh.secondary = read_bool(*q, lm.at("secondary"));
+    if (const Json* q = lm.find("penumbra")) {
+      r.lightmesh.penumbra = read_string(*q, lm.at("penumbra"));
+      if (r.lightmesh.penumbra != "fixed" && r.lightmesh.penumbra != "light")
+        lm.at("penumbra")
+            .fail(fmt::format(
+                "use \"fixed\" (one radius, r_over_h * h) or \"light\" (sized by the light's "
+                "radius and the blockers' distance), got \"{}\"",
+                r.lightmesh.penumbra));
+    }
     lm.finish();
   }
   o.finish();

@@ -38,6 +38,7 @@ std::vector<std::string> capability_list(uint32_t caps) {
   if (caps & LMM_CAP_TRANSPARENT_OCCLUDERS) names.push_back("transparent-occluders");
   if (caps & LMM_CAP_THREAD_SAFE_QUERY) names.push_back("thread-safe");
   if (caps & LMM_CAP_CAMERA_DEPTH) names.push_back("camera-depth");
+  if (caps & LMM_CAP_BLOCKER_DISTANCE) names.push_back("blocker-distance");
   return names;
 }
 
@@ -83,6 +84,8 @@ ModuleInfo open_module(const fs::path& file, bool probe) {
   // Camera depth needs the 1.2 member as well as the flag.
   if (t->struct_size < LMM_MODULE_SIZE_V1_2 || !t->camera_depth)
     m.capabilities &= ~uint32_t(LMM_CAP_CAMERA_DEPTH);
+  if (t->struct_size < LMM_MODULE_SIZE_V1_3 || !t->query_blockers)
+    m.capabilities &= ~uint32_t(LMM_CAP_BLOCKER_DISTANCE);
   if (probe) probe_module(m);
   return m;
 }

@@ -28,6 +28,7 @@
 #include "pipeline/local_terms.h"
 #include "pipeline/memory_estimate.h"
 #include "pipeline/module_registry.h"
+#include "pipeline/penumbra.h"
 #include "pipeline/shade_block.h"
 #include "pipeline/shade_points.h"
 #include "pipeline/tiles.h"
@@ -171,6 +172,7 @@ RenderResult render(const Scene& scene, const RenderOptions& opt) {
   const int ntiles = tile_count(W, H);
   const bool lmm = scene.render.method == "lmm";
   const bool area = scene.render.method == "area";
+  const bool sized = lmm && scene.render.lightmesh.penumbra == "light";
 
   // Everything that can be refused is checked before any work is done.
   std::optional<LightMeshGrid> grid;
@@ -197,10 +199,10 @@ RenderResult render(const Scene& scene, const RenderOptions& opt) {
     grid = lightmesh_grid_for(scene, h, h * q);
     module_info = registry().select(scene.render.visibility, "--visibility");
   }
-  if (area) {
-    if (scene.render.light_samples < 1 || scene.render.light_samples > kMaxLightSamples)
-      throw InputError(fmt::format("--light-samples {}: use 1 to {}", scene.render.light_samples,
-                                   kMaxLightSamples));
+  if (area && (scene.render.light_samples < 1 || scene.render.light_samples > kMaxLightSamples))
+    throw InputError(fmt::format("--light-samples {}: use 1 to {}", scene.render.light_samples,
+                                 kMaxLightSamples));
+  if (area || sized) {
     for (size_t l = 0; l < scene.lights.size(); ++l) {
       const PointLight& light = scene.lights[l];
       if (!(light.radius >= 0.0f) || !std::isfinite(light.radius))
@@ -245,6 +247,7 @@ RenderResult render(const Scene& scene, const RenderOptions& opt) {
     std::unique_ptr<VisibilityModule> module;
     Tracer tracer(scene, es);
     std::unique_ptr<LightMeshMethod> method;
+    std::unique_ptr<PenumbraMesh> penumbra;
     if (lmm) {
       auto ts = Clock::now();
       std::string options = opt.module_options;
@@ -252,16 +255,21 @@ RenderResult render(const Scene& scene, const RenderOptions& opt) {
         options = fmt::format("threads={}", threads);
       module = std::make_unique<VisibilityModule>(*module_info, options);
       module->set_scene(scene, float(grid->h * 1e-4), &*grid);
-      method = std::make_unique<LightMeshMethod>(scene, tracer, *module, *grid,
-                                                 scene.render.lightmesh.r_over_h,
-                                                 scene.render.lightmesh.secondary);
-      method->set_streams(opt.fill_streams);
+      if (sized) {
+        penumbra = std::make_unique<PenumbraMesh>(scene, es, *module, *grid);
+      } else {
+        method = std::make_unique<LightMeshMethod>(scene, tracer, *module, *grid,
+                                                   scene.render.lightmesh.r_over_h,
+                                                   scene.render.lightmesh.secondary);
+        method->set_streams(opt.fill_streams);
+      }
       st.add_stage("lightmesh.setup", seconds_since(ts));
     }
     std::unique_ptr<AreaLights> area_lights;
     if (area) area_lights = std::make_unique<AreaLights>(scene, scene.render.light_samples);
-    const LightVisibility* policy =
-        method ? static_cast<const LightVisibility*>(method.get()) : area_lights.get();
+    const LightVisibility* policy = method     ? static_cast<const LightVisibility*>(method.get())
+                                    : penumbra ? static_cast<const LightVisibility*>(penumbra.get())
+                                               : area_lights.get();
     Tracer shader(scene, es, policy);
     const CameraRays cam(scene.camera);
 
@@ -342,8 +350,8 @@ RenderResult render(const Scene& scene, const RenderOptions& opt) {
       st.extra["area"] = {{"samples", scene.render.light_samples}, {"light_radius", radii}};
     }
     // Statistics of the render itself, before any benchmark replay below.
-    if (method) {
-      nlohmann::json lm = method->stats();
+    if (method || penumbra) {
+      nlohmann::json lm = method ? method->stats() : penumbra->stats();
       lm["module_stats"] = module->stats();
       st.extra["lightmesh"] = lm;
     }

@@ -50,6 +50,21 @@ void VisibilityModule::set_scene(const Scene& scene, float tolerance, const Ligh
   if (info_.table->set_scene(ctx_, &d) != 0) fail("set_scene");
 }
 
+void VisibilityModule::query_blockers(uint32_t light, const glm::vec3* points, size_t n, float* out,
+                                      float* dist) {
+  if (!has_blocker_distance())
+    throw std::logic_error("query_blockers on a module without LMM_CAP_BLOCKER_DISTANCE");
+  std::unique_lock<std::mutex> lock(serial_, std::defer_lock);
+  if (!thread_safe()) lock.lock();
+  for (size_t done = 0; done < n;) {
+    uint32_t chunk = uint32_t(std::min<size_t>(n - done, 1u << 30));
+    if (info_.table->query_blockers(ctx_, light, &points[done].x, chunk, out + done, dist + done) !=
+        0)
+      fail("query_blockers");
+    done += chunk;
+  }
+}
+
 void VisibilityModule::query(uint32_t light, const glm::vec3* points, size_t n, float* out) {
   std::unique_lock<std::mutex> lock(serial_, std::defer_lock);
   if (!thread_safe()) lock.lock();

@@ -36,6 +36,11 @@ class VisibilityModule {
   // triangle, rows top to bottom, UINT32_MAX where nothing is hit.
   bool has_camera_depth() const { return info_.capabilities & LMM_CAP_CAMERA_DEPTH; }
   void camera_depth(const Camera& cam, uint32_t* object_ids, uint32_t* triangle_ids);
+  // The query_blockers call of ABI 1.3 (LMM_CAP_BLOCKER_DISTANCE; cleared by
+  // the registry when the table lacks it): query's values in out[n] and the
+  // distance to the first opaque blocker in dist[n] (INFINITY: none).
+  bool has_blocker_distance() const { return info_.capabilities & LMM_CAP_BLOCKER_DISTANCE; }
+  void query_blockers(uint32_t light, const glm::vec3* points, size_t n, float* out, float* dist);
   nlohmann::json stats();
 
  private:

@@ -51,7 +51,7 @@ extern "C" void on_signal(int sig) {
 
 struct RenderArgs {
   std::string scene, output, size, method, stats_json, visibility, camera_depth, module_options;
-  std::string print_scene;
+  std::string print_scene, penumbra;
   std::optional<double> h, r_over_h, light_radius;
   std::optional<int> light_samples;
   std::optional<int> aa;
@@ -214,10 +214,18 @@ int run_render(const RenderArgs& a) {
     scene.camera.height = int(h);
   }
   if (!a.method.empty()) scene.render.method = a.method;
-  if ((a.light_radius || a.light_samples) && scene.render.method != "area")
+  if (!a.penumbra.empty()) scene.render.lightmesh.penumbra = a.penumbra;
+  const bool sized = scene.render.method == "lmm" && scene.render.lightmesh.penumbra == "light";
+  if (a.light_radius && scene.render.method != "area" && !sized)
     throw lmm::InputError(fmt::format(
-        "{} applies to --method area only (this render's method is {}); add --method area",
-        a.light_radius ? "--light-radius" : "--light-samples", scene.render.method));
+        "--light-radius applies to --method area and to --penumbra light only (this render's "
+        "method is {}, penumbra {}); add --method area or --penumbra light",
+        scene.render.method, scene.render.lightmesh.penumbra));
+  if (a.light_samples && scene.render.method != "area")
+    throw lmm::InputError(fmt::format(
+        "--light-samples applies to --method area only (this render's method is {}); add "
+        "--method area",
+        scene.render.method));
   if (a.light_radius)
     for (lmm::PointLight& l : scene.lights) l.radius = float(*a.light_radius);
   if (a.light_samples) scene.render.light_samples = *a.light_samples;
@@ -314,9 +322,15 @@ int main(int argc, char** argv) {
   render->add_option("--r-over-h", ra.r_over_h, "lmm: interpolation radius over h (default 2.1)")
       ->check(lmm::kPositiveNumber);
   render
+      ->add_option("--penumbra", ra.penumbra,
+                   "lmm: fixed (one radius r = r_over_h * h, the paper's method; default) or "
+                   "light (each point's radius from the light's radius and the blockers' "
+                   "distance; render.lightmesh.penumbra)")
+      ->check(CLI::IsMember({"fixed", "light"}));
+  render
       ->add_option("--light-radius", ra.light_radius,
-                   "area: every light's radius in scene units (default: the scene's "
-                   "lights[].radius)")
+                   "area and --penumbra light: every light's radius in scene units "
+                   "(default: the scene's lights[].radius)")
       ->check(lmm::kNonNegativeNumber);
   render
       ->add_option("--light-samples", ra.light_samples,

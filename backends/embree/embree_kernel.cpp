@@ -246,6 +246,29 @@ float EmbreeKernel::transmittance(glm::vec3 from, glm::vec3 to) const {
   return occlusion_transmittance(all_, from, to);
 }
 
+float EmbreeKernel::opaque_blocker(glm::vec3 from, glm::vec3 to, float tnear) const {
+  glm::vec3 d = to - from;
+  const float dist = glm::length(d);
+  if (!(dist > 0.0f)) return INFINITY;
+  d /= dist;
+  const float tfar = shadow_tfar(from, to, dist);
+  float t0 = std::max(0.0f, tnear);
+  // A transparent surface is stepped over; the bound only guards against a
+  // pathological stack of coplanar glass (then: no opaque blocker found).
+  for (int step = 0; step < 256 && t0 < tfar; ++step) {
+    RTCRayHit rh;
+    rh.ray = make_ray(from, d, tfar);
+    rh.ray.tnear = t0;
+    rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+    rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+    intersect1(rh);
+    if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return INFINITY;
+    if (!(objects_[rh.hit.geomID].kt > 0.0f)) return rh.ray.tfar;
+    t0 = std::nextafter(rh.ray.tfar, INFINITY);
+  }
+  return INFINITY;
+}
+
 }  // namespace lmm
 
 namespace lmm {

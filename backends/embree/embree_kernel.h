@@ -80,6 +80,11 @@ class EmbreeKernel {
   // Only the transparent part: the product of kt along the segment, ignoring
   // opaque surfaces (for modules that cannot handle transparency).
   float transparent_transmittance(glm::vec3 from, glm::vec3 to) const;
+  // Distance from `from` to the first opaque surface (kt == 0) on the
+  // segment to `to`, surfaces closer than `tnear` to `from` not counted;
+  // INFINITY where there is none (closest hits, stepping past transparent
+  // ones: a few rays where glass lies between).
+  float opaque_blocker(glm::vec3 from, glm::vec3 to, float tnear) const;
   // 16 occlusion rays at once (tfar < 0 on return where blocked; ray ids are
   // set to the lane). With `see_transparent` every surface blocks; otherwise
   // transparent ones multiply their kt into T[lane] (if T is given; 0 where

@@ -210,6 +210,27 @@ int query(void* ctx, uint32_t light, const float* points, uint32_t count, float*
   }
 }
 
+// query's values, then the blocker's distance where a node is in shadow
+// (v == 0: an opaque surface lies between; kt > 0 surfaces never give 0).
+int query_blockers(void* ctx, uint32_t light, const float* points, uint32_t count, float* out,
+                   float* dist) {
+  auto* c = static_cast<Context*>(ctx);
+  try {
+    if (count && !dist) return fail_query(c, "embree: query_blockers: dist is NULL");
+    if (const int rc = query_points(c, light, points, count, out)) return rc;
+    const glm::vec3 L = c->lights[light];
+    for (uint32_t i = 0; i < count; ++i) {
+      const glm::vec3 x(points[3 * i], points[3 * i + 1], points[3 * i + 2]);
+      dist[i] = out[i] > 0.0f ? INFINITY : c->kernel->opaque_blocker(x, L, c->tolerance);
+    }
+    return 0;
+  } catch (const std::exception& e) {
+    return fail_query(c, std::string("embree: query_blockers failed: ") + e.what());
+  } catch (...) {
+    return fail_query(c, "embree: query_blockers failed with an unknown exception");
+  }
+}
+
 const char* last_error(void* ctx) {
   return ctx ? static_cast<Context*>(ctx)->error.load() : g_create_error.c_str();
 }
@@ -227,7 +248,7 @@ const lmm_module_v1 kModule = {
     "embree",
     "1.0.0",
     "Embree rays from each node to the light; transmittance through kt surfaces",
-    LMM_CAP_TRANSPARENT_OCCLUDERS | LMM_CAP_THREAD_SAFE_QUERY,
+    LMM_CAP_TRANSPARENT_OCCLUDERS | LMM_CAP_THREAD_SAFE_QUERY | LMM_CAP_BLOCKER_DISTANCE,
     probe,
     create,
     destroy,
@@ -235,6 +256,8 @@ const lmm_module_v1 kModule = {
     query,
     last_error,
     stats_json,
+    nullptr,  // camera_depth: the host's own Embree stage is the same rays
+    query_blockers,
 };
 
 }  // namespace

@@ -410,6 +410,60 @@ static double visibility(const ref_scene* s, const double p[3], const double l[3
   return vis;
 }
 
+#ifndef REF_OPAQUE_ONLY
+/* Distance from p to the first opaque triangle on the segment to l, with the
+ * bounds of visibility(); INFINITY when none. Every opaque triangle is
+ * tested: the closest one, not the first found. */
+static double opaque_distance(const ref_scene* s, const double p[3], const double l[3],
+                              uint64_t* tests) {
+  double d[3];
+  sub3(l, p, d);
+  double d_len2 = dot3(d, d);
+  if (d_len2 == 0.0) return INFINITY;
+  double t_same = s->tolerance / sqrt(d_len2);
+  if (t_same < REF_REL_EPS) t_same = REF_REL_EPS;
+  double t_hi = 1.0 - REF_REL_EPS, best = INFINITY;
+  for (uint32_t o = 0; o < s->object_count; ++o) {
+    const ref_object* obj = &s->objects[o];
+    if (obj->kt != 0.0) continue;
+    for (size_t i = 0; i < obj->count; ++i) {
+      double t;
+      ++*tests;
+      if (segment_hits_triangle(p, d, d_len2, &s->triangles[obj->first + i], t_same, t_hi, &t) &&
+          t < best)
+        best = t;
+    }
+  }
+  return best == INFINITY ? INFINITY : best * sqrt(d_len2);
+}
+
+static int ref_query(void* vctx, uint32_t light, const float* points, uint32_t count,
+                     float* out);
+
+/* query, then the blocker's distance where a point is in shadow (v == 0). */
+static int ref_query_blockers(void* vctx, uint32_t light, const float* points, uint32_t count,
+                              float* out, float* dist) {
+  ref_context* ctx = vctx;
+  if (!ctx) return 1;
+  if (count > 0 && !dist) {
+    atomic_store(&ctx->last_error, "query_blockers: dist is NULL with count > 0");
+    return 1;
+  }
+  int rc = ref_query(vctx, light, points, count, out);
+  if (rc) return rc;
+  const ref_scene* s = &ctx->scene;
+  const double* l = &s->lights[3 * (size_t)light];
+  uint64_t tests = 0;
+  for (uint32_t i = 0; i < count; ++i) {
+    const float* pf = points + 3 * (size_t)i;
+    const double p[3] = {(double)pf[0], (double)pf[1], (double)pf[2]};
+    dist[i] = out[i] > 0.0f ? INFINITY : (float)opaque_distance(s, p, l, &tests);
+  }
+  atomic_fetch_add(&ctx->segment_triangle_tests, tests);
+  return 0;
+}
+#endif
+
 static int ref_query(void* vctx, uint32_t light, const float* points, uint32_t count,
                      float* out) {
   ref_context* ctx = vctx;
@@ -481,7 +535,8 @@ static const lmm_module_v1 k_module = {
     .name = "reference",
     .version = "1.0.0",
     .description = "brute-force CPU reference, O(points x triangles): for tests and as a template",
-    .capabilities = LMM_CAP_TRANSPARENT_OCCLUDERS | LMM_CAP_THREAD_SAFE_QUERY,
+    .capabilities =
+        LMM_CAP_TRANSPARENT_OCCLUDERS | LMM_CAP_THREAD_SAFE_QUERY | LMM_CAP_BLOCKER_DISTANCE,
 #endif
     .probe = ref_probe,
     .create = ref_create,
@@ -490,6 +545,9 @@ static const lmm_module_v1 k_module = {
     .query = ref_query,
     .last_error = ref_last_error,
     .stats_json = ref_stats_json,
+#ifndef REF_OPAQUE_ONLY
+    .query_blockers = ref_query_blockers,
+#endif
 };
 
 /* The one exported symbol. */
