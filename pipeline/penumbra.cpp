@@ -15,17 +15,22 @@ namespace {
 // The blocker search covers s = kSearch * R around P: blockers up to the
 // middle of the way to the light (P's cone towards the disk has radius R/2
 // there). On the level with 2 <= s / step < 4.
-constexpr float kSearch = 0.5f, kSearchRatio = 2.0f;
+static const float kSearch = getenv("LMM_KS") ? atof(getenv("LMM_KS")) : 0.5f,
+                   kSearchRatio = getenv("LMM_KSR") ? atof(getenv("LMM_KSR")) : 2.0f;
 // Interpolation on the level with 2 <= r / step < 4.
-constexpr float kRatio = 2.0f;
+static const float kRatio = getenv("LMM_KR") ? atof(getenv("LMM_KR")) : 2.0f;
 // Below this radius (in base steps) the grid cannot show the penumbra.
 constexpr float kHardBelow = 0.75f;
 // Sample points of the light's disk for its mean cosine.
-constexpr int kCosineSamples = 32;
+constexpr int kCosineSamples = 32;  // error against 4096 below 1e-3 (docs/method.md)
 // The largest penumbra half-width modelled, in light radii (a blocker at
 // two thirds of the way to the light); wider ones are cut to it.
 constexpr float kWidestPenumbra = 2.0f;
 constexpr int kMaxLevels = 12;
+// Nodes of a ball of radius 4 steps (the largest interpolation radius on a
+// level but the coarsest, where the cut caps it): 268 in the whole ball.
+constexpr int kMaxCandidates = 320;
+static const float kKernelX = getenv("LMM_KX") ? atof(getenv("LMM_KX")) : 1.0f;
 
 glm::vec3 side(glm::vec3 ng, glm::vec3 dir) {
   return glm::dot(ng, dir) >= 0.0f ? ng : -ng;
@@ -41,6 +46,12 @@ PenumbraMesh::PenumbraMesh(const Scene& scene, const EmbreeKernel& kernel, Visib
       tolerance_(float(base.h * 1e-4)),
       host_transparency_(!module.handles_transparency() && scene.has_transparency()),
       host_distances_(!module.has_blocker_distance()) {
+  // The mean cosine's points: the first kCosineSamples of the R2 sequence,
+  // unshifted, so that it is a smooth function of the point (no noise).
+  for (int i = 0; i < kCosineSamples; ++i) {
+    const glm::vec2 q = area_disk_sample(i, kCosineSamples, 0.0f, 0.0f);
+    disk_x_.push_back(q.x), disk_y_.push_back(q.y);
+  }
   float widest = 0;
   for (const PointLight& l : scene.lights) {
     radius_.push_back(l.radius);
@@ -55,6 +66,11 @@ PenumbraMesh::PenumbraMesh(const Scene& scene, const EmbreeKernel& kernel, Visib
     lv.grid.h = base.h * lv.scale;
     for (int a = 0; a < 3; ++a) lv.grid.dims[a] = (base.dims[a] - 1) / lv.scale + 1;
     for (int a = 0; a < 3; ++a) lv.bdims[a] = (lv.grid.dims[a] + kBrickEdge - 1) / kBrickEdge;
+    // The base grid's node scale * n, in double as the base grid places it.
+    std::vector<float>* axis[3] = {&lv.x, &lv.y, &lv.z};
+    for (int a = 0; a < 3; ++a)
+      for (int i = 0; i < lv.grid.dims[a]; ++i)
+        axis[a]->push_back(float(base.origin[a] + base.h * double(i * lv.scale)));
     const size_t nb = size_t(lv.bdims.x) * size_t(lv.bdims.y) * size_t(lv.bdims.z);
     for (size_t l = 0; l < scene.lights.size(); ++l) {
       lv.bricks.emplace_back(new std::atomic<Brick*>[nb]);
@@ -75,17 +91,31 @@ PenumbraMesh::~PenumbraMesh() {
   }
 }
 
-glm::vec3 PenumbraMesh::position(const Level& lv, glm::ivec3 n) const {
-  // The base grid's node scale * n, in double as the base grid places it.
-  return glm::vec3(levels_[0].grid.position(n * lv.scale));
+void PenumbraMesh::ball_box(int L, glm::vec3 p, float r, glm::ivec3& lo, glm::ivec3& hi) const {
+  const Level& lv = levels_[size_t(L)];
+  const glm::dvec3 q = (glm::dvec3(p) - lv.grid.origin) / lv.grid.h;
+  const double rh = double(r) / lv.grid.h;
+  // One node of slack each side, as for_each_in_ball's rows.
+  lo = glm::max(glm::ivec3(glm::ceil(q - rh)) - 1, glm::ivec3(0));
+  hi = glm::min(glm::ivec3(glm::floor(q + rh)) + 1, lv.grid.dims - 1);
 }
 
-const PenumbraMesh::Brick& PenumbraMesh::brick(int L, int l, glm::ivec3 n) const {
+float PenumbraMesh::box_value(int L, int l, glm::ivec3 lo, glm::ivec3 hi) const {
+  if (lo.x > hi.x || lo.y > hi.y || lo.z > hi.z) return NAN;
+  float v0 = NAN;
+  for (int z = lo.z >> 2; z <= hi.z >> 2; ++z)
+    for (int y = lo.y >> 2; y <= hi.y >> 2; ++y)
+      for (int x = lo.x >> 2; x <= hi.x >> 2; ++x) {
+        const float s = brick(L, l, glm::ivec3(x, y, z) * kBrickEdge).same;
+        if (!(s == s) || (v0 == v0 && s != v0)) return NAN;
+        v0 = s;
+      }
+  return v0;
+}
+
+const PenumbraMesh::Brick& PenumbraMesh::compute_brick(int L, int l, glm::ivec3 b) const {
   const Level& lv = levels_[size_t(L)];
-  const glm::ivec3 b = n / kBrickEdge;
-  std::atomic<Brick*>& slot = lv.bricks[size_t(
-      l)][(size_t(b.z) * size_t(lv.bdims.y) + size_t(b.y)) * size_t(lv.bdims.x) + size_t(b.x)];
-  if (Brick* p = slot.load(std::memory_order_acquire)) return *p;
+  std::atomic<Brick*>& slot = lv.bricks[size_t(l)][brick_slot(lv, b)];
   // The whole brick, its in-range nodes in a fixed order: a node's value
   // depends on its brick alone.
   auto fresh = std::make_unique<Brick>();
@@ -119,6 +149,9 @@ const PenumbraMesh::Brick& PenumbraMesh::brick(int L, int l, glm::ivec3 n) const
     fresh->v[idx[k]] = x;
     fresh->t[idx[k]] = t[k] > 0.0f ? t[k] : INFINITY;
   }
+  fresh->same = count ? fresh->v[idx[0]] : NAN;
+  for (int k = 0; k < count; ++k)
+    if (fresh->v[idx[k]] != fresh->same) fresh->same = NAN;
   node_queries_ += uint64_t(count);
   Brick* expected = nullptr;
   if (slot.compare_exchange_strong(expected, fresh.get(), std::memory_order_acq_rel)) {
@@ -126,6 +159,39 @@ const PenumbraMesh::Brick& PenumbraMesh::brick(int L, int l, glm::ivec3 n) const
     return *fresh.release();
   }
   return *expected;  // another thread's, the same values
+}
+
+template <class Fn>
+void PenumbraMesh::for_each_in_ball(int L, glm::vec3 p, float r, Fn&& fn) const {
+  const Level& lv = levels_[size_t(L)];
+  const double h = lv.grid.h;
+  const glm::dvec3 q = (glm::dvec3(p) - lv.grid.origin) / h;
+  const double rh = double(r) / h;
+  const float r2 = r * r;
+  const int z0 = std::max(0, int(std::ceil(q.z - rh))),
+            z1 = std::min(lv.grid.dims.z - 1, int(std::floor(q.z + rh)));
+  for (int z = z0; z <= z1; ++z) {
+    const double dz = double(z) - q.z, ry2 = rh * rh - dz * dz;
+    if (ry2 < 0) continue;
+    const double ry = std::sqrt(ry2);
+    const int y0 = std::max(0, int(std::ceil(q.y - ry))),
+              y1 = std::min(lv.grid.dims.y - 1, int(std::floor(q.y + ry)));
+    for (int y = y0; y <= y1; ++y) {
+      const double dy = double(y) - q.y, rx2 = ry2 - dy * dy;
+      if (rx2 < 0) continue;
+      // One node of slack each side: the chord is in double, the test in float.
+      const double rx = std::sqrt(rx2);
+      const int x0 = std::max(0, int(std::ceil(q.x - rx)) - 1),
+                x1 = std::min(lv.grid.dims.x - 1, int(std::floor(q.x + rx)) + 1);
+      const float fy = lv.y[size_t(y)] - p.y, fz = lv.z[size_t(z)] - p.z;
+      const float yz2 = fy * fy + fz * fz;
+      for (int x = x0; x <= x1; ++x) {
+        const float fx = lv.x[size_t(x)] - p.x;
+        if (fx * fx + yz2 >= r2) continue;
+        fn(glm::ivec3(x, y, z), glm::vec3(fx, fy, fz));
+      }
+    }
+  }
 }
 
 int PenumbraMesh::level_for(float r, float ratio) const {
@@ -143,14 +209,17 @@ float PenumbraMesh::mean_cosine(const SurfacePoint& sp, int light) const {
   const glm::vec3 w = d > 0.0f ? toc / d : sp.n;
   const glm::vec3 a = std::fabs(w.x) > 0.5f ? glm::vec3(0, 1, 0) : glm::vec3(1, 0, 0);
   const glm::vec3 e1 = glm::normalize(glm::cross(a, w)), e2 = glm::cross(w, e1);
-  const glm::vec2 shift = area_sample_shift(sp.p, light);
+  // n.(toc + R (x e1 + y e2)) and |toc + R (x e1 + y e2)|^2 are linear and
+  // quadratic in (x, y): a vector loop over the samples.
+  const float nc = glm::dot(sp.n, toc), n1 = R * glm::dot(sp.n, e1), n2 = R * glm::dot(sp.n, e2);
+  const float c1 = 2.0f * R * glm::dot(toc, e1), c2 = 2.0f * R * glm::dot(toc, e2);
+  const float cc = glm::dot(toc, toc), rr = R * R;
   float sum = 0.0f;
   for (int i = 0; i < kCosineSamples; ++i) {
-    const glm::vec2 q2 = area_disk_sample(i, kCosineSamples, shift.x, shift.y);
-    const glm::vec3 L = toc + R * (q2.x * e1 + q2.y * e2);
-    const float len = glm::length(L);
-    const float cosine = len > 0.0f ? glm::dot(sp.n, L) / len : 0.0f;
-    if (cosine > 0.0f) sum += cosine;
+    const float x = disk_x_[size_t(i)], y = disk_y_[size_t(i)];
+    const float num = nc + n1 * x + n2 * y;
+    const float len2 = cc + c1 * x + c2 * y + rr * (x * x + y * y);
+    sum += num > 0.0f && len2 > 0.0f ? num / std::sqrt(len2) : 0.0f;
   }
   return sum / float(kCosineSamples);
 }
@@ -165,10 +234,19 @@ float PenumbraMesh::point_term(const SurfacePoint& sp, int light, RayCounters& r
 
 PenumbraMesh::Estimate PenumbraMesh::estimate(const SurfacePoint& sp, int l,
                                               RayCounters& rc) const {
+  return estimate(sp, l, NAN, rc);
+}
+
+PenumbraMesh::Estimate PenumbraMesh::estimate(const SurfacePoint& sp, int l, float T_ray,
+                                              RayCounters& rc) const {
   Estimate e;
   const float R = radius_[size_t(l)];
+  static const bool umbra_shortcut = getenv("LMM_UMBRA") != nullptr;
   if (!(R > 0.0f)) {
-    e.visibility = point_term(sp, l, rc);
+    // rt's operations exactly (as AreaLights' radius 0): cosine times S.
+    const glm::vec3 c = scene_.lights[size_t(l)].position;
+    e.visibility =
+        T_ray == T_ray ? glm::dot(sp.n, glm::normalize(c - sp.p)) * T_ray : point_term(sp, l, rc);
     e.cosine = 1.0f;
     return e;
   }
@@ -184,48 +262,51 @@ PenumbraMesh::Estimate PenumbraMesh::estimate(const SurfacePoint& sp, int l,
 
   // P's own ray to the centre: its blocker, and the hard shadow's value.
   const glm::vec3 org = offset_origin(sp.p, side(sp.ng, toc), sp.scale);
-  const float t_own = kernel_.opaque_blocker(org, c, 0.0f);
-  ++rc.shadow;
-  float T_own = 0.0f;
-  if (t_own == INFINITY) {
-    T_own = 1.0f;
-    if (kernel_.has_transparency()) T_own = kernel_.transmittance(org, c), ++rc.shadow;
-  }
+  float T_own = T_ray;
+  if (!(T_own == T_own)) T_own = kernel_.transmittance(org, c), ++rc.shadow;
+  // kt > 0 surfaces leave T > 0: T = 0 is an opaque blocker, found again
+  // by a closest-hit ray for its distance (rare: the shadowed points alone).
+  const float t_own = T_own > 0.0f ? INFINITY : kernel_.opaque_blocker(org, c, 0.0f);
 
   // The blocker search.
   const float s = std::min(kSearch * R, kKernel * kWidestPenumbra * R);
   const int C = level_for(s, kSearchRatio);
-  const Level& cl = levels_[size_t(C)];
-  const float hc = float(cl.grid.h), s2 = s * s;
-  const glm::dvec3 rel = (glm::dvec3(sp.p) - cl.grid.origin) / cl.grid.h;
-  const glm::ivec3 lo = glm::max(glm::ivec3(glm::ceil(rel - double(s / hc))), glm::ivec3(0));
-  const glm::ivec3 hi =
-      glm::min(glm::ivec3(glm::floor(rel + double(s / hc))), cl.grid.dims - glm::ivec3(1));
-  int searched = 0, zeros = 0, ones = 0;
+  const float hc = float(levels_[size_t(C)].grid.h), s2 = s * s;
+  // The blockers' mean distance, each weighted by (1 - (|x - P| / s)^2)^2 so
+  // that a node entering or leaving the search does not make it jump; P's
+  // own blocker weighs 1.
   double tau_sum = t_own < INFINITY ? double(t_own) : 0.0;
+  double weight_sum = t_own < INFINITY ? 1.0 : 0.0;
   e.blockers = t_own < INFINITY ? 1 : 0;
-  for (int z = lo.z; z <= hi.z; ++z)
-    for (int y = lo.y; y <= hi.y; ++y)
-      for (int x = lo.x; x <= hi.x; ++x) {
-        const glm::ivec3 n(x, y, z);
-        const glm::vec3 xp = position(cl, n), dx = xp - sp.p;
-        if (glm::dot(dx, dx) >= s2 || !(glm::dot(sp.n, dx) > 1e-4f * hc)) continue;
-        const Brick& b = brick(C, l, n);
-        const int i = local(n);
-        ++searched;
-        zeros += b.v[i] == 0.0f, ones += b.v[i] == 1.0f;
-        const float tb = b.t[i];
-        if (!(tb < INFINITY)) continue;
-        // The node's blocker, seen from P: at axis distance a + tb, off the
-        // axis by the node's offset shrunk towards the light.
-        const float a = glm::dot(dx, u);
-        const float lateral = glm::length(dx - a * u);
-        const float dn = glm::length(c - xp);
-        const float tau = a + tb;
-        if (!(tau > 0.0f) || !(tau < d)) continue;
-        if (lateral * std::max(0.0f, 1.0f - tb / dn) > R * tau / d) continue;
-        tau_sum += tau, ++e.blockers;
-      }
+  int searched = 0, zeros = 0, ones = 0;
+  glm::ivec3 lo, hi;
+  ball_box(C, sp.p, s, lo, hi);
+  // Every node around lit (v = 1 has no blocker): what the loop below would
+  // find, brick by brick.
+  if (t_own == INFINITY && T_own == 1.0f && box_value(C, l, lo, hi) == 1.0f) {
+    e.path = Path::Lit;
+    e.visibility = 1.0f;
+    return e;
+  }
+  for_each_in_ball(C, sp.p, s, [&](glm::ivec3 n, glm::vec3 dx) {
+    if (!(glm::dot(sp.n, dx) > 1e-4f * hc)) return;
+    const Brick& b = brick(C, l, n);
+    const int i = local(n);
+    ++searched;
+    zeros += b.v[i] == 0.0f, ones += b.v[i] == 1.0f;
+    const float tb = b.t[i];
+    if (!(tb < INFINITY)) return;
+    // The node's blocker, seen from P: at axis distance a + tb, off the
+    // axis by the node's offset shrunk towards the light.
+    const float a = glm::dot(dx, u);
+    const float lateral = glm::length(dx - a * u);
+    const float dn = glm::length(toc - dx);
+    const float tau = a + tb;
+    if (!(tau > 0.0f) || !(tau < d)) return;
+    if (lateral * std::max(0.0f, 1.0f - tb / dn) > R * tau / d) return;
+    const float f = 1.0f - glm::dot(dx, dx) / s2;
+    tau_sum += double(f * f) * tau, weight_sum += double(f * f), ++e.blockers;
+  });
   search_reads_ += uint64_t(searched);
 
   if (e.blockers == 0 && ones == searched && T_own == 1.0f) {
@@ -235,10 +316,10 @@ PenumbraMesh::Estimate PenumbraMesh::estimate(const SurfacePoint& sp, int l,
   }
   float r = kRatio * float(levels_[0].grid.h);  // no blocker: transparent shadows only
   if (e.blockers > 0) {
-    e.tau = float(tau_sum / e.blockers);
+    e.tau = float(tau_sum / weight_sum);
     const float w = R * e.tau / std::max(d - e.tau, 0.05f * d);
     r = std::min(kKernel * w, kKernel * kWidestPenumbra * R);
-    if (t_own < INFINITY && searched >= 4 && zeros == searched) {
+    if (umbra_shortcut && t_own < INFINITY && searched >= 4 && zeros == searched) {
       e.path = Path::Umbra;
       return e;
     }
@@ -253,14 +334,10 @@ PenumbraMesh::Estimate PenumbraMesh::estimate(const SurfacePoint& sp, int l,
   // tangent plane whose segment from P cuts no surface (hits within the
   // node tolerance of the node not counted), 16 rays to a packet.
   e.path = Path::Interpolated;
+  r *= kKernelX;
   e.radius = r;
   e.level = level_for(r, kRatio);
-  const Level& lv = levels_[size_t(e.level)];
-  const float h = float(lv.grid.h), r2 = r * r, margin = 1e-4f * h;
-  const glm::dvec3 q = (glm::dvec3(sp.p) - lv.grid.origin) / lv.grid.h;
-  const glm::ivec3 a0 = glm::max(glm::ivec3(glm::ceil(q - double(r / h))), glm::ivec3(0));
-  const glm::ivec3 a1 =
-      glm::min(glm::ivec3(glm::floor(q + double(r / h))), lv.grid.dims - glm::ivec3(1));
+  const float margin = 1e-4f * float(levels_[size_t(e.level)].grid.h);
   const glm::vec3 o = offset_origin(sp.p, sp.ngf, sp.scale);
   alignas(64) RTCRay16 rays;
   alignas(64) int valid[16];
@@ -284,25 +361,47 @@ PenumbraMesh::Estimate PenumbraMesh::estimate(const SurfacePoint& sp, int l,
     tests += uint64_t(lanes);
     lanes = 0;
   };
-  for (int z = a0.z; z <= a1.z; ++z)
-    for (int y = a0.y; y <= a1.y; ++y)
-      for (int x = a0.x; x <= a1.x; ++x) {
-        const glm::ivec3 n(x, y, z);
-        const glm::vec3 xp = position(lv, n), dx = xp - sp.p;
-        if (glm::dot(dx, dx) >= r2 || !(glm::dot(sp.n, dx) > margin)) continue;
-        const glm::vec3 seg = xp - o;
-        const float len = glm::length(seg);
-        if (!(len > margin)) continue;
-        const Brick& b = brick(e.level, l, n);
-        const int k = lanes;
-        rays.org_x[k] = o.x, rays.org_y[k] = o.y, rays.org_z[k] = o.z;
-        rays.dir_x[k] = seg.x / len, rays.dir_y[k] = seg.y / len, rays.dir_z[k] = seg.z / len;
-        rays.tnear[k] = 0.0f, rays.tfar[k] = len - margin;
-        rays.time[k] = 0.0f, rays.mask[k] = 0xFFFFFFFFu, rays.flags[k] = 0;
-        valid[k] = -1;
-        vals[k] = b.v[local(n)];
-        if (++lanes == 16) flush();
-      }
+  ball_box(e.level, sp.p, r, lo, hi);
+  if (const float v0 = box_value(e.level, l, lo, hi); v0 == v0) {
+    e.path = Path::Uniform;  // every node around holds v0 (the box holds the ball)
+    e.visibility = v0;
+    return e;
+  }
+  // The candidates first (node values only): where they all hold one value,
+  // so does the mean of any non-empty subset, and no segment is traced.
+  struct Candidate {
+    glm::vec3 x;
+    float v;
+  };
+  Candidate cand[kMaxCandidates];
+  int nc = 0;
+  bool uniform = true;
+  for_each_in_ball(e.level, sp.p, r, [&](glm::ivec3 n, glm::vec3 dx) {
+    if (!(glm::dot(sp.n, dx) > margin) || nc == kMaxCandidates) return;
+    const float v = brick(e.level, l, n).v[local(n)];
+    uniform = uniform && (nc == 0 || v == cand[0].v);
+    cand[nc++] = {sp.p + dx, v};
+  });
+  if (nc > 0 && uniform) {
+    e.path = Path::Uniform;
+    e.nodes = nc;
+    e.visibility = cand[0].v;
+    return e;
+  }
+  for (int c = 0; c < nc; ++c) {
+    const glm::vec3 seg = cand[c].x - o;
+    const float len = glm::length(seg);
+    if (!(len > margin)) continue;
+    const float inv = 1.0f / len;
+    const int k = lanes;
+    rays.org_x[k] = o.x, rays.org_y[k] = o.y, rays.org_z[k] = o.z;
+    rays.dir_x[k] = seg.x * inv, rays.dir_y[k] = seg.y * inv, rays.dir_z[k] = seg.z * inv;
+    rays.tnear[k] = 0.0f, rays.tfar[k] = len - margin;
+    rays.time[k] = 0.0f, rays.mask[k] = 0xFFFFFFFFu, rays.flags[k] = 0;
+    valid[k] = -1;
+    vals[k] = cand[c].v;
+    if (++lanes == 16) flush();
+  }
   flush();
   rc.segment += tests;
   segment_tests_ += tests;
@@ -320,40 +419,41 @@ void PenumbraMesh::visibility(const Tracer&, const SurfacePoint& sp, int, const 
   for (size_t l = 0; l < scene_.lights.size(); ++l) {
     if (!need[l]) continue;
     const Estimate e = estimate(sp, int(l), rc);
-    switch (e.path) {
-      case Path::Point:
-        S[l] = e.visibility;
-        break;
-      case Path::Lit:
-        ++lit_, S[l] = e.cosine * e.visibility;
-        break;
-      case Path::Umbra:
-        ++umbra_, S[l] = 0.0f;
-        break;
-      case Path::Hard:
-        ++hard_, S[l] = e.cosine * e.visibility;
-        break;
-      case Path::Interpolated:
-        ++interpolated_, S[l] = e.cosine * e.visibility;
-        break;
-      case Path::Empty:
-        ++empty_, S[l] = e.cosine * e.visibility;
-        break;
-    }
+    ++paths_.local()[size_t(e.path)];
+    S[l] = e.path == Path::Point ? e.visibility : e.cosine * e.visibility;
   }
 }
 
+void PenumbraMesh::visibility16(const Tracer& tracer, const SurfacePoint* sp, int n,
+                                const uint8_t* need, float* S, RayCounters& rc) const {
+  // P's own rays as rt's packets (one per light), then each point alone.
+  tracer.shadow_rays16(sp, n, need, S, rc);
+  const size_t nl = scene_.lights.size();
+  PathCounts& paths = paths_.local();
+  for (int k = 0; k < n; ++k)
+    for (size_t l = 0; l < nl; ++l) {
+      const size_t i = size_t(k) * nl + l;
+      if (!need[i]) continue;
+      const Estimate e = estimate(sp[k], int(l), S[i], rc);
+      ++paths[size_t(e.path)];
+      S[i] = e.path == Path::Point ? e.visibility : e.cosine * e.visibility;
+    }
+}
+
 nlohmann::json PenumbraMesh::stats() const {
+  PathCounts sum{};
+  paths_.combine_each([&](const PathCounts& c) {
+    for (size_t i = 0; i < sum.size(); ++i) sum[i] += c[i];
+  });
+  const char* names[] = {"point_light",  "lit",     "umbra",    "hard",
+                         "interpolated", "uniform", "empty_set"};
+  nlohmann::json points;
+  for (size_t i = 0; i < sum.size(); ++i) points[names[i]] = sum[i];
   nlohmann::json steps = nlohmann::json::array();
   for (const Level& lv : levels_) steps.push_back(lv.grid.h);
   return {{"penumbra", "light"},
           {"level_steps", steps},
-          {"points",
-           {{"lit", lit_.load()},
-            {"umbra", umbra_.load()},
-            {"hard", hard_.load()},
-            {"interpolated", interpolated_.load()},
-            {"empty_set", empty_.load()}}},
+          {"points", points},
           {"segment_tests", segment_tests_.load()},
           {"search_node_reads", search_reads_.load()},
           {"bricks", bricks_.load()},

@@ -38,6 +38,9 @@
 // light off P's own ray (farther ones only on it). Radius 0: P's shadow ray,
 // exactly `rt`'s term.
 #pragma once
+#include <tbb/combinable.h>
+
+#include <array>
 #include <atomic>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -55,8 +58,12 @@ class PenumbraMesh final : public LightVisibility {
   // The ratio of the interpolation radius to the penumbra's half-width
   // (docs/method.md: a ball's kernel against a disk's, equal second moments).
   static constexpr float kKernel = 1.12f;
+  // The finest level's step is h / kFinest (h: render.lightmesh.h), its grid
+  // the one the module is given: penumbrae narrower than 2 h (contact
+  // shadows) are interpolated on nodes finer than the fixed method's.
+  static constexpr int kFinest = 4;
 
-  // `base`: the scene's light-mesh grid (step h); `module` answers node
+  // `base`: the finest level's grid (step h / kFinest); `module` answers node
   // visibility (and blocker distances when it can).
   PenumbraMesh(const Scene& scene, const EmbreeKernel& kernel, VisibilityModule& module,
                const LightMeshGrid& base);
@@ -64,11 +71,13 @@ class PenumbraMesh final : public LightVisibility {
 
   void visibility(const Tracer& tracer, const SurfacePoint& sp, int depth, const uint8_t* need,
                   float* S, RayCounters& rc) const override;
+  void visibility16(const Tracer& tracer, const SurfacePoint* sp, int n, const uint8_t* need,
+                    float* S, RayCounters& rc) const override;
   bool includes_cosine() const override { return true; }
   float front_margin(int light) const override { return radius_[size_t(light)]; }
 
   // How S was found at one point for one light (tests).
-  enum class Path { Point, Lit, Umbra, Hard, Interpolated, Empty };
+  enum class Path { Point, Lit, Umbra, Hard, Interpolated, Uniform, Empty };
   struct Estimate {
     Path path = Path::Point;
     float radius = 0;      // the interpolation radius r (0 unless interpolated)
@@ -80,6 +89,9 @@ class PenumbraMesh final : public LightVisibility {
     float cosine = 0;      // the disk's mean cosine
   };
   Estimate estimate(const SurfacePoint& sp, int light, RayCounters& rc) const;
+  // The same with P's shadow ray to the light's centre already traced
+  // (T_ray: its transmittance; NaN: trace it here).
+  Estimate estimate(const SurfacePoint& sp, int light, float T_ray, RayCounters& rc) const;
 
   int levels() const { return int(levels_.size()); }
   double level_step(int L) const { return levels_[size_t(L)].grid.h; }
@@ -90,17 +102,40 @@ class PenumbraMesh final : public LightVisibility {
   struct Brick {
     float v[kBrickNodes];  // visibility of the light (1 lit, 0 shadow, kt products)
     float t[kBrickNodes];  // distance to the first opaque blocker, INFINITY: none
+    float same;            // the value every node of the brick holds, NaN if they differ
   };
   struct Level {
     LightMeshGrid grid;  // step h 2^L, origin the base grid's
     int scale = 1;       // 2^L
     glm::ivec3 bdims{0};
     std::vector<std::unique_ptr<std::atomic<Brick*>[]>> bricks;  // per light
+    std::vector<float> x, y, z;  // node coordinates per axis (as the base grid places them)
   };
   // The brick holding node n of level L for light l, computed on first use.
-  const Brick& brick(int L, int l, glm::ivec3 n) const;
+  const Brick& brick(int L, int l, glm::ivec3 n) const {
+    const Level& lv = levels_[size_t(L)];
+    const glm::ivec3 b(n.x >> 2, n.y >> 2, n.z >> 2);
+    const Brick* p = lv.bricks[size_t(l)][brick_slot(lv, b)].load(std::memory_order_acquire);
+    return p ? *p : compute_brick(L, l, b);
+  }
+  static size_t brick_slot(const Level& lv, glm::ivec3 b) {
+    return (size_t(b.z) * size_t(lv.bdims.y) + size_t(b.y)) * size_t(lv.bdims.x) + size_t(b.x);
+  }
+  const Brick& compute_brick(int L, int l, glm::ivec3 b) const;
+  // The value v0 that every node of level L with lo <= n <= hi holds (all
+  // bricks over that box uniform and equal), or NaN.
+  float box_value(int L, int l, glm::ivec3 lo, glm::ivec3 hi) const;
+  // The box of nodes of level L within r of p, clamped to the lattice.
+  void ball_box(int L, glm::vec3 p, float r, glm::ivec3& lo, glm::ivec3& hi) const;
   static int local(glm::ivec3 n) { return (n.x & 3) | ((n.y & 3) << 2) | ((n.z & 3) << 4); }
-  glm::vec3 position(const Level& lv, glm::ivec3 n) const;
+  glm::vec3 position(const Level& lv, glm::ivec3 n) const {
+    return {lv.x[size_t(n.x)], lv.y[size_t(n.y)], lv.z[size_t(n.z)]};
+  }
+  // Calls fn(n, x - p) for the nodes n of level L with |x - p| < r (x the
+  // node's position) that lie on the lattice, row by row: each row's range
+  // from the ball's chord, then the exact test.
+  template <class Fn>
+  void for_each_in_ball(int L, glm::vec3 p, float r, Fn&& fn) const;
   // The coarsest level whose step is at most r / ratio (0 if none).
   int level_for(float r, float ratio) const;
   float mean_cosine(const SurfacePoint& sp, int light) const;
@@ -111,10 +146,12 @@ class PenumbraMesh final : public LightVisibility {
   VisibilityModule& module_;
   std::vector<float> radius_;
   std::vector<Level> levels_;
+  std::vector<float> disk_x_, disk_y_;  // the mean cosine's points on the unit disk
   float tolerance_;
   bool host_transparency_;  // the module ignores kt: apply it here
   bool host_distances_;     // the module gives no blocker distances: trace them here
-  mutable std::atomic<uint64_t> lit_{0}, umbra_{0}, hard_{0}, interpolated_{0}, empty_{0};
+  using PathCounts = std::array<uint64_t, 7>;  // per Path
+  mutable tbb::combinable<PathCounts> paths_{[] { return PathCounts{}; }};
   mutable std::atomic<uint64_t> segment_tests_{0}, bricks_{0}, node_queries_{0},
       host_blocker_rays_{0}, search_reads_{0};
 };

@@ -196,7 +196,10 @@ RenderResult render(const Scene& scene, const RenderOptions& opt) {
           "{}: render.lightmesh.r_over_h (--r-over-h) = {:g}: at most {:g}; each shaded point "
           "tests (2 r/h + 1)^3 = {:.3g} candidate nodes at {:g} (the paper uses 2.1 and 3.1)",
           scene.file.string(), q, kMaxROverH, std::pow(std::floor(2 * q) + 1, 3.0), q));
-    grid = lightmesh_grid_for(scene, h, h * q);
+    // --penumbra light: the module's grid is the finest level's (h / 4):
+    // narrow penumbrae need finer nodes than h (PenumbraMesh::kFinerLevels).
+    grid = sized ? lightmesh_grid_for(scene, h / PenumbraMesh::kFinest, h * q)
+                 : lightmesh_grid_for(scene, h, h * q);
     module_info = registry().select(scene.render.visibility, "--visibility");
   }
   if (area && (scene.render.light_samples < 1 || scene.render.light_samples > kMaxLightSamples))
