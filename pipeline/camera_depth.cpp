@@ -18,17 +18,12 @@ void HitBuffer::allocate(int w, int h, bool records) {
   if (records) hits.resize(surfaces.size());
 }
 
-HitBuffer camera_depth_embree(const Scene& scene, const EmbreeKernel& es, bool reverse_tiles,
-                              const std::atomic<bool>* cancel, std::atomic<int>* tiles_done,
-                              bool records) {
-  const int W = scene.camera.width, H = scene.camera.height;
-  HitBuffer buf;
-  buf.allocate(W, H, records);
-  const CameraRays cam(scene.camera);
+void camera_depth_embree_tile(const Tracer& tracer, const CameraRays& cam, const Tile& t,
+                              HitBuffer& buf) {
+  const EmbreeKernel& es = tracer.kernel();
   const glm::vec3 org = cam.origin();
-  const Tracer tracer(scene, es);
-
-  for_each_tile(W, H, reverse_tiles, cancel, tiles_done, [&](const Tile& t) {
+  const bool records = !buf.hits.empty();
+  {
     RTCIntersectContext ctx;
     for (int by = t.y0; by < t.y1; by += 4) {
       for (int bx = t.x0; bx < t.x1; bx += 4) {
@@ -69,7 +64,19 @@ HitBuffer camera_depth_embree(const Scene& scene, const EmbreeKernel& es, bool r
         }
       }
     }
-  });
+  }
+}
+
+HitBuffer camera_depth_embree(const Scene& scene, const EmbreeKernel& es, bool reverse_tiles,
+                              const std::atomic<bool>* cancel, std::atomic<int>* tiles_done,
+                              bool records) {
+  const int W = scene.camera.width, H = scene.camera.height;
+  HitBuffer buf;
+  buf.allocate(W, H, records);
+  const CameraRays cam(scene.camera);
+  const Tracer tracer(scene, es);
+  for_each_tile(W, H, reverse_tiles, cancel, tiles_done,
+                [&](const Tile& t) { camera_depth_embree_tile(tracer, cam, t, buf); });
   return buf;
 }
 

@@ -13,6 +13,7 @@
 #include "backends/embree/embree_kernel.h"
 #include "core/huge_alloc.h"
 #include "core/scene.h"
+#include "pipeline/camera_rays.h"
 #include "pipeline/tiles.h"
 #include "pipeline/tracer.h"
 #include "pipeline/visibility_module.h"
@@ -64,6 +65,12 @@ struct HitBuffer {
 HitBuffer camera_depth_embree(const Scene& scene, const EmbreeKernel& es, bool reverse_tiles,
                               const std::atomic<bool>* cancel, std::atomic<int>* tiles_done,
                               bool records = true);
+
+// camera.depth of one tile into buf (allocated; records kept where buf has
+// them): what camera_depth_embree does for each tile (distributed renders
+// run it on the tiles dealt to their process, pipeline/peers.h).
+void camera_depth_embree_tile(const Tracer& tracer, const CameraRays& cam, const Tile& t,
+                              HitBuffer& buf);
 
 // The module name --camera-depth NAME selects: "gl" is gl-shadowmap's camera
 // depth; any other name is a module name (or path) as for --visibility.

@@ -299,7 +299,7 @@ void LightMeshMethod::visibility_at_depth(const SurfacePoint* sp, int count, int
 }
 
 void LightMeshMethod::fill(const HitBuffer& hits, const std::atomic<bool>* cancel,
-                           std::atomic<int>* tiles_done) {
+                           std::atomic<int>* tiles_done, FillShare* share) {
   const int W = hits.width, H = hits.height;
   const size_t nl = scene_.lights.size();
   masks_.resize(hits.slots() * words_);  // uninitialised: see mask_valid_
@@ -308,7 +308,7 @@ void LightMeshMethod::fill(const HitBuffer& hits, const std::atomic<bool>* cance
       [nl] { return std::vector<std::vector<glm::ivec3>>(nl); });
   tbb::enumerable_thread_specific<SetCounts> counts;
 
-  for_each_tile(W, H, false, cancel, tiles_done, [&](const Tile& t) {
+  auto fill_tile = [&](const Tile& t) {
     auto& req = requests.local();
     SetCounts& sc = counts.local();
     std::vector<uint8_t> needs(16 * nl);
@@ -347,7 +347,11 @@ void LightMeshMethod::fill(const HitBuffer& hits, const std::atomic<bool>* cance
           });
       }
     });
-  });
+  };
+  if (share)
+    share->tiles(fill_tile);
+  else
+    for_each_tile(W, H, false, cancel, tiles_done, fill_tile);
   for (const SetCounts& sc : counts) {
     segment_tests_ += sc.traced;
     fill_streamed_ += sc.streamed;
@@ -357,13 +361,18 @@ void LightMeshMethod::fill(const HitBuffer& hits, const std::atomic<bool>* cance
   for (size_t l = 0; l < nl; ++l) {
     std::vector<glm::ivec3> nodes;
     for (auto& r : requests) nodes.insert(nodes.end(), r[l].begin(), r[l].end());
+    if (share) nodes = share_claims(*share, nodes);
     std::sort(nodes.begin(), nodes.end(),
               [](glm::ivec3 a, glm::ivec3 b) { return brick_order(a) < brick_order(b); });
+    if (share) nodes.erase(std::unique(nodes.begin(), nodes.end()), nodes.end());
     // A serial module (e.g. a GPU one) gets every node in one call: it can
     // batch layers and passes itself; thread-safe ones get parallel chunks.
     const size_t batch = module_.thread_safe() ? kBatch : std::max<size_t>(nodes.size(), 1);
     const size_t batches = (nodes.size() + batch - 1) / batch;
+    const int64_t first_batch = share ? share->next_batch : 0;
     auto run = [&](size_t i) {
+      if (share && (first_batch + int64_t(i)) % share->peers->size() != share->peers->rank())
+        return;  // another process's batch
       std::vector<glm::ivec3> chunk(nodes.begin() + i * batch,
                                     nodes.begin() + std::min(nodes.size(), (i + 1) * batch));
       compute_nodes(int(l), chunk);
@@ -372,6 +381,7 @@ void LightMeshMethod::fill(const HitBuffer& hits, const std::atomic<bool>* cance
       tbb::parallel_for(size_t(0), batches, run);
     else
       for (size_t i = 0; i < batches; ++i) run(i);
+    if (share) share_values(*share, int(l), nodes, batch, first_batch);
   }
 }
 

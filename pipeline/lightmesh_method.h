@@ -23,6 +23,7 @@
 #include "core/lightmesh.h"
 #include "pipeline/camera_depth.h"
 #include "pipeline/candidates.h"
+#include "pipeline/peers.h"
 #include "pipeline/cube_cache.h"
 #include "pipeline/local_terms.h"
 #include "pipeline/planar_groups.h"
@@ -39,8 +40,12 @@ class LightMeshMethod final : public LightVisibility {
   LightMeshMethod(const Scene& scene, const Tracer& tracer, VisibilityModule& module,
                   const LightMeshGrid& grid, double r_over_h, bool secondary);
 
-  // Stage lightmesh.fill for the camera's primary hits.
-  void fill(const HitBuffer& hits, const std::atomic<bool>* cancel, std::atomic<int>* tiles_done);
+  // Stage lightmesh.fill for the camera's primary hits. With `share` (a
+  // distributed render, pipeline/peers.h): the sets of this process's tiles,
+  // and the nodes of every process's sets, batch by batch as one process
+  // computes them.
+  void fill(const HitBuffer& hits, const std::atomic<bool>* cancel, std::atomic<int>* tiles_done,
+            FillShare* share = nullptr);
 
   void visibility(const Tracer& tracer, const SurfacePoint& sp, int depth, const uint8_t* need,
                   float* S, RayCounters& rc) const override;
@@ -163,6 +168,12 @@ class LightMeshMethod final : public LightVisibility {
   template <class Fn>
   void for_each_block_node(const glm::ivec3* base, const uint64_t* bits, const int* m,
                            const uint8_t* need, size_t need_stride, int count, Fn&& fn) const;
+  // fill with a FillShare (pipeline/fill_share.cpp): every process's claimed
+  // nodes of a light (to be sorted and made unique), and the values of the
+  // batches other processes computed, stored.
+  std::vector<glm::ivec3> share_claims(FillShare& share, const std::vector<glm::ivec3>& mine) const;
+  void share_values(FillShare& share, int l, const std::vector<glm::ivec3>& nodes, size_t batch,
+                    int64_t first_batch) const;
   // Computes and stores the listed nodes of light l (a batch to the module).
   void compute_nodes(int l, const std::vector<glm::ivec3>& nodes) const;
   // Means over the sets of count points (m[i] = 0: skipped) for the needed

@@ -28,6 +28,7 @@
 #include "pipeline/local_terms.h"
 #include "pipeline/memory_estimate.h"
 #include "pipeline/module_registry.h"
+#include "pipeline/peers.h"
 #include "pipeline/shade_block.h"
 #include "pipeline/shade_points.h"
 #include "pipeline/tiles.h"
@@ -232,8 +233,19 @@ RenderResult render(const Scene& scene, const RenderOptions& opt) {
           scene.render.camera_depth, depth_info->name));
   }
 
+  Peers* const peers = opt.peers;
+  if (peers && (opt.replay_fill || opt.replay_shade))
+    throw InputError(fmt::format(
+        "--replay-fill and --replay-shade time one process's stages: run them without mpirun "
+        "(this job has {} processes)",
+        peers->size()));
+
   check_render_memory(scene, grid ? &*grid : nullptr, threads);
 
+  // A distributed render (peers.h): the tiles dealt to this process, in the
+  // order it got them, and the fill stage's part.
+  std::vector<int> mine;
+  FillShare share;
   tbb::task_arena arena(threads);
   arena.execute([&] {
     auto t0 = Clock::now();
@@ -268,6 +280,28 @@ RenderResult render(const Scene& scene, const RenderOptions& opt) {
     auto render_start = Clock::now();
     std::atomic<int> done{0};
     HitBuffer hits;
+    // The deal of a distributed render: camera.depth (unless a module served
+    // it for the whole image), then `work`, on each run of tiles it deals.
+    double deal_depth_s = 0, deal_work_s = 0;
+    auto deal = [&](const std::function<void(const Tile&)>& work) {
+      const std::vector<int> order = tile_deal_order(W, H);
+      const int64_t chunk = tile_deal_chunk(ntiles, peers->size());
+      peers->start_deal();
+      int64_t b = 0, e = 0;
+      while (peers->next(ntiles, chunk, &b, &e)) {
+        check_cancel(opt);
+        const auto tc = Clock::now();
+        if (!depth_info)
+          tbb::parallel_for(b, e, [&](int64_t k) {
+            camera_depth_embree_tile(tracer, cam, tile_at(order[size_t(k)], W, H), hits);
+          });
+        const auto t1 = Clock::now();
+        tbb::parallel_for(b, e, [&](int64_t k) { work(tile_at(order[size_t(k)], W, H)); });
+        deal_depth_s += std::chrono::duration<double>(t1 - tc).count();
+        deal_work_s += seconds_since(t1);
+        mine.insert(mine.end(), order.begin() + b, order.begin() + e);
+      }
+    };
     std::unique_ptr<VisibilityModule> depth_module;  // when not the --visibility module
     if (depth_info) {
       // One context when the same module serves both stages (its scene is there).
@@ -289,40 +323,83 @@ RenderResult render(const Scene& scene, const RenderOptions& opt) {
                                   {"module_s", ds.module_s},
                                   {"rebuild_s", ds.rebuild_s}};
       if (depth_module) st.extra["camera_depth"]["module_stats"] = depth_module->stats();
+    } else if (peers) {
+      hits.allocate(W, H, /*records=*/false);  // the deal fills this process's tiles
     } else {
       with_progress(opt, "camera.depth", ntiles, done, [&] {
         hits = camera_depth_embree(scene, es, opt.reverse_tile_order, opt.cancel, &done,
                                    /*records=*/false);
       });
     }
-    st.add_stage("camera.depth", seconds_since(render_start));
+    const double depth_s = seconds_since(render_start);
     check_cancel(opt);
 
-    if (method) {
+    res.image = Image::uninitialized(W, H);  // shade sets every pixel
+    tbb::combinable<RayCounters> counters;
+    double fill_stage_s = 0, shade_s = 0;
+    if (peers && method) {
+      // camera.depth and the sets run together, run by run, in fill.
+      share.peers = peers;
+      share.tiles = deal;
+      auto tf = Clock::now();
+      method->fill(hits, opt.cancel, nullptr, &share);
+      fill_stage_s = seconds_since(tf) - deal_depth_s;
+      check_cancel(opt);
+      auto ts = Clock::now();
+      tbb::parallel_for(size_t(0), mine.size(), [&](size_t k) {
+        shade_tile(shader, method.get(), scene, cam, hits, tile_at(mine[k], W, H), res.image,
+                   counters.local());
+      });
+      shade_s = seconds_since(ts);
+    } else if (peers) {
+      deal([&](const Tile& t) {
+        shade_tile(shader, nullptr, scene, cam, hits, t, res.image, counters.local());
+      });
+      shade_s = deal_work_s;
+    }
+    st.add_stage("camera.depth", depth_s + deal_depth_s);
+
+    if (method && !peers) {
       auto tf = Clock::now();
       done = 0;
       with_progress(opt, "lightmesh.fill", ntiles, done,
                     [&] { method->fill(hits, opt.cancel, &done); });
-      st.add_stage("lightmesh.fill", seconds_since(tf));
+      fill_stage_s = seconds_since(tf);
       check_cancel(opt);
     }
+    if (method) st.add_stage("lightmesh.fill", fill_stage_s);
 
-    auto t_shade = Clock::now();
-    res.image = Image::uninitialized(W, H);  // shade sets every pixel
-    tbb::combinable<RayCounters> counters;
-    done = 0;
-    with_progress(opt, "shade", ntiles, done, [&] {
-      for_each_tile(W, H, opt.reverse_tile_order, opt.cancel, &done, [&](const Tile& t) {
-        shade_tile(shader, method.get(), scene, cam, hits, t, res.image, counters.local());
+    if (!peers) {
+      auto t_shade = Clock::now();
+      done = 0;
+      with_progress(opt, "shade", ntiles, done, [&] {
+        for_each_tile(W, H, opt.reverse_tile_order, opt.cancel, &done, [&](const Tile& t) {
+          shade_tile(shader, method.get(), scene, cam, hits, t, res.image, counters.local());
+        });
       });
-    });
-    const double shade_s = seconds_since(t_shade);
+      shade_s = seconds_since(t_shade);
+    }
     st.add_stage("shade", shade_s);
     check_cancel(opt);
     uint64_t aa_samples = 0;
     if (scene.render.aa > 1) {
       auto ta = Clock::now();
-      const std::vector<uint32_t> px = aa_pixels(res.image, scene.render.aa_threshold);
+      std::vector<uint32_t> px;
+      if (peers) {
+        // Every process needs the whole image for the pixels' neighbours,
+        // and supersamples the listed pixels of its own tiles.
+        for (const std::string& t : peers->all_gather(pack_tiles(res.image, mine)))
+          unpack_tiles(t, res.image);
+        std::vector<uint8_t> own(size_t(ntiles), 0);
+        for (int t : mine) own[size_t(t)] = 1;
+        const int tx = (W + kTileSize - 1) / kTileSize;
+        for (uint32_t p : aa_pixels(res.image, scene.render.aa_threshold)) {
+          const int x = int(p % uint32_t(W)), y = int(p / uint32_t(W));
+          if (own[size_t(y / kTileSize) * tx + size_t(x / kTileSize)]) px.push_back(p);
+        }
+      } else {
+        px = aa_pixels(res.image, scene.render.aa_threshold);
+      }
       done = 0;
       with_progress(opt, "aa", std::max<int>(int(px.size()), 1), done, [&] {
         aa_samples = supersample(shader, method.get(), cam, scene.background, scene.render.aa, px,
@@ -383,8 +460,38 @@ RenderResult render(const Scene& scene, const RenderOptions& opt) {
     RayCounters sum;
     counters.combine_each([&](const RayCounters& c) { sum += c; });
     sum.primary = uint64_t(W) * H + aa_samples;
+    if (peers) {
+      uint64_t own = 0;
+      for (int t : mine) {
+        const Tile tl = tile_at(t, W, H);
+        own += uint64_t(tl.x1 - tl.x0) * uint64_t(tl.y1 - tl.y0);
+      }
+      sum.primary = own + aa_samples;
+    }
     st.rays = sum;
   });
+  if (peers) {
+    // Process 0 gathers the pixels of every process's tiles, and the statistics.
+    for (const std::string& t : peers->gather(pack_tiles(res.image, mine)))
+      unpack_tiles(t, res.image);
+    nlohmann::json rank = {{"tiles", mine.size()}};
+    if (lmm)
+      rank.update({{"nodes_claimed", share.claimed},
+                   {"nodes_claimed_all", share.claimed_all},
+                   {"nodes_distinct", share.distinct},
+                   {"nodes_computed_in_batches", share.computed}});
+    const nlohmann::json merged = merge_stats(*peers, st.to_json(), rank);
+    if (peers->rank() == 0) {
+      for (auto& [name, sec] : st.stages) sec = merged["stages"][name].get<double>();
+      st.render_s = merged["render_s"].get<double>();
+      const nlohmann::json& r = merged["rays"];
+      st.rays.primary = r["primary"], st.rays.shadow = r["shadow"];
+      st.rays.area_shadow = r["area_shadow"], st.rays.reflection = r["reflection"];
+      st.rays.refraction = r["refraction"];
+      if (merged.contains("lightmesh")) st.extra["lightmesh"] = merged["lightmesh"];
+      st.extra["mpi"] = merged["mpi"];
+    }
+  }
   return res;
 }
 

@@ -20,6 +20,8 @@
 
 namespace lmm {
 
+class Peers;
+
 struct RenderOptions {
   int threads = 0;                            // 0: all cores
   const std::atomic<bool>* cancel = nullptr;  // set (e.g. by SIGINT) to stop early
@@ -38,6 +40,10 @@ struct RenderOptions {
   // Benchmarks and tests: false turns the lightmesh.fill stage's stream calls
   // off (LightMeshMethod::set_streams): the same image, every segment in packets.
   bool fill_streams = true;
+  // A render shared with other processes (MPI ranks, pipeline/peers.h):
+  // the same image, complete on process 0 only (the others hold their own
+  // tiles); statistics merged there. Null: this process renders alone.
+  Peers* peers = nullptr;
 };
 
 // Thrown when RenderOptions::cancel was set during a render.

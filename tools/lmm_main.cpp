@@ -30,6 +30,7 @@
 #include "pipeline/render.h"
 #include "tools/bench/bench_cli.h"
 #include "tools/cli_checks.h"
+#include "tools/mpi/mpi_peers.h"
 
 namespace {
 
@@ -169,7 +170,10 @@ int write_model_scene(const RenderArgs& a) {
   return 0;
 }
 
-int run_render(const RenderArgs& a) {
+// `peers`: this process is one of an MPI job's (tools/mpi/): it renders its
+// share; process 0 alone checks and writes the outputs and prints.
+int run_render(const RenderArgs& a, lmm::Peers* peers) {
+  const bool lead = !peers || peers->rank() == 0;
   if (!a.print_scene.empty()) {
     if (!a.output.empty())
       throw lmm::InputError(fmt::format(
@@ -186,20 +190,22 @@ int run_render(const RenderArgs& a) {
         fmt::format("-o {}: unsupported output format '{}'; use .png, .pfm or .exr", a.output,
                     out.extension().string()));
   auto parent = out.parent_path();
-  if (!parent.empty() && !std::filesystem::is_directory(parent))
+  if (lead && !parent.empty() && !std::filesystem::is_directory(parent))
     throw lmm::InputError(
         fmt::format("-o {}: the directory {} does not exist", a.output, parent.string()));
 
   // Every output is checked before the render, not found unwritable after it.
-  lmm::check_output_file(out);
-  if (!a.stats_json.empty()) lmm::check_output_file(a.stats_json);
+  if (lead) lmm::check_output_file(out);
+  if (lead && !a.stats_json.empty()) lmm::check_output_file(a.stats_json);
 
   auto t0 = Clock::now();
   lmm::Scene scene =
       lmm::is_model_file(a.scene) ? lmm::load_model_scene(a.scene) : lmm::load_scene(a.scene);
   double load_s = seconds_since(t0);
   // Said even with --quiet: they are about the picture, not the statistics.
-  for (const std::string& w : scene.warnings) fmt::print(stderr, "lmm: warning: {}\n", w);
+  if (lead)
+    for (const std::string& w : scene.warnings) fmt::print(stderr, "lmm: warning: {}\n", w);
+  if (peers) lmm::check_same_scene(*peers, scene);
   if (!a.size.empty()) {
     std::smatch m;
     if (!std::regex_match(a.size, m, std::regex(R"((\d+)x(\d+))")))
@@ -227,7 +233,7 @@ int run_render(const RenderArgs& a) {
   if (a.r_over_h) scene.render.lightmesh.r_over_h = *a.r_over_h;
   if (!a.visibility.empty()) scene.render.visibility = a.visibility;
   if (!a.camera_depth.empty()) scene.render.camera_depth = a.camera_depth;
-  if (!a.quiet && scene.dropped_degenerate)
+  if (lead && !a.quiet && scene.dropped_degenerate)
     fmt::print(stderr, "load: dropped {} zero-area triangles\n", scene.dropped_degenerate);
 
   lmm::RenderOptions opt;
@@ -236,8 +242,10 @@ int run_render(const RenderArgs& a) {
   opt.replay_shade = a.replay_shade;
   opt.replay_fill = a.replay_fill;
   opt.fill_streams = !a.no_fill_streams;
-  if (!a.quiet && ::isatty(2)) opt.progress = progress_bar;
+  if (!a.quiet && ::isatty(2) && !peers) opt.progress = progress_bar;
+  opt.peers = peers;
   lmm::RenderResult r = lmm::render(scene, opt);
+  if (!lead) return 0;  // process 0 has the image
   r.stats.stages.insert(r.stats.stages.begin(), {"load", load_s});
 
   // A pixel that overflowed is an answer no output format can hold.
@@ -280,6 +288,9 @@ int run_render(const RenderArgs& a) {
 
 int main(int argc, char** argv) {
   for (int sig : {SIGINT, SIGTERM, SIGHUP, SIGQUIT}) std::signal(sig, on_signal);
+  // Under mpirun/srun with several processes (before anything else: MPI
+  // may take its own arguments); null when alone.
+  std::unique_ptr<lmm::Peers> peers = lmm::start_peers(&argc, &argv);
 
   CLI::App app{
       "lmm: Whitted ray tracing with soft shadows from point lights by the Light Meshes Method.\n"
@@ -383,20 +394,37 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   }
+  // A failing process of an MPI job says why, naming itself, and stops the
+  // whole job (the others may wait for it); no output is left behind.
+  auto fail = [&](const char* what, int code) {
+    if (peers) {
+      fmt::print(stderr, "lmm: error (rank {} of {}, host {}): {}\n", peers->rank(), peers->size(),
+                 peers->host(), what);
+      lmm::remove_pending_temporaries();
+      peers->abort_job(code);
+    }
+    fmt::print(stderr, "lmm: error: {}\n", what);
+    return code;
+  };
   try {
-    if (*render) return run_render(ra);
+    if (!peers && lmm::announced_processes() > 1 && (*render || *bench))
+      throw lmm::InputError(fmt::format(
+          "started as one of {} MPI processes, but this lmm was built without MPI (install "
+          "libopenmpi-dev and rebuild: docs/mpi.md), so each would do the whole job; run it "
+          "alone",
+          lmm::announced_processes()));
+    if (*render) return run_render(ra, peers.get());
     if (*modules) return run_modules(modules_json);
     if (*compare) return run_compare(ca);
     if (*bench) return lmm::bench::run_subcommand(*bench, bo, argc, argv);
   } catch (const lmm::InputError& e) {
-    fmt::print(stderr, "lmm: error: {}\n", e.what());
-    return 1;
+    return fail(e.what(), 1);
   } catch (const lmm::RenderCancelled&) {
+    if (peers) return fail("cancelled", 130);
     fmt::print(stderr, "lmm: cancelled\n");
     return 130;
   } catch (const std::exception& e) {
-    fmt::print(stderr, "lmm: error: {}\n", e.what());
-    return 1;
+    return fail(e.what(), 1);
   }
   return 0;
 }
