@@ -42,3 +42,13 @@ target_compile_definitions(lmm_tests PRIVATE
 if(TARGET lmm_module_vk_shadowvolume)  # not built without Vulkan headers / glslang
   add_dependencies(lmm_tests lmm_module_vk_shadowvolume)
 endif()
+
+# MPI (docs/mpi.md): 2 ranks against one process, and failing ranks. The
+# script exits 77 (skipped, with its reason) without MPI or mpirun.
+foreach(case same-rt same-lmm-embree same-lmm-gl same-aa fail-missing fail-module fail-mismatch)
+  add_test(NAME mpi.${case}
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi/mpi_render.sh ${case} $<TARGET_FILE:lmm>
+                   "${LMM_MPIEXEC}" "${LMM_HAVE_MPI}" ${CMAKE_SOURCE_DIR}/scenes
+                   ${CMAKE_CURRENT_BINARY_DIR}/mpi)
+  set_tests_properties(mpi.${case} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+endforeach()

@@ -1,0 +1,66 @@
+#!/usr/bin/env bash
+# CTest: `mpirun -np 2 lmm render` against one process (docs/mpi.md).
+#   usage: mpi_render.sh CASE LMM MPIEXEC HAVE_MPI SCENES_DIR WORK_DIR
+# CASE same-rt, same-lmm-embree, same-lmm-gl, same-aa: the 2-rank image must
+#   equal the 1-process image bit for bit (tolerance: 0 differing bytes of
+#   the .pfm files, i.e. 0 differing pixels);
+# CASE fail-missing, fail-module, fail-mismatch: one rank cannot start (a
+#   scene file missing on it, its module switched off, its scene file
+#   different): the job must exit != 0, print that rank's message and leave
+#   no output file.
+# Exit 77 (CTest: skipped, with the reason) when mpirun or MPI is absent.
+set -uo pipefail
+case_=$1 lmm=$2 mpiexec=$3 have_mpi=$4 scenes=$5 work=$6
+if [ "$have_mpi" != "ON" ]; then echo "SKIP: lmm was built without MPI (install libopenmpi-dev)"; exit 77; fi
+if [ -z "$mpiexec" ] || ! command -v "$mpiexec" >/dev/null; then echo "SKIP: no mpirun found"; exit 77; fi
+# Root in a container: OpenMPI refuses root without these; 2 ranks on any
+# number of cores; shared memory (vader) between the ranks.
+mpirun=("$mpiexec" --oversubscribe --mca btl self,vader -np 2)
+[ "$(id -u)" -eq 0 ] && mpirun+=(--allow-run-as-root)
+rm -rf "$work/$case_" && mkdir -p "$work/$case_" && cd "$work/$case_" || exit 1
+
+same() {  # same ARGS...: one process and two ranks, compared
+  "$lmm" render "$@" -o one.pfm -q --threads 1 || { echo "FAIL: one process failed"; exit 1; }
+  "${mpirun[@]}" "$lmm" render "$@" -o two.pfm -q --threads 1 --stats-json two.json ||
+    { echo "FAIL: mpirun -np 2 failed"; exit 1; }
+  local d
+  d=$(cmp -l one.pfm two.pfm | wc -l)
+  echo "differing bytes (one process vs 2 ranks): $d (tolerance 0)"
+  grep -q '"ranks": 2' two.json || { echo "FAIL: the statistics hold no 2-rank section"; exit 1; }
+  [ "$d" -eq 0 ] || { "$lmm" compare one.pfm two.pfm; echo "FAIL: images differ"; exit 1; }
+}
+
+fails() {  # fails EXPECTED-MESSAGE RANK1-COMMAND...: rank 0 normal, rank 1 as given
+  local expect=$1; shift
+  "$mpiexec" --oversubscribe --mca btl self,vader $([ "$(id -u)" -eq 0 ] && echo --allow-run-as-root) \
+    -np 1 "$lmm" render "$scenes/default.json" -o out.png -q --threads 1 : -np 1 "$@" >log.txt 2>&1
+  local rc=$?
+  cat log.txt
+  echo "exit status $rc (expected != 0)"
+  [ "$rc" -ne 0 ] || { echo "FAIL: the job succeeded"; exit 1; }
+  grep -q "rank 1 of 2" log.txt || { echo "FAIL: no message naming rank 1"; exit 1; }
+  grep -q -- "$expect" log.txt || { echo "FAIL: the message does not say '$expect'"; exit 1; }
+  local left
+  left=$(ls -A | grep -v -e '^log.txt$' -e '^bad.json$' -e '^default$' | wc -l)
+  echo "files left beside the log: $left (expected 0)"
+  [ "$left" -eq 0 ] || { ls -A; echo "FAIL: output left behind"; exit 1; }
+}
+
+case $case_ in
+  same-rt) same "$scenes/garden.json" --method rt --size 256x256 ;;
+  same-lmm-embree) same "$scenes/garden.json" --method lmm --h 2 --visibility embree --size 256x256 ;;
+  same-lmm-gl)
+    "$lmm" modules | grep -q '^gl-shadowmap .* yes' || { echo "SKIP: gl-shadowmap is not usable here"; exit 77; }
+    same "$scenes/default.json" --method lmm --visibility gl-shadowmap ;;
+  same-aa) same "$scenes/default.json" --method lmm --aa 4 ;;
+  fail-missing) fails "no-such-scene.json" "$lmm" render "$work/no-such-scene.json" -o out.png -q ;;
+  fail-module)
+    fails "embree" env LMM_DISABLE_MODULES=embree "$lmm" render "$scenes/default.json" -o out.png -q ;;
+  fail-mismatch)
+    ln -s "$scenes/default" default  # its meshes, named relative to the scene file
+    sed 's/"max_depth": *\([0-9]*\)/"max_depth": \1 /' "$scenes/default.json" > bad.json
+    cmp -s bad.json "$scenes/default.json" && printf '\n' >> bad.json
+    fails "differs from rank 0" "$lmm" render bad.json -o out.png -q ;;
+  *) echo "unknown case $case_"; exit 2 ;;
+esac
+echo PASS
