@@ -125,10 +125,11 @@ nlohmann::json merge_stats(Peers& peers, const nlohmann::json& mine, const nlohm
   if (r0.contains("nodes_distinct")) {
     const uint64_t distinct = r0["nodes_distinct"].get<uint64_t>();
     const uint64_t all_claims = r0["nodes_claimed_all"].get<uint64_t>();
-    mpi["nodes"] = {{"distinct", distinct},
-                    {"claims", all_claims},
-                    {"claims_beyond_one_process", all_claims - distinct},
-                    {"share_beyond_one", distinct ? double(all_claims - distinct) / distinct : 0.0}};
+    mpi["nodes"] = {
+        {"distinct", distinct},
+        {"claims", all_claims},
+        {"claims_beyond_one_process", all_claims - distinct},
+        {"share_beyond_one", distinct ? double(all_claims - distinct) / distinct : 0.0}};
   }
   out["mpi"] = mpi;
   return out;

@@ -18,6 +18,8 @@ PKGS=(
   libcgal-dev libgmp-dev libmpfr-dev
   # lmm bench plots; clang + its runtime for the libFuzzer targets
   gnuplot-nox clang-14 libclang-rt-14-dev
+  # mpirun -np N lmm render (docs/mpi.md); lmm builds and runs alone without them
+  libopenmpi-dev openmpi-bin
 )
 missing=()
 for p in "${PKGS[@]}"; do

@@ -80,8 +80,8 @@ class MpiPeers final : public Peers {
     const std::vector<int> counts = counts_of(mine, /*all=*/false);
     std::vector<int> displs;
     std::string buf(rank_ == 0 ? offsets(counts, displs) : 0, '\0');
-    MPI_Gatherv(mine.data(), int(mine.size()), MPI_BYTE, buf.data(), counts.data(),
-                displs.data(), MPI_BYTE, 0, MPI_COMM_WORLD);
+    MPI_Gatherv(mine.data(), int(mine.size()), MPI_BYTE, buf.data(), counts.data(), displs.data(),
+                MPI_BYTE, 0, MPI_COMM_WORLD);
     if (rank_ != 0) return {};
     return split(buf, counts, displs);
   }

@@ -3,6 +3,8 @@
 
 namespace lmm {
 
-std::unique_ptr<Peers> start_peers(int*, char***) { return nullptr; }
+std::unique_ptr<Peers> start_peers(int*, char***) {
+  return nullptr;
+}
 
 }  // namespace lmm
