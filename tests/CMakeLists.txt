@@ -45,10 +45,16 @@ endif()
 
 # MPI (docs/mpi.md): 2 ranks against one process, and failing ranks. The
 # script exits 77 (skipped, with its reason) without MPI or mpirun.
+# Not under the sanitizers: OpenMPI's own allocations at exit are not ours to
+# judge (LeakSanitizer), and this was not tried; the release build runs them.
+set(LMM_MPI_TESTS "${LMM_HAVE_MPI}")
+if(LMM_SANITIZE)
+  set(LMM_MPI_TESTS "SANITIZE")
+endif()
 foreach(case same-rt same-lmm-embree same-lmm-gl same-aa fail-missing fail-module fail-mismatch)
   add_test(NAME mpi.${case}
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi/mpi_render.sh ${case} $<TARGET_FILE:lmm>
-                   "${LMM_MPIEXEC}" "${LMM_HAVE_MPI}" ${CMAKE_SOURCE_DIR}/scenes
+                   "${LMM_MPIEXEC}" "${LMM_MPI_TESTS}" ${CMAKE_SOURCE_DIR}/scenes
                    ${CMAKE_CURRENT_BINARY_DIR}/mpi)
   set_tests_properties(mpi.${case} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 endforeach()

@@ -11,6 +11,7 @@
 # Exit 77 (CTest: skipped, with the reason) when mpirun or MPI is absent.
 set -uo pipefail
 case_=$1 lmm=$2 mpiexec=$3 have_mpi=$4 scenes=$5 work=$6
+if [ "$have_mpi" = "SANITIZE" ]; then echo "SKIP: MPI tests do not run in the sanitizer build (OpenMPI's allocations; the release build runs them)"; exit 77; fi
 if [ "$have_mpi" != "ON" ]; then echo "SKIP: lmm was built without MPI (install libopenmpi-dev)"; exit 77; fi
 if [ -z "$mpiexec" ] || ! command -v "$mpiexec" >/dev/null; then echo "SKIP: no mpirun found"; exit 77; fi
 # Root in a container: OpenMPI refuses root without these; 2 ranks on any
