@@ -348,7 +348,8 @@ TEST_CASE("modules: lmm modules --json lists every module and every load failure
   REQUIRE(embree);
   REQUIRE(embree->at("usable") == true);
   REQUIRE(embree->at("abi").at("version") == LMM_MODULE_ABI_VERSION);
-  REQUIRE(embree->at("capabilities") == Json({"transparent-occluders", "thread-safe"}));
+  REQUIRE(embree->at("capabilities") ==
+          Json({"transparent-occluders", "thread-safe", "blocker-distance"}));
   REQUIRE_THAT(embree->at("path").get<std::string>(), Contains("lmm_module_embree.so"));
   REQUIRE_THAT(embree->at("reason").get<std::string>(), Contains("Embree"));
   REQUIRE(j.at("failures").size() == 1);
