@@ -16,7 +16,9 @@ option(LMM_MPI "Build lmm with MPI when it is found (mpirun -np N lmm render ...
 if(LMM_MPI)
   find_package(MPI COMPONENTS C)
 endif()
-target_sources(lmm PRIVATE mpi/announced.cpp mpi/same_scene.cpp)
+target_sources(lmm PRIVATE mpi/announced.cpp)
+# The scene check needs no MPI (pipeline/peers.h); lmm bench calls it too.
+target_sources(lmm_bench PRIVATE mpi/same_scene.cpp)
 if(LMM_MPI AND MPI_C_FOUND)
   target_sources(lmm PRIVATE mpi/mpi_peers.cpp)
   target_link_libraries(lmm PRIVATE MPI::MPI_C)

@@ -430,7 +430,10 @@ int main(int argc, char** argv) {
     if (*render) return run_render(ra, peers.get());
     if (*modules) return run_modules(modules_json);
     if (*compare) return run_compare(ca);
-    if (*bench) return lmm::bench::run_subcommand(*bench, bo, argc, argv);
+    if (*bench) {
+      bo.peers = peers.get();  // under mpirun the ranks share the cells (bench_mpi.h)
+      return lmm::bench::run_subcommand(*bench, bo, argc, argv);
+    }
   } catch (const lmm::InputError& e) {
     return fail(e.what(), 1);
   } catch (const lmm::RenderCancelled&) {

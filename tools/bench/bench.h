@@ -30,6 +30,10 @@
 #include "pipeline/module_registry.h"
 #include "pipeline/stats.h"
 
+namespace lmm {
+class Peers;  // pipeline/peers.h
+}
+
 namespace lmm::bench {
 
 // Chosen from measured convergence curves (docs/benchmarks.md, "The area
@@ -63,6 +67,7 @@ struct Options {
   double aa_threshold = kDefaultAaThreshold;
   bool quick = false;
   std::string command_line;  // for the report
+  Peers* peers = nullptr;    // one of an MPI job's processes (bench_mpi.h); null: alone
 };
 
 // A method: "rt", "lmm+<module>" or "area:<samples>".
@@ -175,6 +180,15 @@ std::filesystem::path default_cache_dir();
 std::string reference_key(const Scene& scene, int samples);
 Reference area_reference(const Scene& scene, const std::string& scene_name, int samples,
                          const Options& o);
+// Its pieces, for a reference rendered by another MPI rank (bench_mpi.h): the
+// cache entry's path; the entry when it is there, whole and of the scene's
+// size (never with --no-cache); the render (its time in *seconds); the write.
+std::filesystem::path reference_file(const Scene& scene, const std::string& scene_name, int samples,
+                                     const Options& o);
+std::optional<Image> cached_reference(const Scene& scene, const std::filesystem::path& file,
+                                      const Options& o);
+Image render_reference(const Scene& scene, int samples, int threads, double* seconds);
+void store_reference(const Image& img, const std::filesystem::path& file);
 
 // Reports (report_*.cpp). Writers throw IoError when a file cannot be
 // written; write_plot returns false when gnuplot did not make the PNG (its

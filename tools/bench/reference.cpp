@@ -69,37 +69,58 @@ std::string reference_key(const Scene& s, int samples) {
   return fmt::format("{:016x}", d.h);
 }
 
-Reference area_reference(const Scene& scene, const std::string& scene_name, int samples,
-                         const Options& o) {
+fs::path reference_file(const Scene& scene, const std::string& scene_name, int samples,
+                        const Options& o) {
   const fs::path dir = (o.cache_dir.empty() ? default_cache_dir() : o.cache_dir) / "references";
-  Reference ref;
-  ref.file = dir / fmt::format("{}_{}x{}_area{}_{}.pfm", scene_name, scene.camera.width,
-                               scene.camera.height, samples, reference_key(scene, samples));
+  return dir / fmt::format("{}_{}x{}_area{}_{}.pfm", scene_name, scene.camera.width,
+                           scene.camera.height, samples, reference_key(scene, samples));
+}
+
+std::optional<Image> cached_reference(const Scene& scene, const fs::path& file, const Options& o) {
   std::error_code ec;
-  if (!o.no_cache && fs::is_regular_file(ref.file, ec)) {
-    try {
-      ref.image = read_image(ref.file);
-      if (ref.image.width == scene.camera.width && ref.image.height == scene.camera.height) {
-        ref.from_cache = true;
-        return ref;
-      }
-    } catch (const std::exception&) {
-      // A damaged entry is rendered again and replaced.
-    }
+  if (o.no_cache || !fs::is_regular_file(file, ec)) return std::nullopt;
+  try {
+    Image img = read_image(file);
+    if (img.width == scene.camera.width && img.height == scene.camera.height) return img;
+  } catch (const std::exception&) {
+    // A damaged entry is rendered again and replaced.
   }
+  return std::nullopt;
+}
+
+Image render_reference(const Scene& scene, int samples, int threads, double* seconds) {
   Scene s = scene;
   s.render.method = "area";
   s.render.light_samples = samples;
   RenderOptions ro;
-  ro.threads = o.threads;
+  ro.threads = threads;
   const auto t0 = std::chrono::steady_clock::now();
-  ref.image = render(s, ro).image;
-  ref.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  Image img = render(s, ro).image;
+  *seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return img;
+}
+
+void store_reference(const Image& img, const fs::path& file) {
+  const fs::path dir = file.parent_path();
+  std::error_code ec;
   fs::create_directories(dir, ec);
   if (ec)
     throw InputError(fmt::format("--cache-dir {}: cannot create {}: {}", dir.parent_path().string(),
                                  dir.string(), ec.message()));
-  write_image(ref.image, ref.file, Encoding::Linear);
+  write_image(img, file, Encoding::Linear);
+}
+
+Reference area_reference(const Scene& scene, const std::string& scene_name, int samples,
+                         const Options& o) {
+  Reference ref;
+  ref.file = reference_file(scene, scene_name, samples, o);
+  if (std::optional<Image> img = cached_reference(scene, ref.file, o)) {
+    ref.image = std::move(*img);
+    ref.from_cache = true;
+    return ref;
+  }
+  ref.image = render_reference(scene, samples, o.threads, &ref.seconds);
+  store_reference(ref.image, ref.file);
   return ref;
 }
 

@@ -16,6 +16,7 @@
 #include "pipeline/area_light.h"
 #include "pipeline/render.h"
 #include "tools/bench/bench.h"
+#include "tools/bench/bench_mpi.h"
 #include "tools/bench/pictures.h"
 
 #ifndef LMM_DEFAULT_SCENES_DIR
@@ -26,13 +27,13 @@ namespace lmm::bench {
 
 namespace fs = std::filesystem;
 
-namespace {
-
 fs::path scenes_dir(const Options& o) {
   if (!o.scenes_dir.empty()) return o.scenes_dir;
   if (fs::exists("scenes/gazebo.json")) return "scenes";
   return LMM_DEFAULT_SCENES_DIR;
 }
+
+namespace {
 
 // Peak resident memory of this process since the last reset (Linux VmHWM);
 // writing 5 to clear_refs resets it, so each render reports its own peak.
@@ -58,6 +59,8 @@ struct Progress {
   int done = 0, total = 0;
   std::chrono::steady_clock::time_point t0 = std::chrono::steady_clock::now();
 };
+
+}  // namespace
 
 // Renders `m` o.repeat times and records
 // the times; the image is the first repetition's (renders are deterministic).
@@ -115,6 +118,20 @@ Run render_run(Scene& scene, const std::string& scene_name, const Method& m, dou
   return run;
 }
 
+namespace {
+
+// The loop's renders: here, or under MPI (bench_mpi.h) the ranks' results.
+Run render_row(Renders* from, Scene& scene, const std::string& scene_name, const Method& m,
+               double h, double q, const Options& o, Image& image) {
+  return from ? from->run(scene, scene_name, m, h, q, o, image)
+              : render_run(scene, scene_name, m, h, q, o, image);
+}
+Reference reference_of(Renders* from, const Scene& scene, const std::string& scene_name,
+                       int samples, const Options& o) {
+  return from ? from->reference(scene, scene_name, samples, o)
+              : area_reference(scene, scene_name, samples, o);
+}
+
 void print_progress(Progress& p, const Run& r) {
   ++p.done;
   std::string line = fmt::format("[{}/{}] {} {}² ", p.done, p.total, r.scene, r.size);
@@ -140,6 +157,8 @@ std::string file_stem(const Run& r) {
   if (r.module.empty()) return fmt::format("{}_{}_{}", r.scene, r.size, m);
   return fmt::format("{}_{}_h{}_r{}_{}", r.scene, r.size, fmt_num(r.h), fmt_num(r.r_over_h), m);
 }
+
+}  // namespace
 
 // Method area with the most samples whose modelled time is at most `seconds`.
 // The model is fitted by least squares to the area rows' median times:
@@ -188,8 +207,6 @@ Method equal_time_method(const std::vector<Run>& area_rows, double seconds) {
   return {fmt::format("area:{}", samples), "", {}, samples};
 }
 
-}  // namespace
-
 double median(std::vector<double> v) {
   if (v.empty()) return 0.0;
   std::sort(v.begin(), v.end());
@@ -211,9 +228,7 @@ double Run::median_stage(const std::string& name) const {
   return -1.0;
 }
 
-namespace {
-
-int run_in_out(const Options& o) {
+int run_in_out(const Options& o, Renders* from) {
   const fs::path dir = scenes_dir(o);
   for (const std::string& s : o.scenes)
     if (!fs::exists(dir / (s + ".json")))
@@ -245,13 +260,15 @@ int run_in_out(const Options& o) {
                                          "differs from a neighbour by more than {1:g} (--aa {0})",
                                          o.aa, o.aa_threshold)
                            : "anti-aliasing: none, one sample at each pixel's centre (--aa 1)");
+  if (from)
+    for (const std::string& n : from->notes()) notes.push_back(n);
   const PictureOptions pic{o.out, o.thumb, o.heat_scale};
 
   bool warm = false;
   for (const std::string& name : o.scenes) {
     Scene scene = load_scene(dir / (name + ".json"));
     scene.render.aa = o.aa, scene.render.aa_threshold = o.aa_threshold;
-    if (!warm) {
+    if (!warm && !from) {
       // Untimed: the first render of a process pays one-off costs (TBB's
       // worker threads, Embree's first device) that belong to no method.
       scene.camera.width = scene.camera.height = 64;
@@ -264,13 +281,13 @@ int run_in_out(const Options& o) {
     for (int size : o.sizes) {
       scene.camera.width = scene.camera.height = size;
       Image rt_img;
-      Run rt = render_run(scene, name, plan.methods[0], 0, 0, o, rt_img);
+      Run rt = render_row(from, scene, name, plan.methods[0], 0, 0, o, rt_img);
       const RtShadows shadows = rt_shadows(scene, o.threads);
       rt.vs_rt = compare_images(rt_img, rt_img);
       rt.leak = leak_share(rt_img, rt_img, shadows.edge_distance, radius_px(shadows, 0.0));
       rt.leak_3d = leak_share_3d(rt_img, rt_img, shadows.points, shadows.edge, shadows.domain, 0.0);
       rt.image = write_render(pic, rt_img, file_stem(rt), scene.encoding);
-      const Reference area_ref = area_reference(scene, name, o.reference_samples, o);
+      const Reference area_ref = reference_of(from, scene, name, o.reference_samples, o);
       fmt::print(stderr, "bench: area reference ({} samples) {} {}\n", o.reference_samples,
                  area_ref.from_cache
                      ? "read from"
@@ -279,9 +296,10 @@ int run_in_out(const Options& o) {
       rt.vs_area = compare_images(area_ref.image, rt_img);
       std::optional<double> ref_error;  // --check-reference: area:N against area:4N
       if (o.check_reference && 4 * o.reference_samples <= kMaxLightSamples)
-        ref_error = compare_images(area_reference(scene, name, 4 * o.reference_samples, o).image,
-                                   area_ref.image)
-                        .rmse;
+        ref_error =
+            compare_images(reference_of(from, scene, name, 4 * o.reference_samples, o).image,
+                           area_ref.image)
+                .rmse;
       const size_t first_run = runs.size();
       print_progress(prog, rt);
       runs.push_back(std::move(rt));
@@ -290,7 +308,7 @@ int run_in_out(const Options& o) {
       const size_t first_area = runs.size();
       for (const Method* m : area_methods) {
         Image img;
-        Run r = render_run(scene, name, *m, 0, 0, o, img);
+        Run r = render_row(from, scene, name, *m, 0, 0, o, img);
         r.vs_rt = compare_images(rt_img, img);
         r.vs_area = compare_images(area_ref.image, img);
         r.image = write_render(pic, img, file_stem(r), scene.encoding);
@@ -305,7 +323,7 @@ int run_in_out(const Options& o) {
           for (size_t k = 0; k < lmm_methods.size(); ++k) {
             const Method& m = *lmm_methods[k];
             Image img;
-            Run r = render_run(scene, name, m, h, q, o, img);
+            Run r = render_row(from, scene, name, m, h, q, o, img);
             const std::string stem = file_stem(r);
             r.vs_rt = compare_images(rt_img, img);
             r.vs_area = compare_images(area_ref.image, img);
@@ -323,8 +341,9 @@ int run_in_out(const Options& o) {
             } else {
               r.vs_embree = compare_images(ref, img);
               r.heat_embree = write_heatmap(pic, ref, img, "heat_embree_" + stem);
-              r.nodes = node_disagreement(scene, m.info, plan.methods[1].info, h, q, o.threads,
-                                          o.node_samples);
+              r.nodes = from ? from->nodes(m.name, h, q)
+                             : node_disagreement(scene, m.info, plan.methods[1].info, h, q,
+                                                 o.threads, o.node_samples);
             }
             print_progress(prog, r);
             const double lmm_time = r.median_total();
@@ -335,7 +354,7 @@ int run_in_out(const Options& o) {
             // times (equal_time_method's cost model).
             const Method eq = equal_time_method(area_rows, lmm_time);
             Image area_img;
-            Run a = render_run(scene, name, eq, 0, 0, o, area_img);
+            Run a = render_row(from, scene, name, eq, 0, 0, o, area_img);
             a.equal_time_of = of;
             a.vs_rt = compare_images(rt_img, area_img);
             a.vs_area = compare_images(area_ref.image, area_img);
@@ -375,14 +394,12 @@ int run_in_out(const Options& o) {
   return 0;
 }
 
-}  // namespace
-
 int run(const Options& o) {
   // A bench that fails leaves none of the folders it made: images/ and --out
   // are removed again where they are still empty.
   const bool had_out = fs::exists(o.out), had_images = fs::exists(o.out / "images");
   try {
-    return run_in_out(o);
+    return o.peers ? run_mpi(o) : run_in_out(o, nullptr);
   } catch (...) {
     std::error_code ignored;
     if (!had_images) fs::remove(o.out / "images", ignored);
