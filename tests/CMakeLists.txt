@@ -58,3 +58,11 @@ foreach(case same-rt same-lmm-embree same-lmm-gl same-aa fail-missing fail-modul
                    ${CMAKE_CURRENT_BINARY_DIR}/mpi)
   set_tests_properties(mpi.${case} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 endforeach()
+# lmm bench on 2 ranks against one process, and failing ranks (mpi_bench.sh).
+foreach(case bench-same bench-fail-module bench-fail-mismatch bench-fail-dies)
+  add_test(NAME mpi.${case}
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi/mpi_bench.sh ${case} $<TARGET_FILE:lmm>
+                   "${LMM_MPIEXEC}" "${LMM_MPI_TESTS}" ${CMAKE_SOURCE_DIR}/scenes
+                   ${CMAKE_CURRENT_BINARY_DIR}/mpi)
+  set_tests_properties(mpi.${case} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+endforeach()
