@@ -448,21 +448,27 @@ int run_mpi(const Options& o) {
   Peers& peers = *o.peers;
   const bool lead = peers.rank() == 0;
 
-  // The plan is rank 0's (its modules); every rank must be able to run it:
-  // a module unusable on a rank fails that rank, with the probe's reason.
+  // Every rank plans as rank 0 does (the same options, its own modules) and
+  // must get rank 0's methods: a module unusable on a rank stops the job
+  // with the probe's reason (plan_methods' error, or its notes).
   ModuleRegistry reg(ModuleRegistry::default_search_path());
-  MethodPlan lead_plan;
-  std::string names;
-  if (lead) {
-    lead_plan = plan_methods(o, reg);
-    std::vector<std::string> v;
-    for (const Method& m : lead_plan.methods) v.push_back(m.name);
-    names = join(v);
+  const MethodPlan plan = plan_methods(o, reg);
+  std::vector<std::string> names;
+  for (const Method& m : plan.methods) names.push_back(m.name);
+  const std::string lead_names = peers.broadcast(join(names));
+  if (lead_names != join(names)) {
+    std::string why;
+    for (const std::string& n : plan.notes) why += "; " + n;
+    auto list = [](std::vector<std::string> v) {
+      std::string s;
+      for (const std::string& x : v) s += (s.empty() ? "" : ", ") + x;
+      return s;
+    };
+    throw InputError(fmt::format(
+        "the methods this process (rank {} of {}, host {}) can run differ from rank 0's: rank 0 "
+        "runs {}, this one {}{}",
+        peers.rank(), peers.size(), peers.host(), list(lines(lead_names)), list(names), why));
   }
-  names = peers.broadcast(names);
-  Options mine = o;
-  mine.methods = lines(names);
-  const MethodPlan plan = plan_methods(mine, reg);
 
   // Every rank loads every scene (a cell may be any), checked against rank 0's.
   const fs::path dir = scenes_dir(o);
