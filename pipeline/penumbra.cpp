@@ -27,6 +27,10 @@ constexpr int kCosineSamples = 32;  // error against 4096 below 1e-3 (docs/metho
 // two thirds of the way to the light); wider ones are cut to it.
 constexpr float kWidestPenumbra = 2.0f;
 constexpr int kMaxLevels = 12;
+// A pixel block shares one blocker search when its points lie within this
+// share of the search radius of their centroid and their normals within
+// about 18 degrees of their mean.
+constexpr float kShareSpread = 0.1f, kShareCos = 0.95f;
 // Nodes of a ball of radius 4 steps (the largest interpolation radius on a
 // level but the coarsest, where the cut caps it): 268 in the whole ball.
 constexpr int kMaxCandidates = 320;
@@ -150,8 +154,9 @@ const PenumbraMesh::Brick& PenumbraMesh::compute_brick(int L, int l, glm::ivec3 
     fresh->t[idx[k]] = t[k] > 0.0f ? t[k] : INFINITY;
   }
   fresh->same = count ? fresh->v[idx[0]] : NAN;
-  for (int k = 0; k < count; ++k)
+  for (int k = 0; k < count; ++k) {
     if (fresh->v[idx[k]] != fresh->same) fresh->same = NAN;
+  }
   node_queries_ += uint64_t(count);
   Brick* expected = nullptr;
   if (slot.compare_exchange_strong(expected, fresh.get(), std::memory_order_acq_rel)) {
@@ -232,16 +237,66 @@ float PenumbraMesh::point_term(const SurfacePoint& sp, int light, RayCounters& r
   return glm::dot(sp.n, glm::normalize(c - sp.p)) * kernel_.transmittance(org, c);
 }
 
+PenumbraMesh::Search PenumbraMesh::search(glm::vec3 p, glm::vec3 normal, int l) const {
+  const float R = radius_[size_t(l)];
+  const glm::vec3 toc = scene_.lights[size_t(l)].position - p;
+  const float d = glm::length(toc);
+  const glm::vec3 u = toc / d;
+  // The blocker search, brick by brick: a brick whose nodes all hold 1 has
+  // no blocker and is passed over whole.
+  const float s = std::min(kSearch * R, kKernel * kWidestPenumbra * R);
+  const int C = level_for(s, kSearchRatio);
+  const Level& cl = levels_[size_t(C)];
+  const float hc = float(cl.grid.h), s2 = s * s;
+  // Each blocker weighted by (1 - (|x - P| / s)^2)^2 so that a node
+  // entering or leaving the search does not make the mean jump.
+  Search f;
+  glm::ivec3 lo, hi;
+  ball_box(C, p, s, lo, hi);
+  uint64_t reads = 0;
+  for (int bz = lo.z >> 2; bz <= hi.z >> 2; ++bz)
+    for (int by = lo.y >> 2; by <= hi.y >> 2; ++by)
+      for (int bx = lo.x >> 2; bx <= hi.x >> 2; ++bx) {
+        const glm::ivec3 b0 = glm::ivec3(bx, by, bz) * kBrickEdge;
+        const Brick& b = brick(C, l, b0);
+        if (b.same == 1.0f) continue;  // lit through: no blocker
+        const glm::ivec3 n0 = glm::max(lo, b0), n1 = glm::min(hi, b0 + (kBrickEdge - 1));
+        for (int z = n0.z; z <= n1.z; ++z)
+          for (int y = n0.y; y <= n1.y; ++y)
+            for (int x = n0.x; x <= n1.x; ++x) {
+              const glm::ivec3 n(x, y, z);
+              const glm::vec3 dx = position(cl, n) - p;
+              if (glm::dot(dx, dx) >= s2 || !(glm::dot(normal, dx) > 1e-4f * hc)) continue;
+              ++reads;
+              f.all_lit = f.all_lit && b.v[local(n)] == 1.0f;
+              const float tb = b.t[local(n)];
+              if (!(tb < INFINITY)) continue;
+              // The node's blocker, seen from P: at axis distance a + tb, off
+              // the axis by the node's offset shrunk towards the light.
+              const float a = glm::dot(dx, u);
+              const float lateral = glm::length(dx - a * u);
+              const float dn = glm::length(toc - dx);
+              const float tau = a + tb;
+              if (!(tau > 0.0f) || !(tau < d)) continue;
+              if (lateral * std::max(0.0f, 1.0f - tb / dn) > R * tau / d) continue;
+              const float g = 1.0f - glm::dot(dx, dx) / s2;
+              const double wt = double(g) * double(g);
+              f.tau_sum += wt * tau, f.weight_sum += wt, ++f.blockers;
+            }
+      }
+  search_reads_ += reads;
+  return f;
+}
+
 PenumbraMesh::Estimate PenumbraMesh::estimate(const SurfacePoint& sp, int l,
                                               RayCounters& rc) const {
   return estimate(sp, l, NAN, rc);
 }
 
 PenumbraMesh::Estimate PenumbraMesh::estimate(const SurfacePoint& sp, int l, float T_ray,
-                                              RayCounters& rc) const {
+                                              RayCounters& rc, const Search* shared) const {
   Estimate e;
   const float R = radius_[size_t(l)];
-  static const bool umbra_shortcut = getenv("LMM_UMBRA") != nullptr;
   if (!(R > 0.0f)) {
     // rt's operations exactly (as AreaLights' radius 0): cosine times S.
     const glm::vec3 c = scene_.lights[size_t(l)].position;
@@ -268,48 +323,14 @@ PenumbraMesh::Estimate PenumbraMesh::estimate(const SurfacePoint& sp, int l, flo
   // by a closest-hit ray for its distance (rare: the shadowed points alone).
   const float t_own = T_own > 0.0f ? INFINITY : kernel_.opaque_blocker(org, c, 0.0f);
 
-  // The blocker search.
-  const float s = std::min(kSearch * R, kKernel * kWidestPenumbra * R);
-  const int C = level_for(s, kSearchRatio);
-  const float hc = float(levels_[size_t(C)].grid.h), s2 = s * s;
-  // The blockers' mean distance, each weighted by (1 - (|x - P| / s)^2)^2 so
-  // that a node entering or leaving the search does not make it jump; P's
-  // own blocker weighs 1.
-  double tau_sum = t_own < INFINITY ? double(t_own) : 0.0;
-  double weight_sum = t_own < INFINITY ? 1.0 : 0.0;
-  e.blockers = t_own < INFINITY ? 1 : 0;
-  int searched = 0, zeros = 0, ones = 0;
-  glm::ivec3 lo, hi;
-  ball_box(C, sp.p, s, lo, hi);
-  // Every node around lit (v = 1 has no blocker): what the loop below would
-  // find, brick by brick.
-  if (t_own == INFINITY && T_own == 1.0f && box_value(C, l, lo, hi) == 1.0f) {
-    e.path = Path::Lit;
-    e.visibility = 1.0f;
-    return e;
-  }
-  for_each_in_ball(C, sp.p, s, [&](glm::ivec3 n, glm::vec3 dx) {
-    if (!(glm::dot(sp.n, dx) > 1e-4f * hc)) return;
-    const Brick& b = brick(C, l, n);
-    const int i = local(n);
-    ++searched;
-    zeros += b.v[i] == 0.0f, ones += b.v[i] == 1.0f;
-    const float tb = b.t[i];
-    if (!(tb < INFINITY)) return;
-    // The node's blocker, seen from P: at axis distance a + tb, off the
-    // axis by the node's offset shrunk towards the light.
-    const float a = glm::dot(dx, u);
-    const float lateral = glm::length(dx - a * u);
-    const float dn = glm::length(toc - dx);
-    const float tau = a + tb;
-    if (!(tau > 0.0f) || !(tau < d)) return;
-    if (lateral * std::max(0.0f, 1.0f - tb / dn) > R * tau / d) return;
-    const float f = 1.0f - glm::dot(dx, dx) / s2;
-    tau_sum += double(f * f) * tau, weight_sum += double(f * f), ++e.blockers;
-  });
-  search_reads_ += uint64_t(searched);
+  // The blocker search around P (or the one its pixel block shares).
+  const Search found = shared ? *shared : search(sp.p, sp.n, l);
+  double tau_sum = found.tau_sum, weight_sum = found.weight_sum;
+  e.blockers = found.blockers;
+  const bool all_lit = found.all_lit;
+  if (t_own < INFINITY) tau_sum += double(t_own), weight_sum += 1.0, ++e.blockers;
 
-  if (e.blockers == 0 && ones == searched && T_own == 1.0f) {
+  if (e.blockers == 0 && T_own == 1.0f && all_lit) {
     e.path = Path::Lit;
     e.visibility = 1.0f;
     return e;
@@ -319,10 +340,6 @@ PenumbraMesh::Estimate PenumbraMesh::estimate(const SurfacePoint& sp, int l, flo
     e.tau = float(tau_sum / weight_sum);
     const float w = R * e.tau / std::max(d - e.tau, 0.05f * d);
     r = std::min(kKernel * w, kKernel * kWidestPenumbra * R);
-    if (umbra_shortcut && t_own < INFINITY && searched >= 4 && zeros == searched) {
-      e.path = Path::Umbra;
-      return e;
-    }
   }
   if (r < kHardBelow * float(levels_[0].grid.h)) {
     e.path = Path::Hard;
@@ -361,6 +378,7 @@ PenumbraMesh::Estimate PenumbraMesh::estimate(const SurfacePoint& sp, int l, flo
     tests += uint64_t(lanes);
     lanes = 0;
   };
+  glm::ivec3 lo, hi;
   ball_box(e.level, sp.p, r, lo, hi);
   if (const float v0 = box_value(e.level, l, lo, hi); v0 == v0) {
     e.path = Path::Uniform;  // every node around holds v0 (the box holds the ball)
@@ -430,14 +448,36 @@ void PenumbraMesh::visibility16(const Tracer& tracer, const SurfacePoint* sp, in
   tracer.shadow_rays16(sp, n, need, S, rc);
   const size_t nl = scene_.lights.size();
   PathCounts& paths = paths_.local();
-  for (int k = 0; k < n; ++k)
-    for (size_t l = 0; l < nl; ++l) {
+  // A block on one smooth surface shares one blocker search, made at its
+  // centroid: its points lie within a small part of the search radius of
+  // each other, and the search's weights are smooth in the centre.
+  glm::vec3 centre(0.0f), normal(0.0f);
+  for (int k = 0; k < n; ++k) centre += sp[k].p, normal += sp[k].n;
+  centre /= float(n);
+  const float nlen = glm::length(normal);
+  normal = nlen > 0.0f ? normal / nlen : sp[0].n;
+  float spread = 0.0f, bend = 1.0f;
+  for (int k = 0; k < n; ++k) {
+    spread = std::max(spread, glm::length(sp[k].p - centre));
+    bend = std::min(bend, glm::dot(sp[k].n, normal));
+  }
+  for (size_t l = 0; l < nl; ++l) {
+    const float s = kSearch * radius_[l];
+    Search shared;
+    const bool share = n > 1 && spread <= kShareSpread * s && bend >= kShareCos;
+    if (share) {
+      bool any = false;
+      for (int k = 0; k < n; ++k) any = any || need[size_t(k) * nl + l];
+      if (any && radius_[l] > 0.0f) shared = search(centre, normal, int(l));
+    }
+    for (int k = 0; k < n; ++k) {
       const size_t i = size_t(k) * nl + l;
       if (!need[i]) continue;
-      const Estimate e = estimate(sp[k], int(l), S[i], rc);
+      const Estimate e = estimate(sp[k], int(l), S[i], rc, share ? &shared : nullptr);
       ++paths[size_t(e.path)];
       S[i] = e.path == Path::Point ? e.visibility : e.cosine * e.visibility;
     }
+  }
 }
 
 nlohmann::json PenumbraMesh::stats() const {
@@ -445,8 +485,7 @@ nlohmann::json PenumbraMesh::stats() const {
   paths_.combine_each([&](const PathCounts& c) {
     for (size_t i = 0; i < sum.size(); ++i) sum[i] += c[i];
   });
-  const char* names[] = {"point_light",  "lit",     "umbra",    "hard",
-                         "interpolated", "uniform", "empty_set"};
+  const char* names[] = {"point_light", "lit", "hard", "interpolated", "uniform", "empty_set"};
   nlohmann::json points;
   for (size_t i = 0; i < sum.size(); ++i) points[names[i]] = sum[i];
   nlohmann::json steps = nlohmann::json::array();

@@ -77,7 +77,7 @@ class PenumbraMesh final : public LightVisibility {
   float front_margin(int light) const override { return radius_[size_t(light)]; }
 
   // How S was found at one point for one light (tests).
-  enum class Path { Point, Lit, Umbra, Hard, Interpolated, Uniform, Empty };
+  enum class Path { Point, Lit, Hard, Interpolated, Uniform, Empty };
   struct Estimate {
     Path path = Path::Point;
     float radius = 0;      // the interpolation radius r (0 unless interpolated)
@@ -91,7 +91,18 @@ class PenumbraMesh final : public LightVisibility {
   Estimate estimate(const SurfacePoint& sp, int light, RayCounters& rc) const;
   // The same with P's shadow ray to the light's centre already traced
   // (T_ray: its transmittance; NaN: trace it here).
-  Estimate estimate(const SurfacePoint& sp, int light, float T_ray, RayCounters& rc) const;
+  // `shared`: the blocker search of P's pixel block (null: P's own).
+  struct Search;
+  Estimate estimate(const SurfacePoint& sp, int light, float T_ray, RayCounters& rc,
+                    const Search* shared = nullptr) const;
+  // The blocker search around p (normal: its tangent plane's) for a light:
+  // the nodes' blockers in the cone towards the light, weighted.
+  struct Search {
+    double tau_sum = 0, weight_sum = 0;  // the blockers' weighted distances from p
+    int blockers = 0;
+    bool all_lit = true;  // every node searched holds 1
+  };
+  Search search(glm::vec3 p, glm::vec3 normal, int light) const;
 
   int levels() const { return int(levels_.size()); }
   double level_step(int L) const { return levels_[size_t(L)].grid.h; }
@@ -150,7 +161,7 @@ class PenumbraMesh final : public LightVisibility {
   float tolerance_;
   bool host_transparency_;  // the module ignores kt: apply it here
   bool host_distances_;     // the module gives no blocker distances: trace them here
-  using PathCounts = std::array<uint64_t, 7>;  // per Path
+  using PathCounts = std::array<uint64_t, 6>;  // per Path
   mutable tbb::combinable<PathCounts> paths_{[] { return PathCounts{}; }};
   mutable std::atomic<uint64_t> segment_tests_{0}, bricks_{0}, node_queries_{0},
       host_blocker_rays_{0}, search_reads_{0};
