@@ -24,8 +24,8 @@ constexpr float kHardBelow = 0.75f;
 // Sample points of the light's disk for its mean cosine.
 constexpr int kCosineSamples = 32;  // error against 4096 below 1e-3 (docs/method.md)
 // The largest penumbra half-width modelled, in light radii (a blocker at
-// two thirds of the way to the light); wider ones are cut to it.
-constexpr float kWidestPenumbra = 2.0f;
+// 8/9 of the way to the light); wider ones are cut to it.
+constexpr float kWidestPenumbra = 8.0f;
 constexpr int kMaxLevels = 12;
 // A pixel block shares one blocker search when its points lie within this
 // share of the search radius of their centroid and their normals within

@@ -1,0 +1,341 @@
+// --penumbra light (pipeline/penumbra.h): the default unchanged, radius 0 is
+// rt, shadow profiles against the area reference (contact shadows close,
+// far ones widen, a blocker near the light, a receiver inside the light),
+// every back end alike, blocker distances of modules and host alike,
+// determinism, bad input.
+#include <fmt/format.h>
+
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <cstring>
+#include <random>
+
+#include "backends/embree/embree_kernel.h"
+#include "core/error.h"
+#include "core/metrics.h"
+#include "core/scene.h"
+#include "pipeline/area_light.h"
+#include "pipeline/lightmesh_method.h"
+#include "pipeline/module_registry.h"
+#include "pipeline/penumbra.h"
+#include "pipeline/render.h"
+#include "pipeline/tracer.h"
+#include "pipeline/visibility_module.h"
+#include "tests/test_util.h"
+
+using namespace lmm;
+using namespace lmm::test;
+using Catch::Matchers::Contains;
+using Json = nlohmann::json;
+
+namespace {
+
+bool same_bits(const Image& a, const Image& b) {
+  return a.width == b.width && a.height == b.height &&
+         std::memcmp(a.rgb.data(), b.rgb.data(), a.rgb.size() * sizeof(float)) == 0;
+}
+
+Image render_light(Scene s, const std::string& method, const std::string& penumbra, int threads = 2,
+                   bool reverse = false) {
+  s.render.method = method;
+  s.render.lightmesh.penumbra = penumbra;
+  s.render.light_samples = 256;
+  RenderOptions opt;
+  opt.threads = threads;
+  opt.reverse_tile_order = reverse;
+  opt.module_search = {LMM_MODULE_DIR, fs::path(LMM_FIXTURE_DIR) / "lmm_test_opaque.so"};
+  return render(s, opt).image;
+}
+
+// A floor (y = 0) and a thin wall standing on it, x in [-0.05, 0.05], y in
+// [0, 3], z in [-3, 3]; one light of radius R at (-4, 6, 0). The wall's end
+// z = 3 casts a shadow edge on the floor that starts at the wall (contact)
+// and widens away from it.
+Json wall_scene(const TempDir& d, double R, glm::dvec3 light = {-4, 6, 0}) {
+  write_quad_obj(d / "floor.obj", 12.0);
+  write_box_obj(d / "wall.obj", {-0.05, 0.0, -3.0}, {0.05, 3.0, 3.0});
+  return Json{{"format", "whitted-scene-1"},
+              {"camera",
+               {{"eye", {6, 8, 8}},
+                {"look_at", {1, 0, 2}},
+                {"fov_y_deg", 45},
+                {"width", 64},
+                {"height", 48}}},
+              {"ambient", 0.1},
+              {"lights",
+               {{{"type", "point"},
+                 {"position", {light.x, light.y, light.z}},
+                 {"intensity", 1},
+                 {"radius", R}}}},
+              {"objects", {{{"mesh", "floor.obj"}}, {{"mesh", "wall.obj"}}}},
+              {"render", {{"method", "lmm"}, {"lightmesh", {{"h", 0.2}, {"penumbra", "light"}}}}}};
+}
+
+// Everything --penumbra light needs, built as render() builds it.
+struct Rig {
+  Scene scene;
+  std::vector<KernelObject> objs;
+  std::unique_ptr<EmbreeKernel> kernel;
+  std::unique_ptr<Tracer> tracer;
+  std::unique_ptr<VisibilityModule> module;
+  std::unique_ptr<PenumbraMesh> mesh;
+  std::unique_ptr<AreaLights> area;
+  std::unique_ptr<Tracer> area_tracer;
+  Rig(const TempDir& d, const Json& j, const std::string& module_name = "embree") {
+    write_text(d / "scene.json", j.dump());
+    scene = load_scene(d / "scene.json");
+    objs = kernel_objects(scene);
+    kernel = std::make_unique<EmbreeKernel>(objs, 2);
+    tracer = std::make_unique<Tracer>(scene, *kernel);
+    ModuleRegistry reg({LMM_MODULE_DIR});
+    module = std::make_unique<VisibilityModule>(reg.select(module_name, "test"), "");
+    const double h = *scene.render.lightmesh.h;
+    const LightMeshGrid grid =
+        lightmesh_grid_for(scene, h / PenumbraMesh::kFinest, h * scene.render.lightmesh.r_over_h);
+    module->set_scene(scene, float(grid.h * 1e-4), &grid);
+    mesh = std::make_unique<PenumbraMesh>(scene, *kernel, *module, grid);
+    area = std::make_unique<AreaLights>(scene, 4096);
+    area_tracer = std::make_unique<Tracer>(scene, *kernel, area.get());
+  }
+  static SurfacePoint floor_point(double x, double z) {
+    SurfacePoint sp;
+    sp.p = glm::vec3(float(x), 0.0f, float(z));
+    sp.ng = sp.ngf = sp.n = glm::vec3(0, 1, 0);
+    sp.scale = 12.0f;
+    sp.object = 0;
+    return sp;
+  }
+  // S of light 0 (the cosine included) at a floor point: lmm, and area:4096.
+  float lmm_S(double x, double z) const {
+    RayCounters rc;
+    uint8_t need[1] = {1};
+    float S[1] = {0};
+    mesh->visibility(*tracer, floor_point(x, z), 0, need, S, rc);
+    return S[0];
+  }
+  float area_S(double x, double z) const {
+    RayCounters rc;
+    uint8_t need[1] = {1};
+    float S[1] = {0};
+    area->visibility(*area_tracer, floor_point(x, z), 0, need, S, rc);
+    return S[0];
+  }
+};
+
+// The shadow edge's profile across z at floor distance x, normalised to the
+// lit value: its 10-90 % width and the samples.
+struct Profile {
+  std::vector<double> v;
+  double width = 0;
+};
+template <class F>
+Profile profile(F&& S, double x, double z0, double z1, int n) {
+  Profile p;
+  const double lit = S(x, z1 + 3.0);
+  for (int i = 0; i < n; ++i) p.v.push_back(S(x, z0 + (z1 - z0) * i / (n - 1)) / lit);
+  auto cross = [&](double level) -> double {
+    for (int i = 1; i < n; ++i)
+      if ((p.v[i - 1] - level) * (p.v[i] - level) <= 0 && p.v[i] != p.v[i - 1])
+        return z0 + (z1 - z0) * (i - 1 + (level - p.v[i - 1]) / (p.v[i] - p.v[i - 1])) / (n - 1);
+    return NAN;
+  };
+  p.width = std::fabs(cross(0.9) - cross(0.1));
+  return p;
+}
+
+}  // namespace
+
+TEST_CASE("penumbra: fixed is the default, and the key 'fixed' changes nothing", "[penumbra]") {
+  Scene s = load_scene(fs::path(LMM_SCENES_DIR) / "default.json");
+  s.camera.width = 96, s.camera.height = 72;
+  REQUIRE(s.render.lightmesh.penumbra == "fixed");
+  RenderOptions opt;
+  opt.threads = 2;
+  const Image by_default = render(s, opt).image;
+  REQUIRE(same_bits(render_light(s, "lmm", "fixed"), by_default));
+  // light must differ, or the comparison above proves nothing.
+  REQUIRE(compare_images(render_light(s, "lmm", "light"), by_default).rmse > 1e-3);
+}
+
+TEST_CASE("penumbra: lights of radius 0 give rt's image bit for bit", "[penumbra]") {
+  for (const char* name : {"default.json", "park.json"}) {
+    INFO(name);
+    Scene s = load_scene(fs::path(LMM_SCENES_DIR) / name);
+    s.camera.width = 96, s.camera.height = 72;
+    for (PointLight& l : s.lights) l.radius = 0.0f;
+    const Image rt = render_light(s, "rt", "fixed");
+    REQUIRE(same_bits(render_light(s, "lmm", "light"), rt));
+    for (PointLight& l : s.lights) l.radius = 0.5f;
+    REQUIRE(compare_images(render_light(s, "lmm", "light"), rt).rmse > 1e-4);
+  }
+}
+
+TEST_CASE("penumbra: a contact shadow closes at the wall and widens away, as area's",
+          "[penumbra]") {
+  TempDir d("penumbra_wall");
+  const Rig rig(d, wall_scene(d, 1.0));
+  auto lmm = [&](double x, double z) { return double(rig.lmm_S(x, z)); };
+  auto area = [&](double x, double z) { return double(rig.area_S(x, z)); };
+  // The end z = 3's shadow edge, near the wall (x = 0.4) and far (x = 3).
+  const Profile ln = profile(lmm, 0.4, 2.0, 4.5, 101), an = profile(area, 0.4, 2.0, 4.5, 101);
+  const Profile lf = profile(lmm, 3.0, 1.5, 6.5, 101), af = profile(area, 3.0, 1.5, 6.5, 101);
+  INFO("widths near: lmm " << ln.width << " area " << an.width << "; far: lmm " << lf.width
+                           << " area " << af.width);
+  // The reference itself: the edge widens with the distance to the wall.
+  REQUIRE(an.width < 0.4 * af.width);
+  // lmm follows it: within 35 % of area's width far, 0.25 near, and the same contrast.
+  CHECK(ln.width < 0.4 * lf.width);
+  CHECK(std::fabs(lf.width - af.width) < 0.35 * af.width);
+  CHECK(std::fabs(ln.width - an.width) < 0.25);
+  double worst = 0, mean = 0;
+  for (size_t i = 0; i < lf.v.size(); ++i) {
+    worst = std::max({worst, std::fabs(lf.v[i] - af.v[i]), std::fabs(ln.v[i] - an.v[i])});
+    mean += std::fabs(lf.v[i] - af.v[i]) + std::fabs(ln.v[i] - an.v[i]);
+  }
+  mean /= double(2 * lf.v.size());
+  INFO("profile error: mean " << mean << " worst " << worst);
+  if (std::getenv("LMM_PRINT_PROFILES"))
+    for (size_t i = 0; i < lf.v.size(); ++i)
+      std::printf("%zu near %.3f %.3f far %.3f %.3f\n", i, ln.v[i], an.v[i], lf.v[i], af.v[i]);
+  // The worst point is next to the contact, where r / h < 2 on the finest
+  // level: a set of a few nodes, its mean in coarse steps.
+  CHECK(mean < 0.05);
+  CHECK(worst < 0.3);
+}
+
+TEST_CASE("penumbra: a blocker near the light, and a receiver inside the light's radius",
+          "[penumbra]") {
+  SECTION("a small plate just under the light: a faint, wide shadow, as area's") {
+    TempDir d("penumbra_near_light");
+    Json j = wall_scene(d, 1.0, {0, 6, 0});
+    write_box_obj(d / "wall.obj", {-0.3, 5.0, -0.3}, {0.3, 5.05, 0.3});
+    const Rig rig(d, j);
+    double worst = 0;
+    for (double x = -4.0; x <= 4.0; x += 0.25) {
+      const double a = rig.area_S(x, 0.0), l = rig.lmm_S(x, 0.0);
+      if (std::getenv("LMM_PRINT_PROFILES")) std::printf("x %.2f lmm %.3f area %.3f\n", x, l, a);
+      worst = std::max(worst, std::fabs(a - l));
+    }
+    INFO("worst |lmm - area| " << worst);
+    // rt's hard shadow is 0 under the plate, 0.8 from area. lmm's search sees
+    // the plate from the nodes under it only (blockers at 5/6 of the way to
+    // the light off P's own ray escape it: docs/method.md), so lmm is up to
+    // 0.15 too bright beside the hard shadow.
+    CHECK(rig.area_S(0.0, 0.0) > 0.6);
+    CHECK(worst < 0.15);
+  }
+  SECTION("the floor within the light's radius: finite, in [0, 1], near area") {
+    TempDir d("penumbra_inside");
+    const Rig rig(d, wall_scene(d, 2.0, {1.5, 1.0, 0}));
+    double worst = 0;
+    for (double x = 0.2; x <= 4.0; x += 0.2) {
+      const double l = rig.lmm_S(x, 0.5), a = rig.area_S(x, 0.5);
+      REQUIRE(std::isfinite(l));
+      REQUIRE(l >= 0.0);
+      REQUIRE(l <= 1.0);
+      worst = std::max(worst, std::fabs(l - a));
+    }
+    INFO("worst |lmm - area| " << worst);
+    CHECK(worst < 0.15);
+  }
+}
+
+TEST_CASE("penumbra: every back end gives the image of the embree module", "[penumbra]") {
+  TempDir d("penumbra_backends");
+  write_text(d / "scene.json", wall_scene(d, 1.0).dump());
+  Scene s = load_scene(d / "scene.json");
+  s.render.visibility = "embree";
+  const Image ref = render_light(s, "lmm", "light");
+  ModuleRegistry reg({LMM_MODULE_DIR, fs::path(LMM_FIXTURE_DIR) / "lmm_test_opaque.so"});
+  int compared = 0;
+  for (const ModuleInfo& m : reg.modules()) {
+    if (m.name == "embree") continue;
+    if (!m.usable) {
+      WARN("module " << m.name << " left out: " << m.probe_message);
+      continue;
+    }
+    INFO("module " << m.name);
+    s.render.visibility = m.name;
+    const ImageErrors c = compare_images(render_light(s, "lmm", "light"), ref);
+    // The modules' node values agree to the last bit but for nodes within
+    // float rounding of a surface's shadow boundary; their blocker distances
+    // (module or host rays) to float precision.
+    CHECK(c.rmse < 2e-3);
+    CHECK(c.frac_over_1_255 < 0.01);
+    ++compared;
+  }
+  REQUIRE(compared >= 2);  // reference and the opaque-only fixture at least
+}
+
+TEST_CASE("penumbra: blocker distances of the modules and the host agree", "[penumbra]") {
+  TempDir d("penumbra_distances");
+  write_text(d / "scene.json", wall_scene(d, 1.0).dump());
+  const Scene s = load_scene(d / "scene.json");
+  std::vector<KernelObject> ko = kernel_objects(s);
+  EmbreeKernel k(ko, 1);
+  ModuleRegistry reg({LMM_MODULE_DIR});
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<float> ux(-1.0f, 5.0f), uy(0.01f, 2.5f), uz(-4.0f, 4.0f);
+  std::vector<glm::vec3> pts(2000);
+  for (glm::vec3& p : pts) p = {ux(rng), uy(rng), uz(rng)};
+  std::vector<float> host(pts.size());
+  int shadowed = 0;
+  for (size_t i = 0; i < pts.size(); ++i) {
+    host[i] = k.opaque_blocker(pts[i], s.lights[0].position, 1e-5f);
+    shadowed += host[i] < INFINITY;
+  }
+  REQUIRE(shadowed > 200);  // the wall hides a good share of the points
+  for (const char* name : {"embree", "reference"}) {
+    INFO(name);
+    VisibilityModule m(reg.select(name, "test"), "");
+    REQUIRE(m.has_blocker_distance());
+    m.set_scene(s, 1e-5f);
+    std::vector<float> v(pts.size()), t(pts.size());
+    m.query_blockers(0, pts.data(), pts.size(), v.data(), t.data());
+    int mismatched = 0;
+    double worst = 0;
+    for (size_t i = 0; i < pts.size(); ++i) {
+      if ((v[i] == 0.0f) != (t[i] < INFINITY)) ++mismatched;  // shadow <=> a blocker
+      if ((t[i] < INFINITY) != (host[i] < INFINITY)) {
+        ++mismatched;
+        continue;
+      }
+      if (t[i] < INFINITY) worst = std::max(worst, double(std::fabs(t[i] - host[i])));
+    }
+    INFO("mismatched " << mismatched << " worst distance difference " << worst);
+    CHECK(mismatched == 0);
+    CHECK(worst < 1e-4);
+  }
+}
+
+TEST_CASE("penumbra: the same bits for 1 and 2 threads and either tile order", "[penumbra]") {
+  Scene s = load_scene(fs::path(LMM_SCENES_DIR) / "default.json");
+  s.camera.width = 128, s.camera.height = 96;
+  const Image two = render_light(s, "lmm", "light", 2);
+  REQUIRE(same_bits(render_light(s, "lmm", "light", 1), two));
+  REQUIRE(same_bits(render_light(s, "lmm", "light", 2, true), two));
+}
+
+TEST_CASE("penumbra: a bad penumbra value or a misplaced --light-radius is one clear error",
+          "[penumbra]") {
+  TempDir d("penumbra_bad");
+  Json j = minimal_scene();
+  write_quad_obj(d / "quad.obj", 1.0);
+  j["render"] = {{"method", "lmm"}, {"lightmesh", {{"h", 0.5}, {"penumbra", "soft"}}}};
+  write_text(d / "scene.json", j.dump());
+  REQUIRE_THROWS_WITH(load_scene(d / "scene.json"),
+                      Contains("/render/lightmesh/penumbra") && Contains("\"light\""));
+  j["render"]["lightmesh"]["penumbra"] = "fixed";
+  write_text(d / "scene.json", j.dump());
+  std::string err;
+  REQUIRE(run_lmm(fmt::format("render {} -o {} --penumbra soft", (d / "scene.json").string(),
+                              (d / "a.png").string()),
+                  &err) != 0);
+  REQUIRE_THAT(err, Contains("--penumbra"));
+  REQUIRE(run_lmm(fmt::format("render {} -o {} --light-radius 1", (d / "scene.json").string(),
+                              (d / "b.png").string()),
+                  &err) != 0);
+  REQUIRE_THAT(err, Contains("--penumbra light"));
+  REQUIRE_FALSE(fs::exists(d / "a.png"));
+  REQUIRE_FALSE(fs::exists(d / "b.png"));
+}
