@@ -71,6 +71,7 @@ struct Method {
   std::string module;  // empty for rt and area
   ModuleInfo info;     // the module (lmm only)
   int samples = 0;     // area: light samples; 0 otherwise
+  bool light = false;  // lmm with --penumbra light ("lmm+MODULE:light")
 };
 // "area:N" -> N, throwing InputError naming `what` for anything else.
 int parse_area_method(const std::string& spec, const std::string& what);

@@ -33,9 +33,10 @@ CLI::App* add_subcommand(CLI::App& app, Options& o) {
       ->check(kPositiveNumber)
       ->capture_default_str();
   b->add_option("--methods", o.methods,
-                "Methods, comma-separated: rt, lmm+MODULE (or MODULE), area:N (N light samples). "
-                "Default: rt, lmm+embree, lmm with every other usable module except the slow "
-                "`reference`, area:4, area:16, area:64")
+                "Methods, comma-separated: rt, lmm+MODULE (or MODULE), lmm+MODULE:light (with "
+                "--penumbra light), area:N (N light samples). Default: rt, lmm+embree, lmm with "
+                "every other usable module except the slow `reference`, area:4, area:16, area:64, "
+                "lmm+embree:light")
       ->delimiter(',');
   b->add_option("--reference", o.reference,
                 fmt::format("The soft-shadow reference every run is measured against: area:N, "

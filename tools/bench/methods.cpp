@@ -29,8 +29,8 @@ std::string why_unusable(const ModuleInfo& m) {
                      m.probe_message.empty() ? "(no message)" : m.probe_message);
 }
 
-Method lmm_method(const ModuleInfo& m) {
-  return {"lmm+" + m.name, m.name, m};
+Method lmm_method(const ModuleInfo& m, bool light = false) {
+  return {"lmm+" + m.name + (light ? ":light" : ""), m.name, m, 0, light};
 }
 
 }  // namespace
@@ -64,7 +64,7 @@ MethodPlan plan_methods(const Options& o, const ModuleRegistry& reg) {
       if (std::find(wanted.begin(), wanted.end(), m) == wanted.end()) wanted.push_back(m);
     }
   } else {
-    wanted = {"rt", "lmm+embree", "area:4", "area:16", "area:64"};
+    wanted = {"rt", "lmm+embree", "area:4", "area:16", "area:64", "lmm+embree:light"};
     std::set<std::string> seen{"embree"};
     for (const ModuleInfo& m : reg.modules()) {
       if (!seen.insert(m.name).second) continue;  // a second file of the same name: the first wins
@@ -99,8 +99,10 @@ MethodPlan plan_methods(const Options& o, const ModuleRegistry& reg) {
       plan.methods.push_back({fmt::format("area:{}", n), "", {}, n});
       continue;
     }
-    const std::string name = w.substr(4);
-    if (name == "embree") {
+    // "lmm+MODULE:light": the module with --penumbra light.
+    const bool light = w.size() > 10 && w.compare(w.size() - 6, 6, ":light") == 0;
+    const std::string name = w.substr(4, w.size() - 4 - (light ? 6 : 0));
+    if (name == "embree" && !light) {
       lmm_embree = true;
       continue;
     }
@@ -111,7 +113,7 @@ MethodPlan plan_methods(const Options& o, const ModuleRegistry& reg) {
     if (!m->usable)
       throw InputError(
           fmt::format("--methods {}: module {} is unusable here: {}", w, name, why_unusable(*m)));
-    plan.methods.push_back(lmm_method(*m));
+    plan.methods.push_back(lmm_method(*m, light));
   }
   if (!rt || !lmm_embree)
     plan.notes.push_back(

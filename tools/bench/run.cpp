@@ -74,6 +74,7 @@ Run render_run(Scene& scene, const std::string& scene_name, const Method& m, dou
   scene.render.method = m.samples ? "area" : m.module.empty() ? "rt" : "lmm";
   scene.render.light_samples = m.samples ? m.samples : scene.render.light_samples;
   if (!m.module.empty()) {
+    scene.render.lightmesh.penumbra = m.light ? "light" : "fixed";
     scene.render.visibility = m.module;
     scene.render.lightmesh.h = h;
     scene.render.lightmesh.r_over_h = q;
@@ -301,9 +302,11 @@ int run_in_out(const Options& o) {
 
       for (double h : o.h)
         for (double q : o.r_over_h) {
-          Image ref;
+          Image ref, ref_light;  // lmm+embree's image, and lmm+embree:light's
           for (size_t k = 0; k < lmm_methods.size(); ++k) {
             const Method& m = *lmm_methods[k];
+            // --penumbra light has no r/h: its rows run with the first one.
+            if (m.light && q != o.r_over_h.front()) continue;
             Image img;
             Run r = render_run(scene, name, m, h, q, o, img);
             const std::string stem = file_stem(r);
@@ -317,7 +320,11 @@ int run_in_out(const Options& o) {
                 leak_share_3d(rt_img, img, shadows.points, shadows.edge, shadows.domain, h * q);
             r.image = write_render(pic, img, stem, scene.encoding);
             r.heat_rt = write_heatmap(pic, rt_img, img, "heat_rt_" + stem);
-            if (k == 0) {
+            if (m.light) {
+              // Compared with lmm+embree:light when that ran first.
+              if (m.module == "embree") ref_light = img;
+              if (!ref_light.rgb.empty()) r.vs_embree = compare_images(ref_light, img);
+            } else if (k == 0) {
               ref = std::move(img);
               r.vs_embree = compare_images(ref, ref);
             } else {
