@@ -223,8 +223,10 @@ float PenumbraMesh::mean_cosine(const SurfacePoint& sp, int light) const {
   for (int i = 0; i < kCosineSamples; ++i) {
     const float x = disk_x_[size_t(i)], y = disk_y_[size_t(i)];
     const float num = nc + n1 * x + n2 * y;
-    const float len2 = cc + c1 * x + c2 * y + rr * (x * x + y * y);
-    sum += num > 0.0f && len2 > 0.0f ? num / std::sqrt(len2) : 0.0f;
+    // |toc + R (x e1 + y e2)|^2 >= (d - R)^2 > 0 outside the light; inside
+    // it the point may be on the disk: a 0 guard, no branch.
+    const float len2 = std::max(cc + c1 * x + c2 * y + rr * (x * x + y * y), 1e-30f);
+    sum += std::max(num, 0.0f) / std::sqrt(len2);
   }
   return sum / float(kCosineSamples);
 }

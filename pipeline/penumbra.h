@@ -7,36 +7,50 @@
 // penumbrae".
 //
 // Per shading point P and light (centre c, radius R, distance d = |c - P|):
-//   blocker search  the nodes within s = R/2 of P (in front of P's tangent
-//                   plane) on the level whose step suits s; a node in shadow
-//                   whose blocker lies in P's cone towards the light's disk
-//                   is a blocker of P, at distance tau along the axis; P's own
-//                   ray to c is one more. No blocker: P is lit (S = 1, no
-//                   segment test); P's ray and every searched node in
-//                   shadow: S = 0 (umbra, no segment test).
-//   radius          w = R tau / (d - tau) (the penumbra's half-width at P,
-//                   tau the blockers' mean distance), r = kKernel * w.
-//   interpolation   rule (2) with radius r on the level of step h 2^L with
-//                   2 <= r / (h 2^L) < 4 (level 0 below that; r < 0.75 h:
-//                   P's own shadow ray, the penumbra being narrower than the
-//                   grid can show).
+//   own ray         P's shadow ray to c (rt's, in 16-wide packets per pixel
+//                   block): its transmittance, and where an opaque surface
+//                   blocks it, that blocker's distance (a closest-hit ray).
+//   blocker search  the nodes within s = R/2 of P in front of its tangent
+//                   plane, on the level with 2 <= s / step < 4; a node in
+//                   shadow whose blocker lies in P's cone towards the light's
+//                   disk is a blocker of P at distance tau along the axis,
+//                   weighted (1 - |x - P|^2 / s^2)^2; P's own blocker weighs 1.
+//                   A pixel block on one smooth surface shares one search.
+//                   No blocker, P's ray lit and every node searched lit:
+//                   S = 1 (no segment test).
+//   radius          w = R tau / (d - tau), tau the blockers' weighted mean:
+//                   the penumbra's half-width at P; r = kKernel * w, at most
+//                   kKernel * 8 R.
+//   interpolation   rule (2) with radius r on the level of step h_L with
+//                   2 <= r / h_L < 4 (the finest level below that; r < 0.75
+//                   of the finest step: P's own ray, a penumbra narrower than
+//                   the grid can show). Where every node of the ball holds one
+//                   value, that value, with no segment test (the mean of any
+//                   non-empty subset).
 // S holds the cosine too (includes_cosine): the mean over the light's disk
-// of max(0, cos), unshadowed, times the interpolated visibility.
+// (32 fixed points, as method area's disk) of max(0, cos), unshadowed, times
+// the interpolated visibility.
 //
-// Levels: node (i, j, k) of level L is node 2^L (i, j, k) of the base grid
-// (step h, the scene's render.lightmesh.h), so every query point is a node
-// of the grid the module was given. Node values and blocker distances live
-// in 4x4x4 bricks per level and light, computed whole on first use: a node's
-// value is a function of its brick alone, whichever thread or pixel asked,
-// so the image does not depend on the thread count. Blocker distances come
-// from the module (LMM_CAP_BLOCKER_DISTANCE) or, for modules without it,
+// Parameters: render.lightmesh.h (the finest level's step is h / kFinest;
+// levels h 2^L / kFinest up to the one the widest radius needs); each light's
+// radius (lights[].radius or --light-radius). r_over_h is not used.
+//
+// Levels: node (i, j, k) of level L is node 2^L (i, j, k) of the finest
+// grid, so every query point is a node of the grid the module was given.
+// Node values and blocker distances live in 4x4x4 bricks per level and
+// light, computed whole on first use (a module call of up to 64 nodes): a
+// node's value is a function of its brick alone, whichever thread or pixel
+// asked, so the image does not depend on the thread count. Blocker distances
+// come from the module (LMM_CAP_BLOCKER_DISTANCE) or, for modules without it,
 // from the host's Embree rays (one closest-hit ray per shadowed node).
 //
-// Limits: one blocker depth per point and light (the mean of those found):
-// where blockers at very different depths overlap, the penumbra is sized by
-// their mean. The search sees blockers up to the middle of the way to the
-// light off P's own ray (farther ones only on it). Radius 0: P's shadow ray,
-// exactly `rt`'s term.
+// Limits: one blocker depth per point and light (the weighted mean of those
+// found): where blockers at very different depths overlap, the penumbra is
+// sized by their mean. The search sees blockers off P's own ray up to about
+// a third of the way to the light (nodes near P see nothing nearer the light
+// than that in P's cone; farther ones only on P's own ray). Secondary hits
+// (mirrors, glass) search and interpolate point by point. Radius 0: P's
+// shadow ray, exactly `rt`'s term.
 #pragma once
 #include <tbb/combinable.h>
 
