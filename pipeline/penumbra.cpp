@@ -499,6 +499,11 @@ nlohmann::json PenumbraMesh::stats() const {
           {"search_node_reads", search_reads_.load()},
           {"bricks", bricks_.load()},
           {"node_queries", node_queries_.load()},
+          // The fixed method's names for what the bench reports: nodes
+          // computed (whole bricks, every level), all of them on demand.
+          {"nodes_touched", node_queries_.load()},
+          {"node_rays", node_queries_.load()},
+          {"mask_bytes", 0},
           {"bytes", bricks_.load() * sizeof(Brick)},
           {"blocker_distances", host_distances_ ? "host rays" : "module"},
           {"host_blocker_rays", host_blocker_rays_.load()}};

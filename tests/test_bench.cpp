@@ -193,9 +193,13 @@ TEST_CASE("cli: lmm bench --quick writes every output", "[bench][cli]") {
       REQUIRE(col(row, "r_over_h") == "2.1");
       REQUIRE(std::stoull(col(row, "nodes_touched")) > 0);
       REQUIRE(std::stoull(col(row, "segment_tests")) > 0);
-      // One repetition: each ratio is its stage's time over its replay.
+      // One repetition: each ratio is its stage's time over its replay
+      // (--penumbra light has no fill stage: its nodes are made in shade).
+      const bool light = method.size() > 6 && method.substr(method.size() - 6) == ":light";
+      if (light) REQUIRE(col(row, "fill_ratio").empty());
       for (const char* stage : {"lightmesh_fill", "shade"}) {
         const std::string s = stage, e = s == "shade" ? "shade" : "fill";
+        if (light && e == "fill") continue;
         INFO(stage);
         REQUIRE(std::stod(col(row, e + "_ratio")) ==
                 Approx(std::stod(col(row, s + "_s")) / std::stod(col(row, e + "_embree_s")))
@@ -209,11 +213,11 @@ TEST_CASE("cli: lmm bench --quick writes every output", "[bench][cli]") {
     }
     if (col(row, "method") == "lmm+embree") REQUIRE(std::stod(col(row, "embree_rmse")) == 0.0);
   }
-  std::set<std::string> expected{"rt", "area:4", "area:16", "area:64"};
+  std::set<std::string> expected{"rt", "area:4", "area:16", "area:64", "lmm+embree:light"};
   for (const std::string& m : usable) expected.insert("lmm+" + m);
   REQUIRE(methods == expected);
   REQUIRE(rows == expected.size());
-  REQUIRE(equal_time_rows == usable.size());  // one per lmm row
+  REQUIRE(equal_time_rows == usable.size() + 1);  // one per lmm row, lmm+embree:light too
   REQUIRE_THAT(err, Contains("area reference (256 samples) rendered"));
 
   const std::string html = read_text(d / "out" / "index.html");
