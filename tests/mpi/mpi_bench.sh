@@ -2,7 +2,8 @@
 # CTest: `mpirun -np 2 lmm bench` against one process (docs/mpi.md).
 #   usage: mpi_bench.sh CASE LMM MPIEXEC HAVE_MPI SCENES_DIR WORK_DIR
 # CASE bench-same: a small matrix (gazebo and park at 32² and 64², rt,
-#   lmm+embree, lmm+gl-shadowmap, area:4, area:16 and their equal-time runs,
+#   lmm+embree, lmm+gl-shadowmap, lmm+embree:light, area:4, area:16 and the
+#   equal-time runs,
 #   2 repetitions, area:16 references not cached) with one process and with
 #   2 ranks. Tolerance 0: bench.csv without its timing columns (the *_s,
 #   *_ratio and peak_rss_bytes columns; an equal-time row's sample count
@@ -26,7 +27,7 @@ mpi=("$mpiexec" --oversubscribe --mca btl self,vader)
 rm -rf "$work/$case_" && mkdir -p "$work/$case_" && cd "$work/$case_" || exit 1
 
 args=(--scenes gazebo,park --sizes 32,64 --h 2 --r-over-h 2.1
-      --methods rt,lmm+embree,lmm+gl-shadowmap,area:4,area:16 --reference area:16
+      --methods rt,lmm+embree,lmm+gl-shadowmap,lmm+embree:light,area:4,area:16 --reference area:16
       --repeat 2 --node-samples 8 --thumb 32 --threads 1)
 
 # bench.csv without the columns that are times (see above).

@@ -180,7 +180,8 @@ std::string ref_key(int scene, int size, int samples) {
 
 // The cells of the report loop (run.cpp's run_in_out, the same order): per
 // scene and size rt, the references not cached, the area rows, then per h,
-// r/h and lmm method the lmm row and its equal-time row (cells later).
+// r/h and lmm method the lmm row and its equal-time row (cells later);
+// lmm+MODULE:light rows (no r/h) only with the first r/h.
 Matrix make_matrix(const Options& o, const MethodPlan& plan, const std::set<std::string>& cached) {
   Matrix mx;
   std::vector<int> area_methods, lmm_methods;
@@ -212,8 +213,11 @@ Matrix make_matrix(const Options& o, const MethodPlan& plan, const std::set<std:
       for (double h : o.h)
         for (double q : o.r_over_h)
           for (size_t k = 0; k < lmm_methods.size(); ++k) {
+            const Method& m = plan.methods[size_t(lmm_methods[k])];
+            if (m.light && q != o.r_over_h.front()) continue;  // light rows: once per h
             Cell c{false, s, size, lmm_methods[k]};
-            c.h = h, c.q = q, c.nodes = k > 0 && o.node_samples > 0;
+            c.h = h, c.q = q;
+            c.nodes = k > 0 && !m.light;  // the loop's node_disagreement (any --node-samples)
             const int lmm_row = add_row(c);
             if (!equal_time) continue;
             mx.equal_time.push_back({int(mx.rows.size()), lmm_row, area_rows});
