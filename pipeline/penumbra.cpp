@@ -98,7 +98,10 @@ PenumbraMesh::~PenumbraMesh() {
 void PenumbraMesh::ball_box(int L, glm::vec3 p, float r, glm::ivec3& lo, glm::ivec3& hi) const {
   const Level& lv = levels_[size_t(L)];
   const glm::dvec3 q = (glm::dvec3(p) - lv.grid.origin) / lv.grid.h;
-  const double rh = double(r) / lv.grid.h;
+  // Capped at the lattice's size: a radius beyond it (a light of radius 1e9)
+  // covers the whole lattice, and the bounds must stay ints.
+  const double rh =
+      std::min(double(r) / lv.grid.h, double(lv.grid.dims.x + lv.grid.dims.y + lv.grid.dims.z));
   // One node of slack each side, as for_each_in_ball's rows.
   lo = glm::max(glm::ivec3(glm::ceil(q - rh)) - 1, glm::ivec3(0));
   hi = glm::min(glm::ivec3(glm::floor(q + rh)) + 1, lv.grid.dims - 1);
@@ -171,7 +174,8 @@ void PenumbraMesh::for_each_in_ball(int L, glm::vec3 p, float r, Fn&& fn) const 
   const Level& lv = levels_[size_t(L)];
   const double h = lv.grid.h;
   const glm::dvec3 q = (glm::dvec3(p) - lv.grid.origin) / h;
-  const double rh = double(r) / h;
+  const double rh =
+      std::min(double(r) / h, double(lv.grid.dims.x + lv.grid.dims.y + lv.grid.dims.z));
   const float r2 = r * r;
   const int z0 = std::max(0, int(std::ceil(q.z - rh))),
             z1 = std::min(lv.grid.dims.z - 1, int(std::floor(q.z + rh)));
