@@ -12,17 +12,16 @@ namespace lmm {
 
 namespace {
 
-// The blocker search covers s = kSearch * R around P: blockers up to the
-// middle of the way to the light (P's cone towards the disk has radius R/2
-// there). On the level with 2 <= s / step < 4.
-static const float kSearch = getenv("LMM_KS") ? atof(getenv("LMM_KS")) : 0.5f,
-                   kSearchRatio = getenv("LMM_KSR") ? atof(getenv("LMM_KSR")) : 2.0f;
+// The blocker search covers s = kSearch * R around P, on the level with
+// 2 <= s / step < 4: nodes that near P see the blockers in P's cone towards
+// the disk up to about a third of the way to the light (docs/method.md).
+constexpr float kSearch = 0.5f, kSearchRatio = 2.0f;
 // Interpolation on the level with 2 <= r / step < 4.
-static const float kRatio = getenv("LMM_KR") ? atof(getenv("LMM_KR")) : 2.0f;
+constexpr float kRatio = 2.0f;
 // Below this radius (in base steps) the grid cannot show the penumbra.
 constexpr float kHardBelow = 0.75f;
 // Sample points of the light's disk for its mean cosine.
-constexpr int kCosineSamples = 32;  // error against 4096 below 1e-3 (docs/method.md)
+constexpr int kCosineSamples = 32;
 // The largest penumbra half-width modelled, in light radii (a blocker at
 // 8/9 of the way to the light); wider ones are cut to it.
 constexpr float kWidestPenumbra = 8.0f;
@@ -34,7 +33,6 @@ constexpr float kShareSpread = 0.1f, kShareCos = 0.95f;
 // Nodes of a ball of radius 4 steps (the largest interpolation radius on a
 // level but the coarsest, where the cut caps it): 268 in the whole ball.
 constexpr int kMaxCandidates = 320;
-static const float kKernelX = getenv("LMM_KX") ? atof(getenv("LMM_KX")) : 1.0f;
 
 glm::vec3 side(glm::vec3 ng, glm::vec3 dir) {
   return glm::dot(ng, dir) >= 0.0f ? ng : -ng;
@@ -319,7 +317,6 @@ PenumbraMesh::Estimate PenumbraMesh::estimate(const SurfacePoint& sp, int l, flo
   const glm::vec3 c = scene_.lights[size_t(l)].position;
   const glm::vec3 toc = c - sp.p;
   const float d = glm::length(toc);
-  const glm::vec3 u = toc / d;
 
   // P's own ray to the centre: its blocker, and the hard shadow's value.
   const glm::vec3 org = offset_origin(sp.p, side(sp.ng, toc), sp.scale);
@@ -357,7 +354,7 @@ PenumbraMesh::Estimate PenumbraMesh::estimate(const SurfacePoint& sp, int l, flo
   // tangent plane whose segment from P cuts no surface (hits within the
   // node tolerance of the node not counted), 16 rays to a packet.
   e.path = Path::Interpolated;
-  r *= kKernelX;
+
   e.radius = r;
   e.level = level_for(r, kRatio);
   const float margin = 1e-4f * float(levels_[size_t(e.level)].grid.h);
@@ -412,8 +409,8 @@ PenumbraMesh::Estimate PenumbraMesh::estimate(const SurfacePoint& sp, int l, flo
     e.visibility = cand[0].v;
     return e;
   }
-  for (int c = 0; c < nc; ++c) {
-    const glm::vec3 seg = cand[c].x - o;
+  for (int i = 0; i < nc; ++i) {
+    const glm::vec3 seg = cand[i].x - o;
     const float len = glm::length(seg);
     if (!(len > margin)) continue;
     const float inv = 1.0f / len;
@@ -423,7 +420,7 @@ PenumbraMesh::Estimate PenumbraMesh::estimate(const SurfacePoint& sp, int l, flo
     rays.tnear[k] = 0.0f, rays.tfar[k] = len - margin;
     rays.time[k] = 0.0f, rays.mask[k] = 0xFFFFFFFFu, rays.flags[k] = 0;
     valid[k] = -1;
-    vals[k] = cand[c].v;
+    vals[k] = cand[i].v;
     if (++lanes == 16) flush();
   }
   flush();

@@ -119,7 +119,6 @@ class PenumbraMesh final : public LightVisibility {
   Search search(glm::vec3 p, glm::vec3 normal, int light) const;
 
   int levels() const { return int(levels_.size()); }
-  double level_step(int L) const { return levels_[size_t(L)].grid.h; }
   nlohmann::json stats() const;
 
  private:
