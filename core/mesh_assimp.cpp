@@ -236,12 +236,19 @@ Material map_material(const std::filesystem::path& file, const aiMaterial* am, u
 // its nesting is bounded (kMaxJsonDepth: Assimp's parser recurses), and no
 // node may have two parents. glTF requires disjoint trees, and Assimp copies a
 // shared node once per path to it: 20 nested "diamonds" made 3.1 M nodes,
-// 52 s and 3.7 GB before this check. Anything else wrong is left to Assimp.
+// 52 s and 3.7 GB before this check. A .glb's JSON chunk must lie within
+// the file: Assimp allocates the length the header claims before reading
+// (a 40-byte file asked for 4 GB). Anything else wrong is left to Assimp.
 void check_gltf_json(const std::filesystem::path& file, const std::string& bytes) {
   std::string_view json = bytes;
   if (bytes.size() >= 20 && bytes.compare(0, 4, "glTF") == 0) {
     uint32_t length = 0;
     std::memcpy(&length, bytes.data() + 12, 4);
+    if (uint64_t(length) > bytes.size() - 20)
+      fail(file, fmt::format("the .glb's JSON chunk claims {} bytes but the file has {} after "
+                             "its headers; the file is truncated or its header is wrong, "
+                             "re-export it",
+                             length, bytes.size() - 20));
     json = std::string_view(bytes).substr(20, length);
   }
   if (const std::optional<size_t> deep = json_too_deep(json))

@@ -35,7 +35,10 @@ std::string regression_error(const std::string& target, const std::string& name)
   write_fuzz_meshes(d);
   const fs::path src = kRegressions / target / name;
   REQUIRE(fs::exists(src));
-  const fs::path file = d / (target == "scene" ? "scene.json" : "input." + target);
+  // A regression keeps its extension (a .glb among the gltf target's).
+  const fs::path file =
+      d / (target == "scene" ? fs::path("scene.json")
+                             : fs::path("input").replace_extension(src.extension()));
   fs::copy_file(src, file);
   try {
     if (target == "scene")
@@ -67,6 +70,15 @@ TEST_CASE("hard.fuzz: a glTF data: URI with a bad base64 character", "[hard][fuz
   // lsan.supp); lmm reports the file as one the importer cannot read.
   const std::string msg = regression_error("gltf", "assimp_base64_leak.gltf");
   REQUIRE_THAT(msg, Contains("the glTF importer cannot read it: Invalid base64 char value"));
+}
+
+TEST_CASE("hard.fuzz: a .glb whose JSON chunk claims more bytes than the file has",
+          "[hard][fuzz][errors]") {
+  // fuzz_gltf (CI, out-of-memory): Assimp allocated the claimed length, 4 GB,
+  // before reading a 50-byte file.
+  const std::string msg = regression_error("gltf", "glb_json_chunk_overrun.glb");
+  REQUIRE_THAT(msg, Contains("JSON chunk claims 4009755177 bytes but the file has 30 after its "
+                             "headers"));
 }
 
 // Every stored regression input, including any added without its own case.
