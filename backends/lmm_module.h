@@ -1,4 +1,4 @@
-/* lmm visibility-module contract, ABI version 1 (minor 3).
+/* lmm visibility-module contract, ABI version 1 (minor 4).
  *
  * A visibility module is a shared library that answers one question for the
  * renderer's `lightmesh.fill` stage: how much of point light L reaches each
@@ -7,22 +7,29 @@
  *
  * This header is the whole contract: plain C, no C++ types or exceptions cross
  * it. A module exports one function, lmm_module_entry_v1, returning a static
- * table. The host checks abi_version and struct_size before using anything
- * else, loads modules with dlopen(RTLD_NOW | RTLD_LOCAL) and never unloads
- * them. See backends/reference/ for a complete module in one C file.
+ * table (LMM_MODULE_DEFINE_ENTRY below writes it). The host checks abi_version
+ * and struct_size before using anything else, loads modules with
+ * dlopen(RTLD_NOW | RTLD_LOCAL) and never unloads them. Everything the host
+ * knows of a module comes from its table: name and alias, capabilities, the
+ * options create() takes (ABI 1.4), which of them the host fills in. See
+ * backends/reference/ for a complete module in one C file.
  *
  * Lifetime: probe -> create -> set_scene -> query* -> destroy.
  * Errors: a call returning non-zero (or create returning NULL) leaves a
- * message for last_error(ctx) (last_error(NULL) after a failed create).
+ * message for last_error(ctx). After a failed create, last_error(NULL) gives
+ * that message to the thread that called create: keep it in thread-local
+ * storage, since create may run on several threads at once.
  *
  * Threading: probe and create may be called from any thread. On one context
  * the host never runs set_scene, stats_json or destroy at the same time as
  * any other call; query runs concurrently with other queries only when the
  * module declares LMM_CAP_THREAD_SAFE_QUERY (else the host serialises it).
- * A string returned by last_error or stats_json stays valid until the next
- * set_scene, stats_json or destroy on that context (so a message left by a
- * failing query survives concurrent queries). struct_size fields are checked
- * with >=: a later minor version may append members.
+ * A string returned by last_error(ctx) or stats_json(ctx) stays valid until
+ * the next set_scene, stats_json or destroy on that context (so a message
+ * left by a failing query survives concurrent queries); last_error(NULL)'s
+ * until the calling thread's next create. struct_size fields are checked
+ * with >=: a later minor version may append members, and a module reads a
+ * member of a host struct only when struct_size covers it.
  * Transparency: kt is applied once per surface crossing; a module must not
  * count hits within `tolerance` of the query point, nor at the light itself.
  */
@@ -38,7 +45,7 @@ extern "C" {
 
 #define LMM_MODULE_ABI_VERSION 1u
 /* Minor versions append members (struct_size tells which are present). */
-#define LMM_MODULE_ABI_MINOR 3u
+#define LMM_MODULE_ABI_MINOR 4u
 #define LMM_MODULE_ENTRY_SYMBOL "lmm_module_entry_v1"
 
 /* Capability flags. */
@@ -57,6 +64,26 @@ enum {
    * not NULL. Used by `--penumbra light` (a host without it traces them). */
   LMM_CAP_BLOCKER_DISTANCE = 1u << 3
 };
+
+/* Since ABI 1.4: settings the host supplies to options that declare them
+ * (lmm_option_desc.host_setting), when the user's options do not name the
+ * key: the host appends "key=VALUE" to the string create() gets. */
+enum {
+  LMM_HOST_SETTING_NONE = 0,
+  /* The host's worker-thread count (`--threads`, default all cores), a
+   * decimal integer >= 1. */
+  LMM_HOST_SETTING_THREADS = 1
+};
+
+/* Since ABI 1.4: one key create() accepts, for `lmm modules` and for the
+ * host's settings. Strings are static, NUL-terminated, one line each. */
+typedef struct lmm_option_desc {
+  const char* name;          /* the key of "key=value": no '=' or ',' */
+  const char* type;          /* the values it takes, for users: "int >= 0", "cpu|gpu" */
+  const char* default_value; /* what the module uses when the key is absent */
+  const char* help;          /* what it does, one line */
+  uint32_t host_setting;     /* LMM_HOST_SETTING_*: what the host fills in, NONE for none */
+} lmm_option_desc;
 
 typedef struct lmm_object_desc {
   const float* positions;    /* 3 floats per vertex, world space */
@@ -130,7 +157,8 @@ typedef struct lmm_module_v1 {
    * never NULL, "" when there was none. */
   const char* (*last_error)(void* ctx);
   /* Module statistics as one JSON object (e.g. {"gpu_ms": 1.5}), valid until
-   * the next call on ctx; "{}" when there are none. */
+   * the next set_scene, stats_json or destroy on ctx; "{}" when there are
+   * none. */
   const char* (*stats_json)(void* ctx);
 
   /* Since ABI 1.2 (present when struct_size >= LMM_MODULE_SIZE_V1_2; used
@@ -157,15 +185,47 @@ typedef struct lmm_module_v1 {
    * enough. Serialised like query. 0 = ok. */
   int (*query_blockers)(void* ctx, uint32_t light, const float* points, uint32_t count,
                         float* out, float* dist);
+
+  /* Since ABI 1.4 (present when struct_size >= LMM_MODULE_SIZE_V1_4). The
+   * keys create() accepts, option_count of them (options may be NULL when
+   * option_count is 0): `lmm modules` prints them, and the host appends
+   * "key=VALUE" for an option with a host_setting the user did not give. A
+   * module without them (ABI <= 1.3) gets the user's options as they are. */
+  const lmm_option_desc* options;
+  uint32_t option_count;
+  /* Another name users may select the module by (`--visibility ALIAS`,
+   * `--camera-depth ALIAS`), e.g. "gl" for gl-shadowmap; NULL for none. A
+   * module's own name takes precedence over another module's alias. */
+  const char* alias;
 } lmm_module_v1;
 
 /* Table sizes by minor version: a 1.0/1.1 module has no camera_depth. */
 #define LMM_MODULE_SIZE_V1_0 (offsetof(lmm_module_v1, stats_json) + sizeof(void*))
 #define LMM_MODULE_SIZE_V1_2 (offsetof(lmm_module_v1, camera_depth) + sizeof(void*))
 #define LMM_MODULE_SIZE_V1_3 (offsetof(lmm_module_v1, query_blockers) + sizeof(void*))
+#define LMM_MODULE_SIZE_V1_4 (offsetof(lmm_module_v1, alias) + sizeof(void*))
 
 /* The one symbol a module exports. */
 typedef const lmm_module_v1* (*lmm_module_entry_v1_fn)(void);
+
+/* Since ABI 1.4: the export, in C and C++ alike (C linkage, default
+ * visibility in a library built with hidden visibility). A module ends with
+ *   static const lmm_module_v1 k_module = {.abi_version = ..., ...};
+ *   LMM_MODULE_DEFINE_ENTRY(k_module)
+ * (designated initializers: C99, or C++20 in declaration order). */
+#if defined(_WIN32)
+#define LMM_MODULE_EXPORT_ATTRIBUTE __declspec(dllexport)
+#else
+#define LMM_MODULE_EXPORT_ATTRIBUTE __attribute__((visibility("default")))
+#endif
+#ifdef __cplusplus
+#define LMM_MODULE_EXPORT extern "C" LMM_MODULE_EXPORT_ATTRIBUTE
+#else
+#define LMM_MODULE_EXPORT LMM_MODULE_EXPORT_ATTRIBUTE
+#endif
+#define LMM_MODULE_DEFINE_ENTRY(table)                              \
+  LMM_MODULE_EXPORT const lmm_module_v1* lmm_module_entry_v1(void); \
+  LMM_MODULE_EXPORT const lmm_module_v1* lmm_module_entry_v1(void) { return &(table); }
 
 #ifdef __cplusplus
 }

@@ -86,10 +86,6 @@ HitBuffer camera_depth_embree(const Scene& scene, const EmbreeKernel& es, bool r
 
 namespace lmm {
 
-std::string camera_depth_module_name(const std::string& option) {
-  return option == "gl" ? "gl-shadowmap" : option;
-}
-
 namespace {
 
 // Moller-Trumbore in double without early rejection: the ray's parameters on

@@ -2,9 +2,9 @@
 // (object, triangle, barycentrics, t), and its hit point and normals (rebuilt
 // from the triangle in double: the exact point, whoever found the triangle).
 // Served by Embree 16-wide ray packets over 4x4 pixel blocks, or (--camera-
-// depth NAME, NAME "gl" meaning the module gl-shadowmap) by a module with
-// LMM_CAP_CAMERA_DEPTH that names each pixel's triangle; the hit on it is
-// then rebuilt here from the pixel's ray.
+// depth NAME: a module's name, the alias it declares, or a path) by a module
+// with LMM_CAP_CAMERA_DEPTH that names each pixel's triangle; the hit on it
+// is then rebuilt here from the pixel's ray.
 #pragma once
 #include <atomic>
 #include <string>
@@ -71,10 +71,6 @@ HitBuffer camera_depth_embree(const Scene& scene, const EmbreeKernel& es, bool r
 // run it on the tiles dealt to their process, pipeline/peers.h).
 void camera_depth_embree_tile(const Tracer& tracer, const CameraRays& cam, const Tile& t,
                               HitBuffer& buf);
-
-// The module name --camera-depth NAME selects: "gl" is gl-shadowmap's camera
-// depth; any other name is a module name (or path) as for --visibility.
-std::string camera_depth_module_name(const std::string& option);
 
 struct ModuleDepthStats {
   uint64_t hits = 0;      // pixels whose ray meets the module's triangle

@@ -26,7 +26,74 @@ std::vector<std::string> split(const std::string& s, char sep) {
   return out;
 }
 
+// A string a module declared: NULL reads as "", and it must be one line.
+std::string declared(const std::string& file, const char* s, const std::string& what) {
+  const std::string v = s ? s : "";
+  if (v.find('\n') != std::string::npos || v.size() > 1000)
+    throw std::runtime_error(
+        fmt::format("{}: the module's {} is not one line of at most 1000 "
+                    "characters; fix the module's table",
+                    file, what));
+  return v;
+}
+
+// ABI 1.4's alias and options, checked: the host builds option strings and
+// selects by them.
+void read_declarations(const std::string& f, const lmm_module_v1& t, ModuleInfo& m) {
+  m.declares_options = true;
+  m.alias = declared(f, t.alias, "alias");
+  if (m.alias.find_first_of("/=, ") != std::string::npos)
+    throw std::runtime_error(fmt::format(
+        "{}: the module's alias \"{}\" has a '/', '=', ',' or space; fix the module's table", f,
+        m.alias));
+  constexpr uint32_t kMaxOptions = 256;
+  if (t.option_count > kMaxOptions || (t.option_count && !t.options))
+    throw std::runtime_error(
+        fmt::format("{}: the module declares {} options {}; fix the "
+                    "module's table (at most {}, and a non-NULL array)",
+                    f, t.option_count, t.options ? "" : "with no array", kMaxOptions));
+  for (uint32_t i = 0; i < t.option_count; ++i) {
+    const lmm_option_desc& d = t.options[i];
+    const std::string what = fmt::format("options[{}]", i);
+    ModuleOption o{declared(f, d.name, what + ".name"), declared(f, d.type, what + ".type"),
+                   declared(f, d.default_value, what + ".default_value"),
+                   declared(f, d.help, what + ".help"), d.host_setting};
+    if (o.name.empty() || o.name.find_first_of("=, ") != std::string::npos)
+      throw std::runtime_error(fmt::format(
+          "{}: the module's {}.name \"{}\" is empty or has a '=', ',' or space; fix the "
+          "module's table",
+          f, what, o.name));
+    if (o.host_setting > LMM_HOST_SETTING_THREADS)
+      throw std::runtime_error(fmt::format(
+          "{}: the module's option {} asks for host setting {}, which this lmm does not know "
+          "(it knows {} = threads); rebuild the module against this lmm's lmm_module.h",
+          f, o.name, o.host_setting, int(LMM_HOST_SETTING_THREADS)));
+    m.options.push_back(std::move(o));
+  }
+}
+
+// Whether the "key=value,key=value" string `options` names `key`.
+bool names_key(const std::string& options, const std::string& key) {
+  for (const std::string& kv : split(options, ','))
+    if (kv.substr(0, kv.find('=')) == key) return true;
+  return false;
+}
+
 }  // namespace
+
+std::string options_with_host_settings(const ModuleInfo& m, const std::string& user, int threads) {
+  std::string out = user;
+  for (const ModuleOption& o : m.options) {
+    if (o.host_setting != LMM_HOST_SETTING_THREADS || names_key(user, o.name)) continue;
+    if (!out.empty()) out += ',';
+    out += fmt::format("{}={}", o.name, threads);
+  }
+  return out;
+}
+
+std::string name_and_alias(const ModuleInfo& m) {
+  return m.alias.empty() ? m.name : fmt::format("{} (alias {})", m.name, m.alias);
+}
 
 std::vector<std::string> disabled_modules_from_env() {
   const char* env = std::getenv("LMM_DISABLE_MODULES");
@@ -86,6 +153,11 @@ ModuleInfo open_module(const fs::path& file, bool probe) {
     m.capabilities &= ~uint32_t(LMM_CAP_CAMERA_DEPTH);
   if (t->struct_size < LMM_MODULE_SIZE_V1_3 || !t->query_blockers)
     m.capabilities &= ~uint32_t(LMM_CAP_BLOCKER_DISTANCE);
+  m.abi_minor = t->struct_size >= LMM_MODULE_SIZE_V1_4   ? 4
+                : t->struct_size >= LMM_MODULE_SIZE_V1_3 ? 3
+                : t->struct_size >= LMM_MODULE_SIZE_V1_2 ? 2
+                                                         : 0;  // 1.0 and 1.1 tables are alike
+  if (m.abi_minor >= 4) read_declarations(f, *t, m);
   if (probe) probe_module(m);
   return m;
 }
@@ -186,13 +258,30 @@ ModuleInfo ModuleRegistry::select(const std::string& name_or_path, const std::st
                                    name_or_path, m.name, m.probe_message, listing_of_usable()));
     return m;
   }
-  for (ModuleInfo& m : modules_) {
-    if (m.name != name_or_path) continue;
+  // A name first: an alias never hides another module's name.
+  auto named = std::find_if(modules_.begin(), modules_.end(),
+                            [&](const ModuleInfo& m) { return m.name == name_or_path; });
+  if (named == modules_.end())
+    named = std::find_if(modules_.begin(), modules_.end(),
+                         [&](const ModuleInfo& m) { return m.alias == name_or_path; });
+  if (named != modules_.end()) {
+    ModuleInfo& m = *named;
     probe_module(m);
     if (!m.usable)
       throw InputError(fmt::format("{} {}: the module is unusable here: {}; {}", what, name_or_path,
                                    m.probe_message, listing_of_usable()));
     return m;
+  }
+  // A file named like the module that did not load: its reason, not "no such".
+  const std::string stem = "lmm_module_" + name_or_path;
+  for (const ModuleLoadFailure& f : failures_) {
+    std::string s = f.file.stem().string();
+    std::replace(s.begin(), s.end(), '_', '-');
+    std::string want = stem;
+    std::replace(want.begin(), want.end(), '_', '-');
+    if (s == want)
+      throw InputError(fmt::format("{} {}: {} was found but did not load: {}; {}", what,
+                                   name_or_path, f.file.string(), f.reason, listing_of_usable()));
   }
   throw InputError(
       fmt::format("{} {}: no such module; {}", what, name_or_path, listing_of_usable()));

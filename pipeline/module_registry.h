@@ -15,10 +15,20 @@
 
 namespace lmm {
 
+// One key of a module's create() options (ABI 1.4's lmm_option_desc).
+struct ModuleOption {
+  std::string name, type, default_value, help;
+  uint32_t host_setting = LMM_HOST_SETTING_NONE;
+};
+
 struct ModuleInfo {
   std::filesystem::path file;
   const lmm_module_v1* table = nullptr;
   std::string name, version, description;
+  std::string alias;                  // "" for none (ABI 1.4)
+  uint32_t abi_minor = 0;             // the newest minor version its table's size covers
+  bool declares_options = false;      // ABI >= 1.4: `options` is the whole list
+  std::vector<ModuleOption> options;  // the keys create() takes (ABI 1.4)
   uint32_t capabilities = 0;
   bool usable = false;
   bool disabled = false;      // named in the registry's disabled list
@@ -43,6 +53,14 @@ void probe_module(ModuleInfo& m);
 // The names in LMM_DISABLE_MODULES (comma-separated; empty when unset).
 std::vector<std::string> disabled_modules_from_env();
 
+// The option string create() gets: `user` (the --module-options string) with
+// "key=VALUE" appended for each option declaring a host setting whose key
+// `user` does not name (LMM_HOST_SETTING_THREADS: `threads`).
+std::string options_with_host_settings(const ModuleInfo& m, const std::string& user, int threads);
+
+// "name (alias ALIAS)" or "name".
+std::string name_and_alias(const ModuleInfo& m);
+
 // Capability names, e.g. {"transparent-occluders", "thread-safe"}.
 std::vector<std::string> capability_list(uint32_t caps);
 // The same comma-separated ("none" for none).
@@ -63,9 +81,10 @@ class ModuleRegistry {
   const std::vector<ModuleInfo>& modules() const;
   const std::vector<ModuleLoadFailure>& failures() const { return failures_; }
 
-  // A usable module by name, or a module file by path (a name with a '/').
-  // Throws InputError naming `what` (e.g. "--visibility") and listing the
-  // usable modules when it is missing or unusable.
+  // A usable module by name or alias (a name first), or a module file by path
+  // (a name with a '/'). Throws InputError naming `what` (e.g.
+  // "--visibility") and listing the usable modules when it is missing or
+  // unusable, with the loader's reason when a file of that name failed.
   ModuleInfo select(const std::string& name_or_path, const std::string& what) const;
 
  private:

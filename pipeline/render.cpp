@@ -224,17 +224,16 @@ RenderResult render(const Scene& scene, const RenderOptions& opt) {
     }
   }
   if (scene.render.camera_depth != "embree") {
-    // camera.depth by a module: "gl" names gl-shadowmap (camera_depth.h).
-    const std::string name = camera_depth_module_name(scene.render.camera_depth);
+    // camera.depth by a module (its name, its alias or a path).
     try {
-      depth_info = registry().select(name, "--camera-depth " + scene.render.camera_depth + ":");
+      depth_info = registry().select(scene.render.camera_depth, "--camera-depth");
     } catch (const InputError& e) {
       throw InputError(fmt::format("{}; or use --camera-depth embree", e.what()));
     }
     if (!(depth_info->capabilities & LMM_CAP_CAMERA_DEPTH))
       throw InputError(fmt::format(
           "--camera-depth {}: module {} has no camera-depth stage; use --camera-depth embree "
-          "or gl",
+          "or a module whose capabilities list camera-depth (lmm modules)",
           scene.render.camera_depth, depth_info->name));
   }
 
@@ -265,10 +264,8 @@ RenderResult render(const Scene& scene, const RenderOptions& opt) {
     std::unique_ptr<PenumbraMesh> penumbra;
     if (lmm) {
       auto ts = Clock::now();
-      std::string options = opt.module_options;
-      if (options.empty() && module_info->name == "embree")
-        options = fmt::format("threads={}", threads);
-      module = std::make_unique<VisibilityModule>(*module_info, options);
+      module = std::make_unique<VisibilityModule>(
+          *module_info, options_with_host_settings(*module_info, opt.module_options, threads));
       module->set_scene(scene, float(grid->h * 1e-4), &*grid);
       if (sized) {
         penumbra = std::make_unique<PenumbraMesh>(scene, es, *module, *grid);

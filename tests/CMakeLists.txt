@@ -30,6 +30,26 @@ target_link_libraries(lmm_test_opaque PRIVATE m)
 set_target_properties(lmm_test_opaque PROPERTIES PREFIX "" C_VISIBILITY_PRESET hidden
   LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/fixtures)
 add_dependencies(lmm_tests lmm_test_opaque)
+# ABI 1.4 declarations (options, a host setting, an alias), and a table whose
+# option name the host must refuse.
+foreach(fixture declares bad_option)
+  add_library(lmm_test_${fixture} MODULE modules/declares_module.c)
+  target_include_directories(lmm_test_${fixture} PRIVATE ${CMAKE_SOURCE_DIR})
+  set_target_properties(lmm_test_${fixture} PROPERTIES PREFIX "" C_STANDARD 11 C_VISIBILITY_PRESET hidden
+    LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/fixtures)
+  add_dependencies(lmm_tests lmm_test_${fixture})
+endforeach()
+target_compile_definitions(lmm_test_bad_option PRIVATE BAD_OPTION_NAME)
+# Modules built from older contract headers (ABI 1.0 and 1.2): the reference
+# module of that time, which must still load and give the same image.
+foreach(abi 1_0 1_2)
+  add_library(lmm_test_abi_${abi} MODULE modules/old_reference_module.c)
+  target_include_directories(lmm_test_abi_${abi} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/modules/abi_${abi})
+  target_link_libraries(lmm_test_abi_${abi} PRIVATE m)
+  set_target_properties(lmm_test_abi_${abi} PROPERTIES PREFIX "" C_STANDARD 11 C_EXTENSIONS OFF C_VISIBILITY_PRESET hidden
+    LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/fixtures)
+  add_dependencies(lmm_tests lmm_test_abi_${abi})
+endforeach()
 add_dependencies(lmm_tests lmm_module_embree lmm_module_reference)
 if(TARGET lmm_module_gl_shadowmap)
   add_dependencies(lmm_tests lmm_module_gl_shadowmap)

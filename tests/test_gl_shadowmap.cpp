@@ -246,7 +246,7 @@ void check_camera_depth(const Scene& scene) {
   std::vector<KernelObject> objs = kernel_objects(scene);
   EmbreeKernel k(objs, 2);
   ModuleRegistry reg({LMM_MODULE_DIR});
-  VisibilityModule gl(reg.select(camera_depth_module_name("gl"), "test"), "");
+  VisibilityModule gl(reg.select("gl", "test"), "");
   gl.set_scene(scene, 0.0f);
   const HitBuffer a = camera_depth_embree(scene, k, false, nullptr, nullptr);
   ModuleDepthStats ds;

@@ -13,6 +13,7 @@
 
 #include "core/error.h"
 #include "core/image.h"
+#include "core/metrics.h"
 #include "core/scene.h"
 #include "pipeline/module_registry.h"
 #include "pipeline/visibility_module.h"
@@ -134,6 +135,36 @@ TEST_CASE("modules: missing or unusable modules give errors that list the usable
   }
   REQUIRE_THAT(e,
                Contains("unusable here") && Contains("no frobnicator found") && Contains("embree"));
+
+  // A file named for the module that failed to load: its reason, not "no such".
+  TempDir d("failed_name");
+  fs::copy_file(fs::path(LMM_FIXTURE_DIR) / "lmm_test_bad_abi.so", d / "lmm_module_fake.so");
+  ModuleRegistry with_fake({LMM_MODULE_DIR, d.path});
+  e.clear();
+  try {
+    with_fake.select("fake", "--visibility");
+  } catch (const InputError& err) {
+    e = err.what();
+  }
+  REQUIRE_THAT(e, Contains("--visibility fake: ") &&
+                      Contains("lmm_module_fake.so was found but "
+                               "did not load") &&
+                      Contains("ABI version 999") && Contains("usable modules: embree"));
+}
+
+TEST_CASE("modules: --visibility and --module-options with a method that has no light mesh",
+          "[modules][cli][errors]") {
+  TempDir d("vis_rt");
+  small_scene(d);
+  for (const char* opt : {"--visibility reference", "--module-options threads=1"}) {
+    INFO(opt);
+    std::string err;
+    CHECK(run_lmm(fmt::format("render {} -o {} --method rt {}", (d / "scene.json").string(),
+                              (d / "o.png").string(), opt),
+                  &err) == 1);
+    CHECK_THAT(err, Contains("applies to --method lmm only (this render's method is rt)"));
+    CHECK_FALSE(fs::exists(d / "o.png"));
+  }
 }
 
 TEST_CASE("modules: LMM_DISABLE_MODULES switches a module off", "[modules]") {
@@ -352,7 +383,96 @@ TEST_CASE("modules: lmm modules --json lists every module and every load failure
           Json({"transparent-occluders", "thread-safe", "blocker-distance"}));
   REQUIRE_THAT(embree->at("path").get<std::string>(), Contains("lmm_module_embree.so"));
   REQUIRE_THAT(embree->at("reason").get<std::string>(), Contains("Embree"));
+  // Options as the module declares them (ABI 1.4).
+  REQUIRE(embree->at("abi").at("minor") == 4);
+  REQUIRE(embree->at("declares_options") == true);
+  REQUIRE(embree->at("options").size() == 1);
+  REQUIRE(embree->at("options")[0].at("name") == "threads");
+  REQUIRE(embree->at("options")[0].at("default") == "0");
+  REQUIRE(embree->at("options")[0].at("host_setting") == "threads");
   REQUIRE(j.at("failures").size() == 1);
   REQUIRE_THAT(j.at("failures")[0].at("reason").get<std::string>(), Contains("ABI version 999"));
   REQUIRE_THAT(j.at("search_path")[0].get<std::string>(), Contains("lmm_test_bad_abi.so"));
+}
+
+TEST_CASE("modules: an ABI 1.4 module's options, host setting and alias reach the host",
+          "[modules]") {
+  const fs::path fixtures(LMM_FIXTURE_DIR);
+  ModuleRegistry reg({LMM_MODULE_DIR, fixtures / "lmm_test_declares.so"}, {});
+  const ModuleInfo embree = reg.select("embree", "--visibility");
+  // A name wins over another module's alias ("declares" calls itself embree).
+  REQUIRE(embree.file.filename() == "lmm_module_embree.so");
+  REQUIRE(embree.abi_minor == 4);
+  REQUIRE(embree.options.size() == 1);
+  REQUIRE(embree.options[0].name == "threads");
+  REQUIRE(embree.options[0].host_setting == LMM_HOST_SETTING_THREADS);
+  // The host appends what the user did not give, and only that.
+  CHECK(options_with_host_settings(embree, "", 3) == "threads=3");
+  CHECK(options_with_host_settings(embree, "threads=1", 3) == "threads=1");
+  const ModuleInfo dec = reg.select(fixtures / "lmm_test_declares.so", "--visibility");
+  REQUIRE(dec.alias == "embree");
+  REQUIRE(dec.options.size() == 2);
+  CHECK(dec.options[1].name == "mode");
+  CHECK(dec.options[1].default_value == "exact");
+  CHECK(options_with_host_settings(dec, "mode=fast", 5) == "mode=fast,workers=5");
+  CHECK(options_with_host_settings(dec, "workers=2,mode=fast", 5) == "workers=2,mode=fast");
+  const ModuleInfo ref = reg.select("reference", "--visibility");
+  REQUIRE(ref.declares_options);
+  CHECK(ref.options.empty());
+  CHECK(options_with_host_settings(ref, "", 3) == "");
+
+  // In a render: the module's create() gets the host's --threads.
+  TempDir d("declares");
+  small_scene(d);
+  std::string err;
+  REQUIRE(run_lmm(fmt::format("render {} -o {} --size 16x12 --method lmm --h 0.5 --threads 2 -q "
+                              "--visibility {} --module-options mode=fast --stats-json {}",
+                              (d / "scene.json").string(), (d / "o.png").string(),
+                              (fixtures / "lmm_test_declares.so").string(),
+                              (d / "stats.json").string()),
+                  &err) == 0);
+  INFO(err);
+  const Json st = Json::parse(read_text(d / "stats.json"));
+  CHECK(st.at("lightmesh").at("module_stats").at("create_options") == "mode=fast,workers=2");
+
+  // A table whose option name cannot be passed is refused, naming it.
+  REQUIRE_THAT(open_error(fixtures / "lmm_test_bad_option.so"),
+               Contains("options[0].name \"a=b\""));
+}
+
+TEST_CASE("modules: modules built from the ABI 1.0 and 1.2 headers load and render as today's",
+          "[modules]") {
+  TempDir d("oldabi");
+  small_scene(d);
+  const std::string args = fmt::format(
+      "render {} --size 40x30 --method lmm --h 0.25 --threads 2 -q", (d / "scene.json").string());
+  std::string err;
+  REQUIRE(run_lmm(fmt::format("{} -o {} --visibility reference", args, (d / "now.exr").string()),
+                  &err) == 0);
+  const Image now = read_image(d / "now.exr");
+  for (const auto& [abi, minor] : {std::pair{"1_0", 0u}, std::pair{"1_2", 2u}}) {
+    const fs::path so = fs::path(LMM_FIXTURE_DIR) / fmt::format("lmm_test_abi_{}.so", abi);
+    INFO(so);
+    const ModuleInfo m = open_module(so);
+    CHECK(m.abi_minor == minor);
+    CHECK(m.table->struct_size == (minor == 0 ? LMM_MODULE_SIZE_V1_0 : LMM_MODULE_SIZE_V1_2));
+    CHECK_FALSE(m.declares_options);
+    CHECK(m.alias.empty());
+    CHECK(m.capabilities == (LMM_CAP_TRANSPARENT_OCCLUDERS | LMM_CAP_THREAD_SAFE_QUERY));
+    // No option declared, none appended: an old module gets the user's string.
+    CHECK(options_with_host_settings(m, "", 4) == "");
+    const fs::path out = d / fmt::format("abi_{}.exr", abi);
+    REQUIRE(run_lmm(fmt::format("{} -o {} --visibility {}", args, out.string(), so.string()),
+                    &err) == 0);
+    INFO(err);
+    const Image img = read_image(out);
+    REQUIRE(img.rgb.size() == now.rgb.size());
+    // Tolerance 0: the same double-precision segment tests as today's module.
+    CHECK(compare_images(img, now).max_abs == 0.0);
+  }
+  // Shadows in the picture, so that equality means something.
+  float lo = INFINITY, hi = 0;
+  for (float v : now.rgb) lo = std::min(lo, v), hi = std::max(hi, v);
+  CHECK(hi > 0.1f);
+  CHECK(lo < 0.25f * hi);
 }

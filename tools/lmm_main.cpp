@@ -94,20 +94,37 @@ int run_compare(const CompareArgs& c) {
   return 0;
 }
 
+// What the host fills in for an option, in words ("" for nothing).
+std::string host_setting_name(uint32_t s) {
+  return s == LMM_HOST_SETTING_THREADS ? "threads" : "";
+}
+
 // `lmm modules --json`: the same as one JSON object, for scripts.
 int run_modules_json(const lmm::ModuleRegistry& reg) {
   nlohmann::json mods = nlohmann::json::array(), fails = nlohmann::json::array();
   for (const lmm::ModuleInfo& m : reg.modules()) {
-    mods.push_back(
-        {{"name", m.name},
-         {"version", m.version},
-         {"abi", {{"version", m.table->abi_version}, {"table_bytes", m.table->struct_size}}},
-         {"usable", m.usable},
-         {"disabled", m.disabled},
-         {"reason", m.probe_message},
-         {"description", m.description},
-         {"capabilities", lmm::capability_list(m.capabilities)},
-         {"path", m.file.string()}});
+    nlohmann::json options = nlohmann::json::array();
+    for (const lmm::ModuleOption& o : m.options)
+      options.push_back({{"name", o.name},
+                         {"type", o.type},
+                         {"default", o.default_value},
+                         {"help", o.help},
+                         {"host_setting", host_setting_name(o.host_setting)}});
+    mods.push_back({{"name", m.name},
+                    {"alias", m.alias},
+                    {"version", m.version},
+                    {"abi",
+                     {{"version", m.table->abi_version},
+                      {"minor", m.abi_minor},
+                      {"table_bytes", m.table->struct_size}}},
+                    {"declares_options", m.declares_options},
+                    {"options", options},
+                    {"usable", m.usable},
+                    {"disabled", m.disabled},
+                    {"reason", m.probe_message},
+                    {"description", m.description},
+                    {"capabilities", lmm::capability_list(m.capabilities)},
+                    {"path", m.file.string()}});
   }
   for (const lmm::ModuleLoadFailure& f : reg.failures())
     fails.push_back({{"path", f.file.string()}, {"reason", f.reason}});
@@ -127,11 +144,23 @@ int run_modules(bool json) {
   for (const auto& p : lmm::ModuleRegistry::default_search_path()) fmt::print("  {}\n", p.string());
   fmt::print("\n{:<18} {:<8} {:<9} {:<36} {}\n", "module", "version", "usable", "capabilities",
              "probe");
-  for (const lmm::ModuleInfo& m : reg.modules())
+  for (const lmm::ModuleInfo& m : reg.modules()) {
     fmt::print("{:<18} {:<8} {:<9} {:<36} {}\n  {}\n  {}\n", m.name, m.version,
                m.disabled ? "disabled" : (m.usable ? "yes" : "no"),
                lmm::capability_names(m.capabilities), m.probe_message, m.description,
                m.file.string());
+    if (!m.alias.empty()) fmt::print("  alias: {}\n", m.alias);
+    if (!m.declares_options)
+      fmt::print("  options: not declared (an ABI 1.{} module; see its own documentation)\n",
+                 m.abi_minor);
+    else if (m.options.empty())
+      fmt::print("  options: none\n");
+    for (const lmm::ModuleOption& o : m.options) {
+      const std::string host = host_setting_name(o.host_setting);
+      fmt::print("  --module-options {}=<{}>  default {}{}: {}\n", o.name, o.type, o.default_value,
+                 host.empty() ? "" : ", the host gives its --" + host, o.help);
+    }
+  }
   if (reg.modules().empty()) fmt::print("(no modules found)\n");
   for (const lmm::ModuleLoadFailure& f : reg.failures())
     fmt::print("\nnot loaded: {}\n  {}\n", f.file.string(), f.reason);
@@ -232,6 +261,12 @@ int run_render(const RenderArgs& a, lmm::Peers* peers) {
         "--light-samples applies to --method area only (this render's method is {}); add "
         "--method area",
         scene.render.method));
+  // The visibility module fills light meshes: other methods have none.
+  if ((!a.visibility.empty() || !a.module_options.empty()) && scene.render.method != "lmm")
+    throw lmm::InputError(fmt::format(
+        "{} applies to --method lmm only (this render's method is {}); add --method lmm, or "
+        "leave it out",
+        a.visibility.empty() ? "--module-options" : "--visibility", scene.render.method));
   if (a.light_radius)
     for (lmm::PointLight& l : scene.lights) l.radius = float(*a.light_radius);
   if (a.light_samples) scene.render.light_samples = *a.light_samples;

@@ -7,7 +7,8 @@
  * in the order given; the host sends nodes brick by brick, so neighbouring
  * rays are coherent.
  *
- * Options: "threads=N" (Embree's BVH build threads; default all cores).
+ * Options (kOptions below, printed by `lmm modules`): threads=N, Embree's
+ * BVH build threads (0: all cores); the host supplies its --threads.
  * Limits: the segment starts at x (a node is a free point, not a surface
  * point); surfaces within the scene's `tolerance` of x do not count, as the
  * contract says. A node lying on a surface is still a hard case, which is why
@@ -88,7 +89,8 @@ void* create_context(const char* options) {
       }
       c->threads = int(n);
     } else {
-      g_create_error = "embree: unknown option \"" + kv + "\"; the only option is threads=N";
+      g_create_error =
+          "embree: unknown option \"" + kv + "\"; the only option is threads=N (lmm modules)";
       return nullptr;
     }
   }
@@ -242,26 +244,33 @@ const char* stats_json(void* ctx) {
   return c->stats.c_str();
 }
 
+const lmm_option_desc kOptions[] = {
+    {"threads", "int 0..4096", "0", "threads building the BVH (0: all cores)",
+     LMM_HOST_SETTING_THREADS},
+};
+
 const lmm_module_v1 kModule = {
-    LMM_MODULE_ABI_VERSION,
-    sizeof(lmm_module_v1),
-    "embree",
-    "1.0.0",
-    "Embree rays from each node to the light; transmittance through kt surfaces",
-    LMM_CAP_TRANSPARENT_OCCLUDERS | LMM_CAP_THREAD_SAFE_QUERY | LMM_CAP_BLOCKER_DISTANCE,
-    probe,
-    create,
-    destroy,
-    set_scene,
-    query,
-    last_error,
-    stats_json,
-    nullptr,  // camera_depth: the host's own Embree stage is the same rays
-    query_blockers,
+    .abi_version = LMM_MODULE_ABI_VERSION,
+    .struct_size = sizeof(lmm_module_v1),
+    .name = "embree",
+    .version = "1.0.0",
+    .description = "Embree rays from each node to the light; transmittance through kt surfaces",
+    .capabilities =
+        LMM_CAP_TRANSPARENT_OCCLUDERS | LMM_CAP_THREAD_SAFE_QUERY | LMM_CAP_BLOCKER_DISTANCE,
+    .probe = probe,
+    .create = create,
+    .destroy = destroy,
+    .set_scene = set_scene,
+    .query = query,
+    .last_error = last_error,
+    .stats_json = stats_json,
+    .camera_depth = nullptr,  // the host's own Embree stage is the same rays
+    .query_blockers = query_blockers,
+    .options = kOptions,
+    .option_count = sizeof kOptions / sizeof kOptions[0],
+    .alias = nullptr,
 };
 
 }  // namespace
 
-extern "C" __attribute__((visibility("default"))) const lmm_module_v1* lmm_module_entry_v1(void) {
-  return &kModule;
-}
+LMM_MODULE_DEFINE_ENTRY(kModule)

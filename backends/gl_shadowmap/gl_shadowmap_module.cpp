@@ -128,13 +128,10 @@ void* create(const char* options) {
       c->opt.gpu_lookup = val == "gpu";
     } else if (key == "edge_rays" && (val == "0" || val == "1")) {
       c->opt.edge_rays = val == "1";
-    } else if (key == "threads") {
-      // The host passes the embree module's options to others only when asked;
-      // accept and ignore so a shared --module-options string works.
     } else {
       g_create_error = "gl-shadowmap: bad option \"" + kv +
                        "\"; options are size=N (texels per cube face edge), slope=F, "
-                       "lookup=cpu|gpu, cull=0|1, cache_mb=M, edge_rays=0|1";
+                       "lookup=cpu|gpu, cull=0|1, cache_mb=M, edge_rays=0|1 (lmm modules)";
       return nullptr;
     }
   }
@@ -289,25 +286,42 @@ const char* stats_json(void* ctx) {
   return c->stats.c_str();
 }
 
+// The keys create() parses (the header block says more of each).
+const lmm_option_desc kOptions[] = {
+    {"size", "int 1..32768", "1024", "texels per cube-face edge", LMM_HOST_SETTING_NONE},
+    {"slope", "float >= 0", "1.5", "slope-bias factor (half-texel distance changes)",
+     LMM_HOST_SETTING_NONE},
+    {"lookup", "cpu|gpu", "cpu", "where nodes are compared with the maps", LMM_HOST_SETTING_NONE},
+    {"cull", "0|1", "1", "draw only triangles that can reach each pass's rectangle",
+     LMM_HOST_SETTING_NONE},
+    {"cache_mb", "float >= 0", "1024", "CPU copies of rendered faces kept, in MB",
+     LMM_HOST_SETTING_NONE},
+    {"edge_rays", "0|1", "1", "re-test nodes the map is unsure of with Embree rays (lookup=cpu)",
+     LMM_HOST_SETTING_NONE},
+};
+
 const lmm_module_v1 kModule = {
-    LMM_MODULE_ABI_VERSION,
-    sizeof(lmm_module_v1),
-    "gl-shadowmap",
-    "1.0.0",
-    "LMM-SM: cube-face shadow maps of each light (OpenGL 4.5, headless EGL); GL camera depth",
-    LMM_CAP_CAMERA_DEPTH,
-    probe,
-    create,
-    destroy,
-    set_scene,
-    query,
-    last_error,
-    stats_json,
-    camera_depth,
+    .abi_version = LMM_MODULE_ABI_VERSION,
+    .struct_size = sizeof(lmm_module_v1),
+    .name = "gl-shadowmap",
+    .version = "1.0.0",
+    .description =
+        "LMM-SM: cube-face shadow maps of each light (OpenGL 4.5, headless EGL); GL camera depth",
+    .capabilities = LMM_CAP_CAMERA_DEPTH,
+    .probe = probe,
+    .create = create,
+    .destroy = destroy,
+    .set_scene = set_scene,
+    .query = query,
+    .last_error = last_error,
+    .stats_json = stats_json,
+    .camera_depth = camera_depth,
+    .query_blockers = nullptr,
+    .options = kOptions,
+    .option_count = sizeof kOptions / sizeof kOptions[0],
+    .alias = "gl",
 };
 
 }  // namespace
 
-extern "C" __attribute__((visibility("default"))) const lmm_module_v1* lmm_module_entry_v1(void) {
-  return &kModule;
-}
+LMM_MODULE_DEFINE_ENTRY(kModule)

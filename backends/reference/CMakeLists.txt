@@ -15,12 +15,13 @@ project(lmm_module_reference C)
 # Not find_package when the target exists already: in lmm's tree (or in any
 # project that found lmm before adding this folder) that one is used.
 if(NOT TARGET lmm::module_api)
-  # Major 1 = the module ABI version this file is written for; the package
-  # accepts 1.x only (lmmConfigVersion.cmake, SameMajorVersion).
-  find_package(lmm 1 CONFIG)
+  # 1.4 = the module ABI this file is written for (its table has the options
+  # and alias of 1.4); the package accepts 1.y, y >= 4, only
+  # (lmmConfigVersion.cmake, SameMajorVersion).
+  find_package(lmm 1.4 CONFIG)
   if(NOT lmm_FOUND)
     message(FATAL_ERROR
-      "lmm's CMake package (lmmConfig.cmake, module ABI 1.x) was not found. "
+      "lmm's CMake package (lmmConfig.cmake, module ABI 1.4 or a later 1.x) was not found. "
       "Install lmm (cmake --install <lmm-build> --prefix <prefix>) and pass "
       "-DCMAKE_PREFIX_PATH=<prefix> (or -Dlmm_DIR=<folder holding lmmConfig.cmake>).")
   endif()

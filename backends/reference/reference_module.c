@@ -19,7 +19,10 @@
  *
  * PARAMETERS (create options)
  *   None. create("") succeeds; any key is an error naming the allowed keys.
- *   To add one, list it in k_allowed_options and handle it in apply_option.
+ *   To add one, describe it in k_options (name, values, default, one line of
+ *   help, and LMM_HOST_SETTING_THREADS if the host should fill in its thread
+ *   count), raise k_option_count, and apply it in apply_option. `lmm modules`
+ *   prints the table; the parser below accepts exactly its keys.
  *
  * LIMITS
  *   O(points x triangles) per query: a few thousand triangles at most. It is
@@ -29,8 +32,9 @@
  * HOW TO WRITE YOUR OWN MODULE
  *   ../lmm_module.h is the whole contract; ../README.md walks through copying
  *   this folder. In short: keep the shape of this file (one static
- *   lmm_module_v1 table returned by the one exported function
- *   lmm_module_entry_v1, every other symbol static, hidden visibility), then
+ *   lmm_module_v1 table, exported by LMM_MODULE_DEFINE_ENTRY as the one
+ *   function lmm_module_entry_v1, every other symbol static, hidden
+ *   visibility), then
  *   replace ref_set_scene (build your structure; copy what you keep, the
  *   host frees its arrays afterwards) and ref_query (answer a batch). Never
  *   let an exception, a longjmp or an abort() cross the C boundary: report
@@ -55,12 +59,6 @@
 #include <string.h>
 
 #include "lmm_module.h"
-
-#if defined(__GNUC__)
-#define REF_EXPORT __attribute__((visibility("default")))
-#else
-#define REF_EXPORT
-#endif
 
 /* Relative epsilons, in units of the segment parameter and of the barycentrics. */
 #define REF_REL_EPS 1e-9       /* segment ends: the floor of t_same, and t < 1 - this */
@@ -102,7 +100,12 @@ typedef struct ref_context {
 /* The message of the last failed create on this thread (last_error(NULL)). */
 static _Thread_local char g_create_error[512];
 
-static const char* const k_allowed_options[] = {NULL}; /* none yet */
+/* The keys create() accepts: none yet. C has no empty arrays, so the table
+ * holds one unused entry and k_option_count says how many are real. */
+static const lmm_option_desc k_options[] = {
+    {"example", "int >= 0", "0", "(unused: k_option_count is 0)", LMM_HOST_SETTING_NONE},
+};
+enum { k_option_count = 0 };
 
 /* ---- small helpers ----------------------------------------------------- */
 
@@ -123,7 +126,8 @@ static void cross3(const double a[3], const double b[3], double out[3]) {
 #if defined(__GNUC__)
 __attribute__((format(printf, 3, 4)))
 #endif
-static void format_to(char* buf, size_t size, const char* fmt, ...) {
+static void
+format_to(char* buf, size_t size, const char* fmt, ...) {
   va_list ap;
   va_start(ap, fmt);
   vsnprintf(buf, size, fmt, ap);
@@ -147,15 +151,16 @@ static int ref_probe(char* reason, size_t reason_size) {
 
 /* Lists the allowed keys into buf, "none" when there are none. */
 static void allowed_options_text(char* buf, size_t size) {
-  format_to(buf, size, "%s", k_allowed_options[0] ? "" : "none");
-  for (size_t i = 0; k_allowed_options[i]; ++i) {
+  format_to(buf, size, "%s", k_option_count ? "" : "none");
+  /* Pointer bounds: with no options, `i < k_option_count` would warn. */
+  for (const lmm_option_desc* o = k_options; o < k_options + k_option_count; ++o) {
     size_t used = strlen(buf);
-    format_to(buf + used, size - used, "%s%s", i ? ", " : "", k_allowed_options[i]);
+    format_to(buf + used, size - used, "%s%s", o > k_options ? ", " : "", o->name);
   }
 }
 
 /* Applies one key=value pair; 0 = ok. A module with options handles them here
- * (and lists the key in k_allowed_options); this one has none to apply. */
+ * (and describes the key in k_options); this one has none to apply. */
 static int apply_option(ref_context* ctx, const char* key, size_t key_len, const char* value,
                         size_t value_len) {
   (void)ctx;
@@ -177,14 +182,12 @@ static int parse_options(ref_context* ctx, const char* options) {
       const char* eq = memchr(item, '=', len);
       size_t key_len = eq ? (size_t)(eq - item) : len;
       int known = 0;
-      for (size_t i = 0; k_allowed_options[i]; ++i)
-        if (strlen(k_allowed_options[i]) == key_len &&
-            memcmp(k_allowed_options[i], item, key_len) == 0)
-          known = 1;
+      for (const lmm_option_desc* o = k_options; o < k_options + k_option_count; ++o)
+        if (strlen(o->name) == key_len && memcmp(o->name, item, key_len) == 0) known = 1;
       if (!known) {
         format_to(g_create_error, sizeof g_create_error,
-                  "create: unknown option '%.*s' in \"%s\" (allowed keys: %s)", (int)key_len,
-                  item, options, allowed);
+                  "create: unknown option '%.*s' in \"%s\" (allowed keys: %s)", (int)key_len, item,
+                  options, allowed);
         return 1;
       }
       if (!eq) {
@@ -230,7 +233,8 @@ static void* ref_create(const char* options) {
 #if defined(__GNUC__)
 __attribute__((format(printf, 2, 3)))
 #endif
-static int scene_error(ref_context* ctx, const char* fmt, ...) {
+static int
+scene_error(ref_context* ctx, const char* fmt, ...) {
   va_list ap;
   va_start(ap, fmt);
   vsnprintf(ctx->call_error, sizeof ctx->call_error, fmt, ap);
@@ -245,9 +249,13 @@ static int ref_set_scene(void* vctx, const lmm_scene_desc* desc) {
   ref_context* ctx = vctx;
   if (!ctx) return 1;
   if (!desc) return scene_error(ctx, "set_scene: scene is NULL");
-  if (desc->struct_size < sizeof(lmm_scene_desc))
-    return scene_error(ctx, "set_scene: struct_size %u is smaller than lmm_scene_desc (%zu)",
-                       (unsigned)desc->struct_size, sizeof(lmm_scene_desc));
+  /* An older host's struct is smaller; this module reads ABI 1.0's members
+   * only (it needs no grid), so any 1.x host will do. */
+  if (desc->struct_size < LMM_SCENE_DESC_SIZE_V1_0)
+    return scene_error(ctx,
+                       "set_scene: struct_size %u is smaller than ABI 1.0's lmm_scene_desc "
+                       "(%zu)",
+                       (unsigned)desc->struct_size, (size_t)LMM_SCENE_DESC_SIZE_V1_0);
   if (desc->object_count > 0 && !desc->objects)
     return scene_error(ctx, "set_scene: objects is NULL but object_count is %u",
                        (unsigned)desc->object_count);
@@ -277,8 +285,7 @@ static int ref_set_scene(void* vctx, const lmm_scene_desc* desc) {
           return scene_error(ctx,
                              "set_scene: object %u triangle %u: vertex index %u out of range "
                              "(the object has %u vertices)",
-                             (unsigned)o, (unsigned)t, (unsigned)vi,
-                             (unsigned)od->vertex_count);
+                             (unsigned)o, (unsigned)t, (unsigned)vi, (unsigned)od->vertex_count);
       }
     total += od->triangle_count;
   }
@@ -328,7 +335,8 @@ static int ref_set_scene(void* vctx, const lmm_scene_desc* desc) {
       tri->e2_len2 = dot3(tri->e2, tri->e2);
     }
   }
-  for (size_t i = 0; i < 3 * (size_t)s.light_count; ++i) s.lights[i] = (double)desc->light_positions[i];
+  for (size_t i = 0; i < 3 * (size_t)s.light_count; ++i)
+    s.lights[i] = (double)desc->light_positions[i];
 
   scene_free(&ctx->scene);
   ctx->scene = s;
@@ -336,8 +344,8 @@ static int ref_set_scene(void* vctx, const lmm_scene_desc* desc) {
   /* A new scene clears the last error; only then may the messages change. */
   atomic_store(&ctx->last_error, "");
   format_to(ctx->light_range_error, sizeof ctx->light_range_error,
-            "query: light index out of range (the scene has %u light%s)",
-            (unsigned)s.light_count, s.light_count == 1 ? "" : "s");
+            "query: light index out of range (the scene has %u light%s)", (unsigned)s.light_count,
+            s.light_count == 1 ? "" : "s");
   return 0;
 }
 
@@ -346,8 +354,7 @@ static int ref_set_scene(void* vctx, const lmm_scene_desc* desc) {
 /* Moller-Trumbore on the segment p + t d: 1 and *t_hit when the triangle is
  * crossed at t_lo < t < t_hi. Edge-on (parallel) triangles are not hit. */
 static int segment_hits_triangle(const double p[3], const double d[3], double d_len2,
-                                 const ref_triangle* tri, double t_lo, double t_hi,
-                                 double* t_hit) {
+                                 const ref_triangle* tri, double t_lo, double t_hi, double* t_hit) {
   double pvec[3], s[3], q[3];
   cross3(d, tri->e2, pvec);
   double det = dot3(tri->e1, pvec);
@@ -373,8 +380,8 @@ static int compare_doubles(const void* a, const void* b) {
 
 /* Visibility of light position `l` from `p`. `scratch` holds
  * max_transparent_triangles doubles; `tests` counts segment/triangle tests. */
-static double visibility(const ref_scene* s, const double p[3], const double l[3],
-                         double* scratch, uint64_t* tests) {
+static double visibility(const ref_scene* s, const double p[3], const double l[3], double* scratch,
+                         uint64_t* tests) {
   double d[3];
   sub3(l, p, d);
   double d_len2 = dot3(d, d);
@@ -437,8 +444,7 @@ static double opaque_distance(const ref_scene* s, const double p[3], const doubl
   return best == INFINITY ? INFINITY : best * sqrt(d_len2);
 }
 
-static int ref_query(void* vctx, uint32_t light, const float* points, uint32_t count,
-                     float* out);
+static int ref_query(void* vctx, uint32_t light, const float* points, uint32_t count, float* out);
 
 /* query, then the blocker's distance where a point is in shadow (v == 0). */
 static int ref_query_blockers(void* vctx, uint32_t light, const float* points, uint32_t count,
@@ -464,8 +470,7 @@ static int ref_query_blockers(void* vctx, uint32_t light, const float* points, u
 }
 #endif
 
-static int ref_query(void* vctx, uint32_t light, const float* points, uint32_t count,
-                     float* out) {
+static int ref_query(void* vctx, uint32_t light, const float* points, uint32_t count, float* out) {
   ref_context* ctx = vctx;
   if (!ctx) return 1;
   if (!ctx->has_scene) {
@@ -548,11 +553,13 @@ static const lmm_module_v1 k_module = {
 #ifndef REF_OPAQUE_ONLY
     .query_blockers = ref_query_blockers,
 #endif
+    .options = k_options,
+    .option_count = k_option_count,
+    .alias = NULL,
 };
 
-/* The one exported symbol. */
-REF_EXPORT const lmm_module_v1* lmm_module_entry_v1(void);
-const lmm_module_v1* lmm_module_entry_v1(void) { return &k_module; }
+/* The one exported symbol, lmm_module_entry_v1. */
+LMM_MODULE_DEFINE_ENTRY(k_module)
 
-_Static_assert(_Generic(&lmm_module_entry_v1, lmm_module_entry_v1_fn: 1, default: 0),
+_Static_assert(_Generic(&lmm_module_entry_v1, lmm_module_entry_v1_fn : 1, default : 0),
                "lmm_module_entry_v1 must have the type lmm_module_entry_v1_fn");

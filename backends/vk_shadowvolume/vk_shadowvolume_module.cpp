@@ -104,9 +104,12 @@ double ms_since(std::chrono::steady_clock::time_point t0) {
 std::string json_escape(const std::string& s) {
   std::string o;
   for (char ch : s) {
-    if (ch == '"' || ch == '\\') o += '\\', o += ch;
-    else if (static_cast<unsigned char>(ch) < 0x20) o += ' ';
-    else o += ch;
+    if (ch == '"' || ch == '\\')
+      o += '\\', o += ch;
+    else if (static_cast<unsigned char>(ch) < 0x20)
+      o += ' ';
+    else
+      o += ch;
   }
   return o;
 }
@@ -147,7 +150,8 @@ bool parse_options(const std::string& opts, Options* o, std::string* why) {
     } else {
       *why = "vk-shadowvolume: bad option \"" + kv +
              "\"; options: validation=0|1, device=NAME-SUBSTRING, format=auto|d32s8|d24s8, "
-             "volume=auto|silhouette|triangles, axis=auto|x|y|z, sign=auto|+|-, max_page=PIXELS";
+             "volume=auto|silhouette|triangles, axis=auto|x|y|z, sign=auto|+|-, max_page=PIXELS "
+             "(lmm modules)";
       return false;
     }
   }
@@ -177,15 +181,18 @@ void* create(const char* options) {
   return c.release();
 }
 
-void destroy(void* ctx) { delete static_cast<Context*>(ctx); }
+void destroy(void* ctx) {
+  delete static_cast<Context*>(ctx);
+}
 
 int set_scene(void* ctx, const lmm_scene_desc* s) {
   auto* c = static_cast<Context*>(ctx);
   if (!s || s->struct_size < LMM_SCENE_DESC_SIZE_V1_1)
     return fail(c, "set_scene: the host is older than module ABI 1.1 (no light-mesh grid)");
   if (!(s->grid_step > 0.0))
-    return fail(c, "set_scene: no light-mesh grid (grid_step = 0); this module renders node "
-                   "layers and answers only for grid nodes; use --visibility embree");
+    return fail(c,
+                "set_scene: no light-mesh grid (grid_step = 0); this module renders node "
+                "layers and answers only for grid nodes; use --visibility embree");
   c->gpu->clear_slots();
   c->h = s->grid_step;
   c->tolerance = std::isfinite(s->tolerance) && s->tolerance > 0 ? double(s->tolerance) : 0.0;
@@ -226,7 +233,8 @@ int set_scene(void* ctx, const lmm_scene_desc* s) {
   c->lights.clear();
   for (uint32_t l = 0; l < s->light_count; ++l) {
     sv::Vec3 p;
-    for (int a = 0; a < 3; ++a) p[a] = (double(s->light_positions[3 * l + a]) - c->origin[a]) / c->h;
+    for (int a = 0; a < 3; ++a)
+      p[a] = (double(s->light_positions[3 * l + a]) - c->origin[a]) / c->h;
     c->lights.push_back(p);
   }
   c->light_state.assign(s->light_count, {});
@@ -337,8 +345,10 @@ bool upload_sorted(Context* c, uint32_t light, int axis, int sign, std::string* 
     double k = -HUGE_VAL;
     for (int v = 0; v < 3; ++v) {
       const float* p = &ls.vertices[size_t(ls.indices[3 * t + v]) * 4];
-      if (p[3] != 0.0f) k = std::max(k, sign * double(p[axis]));
-      else if (sign * p[axis] > 0.0f) k = HUGE_VAL;  // reaches infinity behind every layer
+      if (p[3] != 0.0f)
+        k = std::max(k, sign * double(p[axis]));
+      else if (sign * p[axis] > 0.0f)
+        k = HUGE_VAL;  // reaches infinity behind every layer
     }
     key[t] = {k, uint32_t(t)};
   }
@@ -405,8 +415,7 @@ int query(void* ctx, uint32_t light, const float* points, uint32_t count, float*
   if (!ls.built && !build_volume(c, light, &why)) return fail(c, why);
   const int max_dim =
       c->opt.max_page > 0 ? std::min(c->opt.max_page, c->gpu->max_dim()) : c->gpu->max_dim();
-  sv::Plan plan = sv::plan_layers(nodes, max_dim, axis,
-                                  0.5 * double(ls.volume_triangles));
+  sv::Plan plan = sv::plan_layers(nodes, max_dim, axis, 0.5 * double(ls.volume_triangles));
   auto view_it = ls.views.find(plan.axis);
   if (view_it == ls.views.end()) {
     // Prefer looking towards the light: the side faces then end behind few
@@ -415,10 +424,9 @@ int query(void* ctx, uint32_t light, const float* points, uint32_t count, float*
     for (const sv::Node& n : nodes) mean += n.n[plan.axis];
     mean /= double(nodes.size());
     const int toward = L[plan.axis] >= mean ? 1 : -1;
-    view_it = ls.views
-                  .emplace(plan.axis,
-                           sv::choose_view(c->tris, L, plan.axis, c->opt.sign, toward))
-                  .first;
+    view_it =
+        ls.views.emplace(plan.axis, sv::choose_view(c->tris, L, plan.axis, c->opt.sign, toward))
+            .first;
   }
   const sv::ViewDir& view = view_it->second;
   if (!view.ok)
@@ -437,7 +445,8 @@ int query(void* ctx, uint32_t light, const float* points, uint32_t count, float*
   c->tiles_pixels += plan.pixels;
   // Nodes by page, to decode each page as it comes back.
   std::vector<std::vector<uint32_t>> by_page(size_t(plan.pages));
-  for (uint32_t i = 0; i < nodes.size(); ++i) by_page[size_t(plan.tiles[plan.tile_of[i]].page)].push_back(i);
+  for (uint32_t i = 0; i < nodes.size(); ++i)
+    by_page[size_t(plan.tiles[plan.tile_of[i]].page)].push_back(i);
   const int B = sv::axis_b(plan.axis), C = sv::axis_c(plan.axis);
   const bool ok = c->gpu->render(
       light, plan, view,
@@ -482,15 +491,16 @@ const char* stats_json(void* ctx) {
       std::snprintf(buf, sizeof buf,
                     "%s{\"light\": %zu, \"axis\": \"%c\", \"sign\": %d, \"shear\": [%g, %g], "
                     "\"far_count\": %d}",
-                    views.empty() ? "" : ", ", l, char('x' + axis), v.sign, v.shear[0],
-                    v.shear[1], v.far_count);
+                    views.empty() ? "" : ", ", l, char('x' + axis), v.sign, v.shear[0], v.shear[1],
+                    v.far_count);
       views += buf;
     }
   }
   char buf[1536];
   std::snprintf(
       buf, sizeof buf,
-      "{\"device\": \"%s\", \"subpixel_bits\": %u, \"depth_format\": \"%s\", \"volume\": \"%s\", \"queries\": %llu, "
+      "{\"device\": \"%s\", \"subpixel_bits\": %u, \"depth_format\": \"%s\", \"volume\": \"%s\", "
+      "\"queries\": %llu, "
       "\"nodes\": %llu, \"layers_rendered\": %llu, \"tiles\": %llu, \"tile_pixels\": %llu, "
       "\"passes\": %llu, \"volume_triangles\": %llu, \"silhouette_edges\": %llu, "
       "\"coplanar_skipped\": %llu, \"transparent_triangles_ignored\": %llu, "
@@ -498,38 +508,59 @@ const char* stats_json(void* ctx) {
       "\"readback_ms\": %.3f, \"submit_wait_ms\": %.3f, \"volume_build_ms\": %.3f, "
       "\"silhouette_ms\": %.3f, \"kept_hits\": %llu, "
       "\"plan_ms\": %.3f, \"validation\": %s, \"validation_messages\": %llu, ",
-      json_escape(d.name).c_str(), d.props.limits.subPixelPrecisionBits, vk::format_name(d.depth_format), c->volume_kind.c_str(),
-      (unsigned long long)c->queries, (unsigned long long)c->nodes,
-      (unsigned long long)c->layers, (unsigned long long)r.tiles,
-      (unsigned long long)c->tiles_pixels, (unsigned long long)r.passes,
-      (unsigned long long)vt, (unsigned long long)se, (unsigned long long)cop,
-      (unsigned long long)c->transparent_ignored, (unsigned long long)r.draws_triangles,
-      r.gpu_ms, d.timestamps ? "true" : "false", r.copy_ms, c->readback_ms, r.submit_wait_ms,
-      c->volume_ms, c->silhouette_ms, (unsigned long long)c->kept_hits, c->plan_ms, d.validation ? "true" : "false",
+      json_escape(d.name).c_str(), d.props.limits.subPixelPrecisionBits,
+      vk::format_name(d.depth_format), c->volume_kind.c_str(), (unsigned long long)c->queries,
+      (unsigned long long)c->nodes, (unsigned long long)c->layers, (unsigned long long)r.tiles,
+      (unsigned long long)c->tiles_pixels, (unsigned long long)r.passes, (unsigned long long)vt,
+      (unsigned long long)se, (unsigned long long)cop, (unsigned long long)c->transparent_ignored,
+      (unsigned long long)r.draws_triangles, r.gpu_ms, d.timestamps ? "true" : "false", r.copy_ms,
+      c->readback_ms, r.submit_wait_ms, c->volume_ms, c->silhouette_ms,
+      (unsigned long long)c->kept_hits, c->plan_ms, d.validation ? "true" : "false",
       (unsigned long long)d.validation_messages());
   c->stats = std::string(buf) + "\"first_validation_messages\": \"" +
              json_escape(d.first_messages()) + "\", \"views\": [" + views + "]}";
   return c->stats.c_str();
 }
 
+// The keys parse_options takes (README.md, "Options", says more of each).
+const lmm_option_desc kOptions[] = {
+    {"validation", "0|1", "0 (1 if LMM_VK_VALIDATION=1)", "Vulkan validation layers",
+     LMM_HOST_SETTING_NONE},
+    {"device", "text", "(first usable)", "prefer the device whose name contains the text",
+     LMM_HOST_SETTING_NONE},
+    {"format", "auto|d32s8|d24s8", "auto", "depth-stencil format", LMM_HOST_SETTING_NONE},
+    {"volume", "auto|silhouette|triangles", "auto",
+     "volume sides from silhouette edges or from every triangle", LMM_HOST_SETTING_NONE},
+    {"axis", "auto|x|y|z", "auto", "force the view's axis (tests, hard cases)",
+     LMM_HOST_SETTING_NONE},
+    {"sign", "auto|+|-", "auto", "force the view's direction along the axis",
+     LMM_HOST_SETTING_NONE},
+    {"max_page", "int >= 1", "(device limit)", "pages at most this many pixels wide (tests)",
+     LMM_HOST_SETTING_NONE},
+};
+
 const lmm_module_v1 kModule = {
-    LMM_MODULE_ABI_VERSION,
-    sizeof(lmm_module_v1),
-    "vk-shadowvolume",
-    "1.0.0",
-    "Stencil shadow volumes (z-fail, capped) per node layer on a headless Vulkan device",
-    0,  // serial; opaque only (the host applies kt); see README.md
-    probe,
-    create,
-    destroy,
-    set_scene,
-    query,
-    last_error,
-    stats_json,
+    .abi_version = LMM_MODULE_ABI_VERSION,
+    .struct_size = sizeof(lmm_module_v1),
+    .name = "vk-shadowvolume",
+    .version = "1.0.0",
+    .description =
+        "Stencil shadow volumes (z-fail, capped) per node layer on a headless Vulkan device",
+    .capabilities = 0,  // serial; opaque only (the host applies kt); see README.md
+    .probe = probe,
+    .create = create,
+    .destroy = destroy,
+    .set_scene = set_scene,
+    .query = query,
+    .last_error = last_error,
+    .stats_json = stats_json,
+    .camera_depth = nullptr,
+    .query_blockers = nullptr,
+    .options = kOptions,
+    .option_count = sizeof kOptions / sizeof kOptions[0],
+    .alias = nullptr,
 };
 
 }  // namespace
 
-extern "C" __attribute__((visibility("default"))) const lmm_module_v1* lmm_module_entry_v1(void) {
-  return &kModule;
-}
+LMM_MODULE_DEFINE_ENTRY(kModule)

@@ -26,7 +26,7 @@ namespace {
 std::vector<float> ask(const ModuleInfo& info, const Scene& scene, const LightMeshGrid& grid,
                        const EmbreeKernel& es, int threads, const std::vector<glm::vec3>& pts) {
   // The same options and tolerance the render gives the module.
-  VisibilityModule m(info, info.name == "embree" ? "threads=" + std::to_string(threads) : "");
+  VisibilityModule m(info, options_with_host_settings(info, "", threads));
   m.set_scene(scene, float(grid.h * 1e-4), &grid);
   const bool host_kt = !m.handles_transparency() && scene.has_transparency();
   const size_t n = pts.size(), nl = scene.lights.size();
