@@ -400,13 +400,15 @@ int main(int argc, char** argv) {
       ->check(lmm::number_in(0.0, 1.0));
   render->add_option(
       "--visibility", ra.visibility,
-      "lmm: module that fills node visibility (name from `lmm modules`, or a .so path)");
+      "lmm: module that fills node visibility (name or alias from `lmm modules`, or a .so "
+      "path)");
   render->add_option("--module-options", ra.module_options,
-                     "lmm: options for the visibility module, key=value,key=value");
+                     "lmm: options for the visibility module, key=value,key=value (`lmm "
+                     "modules` lists each module's keys and defaults)");
   render->add_option("--camera-depth", ra.camera_depth,
-                     "Back end of the camera.depth stage: embree (primary rays), gl (the "
-                     "gl-shadowmap module's OpenGL visibility buffer), or a module name/path "
-                     "with the camera-depth capability");
+                     "Back end of the camera.depth stage: embree (the host's primary rays), or "
+                     "the name, alias or .so path of a module with the camera-depth capability "
+                     "(gl: the gl-shadowmap module's OpenGL visibility buffer)");
   render->add_flag(
       "--replay-shade", ra.replay_shade,
       "Benchmarks: replay the shade stage's Embree queries alone afterwards and report "
