@@ -59,6 +59,7 @@ endif()
 # package follow GNUInstallDirs (cmake/lmm_package.cmake).
 include(GNUInstallDirs)
 add_subdirectory(core)
+add_subdirectory(core/embree)  # the host's Embree ray kernel (not a module)
 add_subdirectory(silhouette)  # CGAL silhouettes and shadow volumes (vk-shadowvolume)
 add_subdirectory(backends)
 add_subdirectory(pipeline)

@@ -3,12 +3,7 @@
 # the same layout as an installation (<prefix>/lib/lmm/modules).
 set(LMM_MODULE_OUTPUT_DIR ${CMAKE_BINARY_DIR}/lib/lmm/modules)
 
-# Embree ray kernels, used in-process by the host (camera.depth, shade) and
-# by the embree module.
-add_library(lmm_embree_kernel STATIC embree/embree_kernel.cpp)
-target_include_directories(lmm_embree_kernel PUBLIC ${CMAKE_SOURCE_DIR})
-target_link_libraries(lmm_embree_kernel PUBLIC embree glm::glm fmt::fmt)
-
+# The modules that trace exact rays link the host's kernel (core/embree).
 # The contract as a target: all a module needs from lmm. Exported as
 # lmm::module_api in the installed package (cmake/lmm_package.cmake), and
 # aliased here so that reference/ links the same name in the tree and out.

@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "backends/embree/embree_kernel.h"
+#include "core/embree/embree_kernel.h"
 #include "core/huge_alloc.h"
 #include "core/scene.h"
 #include "pipeline/camera_rays.h"

@@ -4,7 +4,6 @@
 
 #include <fmt/format.h>
 #include <tbb/combinable.h>
-#include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
@@ -16,7 +15,7 @@
 #include <optional>
 #include <thread>
 
-#include "backends/embree/embree_kernel.h"
+#include "core/embree/embree_kernel.h"
 #include "core/error.h"
 #include "core/input_limits.h"
 #include "core/ray_offset.h"
@@ -238,11 +237,6 @@ RenderResult render(const Scene& scene, const RenderOptions& opt) {
   }
 
   Peers* const peers = opt.peers;
-  if (peers && (opt.replay_fill || opt.replay_shade))
-    throw InputError(fmt::format(
-        "--replay-fill and --replay-shade time one process's stages: run them without mpirun "
-        "(this job has {} processes)",
-        peers->size()));
 
   check_render_memory(scene, grid ? &*grid : nullptr, threads);
 
@@ -432,37 +426,13 @@ RenderResult render(const Scene& scene, const RenderOptions& opt) {
       lm["module_stats"] = module->stats();
       st.extra["lightmesh"] = lm;
     }
-    if (opt.replay_fill && method) {
-      double fill_s = 0;
-      for (const auto& [name, sec] : st.stages)
-        if (name == "lightmesh.fill") fill_s = sec;
-      const LightMeshMethod::Replay r = method->replay_fill(hits, threads);
-      st.extra["fill_replay"] = {{"embree_s", r.embree_s},
-                                 {"fill_s", fill_s},
-                                 {"rays", r.rays},
-                                 {"ratio", r.embree_s > 0 ? fill_s / r.embree_s : 0.0}};
-    }
-    if (opt.replay_shade) {
-      // Shade again, untimed, logging every Embree query (the lazy nodes are
-      // known by now, so it asks the same questions minus those few), then
-      // replay the queries alone: the floor our shading code sits on.
-      tbb::enumerable_thread_specific<RayLog> logs;
-      Image scratch(W, H);
-      for_each_tile(W, H, false, nullptr, nullptr, [&](const Tile& t) {
-        RayLog::Scope record(&logs.local());
-        RayCounters rc;
-        shade_tile(shader, method.get(), scene, cam, hits, t, scratch, rc);
-      });
-      std::vector<const RayLog*> all;
-      for (const RayLog& l : logs) all.push_back(&l);
-      std::atomic<size_t> rays{0};
-      auto tr = Clock::now();
-      tbb::parallel_for(size_t(0), all.size(), [&](size_t i) { rays += es.replay(*all[i]); });
-      const double replay_s = seconds_since(tr);
-      st.extra["shade_replay"] = {{"embree_s", replay_s},
-                                  {"shade_s", shade_s},
-                                  {"rays", rays.load()},
-                                  {"ratio", replay_s > 0 ? shade_s / replay_s : 0.0}};
+    if (opt.after_render) {
+      const FinishedRender done_render{
+          es, method.get(), hits, threads, W, H, [&](const Tile& t, Image& image) {
+            RayCounters rc;
+            shade_tile(shader, method.get(), scene, cam, hits, t, image, rc);
+          }};
+      opt.after_render(done_render, st);
     }
     check_cancel(opt);
     RayCounters sum;

@@ -21,6 +21,23 @@
 namespace lmm {
 
 class Peers;
+class EmbreeKernel;
+class LightMeshMethod;
+struct HitBuffer;
+struct Tile;
+
+// A finished render's parts, for an observer (RenderOptions::after_render,
+// e.g. tools/bench/replay.h): valid during the call only.
+struct FinishedRender {
+  const EmbreeKernel& kernel;     // the host's BVH (camera.depth, shade)
+  const LightMeshMethod* method;  // method lmm with fixed penumbrae, else null
+  const HitBuffer& hits;          // camera.depth's result
+  int threads;                    // the render's worker threads
+  int width, height;
+  // Shades tile `t` into `image` again exactly as the shade stage did
+  // (untimed; the light-mesh nodes are all known by now).
+  std::function<void(const Tile& t, Image& image)> shade;
+};
 
 struct RenderOptions {
   int threads = 0;                            // 0: all cores
@@ -31,12 +48,11 @@ struct RenderOptions {
   // Where visibility modules are looked for; empty: ModuleRegistry's default.
   std::vector<std::filesystem::path> module_search;
   std::string module_options;  // passed to the module's create()
-  // Benchmarks: log every Embree query of the shade stage, replay them alone
-  // afterwards and report both times (stats "shade_replay").
-  bool replay_shade = false;
-  // Benchmarks: the same for the lightmesh.fill stage's segment rays
-  // (stats "fill_replay").
-  bool replay_fill = false;
+  // Called once the image and the render's own statistics are done, inside
+  // the render's thread arena, before the ray counters are summed; it may add
+  // entries to stats.extra. Benchmarks replay stages with it
+  // (tools/bench/replay.h). Not with `peers`: it sees this process's part.
+  std::function<void(const FinishedRender&, RenderStats& stats)> after_render;
   // Benchmarks and tests: false turns the lightmesh.fill stage's stream calls
   // off (LightMeshMethod::set_streams): the same image, every segment in packets.
   bool fill_streams = true;

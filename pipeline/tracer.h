@@ -10,7 +10,7 @@
 #include <glm/vec3.hpp>
 #include <vector>
 
-#include "backends/embree/embree_kernel.h"
+#include "core/embree/embree_kernel.h"
 #include "core/scene.h"
 
 namespace lmm {

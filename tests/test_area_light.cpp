@@ -7,7 +7,7 @@
 #include <cstring>
 #include <glm/geometric.hpp>
 
-#include "backends/embree/embree_kernel.h"
+#include "core/embree/embree_kernel.h"
 #include "core/metrics.h"
 #include "core/scene.h"
 #include "pipeline/area_light.h"

@@ -7,7 +7,7 @@
 #include <cstring>
 #include <limits>
 
-#include "backends/embree/embree_kernel.h"
+#include "core/embree/embree_kernel.h"
 #include "core/error.h"
 #include "pipeline/tracer.h"
 #include "pipeline/visibility_module.h"

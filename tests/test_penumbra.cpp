@@ -10,7 +10,7 @@
 #include <cstring>
 #include <random>
 
-#include "backends/embree/embree_kernel.h"
+#include "core/embree/embree_kernel.h"
 #include "core/error.h"
 #include "core/metrics.h"
 #include "core/scene.h"

@@ -29,6 +29,7 @@
 #include "pipeline/module_registry.h"
 #include "pipeline/render.h"
 #include "tools/bench/bench_cli.h"
+#include "tools/bench/replay.h"
 #include "tools/cli_checks.h"
 #include "tools/mpi/mpi_peers.h"
 
@@ -282,8 +283,12 @@ int run_render(const RenderArgs& a, lmm::Peers* peers) {
   lmm::RenderOptions opt;
   opt.threads = a.threads;
   opt.module_options = a.module_options;
-  opt.replay_shade = a.replay_shade;
-  opt.replay_fill = a.replay_fill;
+  if ((a.replay_fill || a.replay_shade) && peers && peers->size() > 1)
+    throw lmm::InputError(fmt::format(
+        "--replay-fill and --replay-shade time one process's stages: run them without mpirun "
+        "(this job has {} processes)",
+        peers->size()));
+  opt.after_render = lmm::bench::replay_stages(a.replay_fill, a.replay_shade);
   opt.fill_streams = !a.no_fill_streams;
   if (!a.quiet && ::isatty(2) && !peers) opt.progress = progress_bar;
   opt.peers = peers;

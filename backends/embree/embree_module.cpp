@@ -24,7 +24,7 @@
 #include <string>
 #include <vector>
 
-#include "backends/embree/embree_kernel.h"
+#include "core/embree/embree_kernel.h"
 #include "backends/lmm_module.h"
 #include "core/ray_offset.h"
 

@@ -55,7 +55,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "backends/embree/embree_kernel.h"
+#include "core/embree/embree_kernel.h"
 #include "backends/gl_shadowmap/egl_context.h"
 #include "backends/gl_shadowmap/gl_scene.h"
 #include "backends/gl_shadowmap/shadow_maps.h"

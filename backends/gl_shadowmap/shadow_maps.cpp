@@ -10,7 +10,7 @@
 #include <stdexcept>
 #include <thread>
 
-#include "backends/embree/embree_kernel.h"
+#include "core/embree/embree_kernel.h"
 #include "backends/gl_shadowmap/gl_program.h"
 #include "core/ray_offset.h"
 

@@ -12,7 +12,7 @@
 #include <thread>
 #include <unordered_set>
 
-#include "backends/embree/embree_kernel.h"
+#include "core/embree/embree_kernel.h"
 #include "pipeline/camera_rays.h"
 #include "pipeline/lightmesh_method.h"
 #include "pipeline/tracer.h"

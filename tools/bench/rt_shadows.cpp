@@ -9,7 +9,7 @@
 #include <glm/geometric.hpp>
 #include <thread>
 
-#include "backends/embree/embree_kernel.h"
+#include "core/embree/embree_kernel.h"
 #include "pipeline/camera_depth.h"
 #include "pipeline/camera_rays.h"
 #include "pipeline/tracer.h"

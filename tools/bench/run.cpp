@@ -18,6 +18,7 @@
 #include "tools/bench/bench.h"
 #include "tools/bench/bench_mpi.h"
 #include "tools/bench/pictures.h"
+#include "tools/bench/replay.h"
 
 #ifndef LMM_DEFAULT_SCENES_DIR
 #define LMM_DEFAULT_SCENES_DIR "scenes"
@@ -87,8 +88,8 @@ Run render_run(Scene& scene, const std::string& scene_name, const Method& m, dou
   for (int i = 0; i < o.repeat; ++i) {
     reset_peak_rss();
     // Each repetition of an lmm run also replays its fill and shade stages'
-    // Embree queries alone, after the timed stages (render.h).
-    ro.replay_fill = ro.replay_shade = !m.module.empty();
+    // Embree queries alone, after the timed stages (replay.h).
+    ro.after_render = replay_stages(!m.module.empty(), !m.module.empty());
     RenderResult r = render(scene, ro);
     for (const char* key : {"fill_replay", "shade_replay"}) {
       if (!r.stats.extra.contains(key)) continue;

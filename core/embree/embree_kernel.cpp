@@ -1,7 +1,7 @@
 // Embree BVHs and ray kernels (see embree_kernel.h). Embree reports errors
 // through one device callback; the first is kept and turned into an exception
 // after each build step, since a C callback cannot throw.
-#include "backends/embree/embree_kernel.h"
+#include "core/embree/embree_kernel.h"
 
 #include <fmt/format.h>
 

@@ -1,4 +1,4 @@
-// Embree ray kernels shared by the host renderer (camera.depth, shade) and the
+// The host's Embree ray kernels, shared by the renderer (camera.depth, shade) and the
 // `embree` visibility module: one BVH over every object (geomID = object
 // index), robust intersection, and an occlusion filter on transparent objects
 // that multiplies their kt into the ray's transmittance and lets the ray go
