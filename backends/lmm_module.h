@@ -62,7 +62,12 @@ enum {
   /* The module also returns, per point, the distance to the first opaque
    * blocker: lmm_module_v1 has the query_blockers call (ABI 1.3) and it is
    * not NULL. Used by `--penumbra light` (a host without it traces them). */
-  LMM_CAP_BLOCKER_DISTANCE = 1u << 3
+  LMM_CAP_BLOCKER_DISTANCE = 1u << 3,
+  /* The module takes each point's node indices with it: lmm_module_v1 has
+   * the query_nodes call (ABI 1.4) and it is not NULL. For grid modules,
+   * which then need not recover (i, j, k) from float coordinates (ambiguous
+   * far from the origin: float keeps 24 bits). */
+  LMM_CAP_NODE_INDICES = 1u << 4
 };
 
 /* Since ABI 1.4: settings the host supplies to options that declare them
@@ -197,13 +202,20 @@ typedef struct lmm_module_v1 {
    * `--camera-depth ALIAS`), e.g. "gl" for gl-shadowmap; NULL for none. A
    * module's own name takes precedence over another module's alias. */
   const char* alias;
+  /* As query, with nodes[3 * i .. 3 * i + 2] the indices (i, j, k) on
+   * lmm_scene_desc's grid of point i, which is float(grid_origin + grid_step
+   * * (i, j, k)) computed in double. Used only with LMM_CAP_NODE_INDICES and
+   * only for grid nodes (grid_step > 0); other points still come by query.
+   * Serialised like query. 0 = ok. */
+  int (*query_nodes)(void* ctx, uint32_t light, const float* points, const int32_t* nodes,
+                     uint32_t count, float* out);
 } lmm_module_v1;
 
 /* Table sizes by minor version: a 1.0/1.1 module has no camera_depth. */
 #define LMM_MODULE_SIZE_V1_0 (offsetof(lmm_module_v1, stats_json) + sizeof(void*))
 #define LMM_MODULE_SIZE_V1_2 (offsetof(lmm_module_v1, camera_depth) + sizeof(void*))
 #define LMM_MODULE_SIZE_V1_3 (offsetof(lmm_module_v1, query_blockers) + sizeof(void*))
-#define LMM_MODULE_SIZE_V1_4 (offsetof(lmm_module_v1, alias) + sizeof(void*))
+#define LMM_MODULE_SIZE_V1_4 (offsetof(lmm_module_v1, query_nodes) + sizeof(void*))
 
 /* The one symbol a module exports. */
 typedef const lmm_module_v1* (*lmm_module_entry_v1_fn)(void);

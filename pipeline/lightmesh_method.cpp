@@ -88,7 +88,7 @@ void LightMeshMethod::compute_nodes(int l, const std::vector<glm::ivec3>& nodes)
   std::vector<glm::vec3> pts(nodes.size());
   for (size_t i = 0; i < nodes.size(); ++i) pts[i] = node_position(nodes[i]);
   std::vector<float> vis(nodes.size());
-  module_.query(uint32_t(l), pts.data(), pts.size(), vis.data());
+  module_.query(uint32_t(l), pts.data(), pts.size(), vis.data(), nodes.data());
   const glm::vec3 L = scene_.lights[l].position;
   for (size_t i = 0; i < nodes.size(); ++i) {
     float v = std::clamp(vis[i], 0.0f, 1.0f);

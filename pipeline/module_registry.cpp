@@ -106,6 +106,7 @@ std::vector<std::string> capability_list(uint32_t caps) {
   if (caps & LMM_CAP_THREAD_SAFE_QUERY) names.push_back("thread-safe");
   if (caps & LMM_CAP_CAMERA_DEPTH) names.push_back("camera-depth");
   if (caps & LMM_CAP_BLOCKER_DISTANCE) names.push_back("blocker-distance");
+  if (caps & LMM_CAP_NODE_INDICES) names.push_back("node-indices");
   return names;
 }
 
@@ -153,6 +154,8 @@ ModuleInfo open_module(const fs::path& file, bool probe) {
     m.capabilities &= ~uint32_t(LMM_CAP_CAMERA_DEPTH);
   if (t->struct_size < LMM_MODULE_SIZE_V1_3 || !t->query_blockers)
     m.capabilities &= ~uint32_t(LMM_CAP_BLOCKER_DISTANCE);
+  if (t->struct_size < LMM_MODULE_SIZE_V1_4 || !t->query_nodes)
+    m.capabilities &= ~uint32_t(LMM_CAP_NODE_INDICES);
   m.abi_minor = t->struct_size >= LMM_MODULE_SIZE_V1_4   ? 4
                 : t->struct_size >= LMM_MODULE_SIZE_V1_3 ? 3
                 : t->struct_size >= LMM_MODULE_SIZE_V1_2 ? 2

@@ -125,16 +125,18 @@ const PenumbraMesh::Brick& PenumbraMesh::compute_brick(int L, int l, glm::ivec3 
   // depends on its brick alone.
   auto fresh = std::make_unique<Brick>();
   glm::vec3 pts[kBrickNodes];
+  glm::ivec3 base[kBrickNodes];  // on the module's grid (the finest level's)
   int idx[kBrickNodes], count = 0;
   for (int i = 0; i < kBrickNodes; ++i) {
     fresh->v[i] = 0.0f, fresh->t[i] = INFINITY;
     const glm::ivec3 m = b * kBrickEdge + glm::ivec3(i & 3, (i >> 2) & 3, i >> 4);
     if (m.x >= lv.grid.dims.x || m.y >= lv.grid.dims.y || m.z >= lv.grid.dims.z) continue;
+    base[count] = m * lv.scale;
     pts[count] = position(lv, m), idx[count++] = i;
   }
   float v[kBrickNodes], t[kBrickNodes];
   if (host_distances_) {
-    module_.query(uint32_t(l), pts, size_t(count), v);
+    module_.query(uint32_t(l), pts, size_t(count), v, base);
     const glm::vec3 c = scene_.lights[size_t(l)].position;
     uint64_t rays = 0;
     for (int k = 0; k < count; ++k) {

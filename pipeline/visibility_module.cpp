@@ -65,12 +65,18 @@ void VisibilityModule::query_blockers(uint32_t light, const glm::vec3* points, s
   }
 }
 
-void VisibilityModule::query(uint32_t light, const glm::vec3* points, size_t n, float* out) {
+void VisibilityModule::query(uint32_t light, const glm::vec3* points, size_t n, float* out,
+                             const glm::ivec3* nodes) {
+  static_assert(sizeof(glm::ivec3) == 3 * sizeof(int32_t), "nodes are passed as int32 triples");
+  if (!(info_.capabilities & LMM_CAP_NODE_INDICES)) nodes = nullptr;
   std::unique_lock<std::mutex> lock(serial_, std::defer_lock);
   if (!thread_safe()) lock.lock();
   for (size_t done = 0; done < n;) {
     uint32_t chunk = uint32_t(std::min<size_t>(n - done, 1u << 30));
-    if (info_.table->query(ctx_, light, &points[done].x, chunk, out + done) != 0) fail("query");
+    const int rc = nodes ? info_.table->query_nodes(ctx_, light, &points[done].x, &nodes[done].x,
+                                                    chunk, out + done)
+                         : info_.table->query(ctx_, light, &points[done].x, chunk, out + done);
+    if (rc != 0) fail(nodes ? "query_nodes" : "query");
     done += chunk;
   }
 }

@@ -25,8 +25,11 @@ class VisibilityModule {
   // when the points are arbitrary (tests).
   void set_scene(const Scene& scene, float tolerance, const LightMeshGrid* grid = nullptr);
   // Visibility of light `light` from n points into out[n]. Serialised when
-  // the module does not declare LMM_CAP_THREAD_SAFE_QUERY.
-  void query(uint32_t light, const glm::vec3* points, size_t n, float* out);
+  // the module does not declare LMM_CAP_THREAD_SAFE_QUERY. `nodes`: the
+  // points' indices on the set_scene grid, passed on to a module with
+  // LMM_CAP_NODE_INDICES (ABI 1.4); null when the points are not nodes.
+  void query(uint32_t light, const glm::vec3* points, size_t n, float* out,
+             const glm::ivec3* nodes = nullptr);
 
   const ModuleInfo& info() const { return info_; }
   bool handles_transparency() const { return info_.capabilities & LMM_CAP_TRANSPARENT_OCCLUDERS; }

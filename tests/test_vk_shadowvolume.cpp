@@ -552,3 +552,46 @@ TEST_CASE("vk: the 8-bit stencil wraps: 256 crossings read as lit (the documente
     require_clean(vk);
   }
 }
+
+TEST_CASE(
+    "hard.vk.far_from_origin: node indices from the host where floats cannot tell nodes apart",
+    "[vk][hard]") {
+  REQUIRE_VK();
+  // 2e5 from the origin a float's step is 1/64: with h = 0.05 a node's float
+  // coordinates are up to 0.3 h off the grid, beyond the module's 1e-2 h for
+  // recovering (i, j, k) itself. With ABI 1.4's query_nodes the host passes
+  // them, and the image is embree's.
+  TempDir d("vkfar");
+  write_quad_obj(d / "floor.obj", 4.0);
+  write_box_obj(d / "box.obj", {-0.5, 0.8, -0.5}, {0.5, 1.0, 0.5});
+  const double X = 2e5;
+  Json j =
+      scene_json(Json::array({{{"mesh", "floor.obj"}, {"transform", {{{"translate", {X, 0, 0}}}}}},
+                              {{"mesh", "box.obj"}, {"transform", {{{"translate", {X, 0, 0}}}}}}}),
+                 Json::array({light_at({X + 0.3, 3, 0.2})}));
+  j["camera"]["eye"] = {X, 4, 6};
+  j["camera"]["look_at"] = {X, 0, 0};
+  j["render"]["lightmesh"]["h"] = 0.05;
+  write_text(d / "scene.json", j.dump());
+  const Scene s = load_scene(d / "scene.json");
+  ModuleRegistry reg({LMM_MODULE_DIR});
+  REQUIRE(reg.select(kModule, "test").capabilities & LMM_CAP_NODE_INDICES);
+  RenderResult b = render_with(s, kModule);
+  REQUIRE(b.stats.extra["lightmesh"]["module_stats"]["nodes"].get<double>() > 1000);
+  require_same_image(s, "far");
+  // Without the indices (query, as a 1.3 module is asked) the same nodes are
+  // refused: the case is real.
+  VisibilityModule vk(reg.select(kModule, "test"), vk_options());
+  const LightMeshGrid g = lightmesh_grid_for(s, 0.05, 2.1 * 0.05);
+  vk.set_scene(s, float(g.h * 1e-4), &g);
+  std::vector<glm::ivec3> nodes;
+  std::vector<glm::vec3> pts;
+  for (int i = 0; i < 64; ++i) {
+    nodes.push_back(glm::ivec3(i, 3, 5));
+    pts.push_back(glm::vec3(g.position(nodes.back())));
+  }
+  std::vector<float> out(pts.size());
+  REQUIRE_NOTHROW(vk.query(0, pts.data(), pts.size(), out.data(), nodes.data()));
+  REQUIRE_THROWS_WITH(vk.query(0, pts.data(), pts.size(), out.data()),
+                      Catch::Matchers::Contains("is not a light-mesh node"));
+}

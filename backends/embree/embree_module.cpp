@@ -19,13 +19,15 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <deque>
 #include <glm/geometric.hpp>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <vector>
 
-#include "core/embree/embree_kernel.h"
 #include "backends/lmm_module.h"
+#include "core/embree/embree_kernel.h"
 #include "core/ray_offset.h"
 
 namespace {
@@ -33,11 +35,16 @@ namespace {
 // Errors: last_error returns `error`, an atomic pointer, because query runs
 // on many threads at once (LMM_CAP_THREAD_SAFE_QUERY). It points at "", at
 // `call_error` (set_scene's message: set_scene never runs beside a query),
-// or at the failing thread's own g_query_error: no thread ever writes a
-// string another thread may be reading.
+// or at one of `query_errors`, which are never changed nor freed before the
+// next set_scene or destroy (the contract's lifetime): no thread writes a
+// string another thread may be reading. (A failing thread's own
+// thread-local string was rewritten by its next failure while another
+// thread still read it: ThreadSanitizer saw it.)
 struct Context {
   std::atomic<const char*> error{""};
   std::string call_error;
+  std::mutex query_error_lock;           // failures only: the hot path takes no lock
+  std::deque<std::string> query_errors;  // push_back keeps earlier strings in place
   int threads = 0;
   std::vector<std::vector<glm::vec3>> positions;
   std::vector<std::vector<glm::u32vec3>> triangles;
@@ -49,7 +56,6 @@ struct Context {
 };
 
 thread_local std::string g_create_error;
-thread_local std::string g_query_error;
 
 // set_scene's failures.
 int fail(Context* c, std::string msg) {
@@ -59,8 +65,11 @@ int fail(Context* c, std::string msg) {
 }
 // query's failures, from any thread.
 int fail_query(Context* c, std::string msg) {
-  g_query_error = std::move(msg);
-  c->error = g_query_error.c_str();
+  std::lock_guard<std::mutex> lock(c->query_error_lock);
+  // The same message as the last one is kept once (a failing batch loop).
+  if (c->query_errors.empty() || c->query_errors.back() != msg)
+    c->query_errors.push_back(std::move(msg));
+  c->error = c->query_errors.back().c_str();
   return 1;
 }
 
@@ -112,7 +121,8 @@ void destroy(void* ctx) {
 
 int set_scene_desc(Context* c, const lmm_scene_desc* s) {
   c->error = "";
-  if (!s || s->struct_size < sizeof(lmm_scene_desc))
+  c->query_errors.clear();                              // no query runs beside set_scene
+  if (!s || s->struct_size < LMM_SCENE_DESC_SIZE_V1_0)  // it reads no grid
     return fail(c, "embree: set_scene: scene description missing or from an older host");
   c->kernel.reset();
   c->positions.assign(s->object_count, {});
@@ -269,6 +279,7 @@ const lmm_module_v1 kModule = {
     .options = kOptions,
     .option_count = sizeof kOptions / sizeof kOptions[0],
     .alias = nullptr,
+    .query_nodes = nullptr,
 };
 
 }  // namespace

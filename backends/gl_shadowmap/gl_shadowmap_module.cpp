@@ -55,12 +55,12 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "core/embree/embree_kernel.h"
 #include "backends/gl_shadowmap/egl_context.h"
 #include "backends/gl_shadowmap/gl_scene.h"
 #include "backends/gl_shadowmap/shadow_maps.h"
 #include "backends/gl_shadowmap/visibility_buffer.h"
 #include "backends/lmm_module.h"
+#include "core/embree/embree_kernel.h"
 
 namespace {
 
@@ -320,6 +320,7 @@ const lmm_module_v1 kModule = {
     .options = kOptions,
     .option_count = sizeof kOptions / sizeof kOptions[0],
     .alias = "gl",
+    .query_nodes = nullptr,  // the maps are looked up by position
 };
 
 }  // namespace

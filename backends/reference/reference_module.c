@@ -556,6 +556,7 @@ static const lmm_module_v1 k_module = {
     .options = k_options,
     .option_count = k_option_count,
     .alias = NULL,
+    .query_nodes = NULL, /* a grid module would take the node indices here */
 };
 
 /* The one exported symbol, lmm_module_entry_v1. */

@@ -362,8 +362,11 @@ bool upload_sorted(Context* c, uint32_t light, int axis, int sign, std::string* 
   return true;
 }
 
-int query(void* ctx, uint32_t light, const float* points, uint32_t count, float* out) {
-  auto* c = static_cast<Context*>(ctx);
+// `ijk`: the host's node indices (query_nodes, ABI 1.4), or null: then they
+// are recovered from the float coordinates, which must lie within 1e-2 h of
+// a node (float's 24 bits: not far from the origin on a fine grid).
+int query_impl(Context* c, uint32_t light, const float* points, const int32_t* ijk, uint32_t count,
+               float* out) {
   if (c->h <= 0.0) return fail(c, "query before set_scene");
   if (light >= c->lights.size())
     return fail(c, "light " + std::to_string(light) + " does not exist (the scene has " +
@@ -380,6 +383,14 @@ int query(void* ctx, uint32_t light, const float* points, uint32_t count, float*
     sv::Node n;
     double g[3];
     for (int a = 0; a < 3; ++a) {
+      if (ijk) {
+        n.n[a] = ijk[3 * i + a];
+        g[a] = double(n.n[a]);
+        if (n.n[a] < 0 || uint32_t(n.n[a]) >= c->dims[a])
+          return fail(c, "query_nodes: node " + std::to_string(i) + " index " +
+                             std::to_string(n.n[a]) + " is outside the grid");
+        continue;
+      }
       g[a] = (double(points[3 * i + a]) - c->origin[a]) / c->h;
       n.n[a] = int32_t(std::lround(g[a]));
       if (!(std::abs(g[a] - n.n[a]) < 1e-2))
@@ -473,6 +484,16 @@ int query(void* ctx, uint32_t light, const float* points, uint32_t count, float*
   return 0;
 }
 
+int query(void* ctx, uint32_t light, const float* points, uint32_t count, float* out) {
+  return query_impl(static_cast<Context*>(ctx), light, points, nullptr, count, out);
+}
+
+int query_nodes(void* ctx, uint32_t light, const float* points, const int32_t* nodes,
+                uint32_t count, float* out) {
+  if (count && !nodes) return fail(static_cast<Context*>(ctx), "query_nodes: nodes is NULL");
+  return query_impl(static_cast<Context*>(ctx), light, points, nodes, count, out);
+}
+
 const char* last_error(void* ctx) {
   return ctx ? static_cast<Context*>(ctx)->error.c_str() : g_create_error.c_str();
 }
@@ -546,7 +567,8 @@ const lmm_module_v1 kModule = {
     .version = "1.0.0",
     .description =
         "Stencil shadow volumes (z-fail, capped) per node layer on a headless Vulkan device",
-    .capabilities = 0,  // serial; opaque only (the host applies kt); see README.md
+    // Serial; opaque only (the host applies kt); see README.md.
+    .capabilities = LMM_CAP_NODE_INDICES,
     .probe = probe,
     .create = create,
     .destroy = destroy,
@@ -559,6 +581,7 @@ const lmm_module_v1 kModule = {
     .options = kOptions,
     .option_count = sizeof kOptions / sizeof kOptions[0],
     .alias = nullptr,
+    .query_nodes = query_nodes,
 };
 
 }  // namespace
