@@ -12,6 +12,10 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 
 option(LMM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+# ThreadSanitizer (the `tsan` preset): tests/ then builds lmm_tsan_tests, only
+# the test files whose cases query modules and run the fill stage from
+# several threads (tests/CMakeLists.txt), so the build fits in CI.
+option(LMM_SANITIZE_THREAD "Build with ThreadSanitizer (tests: lmm_tsan_tests only)" OFF)
 option(LMM_BUILD_TESTS "Build the test suite" ON)
 # libFuzzer targets for the scene and mesh loaders (tests/fuzz); needs clang.
 # A fuzz build holds only lmm_core and the targets, all instrumented.
@@ -32,6 +36,16 @@ endif()
 if(LMM_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
+endif()
+if(LMM_SANITIZE_THREAD)
+  if(LMM_SANITIZE OR LMM_FUZZ)
+    message(FATAL_ERROR "LMM_SANITIZE_THREAD cannot be combined with LMM_SANITIZE or LMM_FUZZ")
+  endif()
+  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=thread)
+  # TBB's headers then report spawns and joins to a thread checker; the
+  # test binary's tests/tsan/tbb_tsan.cpp turns them into TSan's ordering.
+  add_compile_definitions(TBB_USE_PROFILING_TOOLS=2)
 endif()
 
 find_package(embree 3 REQUIRED)

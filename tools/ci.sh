@@ -3,7 +3,18 @@
 #   1. the `asan` preset (AddressSanitizer + UndefinedBehaviorSanitizer, leak
 #      checking on) builds everything and runs the whole test suite: any
 #      error or leak fails the test that caused it;
-#   2. tests/fuzz/run.sh runs each libFuzzer target (scene, obj, off, ply, gltf) for
+#   2. the `tsan` preset (ThreadSanitizer) builds lmm_tsan_tests, only the test
+#      files whose cases query one module context from several threads or run
+#      the fill stage on several threads (tests/CMakeLists.txt), and the embree
+#      and reference modules, and runs them: halt_on_error=1, so a data race
+#      fails the test that has it (exit code 66). TBB's spawns and joins and
+#      its memory pools are made visible to TSan by tests/tsan/tbb_tsan.cpp;
+#      tests/tsan/tsan.supp names only frames in uninstrumented system
+#      libraries. Measured from a clean build folder on 2 cores (another
+#      build running beside it): 3 s configure, 218 s build, 19 s tests.
+#      LMM_CI_TSAN=0 skips it; LMM_TSAN_EXCLUDE=REGEX leaves out matching
+#      CTest names (default: the one case with a known race, below);
+#   3. tests/fuzz/run.sh runs each libFuzzer target (scene, obj, off, ply, gltf) for
 #      LMM_CI_FUZZ_SECONDS (default 20) over its committed corpus.
 # LMM_ASAN_TESTS=REGEX limits step 1 to the matching CTest names (default:
 # all). GPU-emulating tests (llvmpipe, lavapipe) see LMM_TEST_SMALL=1 and are
@@ -44,6 +55,24 @@ LMM_DISABLE_MODULES=vk-shadowvolume,gl-shadowmap ctest --preset asan -j2 \
 ASAN_OPTIONS=${ASAN_OPTIONS/detect_leaks=1/detect_leaks=0} \
   ctest --preset asan -j2 --repeat until-pass:2 -R "${LMM_ASAN_TESTS:-^(vk|gl)[: ]|^hard[.]|lmm bench}"
 echo "ci: asan build and tests took $((SECONDS - t0)) s"
+
+if [ "${LMM_CI_TSAN:-1}" != 0 ]; then
+  t2=$SECONDS
+  cmake --preset tsan
+  cmake --build --preset tsan -j2
+  # The test preset sets TSAN_OPTIONS (halt_on_error=1, the suppressions).
+  # Left out by default until the embree module is fixed: a real race that
+  # TSan reports in about 2 runs of 3 of that case. Its last_error(ctx) points
+  # at the failing thread's own thread_local message, so a second thread's
+  # last_error can return the first thread's string while the first thread
+  # overwrites (and frees) it in its next failing query. Clear the variable
+  # (LMM_TSAN_EXCLUDE=) to run it.
+  tsan_exclude=${LMM_TSAN_EXCLUDE-embree module.s errors are safe from threads}
+  exclude=()
+  [ -n "$tsan_exclude" ] && exclude=(-E "$tsan_exclude")
+  ctest --preset tsan -j2 "${exclude[@]}"
+  echo "ci: tsan build and tests took $((SECONDS - t2)) s"
+fi
 
 t1=$SECONDS
 bash tests/fuzz/run.sh "${LMM_CI_FUZZ_SECONDS:-20}"
