@@ -396,7 +396,7 @@ TEST_CASE("modules: lmm modules --json lists every module and every load failure
 }
 
 TEST_CASE("modules: an ABI 1.4 module's options, host setting and alias reach the host",
-          "[modules]") {
+          "[modules][cli]") {
   const fs::path fixtures(LMM_FIXTURE_DIR);
   ModuleRegistry reg({LMM_MODULE_DIR, fixtures / "lmm_test_declares.so"}, {});
   const ModuleInfo embree = reg.select("embree", "--visibility");
@@ -441,7 +441,7 @@ TEST_CASE("modules: an ABI 1.4 module's options, host setting and alias reach th
 }
 
 TEST_CASE("modules: modules built from the ABI 1.0 and 1.2 headers load and render as today's",
-          "[modules]") {
+          "[modules][cli]") {
   TempDir d("oldabi");
   small_scene(d);
   const std::string args = fmt::format(
