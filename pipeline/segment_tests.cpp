@@ -119,7 +119,7 @@ uint64_t LightMeshMethod::trace_segments(const Candidates& cd, const uint16_t* t
   // neighbouring points to the same relative node), queued and traced 16 at
   // a time; the queue holds up to 31 (a flush leaves the overflow).
   const EmbreeKernel& kernel = tracer_.kernel();
-  const int count = cd.count;
+  [[maybe_unused]] const int count = cd.count;  // the AVX-512 queue's bound
   const glm::ivec3* base = cd.base;
   const float *ox = cd.ox, *oy = cd.oy, *oz = cd.oz;
   const bool coherent = cd.coherent;
