@@ -8,11 +8,39 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/embree/embree_kernel.h"
 #include "pipeline/shade_points.h"
 
 namespace lmm {
 
 namespace {
+
+// The closest hits of `count` (<= 16) rays from `org` along dir[], as one
+// 16-wide coherent packet: a pixel's sub-samples are neighbours. Inactive
+// lanes repeat lane 0 (Debian's Embree asserts on garbage in them).
+void closest_hits16(const EmbreeKernel& es, glm::vec3 org, const glm::vec3* dir, int count,
+                    RayHitRecord* out) {
+  alignas(64) int valid[16];
+  alignas(64) RTCRayHit16 rh;
+  for (int k = 0; k < 16; ++k) {
+    const glm::vec3 d = dir[k < count ? k : 0];
+    valid[k] = k < count ? -1 : 0;
+    rh.ray.org_x[k] = org.x, rh.ray.org_y[k] = org.y, rh.ray.org_z[k] = org.z;
+    rh.ray.dir_x[k] = d.x, rh.ray.dir_y[k] = d.y, rh.ray.dir_z[k] = d.z;
+    rh.ray.tnear[k] = 0.0f, rh.ray.tfar[k] = INFINITY, rh.ray.time[k] = 0.0f;
+    rh.ray.mask[k] = 0xFFFFFFFFu, rh.ray.id[k] = unsigned(k), rh.ray.flags[k] = 0;
+    rh.hit.geomID[k] = rh.hit.primID[k] = rh.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
+  }
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+  rtcIntersect16(valid, es.all(), &ctx, &rh);
+  for (int k = 0; k < count; ++k)
+    out[k] = rh.hit.geomID[k] == RTC_INVALID_GEOMETRY_ID
+                 ? RayHitRecord{}
+                 : RayHitRecord{rh.ray.tfar[k], rh.hit.geomID[k], rh.hit.primID[k], rh.hit.u[k],
+                                rh.hit.v[k]};
+}
 
 float channel_gap(const float* a, const float* b) {
   float g = 0.0f;
@@ -44,12 +72,19 @@ std::vector<uint32_t> aa_pixels(const Image& img, double threshold) {
 }
 
 uint64_t supersample(const Tracer& shader, const LightMeshMethod* lmm, const CameraRays& cam,
-                     const glm::vec3& background, int n, const std::vector<uint32_t>& pixels,
-                     Image& img, RayCounters& rc, std::atomic<int>* done,
-                     const std::atomic<bool>* cancel) {
+                     const glm::vec3& background, int n, double threshold,
+                     const std::vector<uint32_t>& pixels, Image& img, RayCounters& rc,
+                     std::atomic<int>* done, const std::atomic<bool>* cancel, uint64_t* refined) {
   const int W = img.width;
   const size_t nl = shader.scene().lights.size();
   const int per_pixel = n * n;
+  // The sub-samples in tracing order: the four corner cells first, then the
+  // rest row by row (n = 2: the corners are all of them).
+  std::vector<int> order{0, n - 1, n * (n - 1), n * n - 1};
+  for (int s = 0; s < per_pixel; ++s)
+    if (std::find(order.begin(), order.end(), s) == order.end()) order.push_back(s);
+  const bool two_steps = per_pixel > 4 && threshold > 0.0;
+  std::atomic<uint64_t> traced{0}, full{0};
   tbb::combinable<RayCounters> counters;
   // Pixels of a chunk are rows of neighbours: their sub-samples share
   // node-cube cache entries.
@@ -57,41 +92,74 @@ uint64_t supersample(const Tracer& shader, const LightMeshMethod* lmm, const Cam
       tbb::blocked_range<size_t>(0, pixels.size(), 16), [&](const tbb::blocked_range<size_t>& r) {
         RayCounters& c = counters.local();
         std::vector<uint8_t> need(16 * nl);
+        std::vector<glm::vec3> sample(static_cast<size_t>(per_pixel));
         SurfacePoint sp[16];
         glm::vec3 dir[16], color[16];
         int slot[16];
+        uint64_t my_traced = 0, my_full = 0;
+        // Traces sub-samples order[i0 .. i1) of pixel (x, y) into `sample`,
+        // up to 16 at a time (one packet of primary rays each).
+        auto trace = [&](int x, int y, int i0, int i1) {
+          for (int s0 = i0; s0 < i1; s0 += 16) {
+            const int count = std::min(16, i1 - s0);
+            glm::vec3 dirs[16];
+            RayHitRecord h[16];
+            for (int s = 0; s < count; ++s) {
+              const int a = order[size_t(s0 + s)] % n, b = order[size_t(s0 + s)] / n;
+              dirs[s] = cam.direction_at(x + (a + 0.5) / n, y + (b + 0.5) / n);
+            }
+            closest_hits16(shader.kernel(), cam.origin(), dirs, count, h);
+            int hits = 0;
+            for (int s = 0; s < count; ++s) {
+              const glm::vec3 d = dirs[s];
+              if (!h[s].hit()) {
+                sample[size_t(order[size_t(s0 + s)])] = background;
+                continue;
+              }
+              sp[hits] = shader.surface_point(h[s], d);
+              dir[hits] = d;
+              shader.lights_needed(sp[hits], &need[size_t(hits) * nl]);
+              slot[hits++] = order[size_t(s0 + s)];
+            }
+            shade_points(shader, lmm, hits, sp, dir, need.data(), color, c);
+            for (int j = 0; j < hits; ++j) sample[size_t(slot[j])] = color[j];
+          }
+          my_traced += uint64_t(i1 - i0);
+        };
         for (size_t k = r.begin(); k != r.end(); ++k) {
           if (cancel && cancel->load(std::memory_order_relaxed)) return;
           const int x = int(pixels[k] % uint32_t(W)), y = int(pixels[k] / uint32_t(W));
-          glm::vec3 sample[16];
           glm::vec3 sum(0.0f);
-          // Up to 16 sub-samples at a time (n = 4: all of them in one call).
-          for (int s0 = 0; s0 < per_pixel; s0 += 16) {
-            const int count = std::min(16, per_pixel - s0);
-            int hits = 0;
-            for (int s = 0; s < count; ++s) {
-              const int a = (s0 + s) % n, b = (s0 + s) / n;
-              const glm::vec3 d = cam.direction_at(x + (a + 0.5) / n, y + (b + 0.5) / n);
-              const RayHitRecord h = shader.closest_hit(cam.origin(), d);
-              if (!h.hit()) {
-                sample[s] = background;
-                continue;
-              }
-              sp[hits] = shader.surface_point(h, d);
-              dir[hits] = d;
-              shader.lights_needed(sp[hits], &need[size_t(hits) * nl]);
-              slot[hits++] = s;
+          if (two_steps) {
+            // Step 1: the corners. A pixel flagged only because its
+            // neighbour differs is often uniform inside: when its corners
+            // agree to T, their mean is its value.
+            trace(x, y, 0, 4);
+            float gap = 0.0f;
+            for (int i = 0; i < 4; ++i)
+              for (int j = i + 1; j < 4; ++j)
+                gap = std::max(gap, channel_gap(&sample[size_t(order[size_t(i)])].x,
+                                                &sample[size_t(order[size_t(j)])].x));
+            if (gap <= float(threshold)) {
+              for (int i = 0; i < 4; ++i) sum += sample[size_t(order[size_t(i)])];
+              img.set(x, y, sum / 4.0f);
+              if (done) done->fetch_add(1, std::memory_order_relaxed);
+              continue;
             }
-            shade_points(shader, lmm, hits, sp, dir, need.data(), color, c);
-            for (int j = 0; j < hits; ++j) sample[slot[j]] = color[j];
-            for (int s = 0; s < count; ++s) sum += sample[s];  // in sample order
+            trace(x, y, 4, per_pixel);
+          } else {
+            trace(x, y, 0, per_pixel);
           }
+          ++my_full;
+          for (int s = 0; s < per_pixel; ++s) sum += sample[size_t(s)];  // in sample order
           img.set(x, y, sum / float(per_pixel));
           if (done) done->fetch_add(1, std::memory_order_relaxed);
         }
+        traced += my_traced, full += my_full;
       });
   counters.combine_each([&](const RayCounters& x) { rc += x; });
-  return uint64_t(pixels.size()) * uint64_t(per_pixel);
+  if (refined) *refined = full.load();
+  return traced.load();
 }
 
 }  // namespace lmm

@@ -1,16 +1,20 @@
-// Adaptive supersampling, as POV-Ray's +A does it (method 1, one step): after
-// the one-sample image, a pixel whose value differs from one of its four
-// neighbours' by more than a threshold is rendered again with n x n
-// sub-samples at the centres of an n x n grid of cells over the pixel, and
-// replaced by their mean (a box filter; no other filter is offered). The
-// difference is the largest channel difference of the linear values clamped to
-// [0, 1]; threshold 0 supersamples every pixel. The sub-samples' rays are
+// Adaptive supersampling, as POV-Ray's +A does it (method 1), in two steps:
+// after the one-sample image, a pixel whose value differs from one of its four
+// neighbours' by more than a threshold T is rendered again at the centres of
+// the four corner cells of an n x n grid over the pixel; if those four agree
+// to T the pixel is their mean, else it gets all n x n sub-samples and their
+// mean (a box filter; no other filter is offered). Both sides of an edge are
+// flagged, and the side the edge does not cross is uniform inside: the
+// corners spare it the other n x n - 4 (docs/benchmarks.md, "Anti-aliasing").
+// The difference is the largest channel difference of the linear values
+// clamped to [0, 1]; threshold 0 supersamples every pixel with all n x n. The sub-samples' rays are
 // primary rays like any other: lmm builds their interpolation sets on the spot
 // (rule (2), the same node stores), rt and area trace their shadow rays. The
 // sub-pixel hits are always Embree's, whatever served camera.depth.
 // Parameters: n (render.aa, --aa; 1 = off, up to kMaxAa), threshold
-// (render.aa_threshold, --aa-threshold). Limits: no recursion into
-// sub-pixels, no jitter; deterministic (the same bits for any thread count).
+// (render.aa_threshold, --aa-threshold). Limits: two levels, no deeper
+// recursion, no jitter; a feature inside a pixel that misses all four corners
+// is missed; deterministic (the same bits for any thread count).
 #pragma once
 #include <atomic>
 #include <cstdint>
@@ -26,12 +30,15 @@ namespace lmm {
 // The pixels (y * width + x, ascending) to supersample in img.
 std::vector<uint32_t> aa_pixels(const Image& img, double threshold);
 
-// Replaces each listed pixel of img by the mean of its n x n sub-samples,
-// shaded by `shader` (lmm: `lmm` is its policy; else null); `done` counts the
-// pixels finished, `cancel` stops early. Returns the sub-samples traced.
+// Replaces each listed pixel of img by the mean of its sub-samples, shaded
+// by `shader` (lmm: `lmm` is its policy; else null): for n > 2 and T > 0 the
+// four corner cells first, and the mean of those four when they agree to T
+// (the flag rule's difference), else the mean of all n x n. `done` counts the
+// pixels finished, `cancel` stops early. Returns the sub-samples traced;
+// *refined gets the pixels given all n x n.
 uint64_t supersample(const Tracer& shader, const LightMeshMethod* lmm, const CameraRays& cam,
-                     const glm::vec3& background, int n, const std::vector<uint32_t>& pixels,
-                     Image& img, RayCounters& rc, std::atomic<int>* done,
-                     const std::atomic<bool>* cancel);
+                     const glm::vec3& background, int n, double threshold,
+                     const std::vector<uint32_t>& pixels, Image& img, RayCounters& rc,
+                     std::atomic<int>* done, const std::atomic<bool>* cancel, uint64_t* refined);
 
 }  // namespace lmm

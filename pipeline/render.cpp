@@ -383,7 +383,7 @@ RenderResult render(const Scene& scene, const RenderOptions& opt) {
     }
     st.add_stage("shade", shade_s);
     check_cancel(opt);
-    uint64_t aa_samples = 0;
+    uint64_t aa_samples = 0, aa_refined = 0;
     if (scene.render.aa > 1) {
       auto ta = Clock::now();
       std::vector<uint32_t> px;
@@ -404,15 +404,14 @@ RenderResult render(const Scene& scene, const RenderOptions& opt) {
       }
       done = 0;
       with_progress(opt, "aa", std::max<int>(int(px.size()), 1), done, [&] {
-        aa_samples = supersample(shader, method.get(), cam, scene.background, scene.render.aa, px,
-                                 res.image, counters.local(), &done, opt.cancel);
+        aa_samples = supersample(shader, method.get(), cam, scene.background, scene.render.aa,
+                                 scene.render.aa_threshold, px, res.image, counters.local(), &done,
+                                 opt.cancel, &aa_refined);
       });
       st.add_stage("aa", seconds_since(ta));
-      st.extra["aa"] = {{"n", scene.render.aa},
-                        {"threshold", scene.render.aa_threshold},
-                        {"pixels", px.size()},
-                        {"samples", aa_samples},
-                        {"sub_pixel_hits", "embree"}};
+      st.extra["aa"] = {{"n", scene.render.aa},  {"threshold", scene.render.aa_threshold},
+                        {"pixels", px.size()},   {"refined", aa_refined},
+                        {"samples", aa_samples}, {"sub_pixel_hits", "embree"}};
     }
     st.render_s = seconds_since(render_start);
     if (area) {

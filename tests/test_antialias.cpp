@@ -89,14 +89,18 @@ TEST_CASE("aa: --aa 4 is closer to the 16x16 image than one sample, for every me
     const double p4 = compare_images(ref.image, aa.image).psnr;
     INFO("PSNR one sample " << p1 << " dB, --aa 4 " << p4 << " dB");
     REQUIRE(p4 > p1 + 6.0);  // the issue's target gain, on this small scene
-    // Statistics: the flagged pixels, 16 sub-samples each, counted as
-    // primary rays; none without --aa.
+    // Statistics: the flagged pixels, 4 corner sub-samples each and 12 more
+    // for those refined, counted as primary rays; none without --aa.
     const Json& st = aa.stats.extra["aa"];
     const uint64_t pixels = st["pixels"].get<uint64_t>();
+    const uint64_t refined = st["refined"].get<uint64_t>();
     REQUIRE(pixels > 20);
     REQUIRE(pixels < uint64_t(48 * 40 / 2));  // adaptive: not every pixel
-    REQUIRE(st["samples"].get<uint64_t>() == 16 * pixels);
-    REQUIRE(aa.stats.rays.primary == uint64_t(48 * 40) + 16 * pixels);
+    // Both steps happen: some flagged pixels are uniform inside, some not.
+    REQUIRE(refined > 0);
+    REQUIRE(refined < pixels);
+    REQUIRE(st["samples"].get<uint64_t>() == 4 * pixels + 12 * refined);
+    REQUIRE(aa.stats.rays.primary == uint64_t(48 * 40) + 4 * pixels + 12 * refined);
     REQUIRE(!one.stats.extra.contains("aa"));
     // Pixels not flagged keep their one-sample value exactly.
     const std::vector<uint32_t> flagged = aa_pixels(one.image, 0.3);
