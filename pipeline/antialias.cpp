@@ -132,17 +132,22 @@ uint64_t supersample(const Tracer& shader, const LightMeshMethod* lmm, const Cam
           glm::vec3 sum(0.0f);
           if (two_steps) {
             // Step 1: the corners. A pixel flagged only because its
-            // neighbour differs is often uniform inside: when its corners
-            // agree to T, their mean is its value.
+            // neighbour differs is often uniform inside: when its corners and
+            // its one-sample (centre) value agree to T, the five's mean is its
+            // value.
             trace(x, y, 0, 4);
             float gap = 0.0f;
             for (int i = 0; i < 4; ++i)
               for (int j = i + 1; j < 4; ++j)
                 gap = std::max(gap, channel_gap(&sample[size_t(order[size_t(i)])].x,
                                                 &sample[size_t(order[size_t(j)])].x));
+            const glm::vec3 centre = img.at(x, y);
+            for (int i = 0; i < 4; ++i)
+              gap = std::max(gap, channel_gap(&sample[size_t(order[size_t(i)])].x, &centre.x));
             if (gap <= float(threshold)) {
+              sum = centre;
               for (int i = 0; i < 4; ++i) sum += sample[size_t(order[size_t(i)])];
-              img.set(x, y, sum / 4.0f);
+              img.set(x, y, sum / 5.0f);
               if (done) done->fetch_add(1, std::memory_order_relaxed);
               continue;
             }

@@ -1,20 +1,18 @@
 // Adaptive supersampling, as POV-Ray's +A does it (method 1), in two steps:
 // after the one-sample image, a pixel whose value differs from one of its four
 // neighbours' by more than a threshold T is rendered again at the centres of
-// the four corner cells of an n x n grid over the pixel; if those four agree
-// to T the pixel is their mean, else it gets all n x n sub-samples and their
-// mean (a box filter; no other filter is offered). Both sides of an edge are
-// flagged, and the side the edge does not cross is uniform inside: the
-// corners spare it the other n x n - 4 (docs/benchmarks.md, "Anti-aliasing").
-// The difference is the largest channel difference of the linear values
-// clamped to [0, 1]; threshold 0 supersamples every pixel with all n x n. The sub-samples' rays are
-// primary rays like any other: lmm builds their interpolation sets on the spot
-// (rule (2), the same node stores), rt and area trace their shadow rays. The
-// sub-pixel hits are always Embree's, whatever served camera.depth.
-// Parameters: n (render.aa, --aa; 1 = off, up to kMaxAa), threshold
-// (render.aa_threshold, --aa-threshold). Limits: two levels, no deeper
-// recursion, no jitter; a feature inside a pixel that misses all four corners
-// is missed; deterministic (the same bits for any thread count).
+// the four corner cells of an n x n grid over the pixel; if those four and
+// its one-sample value agree to T the pixel is the mean of the five, else it
+// gets all n x n sub-samples and their mean (a box filter; no other filter is offered). Both sides
+// of an edge are flagged, and the side the edge does not cross is uniform inside: the corners spare
+// it the other n x n - 4 (docs/benchmarks.md, "Anti-aliasing"). The difference is the largest
+// channel difference of the linear values clamped to [0, 1]; threshold 0 supersamples every pixel
+// with all n x n. The sub-samples' rays are primary rays like any other: lmm builds their
+// interpolation sets on the spot (rule (2), the same node stores), rt and area trace their shadow
+// rays. The sub-pixel hits are always Embree's, whatever served camera.depth. Parameters: n
+// (render.aa, --aa; 1 = off, up to kMaxAa), threshold (render.aa_threshold, --aa-threshold).
+// Limits: two levels, no deeper recursion, no jitter; a feature inside a pixel that misses all four
+// corners is missed; deterministic (the same bits for any thread count).
 #pragma once
 #include <atomic>
 #include <cstdint>
@@ -32,9 +30,9 @@ std::vector<uint32_t> aa_pixels(const Image& img, double threshold);
 
 // Replaces each listed pixel of img by the mean of its sub-samples, shaded
 // by `shader` (lmm: `lmm` is its policy; else null): for n > 2 and T > 0 the
-// four corner cells first, and the mean of those four when they agree to T
-// (the flag rule's difference), else the mean of all n x n. `done` counts the
-// pixels finished, `cancel` stops early. Returns the sub-samples traced;
+// four corner cells first, and the mean of those four and the pixel's value
+// in img when the five agree to T (the flag rule's difference), else the mean
+// of all n x n. `done` counts the pixels finished, `cancel` stops early. Returns the sub-samples traced;
 // *refined gets the pixels given all n x n.
 uint64_t supersample(const Tracer& shader, const LightMeshMethod* lmm, const CameraRays& cam,
                      const glm::vec3& background, int n, double threshold,
