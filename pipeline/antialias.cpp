@@ -8,39 +8,11 @@
 #include <algorithm>
 #include <cmath>
 
-#include "core/embree/embree_kernel.h"
 #include "pipeline/shade_points.h"
 
 namespace lmm {
 
 namespace {
-
-// The closest hits of `count` (<= 16) rays from `org` along dir[], as one
-// 16-wide coherent packet: a pixel's sub-samples are neighbours. Inactive
-// lanes repeat lane 0 (Debian's Embree asserts on garbage in them).
-void closest_hits16(const EmbreeKernel& es, glm::vec3 org, const glm::vec3* dir, int count,
-                    RayHitRecord* out) {
-  alignas(64) int valid[16];
-  alignas(64) RTCRayHit16 rh;
-  for (int k = 0; k < 16; ++k) {
-    const glm::vec3 d = dir[k < count ? k : 0];
-    valid[k] = k < count ? -1 : 0;
-    rh.ray.org_x[k] = org.x, rh.ray.org_y[k] = org.y, rh.ray.org_z[k] = org.z;
-    rh.ray.dir_x[k] = d.x, rh.ray.dir_y[k] = d.y, rh.ray.dir_z[k] = d.z;
-    rh.ray.tnear[k] = 0.0f, rh.ray.tfar[k] = INFINITY, rh.ray.time[k] = 0.0f;
-    rh.ray.mask[k] = 0xFFFFFFFFu, rh.ray.id[k] = unsigned(k), rh.ray.flags[k] = 0;
-    rh.hit.geomID[k] = rh.hit.primID[k] = rh.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
-  }
-  RTCIntersectContext ctx;
-  rtcInitIntersectContext(&ctx);
-  ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
-  rtcIntersect16(valid, es.all(), &ctx, &rh);
-  for (int k = 0; k < count; ++k)
-    out[k] = rh.hit.geomID[k] == RTC_INVALID_GEOMETRY_ID
-                 ? RayHitRecord{}
-                 : RayHitRecord{rh.ray.tfar[k], rh.hit.geomID[k], rh.hit.primID[k], rh.hit.u[k],
-                                rh.hit.v[k]};
-}
 
 float channel_gap(const float* a, const float* b) {
   float g = 0.0f;
@@ -102,13 +74,16 @@ uint64_t supersample(const Tracer& shader, const LightMeshMethod* lmm, const Cam
         auto trace = [&](int x, int y, int i0, int i1) {
           for (int s0 = i0; s0 < i1; s0 += 16) {
             const int count = std::min(16, i1 - s0);
+            // One packet of primary rays; unused lanes repeat lane 0's ray.
             glm::vec3 dirs[16];
+            int valid[16];
             RayHitRecord h[16];
-            for (int s = 0; s < count; ++s) {
-              const int a = order[size_t(s0 + s)] % n, b = order[size_t(s0 + s)] / n;
-              dirs[s] = cam.direction_at(x + (a + 0.5) / n, y + (b + 0.5) / n);
+            for (int s = 0; s < 16; ++s) {
+              const int o = order[size_t(s0 + (s < count ? s : 0))];
+              dirs[s] = cam.direction_at(x + (o % n + 0.5) / n, y + (o / n + 0.5) / n);
+              valid[s] = s < count ? -1 : 0;
             }
-            closest_hits16(shader.kernel(), cam.origin(), dirs, count, h);
+            shader.closest_hits16(cam.origin(), dirs, valid, h);
             int hits = 0;
             for (int s = 0; s < count; ++s) {
               const glm::vec3 d = dirs[s];

@@ -20,48 +20,26 @@ void HitBuffer::allocate(int w, int h, bool records) {
 
 void camera_depth_embree_tile(const Tracer& tracer, const CameraRays& cam, const Tile& t,
                               HitBuffer& buf) {
-  const EmbreeKernel& es = tracer.kernel();
   const glm::vec3 org = cam.origin();
   const bool records = !buf.hits.empty();
-  {
-    RTCIntersectContext ctx;
-    for (int by = t.y0; by < t.y1; by += 4) {
-      for (int bx = t.x0; bx < t.x1; bx += 4) {
-        alignas(64) int valid[16];
-        alignas(64) RTCRayHit16 rh;
-        for (int k = 0; k < 16; ++k) {
-          int x = bx + (k & 3), y = by + (k >> 2);
-          bool active = x < t.x1 && y < t.y1;
-          valid[k] = active ? -1 : 0;
-          glm::vec3 d = cam.direction(active ? x : bx, active ? y : by);
-          rh.ray.org_x[k] = org.x, rh.ray.org_y[k] = org.y, rh.ray.org_z[k] = org.z;
-          rh.ray.dir_x[k] = d.x, rh.ray.dir_y[k] = d.y, rh.ray.dir_z[k] = d.z;
-          rh.ray.tnear[k] = 0.0f;
-          rh.ray.tfar[k] = INFINITY;
-          rh.ray.time[k] = 0.0f;
-          rh.ray.mask[k] = 0xFFFFFFFFu;
-          rh.ray.id[k] = unsigned(k);
-          rh.ray.flags[k] = 0;
-          rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
-          rh.hit.primID[k] = RTC_INVALID_GEOMETRY_ID;
-          rh.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
-        }
-        rtcInitIntersectContext(&ctx);
-        ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
-        rtcIntersect16(valid, es.all(), &ctx, &rh);
-        for (int k = 0; k < 16; ++k) {
-          if (!valid[k]) continue;
-          int x = bx + (k & 3), y = by + (k >> 2);
-          const size_t i = buf.index(x, y);
-          RayHitRecord h;  // no hit; the buffers are not initialised
-          buf.surfaces[i].object = UINT32_MAX;
-          if (rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID) {
-            h = {rh.ray.tfar[k], rh.hit.geomID[k], rh.hit.primID[k], rh.hit.u[k], rh.hit.v[k]};
-            const glm::vec3 d(rh.ray.dir_x[k], rh.ray.dir_y[k], rh.ray.dir_z[k]);
-            buf.surfaces[i] = tracer.hit_surface(h, d);
-          }
-          if (records) buf.hits[i] = h;
-        }
+  for (int by = t.y0; by < t.y1; by += 4) {
+    for (int bx = t.x0; bx < t.x1; bx += 4) {
+      int valid[16];
+      glm::vec3 dir[16];
+      for (int k = 0; k < 16; ++k) {
+        const int x = bx + (k & 3), y = by + (k >> 2);
+        const bool active = x < t.x1 && y < t.y1;
+        valid[k] = active ? -1 : 0;
+        dir[k] = cam.direction(active ? x : bx, active ? y : by);
+      }
+      RayHitRecord h[16];
+      tracer.closest_hits16(org, dir, valid, h);
+      for (int k = 0; k < 16; ++k) {
+        if (!valid[k]) continue;
+        const size_t i = buf.index(bx + (k & 3), by + (k >> 2));
+        buf.surfaces[i].object = UINT32_MAX;  // no hit; the buffers are not initialised
+        if (h[k].hit()) buf.surfaces[i] = tracer.hit_surface(h[k], dir[k]);
+        if (records) buf.hits[i] = h[k];
       }
     }
   }

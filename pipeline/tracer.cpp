@@ -112,6 +112,29 @@ RayHitRecord Tracer::closest_hit(glm::vec3 org, glm::vec3 dir) const {
   return h;
 }
 
+void Tracer::closest_hits16(glm::vec3 org, const glm::vec3* dir, const int* valid,
+                            RayHitRecord* out) const {
+  alignas(64) int mask[16];
+  alignas(64) RTCRayHit16 rh;
+  for (int k = 0; k < 16; ++k) {
+    mask[k] = valid[k];
+    rh.ray.org_x[k] = org.x, rh.ray.org_y[k] = org.y, rh.ray.org_z[k] = org.z;
+    rh.ray.dir_x[k] = dir[k].x, rh.ray.dir_y[k] = dir[k].y, rh.ray.dir_z[k] = dir[k].z;
+    rh.ray.tnear[k] = 0.0f, rh.ray.tfar[k] = INFINITY, rh.ray.time[k] = 0.0f;
+    rh.ray.mask[k] = 0xFFFFFFFFu, rh.ray.id[k] = unsigned(k), rh.ray.flags[k] = 0;
+    rh.hit.geomID[k] = rh.hit.primID[k] = rh.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
+  }
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+  rtcIntersect16(mask, k_.all(), &ctx, &rh);
+  for (int k = 0; k < 16; ++k)
+    out[k] = !mask[k] || rh.hit.geomID[k] == RTC_INVALID_GEOMETRY_ID
+                 ? RayHitRecord{}
+                 : RayHitRecord{rh.ray.tfar[k], rh.hit.geomID[k], rh.hit.primID[k], rh.hit.u[k],
+                                rh.hit.v[k]};
+}
+
 glm::vec3 Tracer::trace(glm::vec3 org, glm::vec3 dir, int depth, RayCounters& rc,
                         float weight) const {
   return shade(org, dir, closest_hit(org, dir), depth, rc, -1, weight);

@@ -128,6 +128,12 @@ class Tracer {
   }
   // The closest hit of one ray (no hit: RayHitRecord::hit() is false).
   RayHitRecord closest_hit(glm::vec3 org, glm::vec3 dir) const;
+  // The closest hits of 16 rays from `org` along dir[16], as one coherent
+  // packet (camera.depth's pixel blocks, a pixel's sub-samples). Lanes with
+  // valid[k] == 0 are not traced and get no hit; their dir must still be a
+  // real direction (Debian's Embree asserts on garbage in masked-off lanes).
+  void closest_hits16(glm::vec3 org, const glm::vec3* dir, const int* valid,
+                      RayHitRecord* out) const;
   // Finds the closest hit, then shades it.
   glm::vec3 trace(glm::vec3 org, glm::vec3 dir, int depth, RayCounters& rc,
                   float weight = 1.0f) const;
