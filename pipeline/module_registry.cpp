@@ -91,10 +91,6 @@ std::string options_with_host_settings(const ModuleInfo& m, const std::string& u
   return out;
 }
 
-std::string name_and_alias(const ModuleInfo& m) {
-  return m.alias.empty() ? m.name : fmt::format("{} (alias {})", m.name, m.alias);
-}
-
 std::vector<std::string> disabled_modules_from_env() {
   const char* env = std::getenv("LMM_DISABLE_MODULES");
   return env ? split(env, ',') : std::vector<std::string>{};
@@ -276,12 +272,12 @@ ModuleInfo ModuleRegistry::select(const std::string& name_or_path, const std::st
     return m;
   }
   // A file named like the module that did not load: its reason, not "no such".
-  const std::string stem = "lmm_module_" + name_or_path;
+  // Compared with '_' read as '-': lmm_module_gl_shadowmap.so is gl-shadowmap.
+  std::string want = "lmm_module_" + name_or_path;
+  std::replace(want.begin(), want.end(), '_', '-');
   for (const ModuleLoadFailure& f : failures_) {
     std::string s = f.file.stem().string();
     std::replace(s.begin(), s.end(), '_', '-');
-    std::string want = stem;
-    std::replace(want.begin(), want.end(), '_', '-');
     if (s == want)
       throw InputError(fmt::format("{} {}: {} was found but did not load: {}; {}", what,
                                    name_or_path, f.file.string(), f.reason, listing_of_usable()));

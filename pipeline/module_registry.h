@@ -58,9 +58,6 @@ std::vector<std::string> disabled_modules_from_env();
 // `user` does not name (LMM_HOST_SETTING_THREADS: `threads`).
 std::string options_with_host_settings(const ModuleInfo& m, const std::string& user, int threads);
 
-// "name (alias ALIAS)" or "name".
-std::string name_and_alias(const ModuleInfo& m);
-
 // Capability names, e.g. {"transparent-occluders", "thread-safe"}.
 std::vector<std::string> capability_list(uint32_t caps);
 // The same comma-separated ("none" for none).
