@@ -365,14 +365,7 @@ class Fetched final : public Renders {
                       "(tools/bench/bench_mpi.cpp's matrix and run.cpp's loop differ)",
                       next_row_ - 1, want, have));
     const std::map<int, std::string> got = w_.ask(cells);
-    Run r;
-    r.scene = scene_name;
-    r.size = scene.camera.width;
-    r.h = m.module.empty() ? 0.0 : h;
-    r.r_over_h = m.module.empty() ? 0.0 : q;
-    r.method = m.name;
-    r.module = m.module;
-    r.samples = m.samples;
+    Run r = named_run(scene_name, scene.camera.width, m, h, q);
     for (int cell : cells) {
       In in{got.at(cell)};
       get_run(in, r);

@@ -45,10 +45,12 @@ class Renders {
   virtual std::vector<std::string> notes() const = 0;
 };
 
-// run.cpp: where the scenes are (--scenes-dir, ./scenes or the source tree's); one row's renders
-// (o.repeat of them) in this process; the area run of equal cost; the report loop, rendering itself
-// when `from` is null.
+// run.cpp: where the scenes are (--scenes-dir, ./scenes or the source tree's); a row's Run
+// with what names it (scene, size, method, h and r/h for lmm) and nothing measured; one row's
+// renders (o.repeat of them) in this process; the area run of equal cost; the report loop,
+// rendering itself when `from` is null.
 std::filesystem::path scenes_dir(const Options& o);
+Run named_run(const std::string& scene_name, int size, const Method& m, double h, double q);
 Run render_run(Scene& scene, const std::string& scene_name, const Method& m, double h, double q,
                const Options& o, Image& image);
 Method equal_time_method(const std::vector<Run>& area_rows, double seconds);

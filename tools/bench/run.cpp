@@ -65,16 +65,21 @@ struct Progress {
 
 // Renders `m` o.repeat times and records
 // the times; the image is the first repetition's (renders are deterministic).
-Run render_run(Scene& scene, const std::string& scene_name, const Method& m, double h, double q,
-               const Options& o, Image& image) {
+Run named_run(const std::string& scene_name, int size, const Method& m, double h, double q) {
   Run run;
   run.scene = scene_name;
-  run.size = scene.camera.width;
+  run.size = size;
   run.h = m.module.empty() ? 0.0 : h;
   run.r_over_h = m.module.empty() ? 0.0 : q;
   run.method = m.name;
   run.module = m.module;
   run.samples = m.samples;
+  return run;
+}
+
+Run render_run(Scene& scene, const std::string& scene_name, const Method& m, double h, double q,
+               const Options& o, Image& image) {
+  Run run = named_run(scene_name, scene.camera.width, m, h, q);
   scene.render.method = m.samples ? "area" : m.module.empty() ? "rt" : "lmm";
   scene.render.light_samples = m.samples ? m.samples : scene.render.light_samples;
   if (!m.module.empty()) {
@@ -85,11 +90,11 @@ Run render_run(Scene& scene, const std::string& scene_name, const Method& m, dou
   }
   RenderOptions ro;
   ro.threads = o.threads;
+  // Each repetition of an lmm run also replays its fill and shade stages'
+  // Embree queries alone, after the timed stages (replay.h).
+  ro.after_render = replay_stages(!m.module.empty(), !m.module.empty());
   for (int i = 0; i < o.repeat; ++i) {
     reset_peak_rss();
-    // Each repetition of an lmm run also replays its fill and shade stages'
-    // Embree queries alone, after the timed stages (replay.h).
-    ro.after_render = replay_stages(!m.module.empty(), !m.module.empty());
     RenderResult r = render(scene, ro);
     for (const char* key : {"fill_replay", "shade_replay"}) {
       if (!r.stats.extra.contains(key)) continue;
