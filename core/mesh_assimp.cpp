@@ -238,7 +238,7 @@ Material map_material(const std::filesystem::path& file, const aiMaterial* am, u
 // shared node once per path to it: 20 nested "diamonds" made 3.1 M nodes,
 // 52 s and 3.7 GB before this check. A .glb's JSON chunk must lie within
 // the file: Assimp allocates the length the header claims before reading
-// (a 40-byte file asked for 4 GB). Anything else wrong is left to Assimp.
+// (a 50-byte file asked for 4 GB). Anything else wrong is left to Assimp.
 void check_gltf_json(const std::filesystem::path& file, const std::string& bytes) {
   std::string_view json = bytes;
   if (bytes.size() >= 20 && bytes.compare(0, 4, "glTF") == 0) {

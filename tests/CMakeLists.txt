@@ -38,42 +38,39 @@ catch_discover_tests(${LMM_TEST_TARGET} TEST_SPEC ${LMM_TEST_SPEC}
                      WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
                      PROPERTIES SKIP_REGULAR_EXPRESSION "LMM_SKIP_TEST: ")
 
-# Module fixtures for the loader's error paths, kept out of the module folder.
-foreach(fixture bad_abi no_symbol unusable)
-  add_library(lmm_test_${fixture} MODULE modules/${fixture}_module.c)
-  target_include_directories(lmm_test_${fixture} PRIVATE ${CMAKE_SOURCE_DIR})
-  set_target_properties(lmm_test_${fixture} PROPERTIES PREFIX "" C_VISIBILITY_PRESET hidden
+# A module fixture, fixtures/lmm_test_NAME.so from SOURCE with INCLUDE_DIR
+# on its include path: kept out of the module folder, built before the tests.
+function(lmm_test_module name source include_dir)
+  add_library(lmm_test_${name} MODULE ${source})
+  target_include_directories(lmm_test_${name} PRIVATE ${include_dir})
+  set_target_properties(lmm_test_${name} PROPERTIES PREFIX "" C_VISIBILITY_PRESET hidden
     LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/fixtures)
-  add_dependencies(${LMM_TEST_TARGET} lmm_test_${fixture})
+  add_dependencies(${LMM_TEST_TARGET} lmm_test_${name})
+endfunction()
+# The loader's error paths.
+foreach(fixture bad_abi no_symbol unusable)
+  lmm_test_module(${fixture} modules/${fixture}_module.c ${CMAKE_SOURCE_DIR})
 endforeach()
 # The reference module built without the transparency capability: exercises
 # the host's transmittance pass for modules that ignore glass.
-add_library(lmm_test_opaque MODULE ${CMAKE_SOURCE_DIR}/backends/reference/reference_module.c)
-target_include_directories(lmm_test_opaque PRIVATE ${CMAKE_SOURCE_DIR}/backends)
+lmm_test_module(opaque ${CMAKE_SOURCE_DIR}/backends/reference/reference_module.c
+                ${CMAKE_SOURCE_DIR}/backends)
 target_compile_definitions(lmm_test_opaque PRIVATE REF_OPAQUE_ONLY)
 target_link_libraries(lmm_test_opaque PRIVATE m)
-set_target_properties(lmm_test_opaque PROPERTIES PREFIX "" C_VISIBILITY_PRESET hidden
-  LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/fixtures)
-add_dependencies(${LMM_TEST_TARGET} lmm_test_opaque)
 # ABI 1.4 declarations (options, a host setting, an alias), and a table whose
 # option name the host must refuse.
 foreach(fixture declares bad_option)
-  add_library(lmm_test_${fixture} MODULE modules/declares_module.c)
-  target_include_directories(lmm_test_${fixture} PRIVATE ${CMAKE_SOURCE_DIR})
-  set_target_properties(lmm_test_${fixture} PROPERTIES PREFIX "" C_STANDARD 11 C_VISIBILITY_PRESET hidden
-    LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/fixtures)
-  add_dependencies(${LMM_TEST_TARGET} lmm_test_${fixture})
+  lmm_test_module(${fixture} modules/declares_module.c ${CMAKE_SOURCE_DIR})
+  set_target_properties(lmm_test_${fixture} PROPERTIES C_STANDARD 11)
 endforeach()
 target_compile_definitions(lmm_test_bad_option PRIVATE BAD_OPTION_NAME)
 # Modules built from older contract headers (ABI 1.0 and 1.2): the reference
 # module of that time, which must still load and give the same image.
 foreach(abi 1_0 1_2)
-  add_library(lmm_test_abi_${abi} MODULE modules/old_reference_module.c)
-  target_include_directories(lmm_test_abi_${abi} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/modules/abi_${abi})
+  lmm_test_module(abi_${abi} modules/old_reference_module.c
+                  ${CMAKE_CURRENT_SOURCE_DIR}/modules/abi_${abi})
   target_link_libraries(lmm_test_abi_${abi} PRIVATE m)
-  set_target_properties(lmm_test_abi_${abi} PROPERTIES PREFIX "" C_STANDARD 11 C_EXTENSIONS OFF C_VISIBILITY_PRESET hidden
-    LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/fixtures)
-  add_dependencies(${LMM_TEST_TARGET} lmm_test_abi_${abi})
+  set_target_properties(lmm_test_abi_${abi} PROPERTIES C_STANDARD 11 C_EXTENSIONS OFF)
 endforeach()
 add_dependencies(${LMM_TEST_TARGET} lmm_module_embree lmm_module_reference)
 if(TARGET lmm_module_gl_shadowmap AND NOT LMM_SANITIZE_THREAD)

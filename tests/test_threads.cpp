@@ -63,8 +63,6 @@ std::vector<glm::vec3> lattice_points() {
   return pts;
 }
 
-// The counter of queried points in the module's stats: "occlusion_rays"
-// (embree: one ray a point) or "points" (reference).
 // A counter of the light mesh's stats: one number, or one per light (summed).
 uint64_t total(const Json& v) {
   if (!v.is_array()) return v.get<uint64_t>();
@@ -73,6 +71,8 @@ uint64_t total(const Json& v) {
   return sum;
 }
 
+// The counter of queried points in the module's stats: "occlusion_rays"
+// (embree: one ray a point) or "points" (reference).
 uint64_t points_counted(VisibilityModule& m) {
   const Json s = m.stats();
   return s.contains("occlusion_rays") ? s["occlusion_rays"].get<uint64_t>()
