@@ -58,85 +58,109 @@ uint64_t supersample(const Tracer& shader, const LightMeshMethod* lmm, const Cam
   const bool two_steps = per_pixel > 4 && threshold > 0.0;
   std::atomic<uint64_t> traced{0}, full{0};
   tbb::combinable<RayCounters> counters;
-  // Pixels of a chunk are rows of neighbours: their sub-samples share
-  // node-cube cache entries.
+  // A chunk is up to 16 pixels in list order (neighbours along rows); its
+  // sub-samples are traced 16 to a packet whichever pixel they belong to, so
+  // that the packets (primary rays, then rule (2)'s segment rays or the
+  // shadow rays) are full: the corners of four pixels, or the rest of one
+  // and a part of the next. simple_partitioner: the same chunks for any
+  // thread count.
+  constexpr size_t kChunk = 16;
   tbb::parallel_for(
-      tbb::blocked_range<size_t>(0, pixels.size(), 16), [&](const tbb::blocked_range<size_t>& r) {
+      tbb::blocked_range<size_t>(0, pixels.size(), kChunk),
+      [&](const tbb::blocked_range<size_t>& r) {
         RayCounters& c = counters.local();
         std::vector<uint8_t> need(16 * nl);
-        std::vector<glm::vec3> sample(static_cast<size_t>(per_pixel));
+        // sample[i * per_pixel + s]: sub-sample s of the chunk's pixel i.
+        std::vector<glm::vec3> sample(kChunk * size_t(per_pixel));
+        std::vector<std::pair<int, int>> jobs;  // (chunk pixel, sub-sample)
         SurfacePoint sp[16];
         glm::vec3 dir[16], color[16];
         int slot[16];
         uint64_t my_traced = 0, my_full = 0;
-        // Traces sub-samples order[i0 .. i1) of pixel (x, y) into `sample`,
-        // up to 16 at a time (one packet of primary rays each).
-        auto trace = [&](int x, int y, int i0, int i1) {
-          for (int s0 = i0; s0 < i1; s0 += 16) {
-            const int count = std::min(16, i1 - s0);
+        auto trace = [&] {
+          for (size_t s0 = 0; s0 < jobs.size(); s0 += 16) {
+            const size_t count = std::min<size_t>(16, jobs.size() - s0);
             // One packet of primary rays; unused lanes repeat lane 0's ray.
             glm::vec3 dirs[16];
             int valid[16];
             RayHitRecord h[16];
-            for (int s = 0; s < 16; ++s) {
-              const int o = order[size_t(s0 + (s < count ? s : 0))];
-              dirs[s] = cam.direction_at(x + (o % n + 0.5) / n, y + (o / n + 0.5) / n);
+            for (size_t s = 0; s < 16; ++s) {
+              const auto [i, o] = jobs[s0 + (s < count ? s : 0)];
+              const uint32_t p = pixels[r.begin() + size_t(i)];
+              dirs[s] = cam.direction_at(int(p % uint32_t(W)) + (o % n + 0.5) / n,
+                                         int(p / uint32_t(W)) + (o / n + 0.5) / n);
               valid[s] = s < count ? -1 : 0;
             }
             shader.closest_hits16(cam.origin(), dirs, valid, h);
             int hits = 0;
-            for (int s = 0; s < count; ++s) {
-              const glm::vec3 d = dirs[s];
+            for (size_t s = 0; s < count; ++s) {
+              const auto [i, o] = jobs[s0 + s];
+              const size_t at = size_t(i) * size_t(per_pixel) + size_t(o);
               if (!h[s].hit()) {
-                sample[size_t(order[size_t(s0 + s)])] = background;
+                sample[at] = background;
                 continue;
               }
-              sp[hits] = shader.surface_point(h[s], d);
-              dir[hits] = d;
+              sp[hits] = shader.surface_point(h[s], dirs[s]);
+              dir[hits] = dirs[s];
               shader.lights_needed(sp[hits], &need[size_t(hits) * nl]);
-              slot[hits++] = order[size_t(s0 + s)];
+              slot[hits++] = int(at);
             }
             shade_points(shader, lmm, hits, sp, dir, need.data(), color, c);
             for (int j = 0; j < hits; ++j) sample[size_t(slot[j])] = color[j];
           }
-          my_traced += uint64_t(i1 - i0);
+          my_traced += jobs.size();
+          jobs.clear();
         };
-        for (size_t k = r.begin(); k != r.end(); ++k) {
-          if (cancel && cancel->load(std::memory_order_relaxed)) return;
-          const int x = int(pixels[k] % uint32_t(W)), y = int(pixels[k] / uint32_t(W));
-          glm::vec3 sum(0.0f);
-          if (two_steps) {
-            // Step 1: the corners. A pixel flagged only because its
-            // neighbour differs is often uniform inside: when its corners and
-            // its one-sample (centre) value agree to T, the five's mean is its
-            // value.
-            trace(x, y, 0, 4);
+        if (cancel && cancel->load(std::memory_order_relaxed)) return;
+        const int np = int(r.size());
+        // Step 1 (two steps only): every pixel's corners. A pixel flagged
+        // only because its neighbour differs is often uniform inside: when
+        // its corners and its one-sample (centre) value agree to T, the
+        // five's mean is its value.
+        std::vector<uint8_t> uniform(size_t(np), 0);
+        if (two_steps) {
+          for (int i = 0; i < np; ++i)
+            for (int s = 0; s < 4; ++s) jobs.emplace_back(i, order[size_t(s)]);
+          trace();
+          for (int i = 0; i < np; ++i) {
+            const glm::vec3* v = &sample[size_t(i) * size_t(per_pixel)];
+            const uint32_t p = pixels[r.begin() + size_t(i)];
+            const glm::vec3 centre = img.at(int(p % uint32_t(W)), int(p / uint32_t(W)));
             float gap = 0.0f;
-            for (int i = 0; i < 4; ++i)
-              for (int j = i + 1; j < 4; ++j)
-                gap = std::max(gap, channel_gap(&sample[size_t(order[size_t(i)])].x,
-                                                &sample[size_t(order[size_t(j)])].x));
-            const glm::vec3 centre = img.at(x, y);
-            for (int i = 0; i < 4; ++i)
-              gap = std::max(gap, channel_gap(&sample[size_t(order[size_t(i)])].x, &centre.x));
-            if (gap <= float(threshold)) {
-              sum = centre;
-              for (int i = 0; i < 4; ++i) sum += sample[size_t(order[size_t(i)])];
-              img.set(x, y, sum / 5.0f);
-              if (done) done->fetch_add(1, std::memory_order_relaxed);
-              continue;
+            for (int a = 0; a < 4; ++a) {
+              for (int b = a + 1; b < 4; ++b)
+                gap = std::max(gap, channel_gap(&v[order[size_t(a)]].x, &v[order[size_t(b)]].x));
+              gap = std::max(gap, channel_gap(&v[order[size_t(a)]].x, &centre.x));
             }
-            trace(x, y, 4, per_pixel);
-          } else {
-            trace(x, y, 0, per_pixel);
+            uniform[size_t(i)] = gap <= float(threshold);
           }
-          ++my_full;
-          for (int s = 0; s < per_pixel; ++s) sum += sample[size_t(s)];  // in sample order
-          img.set(x, y, sum / float(per_pixel));
-          if (done) done->fetch_add(1, std::memory_order_relaxed);
         }
+        // Step 2: the other sub-samples of the pixels that are not uniform.
+        for (int i = 0; i < np; ++i)
+          if (!uniform[size_t(i)])
+            for (int s = two_steps ? 4 : 0; s < per_pixel; ++s)
+              jobs.emplace_back(i, order[size_t(s)]);
+        if (cancel && cancel->load(std::memory_order_relaxed)) return;
+        trace();
+        for (int i = 0; i < np; ++i) {
+          const glm::vec3* v = &sample[size_t(i) * size_t(per_pixel)];
+          const uint32_t p = pixels[r.begin() + size_t(i)];
+          const int x = int(p % uint32_t(W)), y = int(p / uint32_t(W));
+          glm::vec3 sum(0.0f);
+          if (uniform[size_t(i)]) {
+            sum = img.at(x, y);
+            for (int s = 0; s < 4; ++s) sum += v[order[size_t(s)]];
+            img.set(x, y, sum / 5.0f);
+          } else {
+            ++my_full;
+            for (int s = 0; s < per_pixel; ++s) sum += v[s];  // in sample order
+            img.set(x, y, sum / float(per_pixel));
+          }
+        }
+        if (done) done->fetch_add(np, std::memory_order_relaxed);
         traced += my_traced, full += my_full;
-      });
+      },
+      tbb::simple_partitioner());
   counters.combine_each([&](const RayCounters& x) { rc += x; });
   if (refined) *refined = full.load();
   return traced.load();
