@@ -75,6 +75,9 @@ class LightMeshMethod final : public LightVisibility {
   // normals (Candidates::scattered), on by default; off, the same image with
   // every segment traced in 16-wide packets (for tests and benchmarks).
   void set_streams(bool on) { streams_ = on; }
+  // Tests: the portable segment-packet code even where the AVX-512 one is
+  // built (the same sets, bit for bit).
+  void set_portable_segments(bool on) { portable_segments_ = on; }
 
   // Benchmarks: the segment rays of the fill stage, logged tile by tile
   // (sets built again, untimed) and replayed alone (timed): the floor of the
@@ -133,6 +136,11 @@ class LightMeshMethod final : public LightVisibility {
   // counted in m. Returns the rays traced.
   uint64_t trace_segments(const Candidates& cd, const uint16_t* trace, uint64_t* bits,
                           int* m) const;
+  // Its packets with the queue helpers Lanes (portable or AVX-512:
+  // segment_tests.cpp).
+  template <class Lanes>
+  uint64_t trace_segments_with(const Candidates& cd, const uint16_t* trace, uint64_t* bits,
+                               int* m) const;
   // The same rays in one call of Embree's stream API: for scattered blocks,
   // whose rays start on scattered surfaces in scattered directions.
   uint64_t trace_segments_stream(const Candidates& cd, const uint16_t* trace, uint64_t* bits,
@@ -200,6 +208,7 @@ class LightMeshMethod final : public LightVisibility {
   std::vector<std::unique_ptr<NodeStore>> stores_;  // one per light
   PlanarGroups planar_;                             // blocks on one plane get coherent packets
   bool streams_ = true;                             // see set_streams
+  bool portable_segments_ = false;                  // see set_portable_segments
   // Per pixel, words_ each; read only where mask_valid_ is set.
   std::vector<uint64_t, UninitHugePageAllocator<uint64_t>> masks_;
   std::vector<uint8_t, HugePageAllocator<uint8_t>> mask_valid_;

@@ -112,156 +112,207 @@ void LightMeshMethod::candidates(const SurfacePoint* sp, int count, Candidates& 
   cd.scattered = !coherent && spread < kScatteredCos;
 }
 
+namespace {
+
+// The segment rays waiting for a packet: (point, candidate bit, node) per
+// lane; up to 31 (a flush of 16 leaves the overflow at the front).
+struct SegmentQueue {
+  alignas(64) int point[32], bit[32], nx[32], ny[32], nz[32];
+  int lanes = 0;
+};
+
+// Where the rays start (per point) and end (node coordinates per axis).
+struct SegmentEnds {
+  const float *ox, *oy, *oz;
+  const float *tx, *ty, *tz;
+  float end_tol;  // the segment stops this short of the node
+};
+
+// The queue's helpers, portable. Each has an AVX-512 twin below that gives
+// the same bits (tests/test_candidates.cpp compares the sets they build).
+struct PortableLanes {
+  // Lanes 0..n-1 of q as rays (lanes n..15 repeat lane 0: Embree asserts on
+  // garbage); returns the lanes with a segment to test (a node at the ray
+  // origin itself has none and is no member of the set).
+  static uint32_t pack(const SegmentQueue& q, int n, const SegmentEnds& e, RTCRay16& rays,
+                       int* valid) {
+    uint32_t live = 0;
+    for (int k = 0; k < 16; ++k) {
+      const int j = k < n ? k : 0;
+      const int i = q.point[j];
+      const float dx = e.tx[q.nx[j]] - e.ox[i], dy = e.ty[q.ny[j]] - e.oy[i],
+                  dz = e.tz[q.nz[j]] - e.oz[i];
+      const float d = std::sqrt(dx * dx + dy * dy + dz * dz);  // glm::length's order
+      rays.org_x[k] = e.ox[i], rays.org_y[k] = e.oy[i], rays.org_z[k] = e.oz[i];
+      valid[k] = 0;
+      if (k < n && d > 0.0f) {
+        rays.dir_x[k] = dx / d, rays.dir_y[k] = dy / d, rays.dir_z[k] = dz / d;
+        rays.tfar[k] = std::max(0.0f, d - e.end_tol);
+        valid[k] = -1, live |= 1u << k;
+      } else if (k < n) {  // a sane direction, masked
+        rays.dir_x[k] = 0.0f, rays.dir_y[k] = 0.0f, rays.dir_z[k] = 1.0f, rays.tfar[k] = 0.0f;
+      } else {
+        rays.dir_x[k] = dx / d, rays.dir_y[k] = dy / d, rays.dir_z[k] = dz / d;
+        rays.tfar[k] = std::max(0.0f, d - e.end_tol);
+      }
+    }
+    return live;
+  }
+  // The live lanes whose segment met nothing (Embree set tfar < 0 for the others).
+  static uint32_t unblocked(const RTCRay16& rays, uint32_t live) {
+    uint32_t members = 0;
+    for (int k = 0; k < 16; ++k)
+      if (rays.tfar[k] >= 0.0f) members |= live & (1u << k);
+    return members;
+  }
+  // Moves lanes 16.. to the front.
+  static void drop_front(SegmentQueue& q) {
+    for (int k = 16; k < q.lanes; ++k)
+      q.point[k - 16] = q.point[k], q.bit[k - 16] = q.bit[k], q.nx[k - 16] = q.nx[k],
+                  q.ny[k - 16] = q.ny[k], q.nz[k - 16] = q.nz[k];
+  }
+  // Queues, offset by offset, the points trace[bit] names (ascending),
+  // calling flush whenever 16 lanes wait.
+  template <class Flush>
+  static void queue(const uint16_t* trace, const glm::ivec3* base, int /*count*/,
+                    const std::vector<glm::ivec3>& offsets, SegmentQueue& q, Flush&& flush) {
+    for (int bit = 0; bit < int(offsets.size()); ++bit) {
+      const glm::ivec3 off = offsets[size_t(bit)];
+      for (uint32_t pts = trace[size_t(bit)]; pts; pts &= pts - 1) {
+        const int i = std::countr_zero(pts), l = q.lanes;
+        q.point[l] = i, q.bit[l] = bit;
+        q.nx[l] = base[i].x + off.x, q.ny[l] = base[i].y + off.y, q.nz[l] = base[i].z + off.z;
+        if (++q.lanes == 16) flush();
+      }
+    }
+  }
+};
+
+#if defined(__AVX512F__)
+struct Avx512Lanes {
+  static uint32_t pack(const SegmentQueue& q, int n, const SegmentEnds& e, RTCRay16& rays,
+                       int* valid) {
+    // Lanes n..15 gather lane 0's indices, as the portable copy does.
+    const __mmask16 used = __mmask16((1u << n) - 1u);
+    auto lane = [&](const int* a) {
+      return _mm512_mask_mov_epi32(_mm512_set1_epi32(a[0]), used, _mm512_load_si512(a));
+    };
+    const __m512i P = lane(q.point);
+    const __m512 OX = _mm512_i32gather_ps(P, e.ox, 4), OY = _mm512_i32gather_ps(P, e.oy, 4),
+                 OZ = _mm512_i32gather_ps(P, e.oz, 4);
+    const __m512 DX = _mm512_sub_ps(_mm512_i32gather_ps(lane(q.nx), e.tx, 4), OX);
+    const __m512 DY = _mm512_sub_ps(_mm512_i32gather_ps(lane(q.ny), e.ty, 4), OY);
+    const __m512 DZ = _mm512_sub_ps(_mm512_i32gather_ps(lane(q.nz), e.tz, 4), OZ);
+    const __m512 D = _mm512_sqrt_ps(_mm512_add_ps(
+        _mm512_add_ps(_mm512_mul_ps(DX, DX), _mm512_mul_ps(DY, DY)), _mm512_mul_ps(DZ, DZ)));
+    const __mmask16 lm = used & _mm512_cmp_ps_mask(D, _mm512_setzero_ps(), _CMP_GT_OQ);
+    const __mmask16 dead = used & __mmask16(~lm);  // get a sane direction, masked
+    const __m512 zero = _mm512_setzero_ps();
+    _mm512_store_ps(rays.org_x, OX), _mm512_store_ps(rays.org_y, OY);
+    _mm512_store_ps(rays.org_z, OZ);
+    _mm512_store_ps(rays.dir_x, _mm512_mask_mov_ps(_mm512_div_ps(DX, D), dead, zero));
+    _mm512_store_ps(rays.dir_y, _mm512_mask_mov_ps(_mm512_div_ps(DY, D), dead, zero));
+    _mm512_store_ps(rays.dir_z,
+                    _mm512_mask_mov_ps(_mm512_div_ps(DZ, D), dead, _mm512_set1_ps(1.0f)));
+    // max(d - tol, 0) = (d - tol > 0) ? d - tol : 0, as std::max(0.0f, d - tol)
+    _mm512_store_ps(rays.tfar, _mm512_mask_mov_ps(
+                                   _mm512_max_ps(_mm512_sub_ps(D, _mm512_set1_ps(e.end_tol)), zero),
+                                   dead, zero));
+    _mm512_store_si512(valid, _mm512_maskz_set1_epi32(lm, -1));
+    return lm;
+  }
+  static uint32_t unblocked(const RTCRay16& rays, uint32_t live) {
+    return live & _mm512_cmp_ps_mask(_mm512_load_ps(rays.tfar), _mm512_setzero_ps(), _CMP_GE_OQ);
+  }
+  static void drop_front(SegmentQueue& q) {
+    for (int* a : {q.point, q.bit, q.nx, q.ny, q.nz})
+      _mm512_store_si512(a, _mm512_load_si512(a + 16));
+  }
+  // Each offset's points queued with compress-stores (ascending point order,
+  // as the portable loop).
+  template <class Flush>
+  static void queue(const uint16_t* trace, const glm::ivec3* base, int count,
+                    const std::vector<glm::ivec3>& offsets, SegmentQueue& q, Flush&& flush) {
+    alignas(64) int bx[16], by[16], bz[16];
+    for (int i = 0; i < 16; ++i)
+      bx[i] = i < count ? base[i].x : 0, by[i] = i < count ? base[i].y : 0,
+      bz[i] = i < count ? base[i].z : 0;
+    const __m512i IOTA = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+    const __m512i BX = _mm512_load_si512(bx), BY = _mm512_load_si512(by),
+                  BZ = _mm512_load_si512(bz);
+    for (int bit = 0; bit < int(offsets.size()); ++bit) {
+      const __mmask16 pm = trace[size_t(bit)];
+      if (!pm) continue;
+      const glm::ivec3 off = offsets[size_t(bit)];
+      const __m512i NX = _mm512_add_epi32(BX, _mm512_set1_epi32(off.x));
+      const __m512i NY = _mm512_add_epi32(BY, _mm512_set1_epi32(off.y));
+      const __m512i NZ = _mm512_add_epi32(BZ, _mm512_set1_epi32(off.z));
+      // Compressed in registers, stored whole: the queue has room (lanes < 16).
+      const int l = q.lanes;
+      _mm512_storeu_si512(q.point + l, _mm512_maskz_compress_epi32(pm, IOTA));
+      _mm512_storeu_si512(q.bit + l, _mm512_set1_epi32(bit));
+      _mm512_storeu_si512(q.nx + l, _mm512_maskz_compress_epi32(pm, NX));
+      _mm512_storeu_si512(q.ny + l, _mm512_maskz_compress_epi32(pm, NY));
+      _mm512_storeu_si512(q.nz + l, _mm512_maskz_compress_epi32(pm, NZ));
+      q.lanes += std::popcount(uint32_t(pm));
+      if (q.lanes >= 16) flush();
+    }
+  }
+};
+using NativeLanes = Avx512Lanes;
+#else
+using NativeLanes = PortableLanes;
+#endif
+
+}  // namespace
+
 uint64_t LightMeshMethod::trace_segments(const Candidates& cd, const uint16_t* trace,
                                          uint64_t* bits, int* m) const {
   if (cd.scattered && streams_) return trace_segments_stream(cd, trace, bits, m);
+  return portable_segments_ ? trace_segments_with<PortableLanes>(cd, trace, bits, m)
+                            : trace_segments_with<NativeLanes>(cd, trace, bits, m);
+}
+
+template <class Lanes>
+uint64_t LightMeshMethod::trace_segments_with(const Candidates& cd, const uint16_t* trace,
+                                              uint64_t* bits, int* m) const {
   // Phase 2: the segment rays, offset by offset (lanes of one packet go from
   // neighbouring points to the same relative node), queued and traced 16 at
-  // a time; the queue holds up to 31 (a flush leaves the overflow).
+  // a time.
   const EmbreeKernel& kernel = tracer_.kernel();
-  [[maybe_unused]] const int count = cd.count;  // the AVX-512 queue's bound
-  const glm::ivec3* base = cd.base;
-  const float *ox = cd.ox, *oy = cd.oy, *oz = cd.oz;
-  const bool coherent = cd.coherent;
-  const size_t cube = offsets_.size();
+  const SegmentEnds ends{cd.ox,
+                         cd.oy,
+                         cd.oz,
+                         node_x_.data(),
+                         node_y_.data(),
+                         node_z_.data(),
+                         float(kOnPlane * grid_.h)};
   uint64_t tests = 0;
-  int lanes = 0;
-  alignas(64) int lane_point[32], lane_bit[32], lane_nx[32], lane_ny[32], lane_nz[32];
+  SegmentQueue q;
   alignas(64) int valid[16];
   alignas(64) RTCRay16 rays;
   for (int k = 0; k < 16; ++k) {  // the fields Embree does not write, once
     rays.tnear[k] = 0.0f, rays.time[k] = 0.0f;
     rays.mask[k] = 0xFFFFFFFFu, rays.flags[k] = 0;
   }
-  const float end_tol = float(kOnPlane * grid_.h);
-  const float* tx = node_x_.data();
-  const float* ty = node_y_.data();
-  const float* tzz = node_z_.data();
   auto flush = [&] {
-    const int n = std::min(lanes, 16);
-    for (int k = n; k < 16; ++k)  // unused lanes repeat lane 0 (Embree asserts on garbage)
-      lane_point[k] = lane_point[0], lane_bit[k] = lane_bit[0], lane_nx[k] = lane_nx[0],
-      lane_ny[k] = lane_ny[0], lane_nz[k] = lane_nz[0];
-    uint32_t live;  // lanes with a segment to test: a node at the ray origin
-                    // itself has none (and is no member of the set)
-#if defined(__AVX512F__)
-    {
-      const __m512i P = _mm512_load_si512(lane_point);
-      const __m512 OX = _mm512_i32gather_ps(P, ox, 4), OY = _mm512_i32gather_ps(P, oy, 4),
-                   OZ = _mm512_i32gather_ps(P, oz, 4);
-      const __m512 DX = _mm512_sub_ps(_mm512_i32gather_ps(_mm512_load_si512(lane_nx), tx, 4), OX);
-      const __m512 DY = _mm512_sub_ps(_mm512_i32gather_ps(_mm512_load_si512(lane_ny), ty, 4), OY);
-      const __m512 DZ = _mm512_sub_ps(_mm512_i32gather_ps(_mm512_load_si512(lane_nz), tzz, 4), OZ);
-      const __m512 D = _mm512_sqrt_ps(_mm512_add_ps(
-          _mm512_add_ps(_mm512_mul_ps(DX, DX), _mm512_mul_ps(DY, DY)), _mm512_mul_ps(DZ, DZ)));
-      const __mmask16 used = __mmask16((1u << n) - 1u);
-      const __mmask16 lm = used & _mm512_cmp_ps_mask(D, _mm512_setzero_ps(), _CMP_GT_OQ);
-      const __mmask16 dead = used & __mmask16(~lm);  // get a sane direction, masked
-      const __m512 zero = _mm512_setzero_ps();
-      _mm512_store_ps(rays.org_x, OX), _mm512_store_ps(rays.org_y, OY);
-      _mm512_store_ps(rays.org_z, OZ);
-      _mm512_store_ps(rays.dir_x, _mm512_mask_mov_ps(_mm512_div_ps(DX, D), dead, zero));
-      _mm512_store_ps(rays.dir_y, _mm512_mask_mov_ps(_mm512_div_ps(DY, D), dead, zero));
-      _mm512_store_ps(rays.dir_z,
-                      _mm512_mask_mov_ps(_mm512_div_ps(DZ, D), dead, _mm512_set1_ps(1.0f)));
-      // max(d - tol, 0) = (d - tol > 0) ? d - tol : 0, as std::max(0.0f, d - tol)
-      _mm512_store_ps(rays.tfar, _mm512_mask_mov_ps(
-                                     _mm512_max_ps(_mm512_sub_ps(D, _mm512_set1_ps(end_tol)), zero),
-                                     dead, zero));
-      _mm512_store_si512(valid, _mm512_maskz_set1_epi32(lm, -1));
-      live = lm;
-    }
-#else
-    live = 0;
-    for (int k = 0; k < 16; ++k) {
-      const int i = lane_point[k];
-      const float dx = tx[lane_nx[k]] - ox[i], dy = ty[lane_ny[k]] - oy[i],
-                  dz = tzz[lane_nz[k]] - oz[i];
-      const float d = std::sqrt(dx * dx + dy * dy + dz * dz);  // glm::length's order
-      rays.org_x[k] = ox[i], rays.org_y[k] = oy[i], rays.org_z[k] = oz[i];
-      valid[k] = 0;
-      if (k < n && d > 0.0f) {
-        rays.dir_x[k] = dx / d, rays.dir_y[k] = dy / d, rays.dir_z[k] = dz / d;
-        rays.tfar[k] = std::max(0.0f, d - end_tol);
-        valid[k] = -1, live |= 1u << k;
-      } else if (k < n) {  // a sane direction, masked
-        rays.dir_x[k] = 0.0f, rays.dir_y[k] = 0.0f, rays.dir_z[k] = 1.0f, rays.tfar[k] = 0.0f;
-      } else {
-        rays.dir_x[k] = dx / d, rays.dir_y[k] = dy / d, rays.dir_z[k] = dz / d;
-        rays.tfar[k] = std::max(0.0f, d - end_tol);
-      }
-    }
-#endif
+    const int n = std::min(q.lanes, 16);
+    const uint32_t live = Lanes::pack(q, n, ends, rays, valid);
     if (live) {
-      kernel.occluded16(valid, rays, /*see_transparent=*/true, coherent);
-      uint32_t members = 0;
-#if defined(__AVX512F__)
-      members =
-          live & _mm512_cmp_ps_mask(_mm512_load_ps(rays.tfar), _mm512_setzero_ps(), _CMP_GE_OQ);
-#else
-      for (int k = 0; k < n; ++k)
-        if (rays.tfar[k] >= 0.0f) members |= live & (1u << k);
-#endif
-      for (; members; members &= members - 1) {
+      kernel.occluded16(valid, rays, /*see_transparent=*/true, cd.coherent);
+      for (uint32_t members = Lanes::unblocked(rays, live); members; members &= members - 1) {
         const int k = std::countr_zero(members);
-        const int i = lane_point[k], bit = lane_bit[k];
+        const int i = q.point[k], bit = q.bit[k];
         bits[size_t(i) * words_ + (bit >> 6)] |= uint64_t(1) << (bit & 63);
         ++m[i];
       }
     }
     tests += uint64_t(std::popcount(live));
-    if (lanes > 16) {  // the overflow moves to the front
-#if defined(__AVX512F__)
-      for (int* a : {lane_point, lane_bit, lane_nx, lane_ny, lane_nz})
-        _mm512_store_si512(a, _mm512_load_si512(a + 16));
-#else
-      for (int k = 16; k < lanes; ++k)
-        lane_point[k - 16] = lane_point[k], lane_bit[k - 16] = lane_bit[k],
-                       lane_nx[k - 16] = lane_nx[k], lane_ny[k - 16] = lane_ny[k],
-                       lane_nz[k - 16] = lane_nz[k];
-#endif
-    }
-    lanes -= n;
+    if (q.lanes > 16) Lanes::drop_front(q);
+    q.lanes -= n;
   };
-#if defined(__AVX512F__)
-  // Queue each offset's points with compress-stores (ascending point order,
-  // as the scalar loop below).
-  alignas(64) int bx[16], by[16], bz[16];
-  for (int i = 0; i < 16; ++i)
-    bx[i] = i < count ? base[i].x : 0, by[i] = i < count ? base[i].y : 0,
-    bz[i] = i < count ? base[i].z : 0;
-  const __m512i IOTA = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
-  const __m512i BX = _mm512_load_si512(bx), BY = _mm512_load_si512(by), BZ = _mm512_load_si512(bz);
-  for (int bit = 0; bit < int(cube); ++bit) {
-    const __mmask16 pm = trace[size_t(bit)];
-    if (!pm) continue;
-    const glm::ivec3 off = offsets_[size_t(bit)];
-    const __m512i NX = _mm512_add_epi32(BX, _mm512_set1_epi32(off.x));
-    const __m512i NY = _mm512_add_epi32(BY, _mm512_set1_epi32(off.y));
-    const __m512i NZ = _mm512_add_epi32(BZ, _mm512_set1_epi32(off.z));
-    // Compressed in registers, stored whole: the queue has room (lanes < 16).
-    _mm512_storeu_si512(lane_point + lanes, _mm512_maskz_compress_epi32(pm, IOTA));
-    _mm512_storeu_si512(lane_bit + lanes, _mm512_set1_epi32(bit));
-    _mm512_storeu_si512(lane_nx + lanes, _mm512_maskz_compress_epi32(pm, NX));
-    _mm512_storeu_si512(lane_ny + lanes, _mm512_maskz_compress_epi32(pm, NY));
-    _mm512_storeu_si512(lane_nz + lanes, _mm512_maskz_compress_epi32(pm, NZ));
-    lanes += std::popcount(uint32_t(pm));
-    if (lanes >= 16) flush();
-  }
-#else
-  for (int bit = 0; bit < int(cube); ++bit) {
-    const glm::ivec3 off = offsets_[size_t(bit)];
-    const uint32_t pm = trace[size_t(bit)];
-    for (uint32_t pts = pm; pts; pts &= pts - 1) {
-      const int i = std::countr_zero(pts);
-      lane_point[lanes] = i, lane_bit[lanes] = bit;
-      lane_nx[lanes] = base[i].x + off.x, lane_ny[lanes] = base[i].y + off.y,
-      lane_nz[lanes] = base[i].z + off.z;
-      if (++lanes == 16) flush();
-    }
-  }
-#endif
-  while (lanes) flush();
+  Lanes::queue(trace, cd.base, cd.count, offsets_, q, flush);
+  while (q.lanes) flush();
   return tests;
 }
 

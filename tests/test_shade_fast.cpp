@@ -189,3 +189,56 @@ TEST_CASE("lmm: a block's S from the stored sets equals the general path's bit f
   REQUIRE(compared > 5000);
   REQUIRE(fractional > 100);  // penumbrae and the glass's 0.8
 }
+
+TEST_CASE("lmm: the portable and the native segment packets build the same sets",
+          "[lmm][shade][simd]") {
+  // On an AVX-512 build the native queue is Avx512Lanes (segment_tests.cpp);
+  // elsewhere both are the portable code and this checks the switch only.
+  TempDir d("segmentlanes");
+  const Scene scene = load_scene(fast_scene(d, 64));
+  std::vector<KernelObject> objs = kernel_objects(scene);
+  EmbreeKernel kernel(objs, 2);
+  const Tracer tracer(scene, kernel);
+  ModuleRegistry reg({LMM_MODULE_DIR});
+  VisibilityModule module(reg.select("embree", "test"), "");
+  const double h = *scene.render.lightmesh.h, q = scene.render.lightmesh.r_over_h;
+  const LightMeshGrid grid = lightmesh_grid_for(scene, h, h * q);
+  module.set_scene(scene, float(h * 1e-4), &grid);
+  LightMeshMethod method(scene, tracer, module, grid, q, true);
+  method.set_streams(false);  // every block in packets, the code compared
+  const HitBuffer hits = camera_depth_embree(scene, kernel, false, nullptr, nullptr);
+  const size_t words = size_t(method.words());
+  long blocks = 0, members = 0, differ = 0;
+  for (int by = 0; by < hits.height; by += 4)
+    for (int bx = 0; bx < hits.width; bx += 4) {
+      SurfacePoint sp[16];
+      int count = 0;
+      // Points of odd blocks drop every third pixel: part-filled queues.
+      for (int k = 0; k < 16; ++k) {
+        const HitSurface& s = hits.surface(bx + (k & 3), by + (k >> 2));
+        if (!s.hit() || ((bx / 4) % 2 && k % 3 == 0)) continue;
+        Tracer::set_surface_point(s, int64_t(hits.index(bx + (k & 3), by + (k >> 2))), sp[count++]);
+      }
+      if (!count) continue;
+      glm::ivec3 base[2][16];
+      std::vector<uint64_t> bits[2];
+      int m[2][16];
+      for (int portable = 0; portable < 2; ++portable) {
+        method.set_portable_segments(portable == 1);
+        bits[portable].assign(16 * words, 0);
+        RayCounters rc;
+        method.interpolation_sets(sp, count, base[portable], bits[portable].data(), m[portable],
+                                  rc);
+      }
+      ++blocks;
+      for (int k = 0; k < count; ++k) {
+        members += m[0][k];
+        differ += m[0][k] != m[1][k] || base[0][k] != base[1][k];
+      }
+      differ += bits[0] != bits[1];
+    }
+  INFO("blocks " << blocks << ", set members " << members);
+  REQUIRE(differ == 0);
+  REQUIRE(blocks > 200);
+  REQUIRE(members > 20000);
+}
