@@ -476,3 +476,61 @@ TEST_CASE("modules: modules built from the ABI 1.0 and 1.2 headers load and rend
   CHECK(hi > 0.1f);
   CHECK(lo < 0.25f * hi);
 }
+
+TEST_CASE("modules: a node's value does not depend on the nodes queried beside it",
+          "[modules][determinism]") {
+  // Twelve panes of different kt, tilted differently, between the points and
+  // the light: a ray crosses several, and the product of their kt must not
+  // depend on the order Embree's traversal met them in, which follows the
+  // packet's other rays. (The fill sends nodes in a fixed order, but the
+  // shade stage's lazy nodes go in batches made by thread timing.)
+  TempDir d("packetmates");
+  Json objs = Json::array();
+  const double kts[] = {0.91, 0.83, 0.77, 0.69, 0.61, 0.57, 0.53, 0.47, 0.43, 0.37, 0.31, 0.29};
+  for (int i = 0; i < 12; ++i) {
+    const std::string name = "pane" + std::to_string(i) + ".obj";
+    write_box_obj(d / name, {-3.0, 1.0 + 0.35 * i, -3.0}, {3.0, 1.05 + 0.35 * i, 3.0});
+    objs.push_back(
+        {{"mesh", name},
+         {"material", {{"kd", 0.1}, {"kt", kts[i]}, {"ior", 1.0}}},
+         {"transform", {{{"rotate_deg", {7.0 * (i % 4) - 9.0, 0, 5.0 * (i % 3) - 4.0}}}}}});
+  }
+  Json j{{"format", "whitted-scene-1"},
+         {"camera",
+          {{"eye", {0, 3, 8}},
+           {"look_at", {0, 0, 0}},
+           {"fov_y_deg", 45},
+           {"width", 8},
+           {"height", 8}}},
+         {"lights", {{{"type", "point"}, {"position", {0.4, 9.0, 0.3}}, {"intensity", 1}}}},
+         {"objects", objs}};
+  write_text(d / "scene.json", j.dump());
+  const Scene scene = load_scene(d / "scene.json");
+  ModuleRegistry reg({LMM_MODULE_DIR});
+  for (const char* name : {"embree", "reference"}) {
+    INFO("module " << name);
+    VisibilityModule m(reg.select(name, "test"), "");
+    m.set_scene(scene, 1e-5f);
+    std::vector<glm::vec3> pts;
+    for (int k = 0; k < 16; ++k)
+      for (int i = 0; i < 16; ++i)
+        pts.push_back({-2.4f + 0.31f * i, 0.2f + 0.013f * k, -2.3f + 0.29f * k});
+    std::vector<float> batch(pts.size()), alone(pts.size()), reversed(pts.size());
+    m.query(0, pts.data(), pts.size(), batch.data());
+    for (size_t i = 0; i < pts.size(); ++i) m.query(0, &pts[i], 1, &alone[i]);
+    std::vector<glm::vec3> rev(pts.rbegin(), pts.rend());
+    m.query(0, rev.data(), rev.size(), reversed.data());
+    // A ray through all twelve panes crosses each twice (its top and bottom).
+    double all = 1.0;
+    for (double kt : kts) all *= kt * kt;
+    size_t differ = 0, through_all = 0;
+    for (size_t i = 0; i < pts.size(); ++i) {
+      differ += batch[i] != alone[i] || reversed[pts.size() - 1 - i] != alone[i];
+      through_all += std::fabs(alone[i] / all - 1.0) < 1e-5;
+    }
+    INFO(differ << " of " << pts.size() << " points differ; " << through_all
+                << " see the light through all twelve panes (product " << all << ")");
+    REQUIRE(differ == 0);
+    REQUIRE(through_all > 200);
+  }
+}

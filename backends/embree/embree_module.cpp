@@ -2,10 +2,10 @@
  *
  * Computes, for each query point x and light L, the transmittance along the
  * segment x -> L: 0 when an opaque surface cuts it, else the product of kt of
- * the transparent surfaces crossed (an occlusion filter multiplies them in as
- * the ray passes). Rays go in 16-wide packets (rtcOccluded16) over the batch
- * in the order given; the host sends nodes brick by brick, so neighbouring
- * rays are coherent.
+ * the transparent triangles crossed (an occlusion filter records them as the
+ * ray passes; each counts once, multiplied in a fixed order, so a node's value
+ * does not depend on the packet it went in). Rays go in 16-wide packets (rtcOccluded16) over the
+ * batch in the order given; the host sends nodes brick by brick, so neighbouring rays are coherent.
  *
  * Options (kOptions below, printed by `lmm modules`): threads=N, Embree's
  * BVH build threads (0: all cores); the host supplies its --threads.

@@ -26,14 +26,51 @@ namespace {
 
 // Our context: Embree hands it back to filter functions unchanged. Lanes are
 // found by ray id (the lane index in packets, 0 for single rays).
+//
+// The transparent triangles a lane's ray crossed are recorded, not
+// multiplied in as they come: Embree's packet traversal reports a triangle
+// more than once and in an order that follows the packet's other rays
+// (tests/test_modules.cpp, "does not depend on the nodes queried beside
+// it": twelve panes gave kt^4 per pane in a full packet, kt^2 alone). The
+// transmittance is the product over the distinct triangles, in (object,
+// triangle) order: the same bits whatever the packet.
+struct Crossed {
+  uint32_t geom, prim;
+  float kt;
+  bool operator<(const Crossed& o) const { return geom != o.geom ? geom < o.geom : prim < o.prim; }
+};
+constexpr int kMaxCrossed = 64;  // per lane; more: see KernelContext::extra
+// The calling thread's record (a context serves one query on one thread):
+// off the stack, where its 12 KB made every query's frame larger.
+thread_local Crossed t_crossed[16][kMaxCrossed];
+
 struct KernelContext {
   RTCIntersectContext ctx;
   enum Mode { Accumulate, SeeAll } mode;
-  float T[16];             // transmittance so far, per lane
-  uint32_t last_prim[16];  // guards against one triangle reported twice in a row
-  uint32_t last_geom[16];
+  Crossed (*crossed)[kMaxCrossed] = t_crossed;
+  int count[16];
+  // Beyond kMaxCrossed distinct triangles on one segment the rest are
+  // multiplied in as they come (a repeat among them counted again).
+  float extra[16];
   void reset() {
-    for (int i = 0; i < 16; ++i) T[i] = 1.0f, last_prim[i] = last_geom[i] = RTC_INVALID_GEOMETRY_ID;
+    for (int i = 0; i < 16; ++i) count[i] = 0, extra[i] = 1.0f;
+  }
+  void record(unsigned lane, uint32_t geom, uint32_t prim, float kt) {
+    Crossed* c = crossed[lane];
+    for (int i = 0; i < count[lane]; ++i)
+      if (c[i].geom == geom && c[i].prim == prim) return;  // reported again
+    if (count[lane] < kMaxCrossed)
+      c[count[lane]++] = {geom, prim, kt};
+    else
+      extra[lane] *= kt;
+  }
+  float transmittance(int lane) {
+    if (count[lane] == 0) return extra[lane];  // the usual case: no glass on the way
+    Crossed* c = crossed[lane];
+    std::sort(c, c + count[lane]);
+    float T = 1.0f;
+    for (int i = 0; i < count[lane]; ++i) T *= c[i].kt;
+    return T * extra[lane];
   }
 };
 
@@ -49,13 +86,9 @@ void check(ErrorSink& sink, const char* step) {
   if (!sink.first.empty()) throw std::runtime_error(fmt::format("{} failed: {}", step, sink.first));
 }
 
-// On transparent geometry: in Accumulate mode a hit multiplies the lane's
-// transmittance by the object's kt and is rejected, so the traversal goes on
-// to every other surface on the segment; an opaque hit still ends it. Embree
-// visits each triangle once per ray (no spatial splits at medium build
-// quality); the last-hit guard only protects against a repeat report. The
-// product's order is the traversal's, fixed for a given ray and BVH, so the
-// result does not depend on threads.
+// On transparent geometry: in Accumulate mode a hit is recorded for the lane
+// (KernelContext::record) and rejected, so the traversal goes on to every
+// other surface on the segment; an opaque hit still ends it.
 void transparent_occlusion_filter(const RTCFilterFunctionNArguments* args) {
   auto* kc = reinterpret_cast<KernelContext*>(args->context);
   if (kc->mode == KernelContext::SeeAll) return;
@@ -63,12 +96,8 @@ void transparent_occlusion_filter(const RTCFilterFunctionNArguments* args) {
   for (unsigned i = 0; i < args->N; ++i) {
     if (args->valid[i] == 0) continue;
     const unsigned lane = RTCRayN_id(args->ray, args->N, i) & 15u;
-    const unsigned prim = RTCHitN_primID(args->hit, args->N, i);
-    const unsigned geom = RTCHitN_geomID(args->hit, args->N, i);
-    if (prim != kc->last_prim[lane] || geom != kc->last_geom[lane]) {
-      kc->T[lane] *= kt;
-      kc->last_prim[lane] = prim, kc->last_geom[lane] = geom;
-    }
+    kc->record(lane, RTCHitN_geomID(args->hit, args->N, i), RTCHitN_primID(args->hit, args->N, i),
+               kt);
     args->valid[i] = 0;
   }
 }
@@ -235,7 +264,7 @@ float EmbreeKernel::occlusion_transmittance(RTCScene scene, glm::vec3 from, glm:
   RTCRay r = make_ray(from, d / dist, shadow_tfar(from, to, dist));
   if (t_log && scene == all_) t_log->occluded1.push_back(r);
   rtcOccluded1(scene, &kc.ctx, &r);
-  return r.tfar < 0.0f ? 0.0f : kc.T[0];
+  return r.tfar < 0.0f ? 0.0f : kc.transmittance(0);
 }
 
 float EmbreeKernel::transparent_transmittance(glm::vec3 from, glm::vec3 to) const {
@@ -289,7 +318,7 @@ void EmbreeKernel::occluded16(const int* valid, RTCRay16& rays, bool see_transpa
   }
   rtcOccluded16(valid, all_, &kc.ctx, &rays);
   if (T)
-    for (int k = 0; k < 16; ++k) T[k] = rays.tfar[k] < 0.0f ? 0.0f : kc.T[k];
+    for (int k = 0; k < 16; ++k) T[k] = rays.tfar[k] < 0.0f ? 0.0f : kc.transmittance(k);
 }
 
 void EmbreeKernel::occludedN(RTCRay* rays, size_t n) const {
