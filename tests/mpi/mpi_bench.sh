@@ -18,13 +18,8 @@
 # Exit 77 (CTest: skipped, with the reason) when mpirun or MPI is absent.
 set -uo pipefail
 case_=$1 lmm=$2 mpiexec=$3 have_mpi=$4 scenes=$5 work=$6
-if [ "$have_mpi" = "SANITIZE" ]; then echo "SKIP: MPI tests do not run in the sanitizer build (OpenMPI's allocations; the release build runs them)"; exit 77; fi
-if [ "$have_mpi" != "ON" ]; then echo "SKIP: lmm was built without MPI (install libopenmpi-dev)"; exit 77; fi
-if [ -z "$mpiexec" ] || ! command -v "$mpiexec" >/dev/null; then echo "SKIP: no mpirun found"; exit 77; fi
+source "$(dirname "$0")/common.sh"
 "$lmm" modules | grep -q '^gl-shadowmap .* yes' || { echo "SKIP: gl-shadowmap is not usable here"; exit 77; }
-mpi=("$mpiexec" --oversubscribe --mca btl self,vader)
-[ "$(id -u)" -eq 0 ] && mpi+=(--allow-run-as-root)
-rm -rf "$work/$case_" && mkdir -p "$work/$case_" && cd "$work/$case_" || exit 1
 
 args=(--scenes gazebo,park --sizes 32,64 --h 2 --r-over-h 2.1
       --methods rt,lmm+embree,lmm+gl-shadowmap,lmm+embree:light,area:4,area:16 --reference area:16
@@ -57,14 +52,7 @@ fails() {  # fails EXPECTED-MESSAGE RANK1-PREFIX...: rank 0 normal, rank 1 run t
   wait "$job"
   local rc=$?
   tail -n 20 log.txt
-  echo "exit status $rc (expected != 0)"
-  [ "$rc" -ne 0 ] || { echo "FAIL: the job succeeded"; exit 1; }
-  grep -q "rank 1" log.txt || { echo "FAIL: no message naming rank 1"; exit 1; }
-  grep -q -- "$expect" log.txt || { echo "FAIL: the message does not say '$expect'"; exit 1; }
-  local left
-  left=$(ls -A | grep -v -e '^log.txt$' -e '^scenes1$' -e '^rank1.pid$' | wc -l)
-  echo "files left beside the log: $left (expected 0)"
-  [ "$left" -eq 0 ] || { ls -AR | head -n 30; echo "FAIL: output left behind"; exit 1; }
+  expect_failed_job "$rc" "$expect" scenes1 rank1.pid
 }
 
 case $case_ in

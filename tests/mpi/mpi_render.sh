@@ -11,18 +11,11 @@
 # Exit 77 (CTest: skipped, with the reason) when mpirun or MPI is absent.
 set -uo pipefail
 case_=$1 lmm=$2 mpiexec=$3 have_mpi=$4 scenes=$5 work=$6
-if [ "$have_mpi" = "SANITIZE" ]; then echo "SKIP: MPI tests do not run in the sanitizer build (OpenMPI's allocations; the release build runs them)"; exit 77; fi
-if [ "$have_mpi" != "ON" ]; then echo "SKIP: lmm was built without MPI (install libopenmpi-dev)"; exit 77; fi
-if [ -z "$mpiexec" ] || ! command -v "$mpiexec" >/dev/null; then echo "SKIP: no mpirun found"; exit 77; fi
-# Root in a container: OpenMPI refuses root without these; 2 ranks on any
-# number of cores; shared memory (vader) between the ranks.
-mpirun=("$mpiexec" --oversubscribe --mca btl self,vader -np 2)
-[ "$(id -u)" -eq 0 ] && mpirun+=(--allow-run-as-root)
-rm -rf "$work/$case_" && mkdir -p "$work/$case_" && cd "$work/$case_" || exit 1
+source "$(dirname "$0")/common.sh"
 
 same() {  # same ARGS...: one process and two ranks, compared
   "$lmm" render "$@" -o one.pfm -q --threads 1 || { echo "FAIL: one process failed"; exit 1; }
-  "${mpirun[@]}" "$lmm" render "$@" -o two.pfm -q --threads 1 --stats-json two.json ||
+  "${mpi[@]}" -np 2 "$lmm" render "$@" -o two.pfm -q --threads 1 --stats-json two.json ||
     { echo "FAIL: mpirun -np 2 failed"; exit 1; }
   local d
   d=$(cmp -l one.pfm two.pfm | wc -l)
@@ -33,18 +26,12 @@ same() {  # same ARGS...: one process and two ranks, compared
 
 fails() {  # fails EXPECTED-MESSAGE RANK1-COMMAND...: rank 0 normal, rank 1 as given
   local expect=$1; shift
-  "$mpiexec" --oversubscribe --mca btl self,vader $([ "$(id -u)" -eq 0 ] && echo --allow-run-as-root) \
-    -np 1 "$lmm" render "$scenes/default.json" -o out.png -q --threads 1 : -np 1 "$@" >log.txt 2>&1
+  "${mpi[@]}" -np 1 "$lmm" render "$scenes/default.json" -o out.png -q --threads 1 : -np 1 "$@" \
+    >log.txt 2>&1
   local rc=$?
   cat log.txt
-  echo "exit status $rc (expected != 0)"
-  [ "$rc" -ne 0 ] || { echo "FAIL: the job succeeded"; exit 1; }
-  grep -q "rank 1 of 2" log.txt || { echo "FAIL: no message naming rank 1"; exit 1; }
-  grep -q -- "$expect" log.txt || { echo "FAIL: the message does not say '$expect'"; exit 1; }
-  local left
-  left=$(ls -A | grep -v -e '^log.txt$' -e '^bad.json$' -e '^default$' | wc -l)
-  echo "files left beside the log: $left (expected 0)"
-  [ "$left" -eq 0 ] || { ls -A; echo "FAIL: output left behind"; exit 1; }
+  grep -q "rank 1 of 2" log.txt || { echo "FAIL: no message naming rank 1 of 2"; exit 1; }
+  expect_failed_job "$rc" "$expect" bad.json default
 }
 
 case $case_ in
