@@ -123,11 +123,15 @@ static void cross3(const double a[3], const double b[3], double out[3]) {
   out[2] = a[0] * b[1] - a[1] * b[0];
 }
 
+/* printf-style argument checks where the compiler has them. */
 #if defined(__GNUC__)
-__attribute__((format(printf, 3, 4)))
+#define REF_PRINTF_LIKE(fmt_arg, first) __attribute__((format(printf, fmt_arg, first)))
+#else
+#define REF_PRINTF_LIKE(fmt_arg, first)
 #endif
-static void
-format_to(char* buf, size_t size, const char* fmt, ...) {
+
+static void format_to(char* buf, size_t size, const char* fmt, ...) REF_PRINTF_LIKE(3, 4);
+static void format_to(char* buf, size_t size, const char* fmt, ...) {
   va_list ap;
   va_start(ap, fmt);
   vsnprintf(buf, size, fmt, ap);
@@ -230,11 +234,8 @@ static void* ref_create(const char* options) {
 
 /* ---- set_scene ------------------------------------------------------------ */
 
-#if defined(__GNUC__)
-__attribute__((format(printf, 2, 3)))
-#endif
-static int
-scene_error(ref_context* ctx, const char* fmt, ...) {
+static int scene_error(ref_context* ctx, const char* fmt, ...) REF_PRINTF_LIKE(2, 3);
+static int scene_error(ref_context* ctx, const char* fmt, ...) {
   va_list ap;
   va_start(ap, fmt);
   vsnprintf(ctx->call_error, sizeof ctx->call_error, fmt, ap);
