@@ -242,3 +242,64 @@ TEST_CASE("lmm: the portable and the native segment packets build the same sets"
   REQUIRE(blocks > 200);
   REQUIRE(members > 20000);
 }
+
+TEST_CASE("rt: a block's shadow-ray packets give each point's own shadow ray, behind many panes",
+          "[rt][shade]") {
+  // Twelve panes of different kt over a floor: Embree's packets reported a
+  // pane's triangles again when several lanes were active, so a packet's
+  // transmittance was a power of the single ray's (core/embree).
+  TempDir d("rtpanes");
+  write_quad_obj(d / "floor.obj", 8.0);
+  Json objs = Json::array({{{"mesh", "floor.obj"}, {"material", {{"kd", 0.8}}}}});
+  const double kts[] = {0.91, 0.83, 0.77, 0.69, 0.61, 0.57, 0.53, 0.47, 0.43, 0.37, 0.31, 0.29};
+  for (int i = 0; i < 12; ++i) {
+    const std::string name = "pane" + std::to_string(i) + ".obj";
+    write_box_obj(d / name, {-3.0, 1.0 + 0.35 * i, -3.0}, {3.0, 1.05 + 0.35 * i, 3.0});
+    objs.push_back(
+        {{"mesh", name},
+         {"material", {{"kd", 0.1}, {"kt", kts[i]}, {"ior", 1.0}}},
+         {"transform", {{{"rotate_deg", {7.0 * (i % 4) - 9.0, 0, 5.0 * (i % 3) - 4.0}}}}}});
+  }
+  Json j{{"format", "whitted-scene-1"},
+         {"camera",
+          {{"eye", {0, 0.6, 7}},
+           {"look_at", {0, 0, 0}},
+           {"fov_y_deg", 50},
+           {"width", 32},
+           {"height", 32}}},
+         {"lights", {{{"type", "point"}, {"position", {0.4, 9.0, 0.3}}, {"intensity", 1}}}},
+         {"objects", objs}};
+  write_text(d / "scene.json", j.dump());
+  const Scene scene = load_scene(d / "scene.json");
+  std::vector<KernelObject> objects = kernel_objects(scene);
+  EmbreeKernel kernel(objects, 2);
+  const Tracer tracer(scene, kernel);
+  const HitBuffer hits = camera_depth_embree(scene, kernel, false, nullptr, nullptr);
+  int compared = 0, dim = 0;
+  for (int by = 0; by < hits.height; by += 4)
+    for (int bx = 0; bx < hits.width; bx += 4) {
+      SurfacePoint sp[16];
+      uint8_t need[16];
+      int n = 0;
+      for (int k = 0; k < 16; ++k) {
+        const HitSurface& s = hits.surface(bx + (k & 3), by + (k >> 2));
+        if (!s.hit()) continue;
+        Tracer::set_surface_point(s, int64_t(hits.index(bx + (k & 3), by + (k >> 2))), sp[n]);
+        need[n++] = 1;
+      }
+      if (!n) continue;
+      float S[16];
+      RayCounters rc;
+      tracer.shadow_rays16(sp, n, need, S, rc);
+      for (int k = 0; k < n; ++k) {
+        const float one = tracer.shadow_ray(sp[k], 0, rc);
+        INFO("block " << bx << "," << by << " point " << k << ": " << S[k] << " vs " << one);
+        REQUIRE(same_bits(S[k], one));
+        ++compared;
+        dim += one > 0.0f && one < 1e-5f;  // seen through several panes
+      }
+    }
+  INFO(compared << " points, " << dim << " behind several panes");
+  REQUIRE(compared > 900);
+  REQUIRE(dim > 100);
+}
