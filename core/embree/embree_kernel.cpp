@@ -39,38 +39,31 @@ struct Crossed {
   float kt;
   bool operator<(const Crossed& o) const { return geom != o.geom ? geom < o.geom : prim < o.prim; }
 };
-constexpr int kMaxCrossed = 64;  // per lane; more: see KernelContext::extra
-// The calling thread's record (a context serves one query on one thread):
-// off the stack, where its 12 KB made every query's frame larger.
-thread_local Crossed t_crossed[16][kMaxCrossed];
+// The calling thread's record, per lane (a context serves one query on one
+// thread and none is nested): cleared, not freed, so that after the first
+// queries no call allocates; no bound on the crossings of one segment.
+thread_local std::vector<Crossed> t_crossed[16];
 
 struct KernelContext {
   RTCIntersectContext ctx;
   enum Mode { Accumulate, SeeAll } mode;
-  Crossed (*crossed)[kMaxCrossed] = t_crossed;
-  int count[16];
-  // Beyond kMaxCrossed distinct triangles on one segment the rest are
-  // multiplied in as they come (a repeat among them counted again).
-  float extra[16];
+  std::vector<Crossed>* crossed = t_crossed;
   void reset() {
-    for (int i = 0; i < 16; ++i) count[i] = 0, extra[i] = 1.0f;
+    for (int i = 0; i < 16; ++i) crossed[i].clear();
   }
   void record(unsigned lane, uint32_t geom, uint32_t prim, float kt) {
-    Crossed* c = crossed[lane];
-    for (int i = 0; i < count[lane]; ++i)
-      if (c[i].geom == geom && c[i].prim == prim) return;  // reported again
-    if (count[lane] < kMaxCrossed)
-      c[count[lane]++] = {geom, prim, kt};
-    else
-      extra[lane] *= kt;
+    std::vector<Crossed>& c = crossed[lane];
+    for (const Crossed& x : c)
+      if (x.geom == geom && x.prim == prim) return;  // reported again
+    c.push_back({geom, prim, kt});
   }
   float transmittance(int lane) {
-    if (count[lane] == 0) return extra[lane];  // the usual case: no glass on the way
-    Crossed* c = crossed[lane];
-    std::sort(c, c + count[lane]);
+    std::vector<Crossed>& c = crossed[lane];
+    if (c.empty()) return 1.0f;  // the usual case: no glass on the way
+    std::sort(c.begin(), c.end());
     float T = 1.0f;
-    for (int i = 0; i < count[lane]; ++i) T *= c[i].kt;
-    return T * extra[lane];
+    for (const Crossed& x : c) T *= x.kt;
+    return T;
   }
 };
 
