@@ -27,7 +27,7 @@ inline std::filesystem::path& folder_path() {
 // The folder lmm-fuzz-NAME-PID under the temporary directory, filled by
 // populate(folder) on the first call.
 inline const std::filesystem::path& private_folder(const char* name,
-                                                    void (*populate)(const std::filesystem::path&)) {
+                                                   void (*populate)(const std::filesystem::path&)) {
   std::filesystem::path& dir = folder_path();
   if (dir.empty()) {
     dir = std::filesystem::temp_directory_path() /
