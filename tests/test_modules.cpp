@@ -485,16 +485,7 @@ TEST_CASE("modules: a node's value does not depend on the nodes queried beside i
   // packet's other rays. (The fill sends nodes in a fixed order, but the
   // shade stage's lazy nodes go in batches made by thread timing.)
   TempDir d("packetmates");
-  Json objs = Json::array();
-  const double kts[] = {0.91, 0.83, 0.77, 0.69, 0.61, 0.57, 0.53, 0.47, 0.43, 0.37, 0.31, 0.29};
-  for (int i = 0; i < 12; ++i) {
-    const std::string name = "pane" + std::to_string(i) + ".obj";
-    write_box_obj(d / name, {-3.0, 1.0 + 0.35 * i, -3.0}, {3.0, 1.05 + 0.35 * i, 3.0});
-    objs.push_back(
-        {{"mesh", name},
-         {"material", {{"kd", 0.1}, {"kt", kts[i]}, {"ior", 1.0}}},
-         {"transform", {{{"rotate_deg", {7.0 * (i % 4) - 9.0, 0, 5.0 * (i % 3) - 4.0}}}}}});
-  }
+  const Json objs = twelve_panes(d.path);
   Json j{{"format", "whitted-scene-1"},
          {"camera",
           {{"eye", {0, 3, 8}},
@@ -522,7 +513,7 @@ TEST_CASE("modules: a node's value does not depend on the nodes queried beside i
     m.query(0, rev.data(), rev.size(), reversed.data());
     // A ray through all twelve panes crosses each twice (its top and bottom).
     double all = 1.0;
-    for (double kt : kts) all *= kt * kt;
+    for (double kt : kPaneKt) all *= kt * kt;
     size_t differ = 0, through_all = 0;
     for (size_t i = 0; i < pts.size(); ++i) {
       differ += batch[i] != alone[i] || reversed[pts.size() - 1 - i] != alone[i];

@@ -6,6 +6,7 @@
 #include <catch2/catch.hpp>
 #include <cstring>
 #include <glm/geometric.hpp>
+#include <memory>
 #include <random>
 
 #include "core/scene.h"
@@ -54,6 +55,33 @@ fs::path fast_scene(const TempDir& d, int size) {
   write_text(d / "scene.json", j.dump());
   return d / "scene.json";
 }
+
+// fast_scene at 64x64 with the embree module, the light mesh over it (its h
+// and r/h) and the camera's primary hits.
+struct FastLmm {
+  TempDir d;
+  Scene scene;
+  EmbreeKernel kernel;
+  Tracer tracer;
+  ModuleRegistry reg{{LMM_MODULE_DIR}};
+  VisibilityModule module;
+  LightMeshGrid grid;
+  std::unique_ptr<LightMeshMethod> method;
+  HitBuffer hits;
+  explicit FastLmm(const std::string& tag)
+      : d(tag),
+        scene(load_scene(fast_scene(d, 64))),
+        kernel(kernel_objects(scene), 2),
+        tracer(scene, kernel),
+        module(reg.select("embree", "test"), ""),
+        grid(lightmesh_grid_for(scene, h(), h() * q())),
+        hits(camera_depth_embree(scene, kernel, false, nullptr, nullptr)) {
+    module.set_scene(scene, float(h() * 1e-4), &grid);
+    method = std::make_unique<LightMeshMethod>(scene, tracer, module, grid, q(), true);
+  }
+  double h() const { return *scene.render.lightmesh.h; }
+  double q() const { return scene.render.lightmesh.r_over_h; }
+};
 
 }  // namespace
 
@@ -126,18 +154,11 @@ TEST_CASE("shade: the vector local terms and lights equal the scalar ones bit fo
 
 TEST_CASE("lmm: a block's S from the stored sets equals the general path's bit for bit",
           "[lmm][shade]") {
-  TempDir d("shadefastblock");
-  const Scene scene = load_scene(fast_scene(d, 64));
-  std::vector<KernelObject> objs = kernel_objects(scene);
-  EmbreeKernel kernel(objs, 2);
-  const Tracer tracer(scene, kernel);
-  ModuleRegistry reg({LMM_MODULE_DIR});
-  VisibilityModule module(reg.select("embree", "test"), "");
-  const double h = *scene.render.lightmesh.h, q = scene.render.lightmesh.r_over_h;
-  const LightMeshGrid grid = lightmesh_grid_for(scene, h, h * q);
-  module.set_scene(scene, float(h * 1e-4), &grid);
-  LightMeshMethod method(scene, tracer, module, grid, q, true);
-  const HitBuffer hits = camera_depth_embree(scene, kernel, false, nullptr, nullptr);
+  FastLmm f("shadefastblock");
+  const Scene& scene = f.scene;
+  const Tracer& tracer = f.tracer;
+  LightMeshMethod& method = *f.method;
+  const HitBuffer& hits = f.hits;
   method.fill(hits, nullptr, nullptr);
   const size_t nl = scene.lights.size();
   int fast_blocks = 0, compared = 0, fractional = 0;
@@ -194,19 +215,10 @@ TEST_CASE("lmm: the portable and the native segment packets build the same sets"
           "[lmm][shade][simd]") {
   // On an AVX-512 build the native queue is Avx512Lanes (segment_tests.cpp);
   // elsewhere both are the portable code and this checks the switch only.
-  TempDir d("segmentlanes");
-  const Scene scene = load_scene(fast_scene(d, 64));
-  std::vector<KernelObject> objs = kernel_objects(scene);
-  EmbreeKernel kernel(objs, 2);
-  const Tracer tracer(scene, kernel);
-  ModuleRegistry reg({LMM_MODULE_DIR});
-  VisibilityModule module(reg.select("embree", "test"), "");
-  const double h = *scene.render.lightmesh.h, q = scene.render.lightmesh.r_over_h;
-  const LightMeshGrid grid = lightmesh_grid_for(scene, h, h * q);
-  module.set_scene(scene, float(h * 1e-4), &grid);
-  LightMeshMethod method(scene, tracer, module, grid, q, true);
+  FastLmm f("segmentlanes");
+  LightMeshMethod& method = *f.method;
+  const HitBuffer& hits = f.hits;
   method.set_streams(false);  // every block in packets, the code compared
-  const HitBuffer hits = camera_depth_embree(scene, kernel, false, nullptr, nullptr);
   const size_t words = size_t(method.words());
   long blocks = 0, members = 0, differ = 0;
   for (int by = 0; by < hits.height; by += 4)
@@ -250,16 +262,8 @@ TEST_CASE("rt: a block's shadow-ray packets give each point's own shadow ray, be
   // transmittance was a power of the single ray's (core/embree).
   TempDir d("rtpanes");
   write_quad_obj(d / "floor.obj", 8.0);
-  Json objs = Json::array({{{"mesh", "floor.obj"}, {"material", {{"kd", 0.8}}}}});
-  const double kts[] = {0.91, 0.83, 0.77, 0.69, 0.61, 0.57, 0.53, 0.47, 0.43, 0.37, 0.31, 0.29};
-  for (int i = 0; i < 12; ++i) {
-    const std::string name = "pane" + std::to_string(i) + ".obj";
-    write_box_obj(d / name, {-3.0, 1.0 + 0.35 * i, -3.0}, {3.0, 1.05 + 0.35 * i, 3.0});
-    objs.push_back(
-        {{"mesh", name},
-         {"material", {{"kd", 0.1}, {"kt", kts[i]}, {"ior", 1.0}}},
-         {"transform", {{{"rotate_deg", {7.0 * (i % 4) - 9.0, 0, 5.0 * (i % 3) - 4.0}}}}}});
-  }
+  Json objs = twelve_panes(d.path);
+  objs.push_back({{"mesh", "floor.obj"}, {"material", {{"kd", 0.8}}}});
   Json j{{"format", "whitted-scene-1"},
          {"camera",
           {{"eye", {0, 0.6, 7}},

@@ -76,6 +76,19 @@ nlohmann::json minimal_scene() {
       {"objects", {{{"mesh", "quad.obj"}}}}};
 }
 
+nlohmann::json twelve_panes(const fs::path& dir) {
+  nlohmann::json objs = nlohmann::json::array();
+  for (int i = 0; i < 12; ++i) {
+    const std::string name = "pane" + std::to_string(i) + ".obj";
+    write_box_obj(dir / name, {-3.0, 1.0 + 0.35 * i, -3.0}, {3.0, 1.05 + 0.35 * i, 3.0});
+    objs.push_back(
+        {{"mesh", name},
+         {"material", {{"kd", 0.1}, {"kt", kPaneKt[i]}, {"ior", 1.0}}},
+         {"transform", {{{"rotate_deg", {7.0 * (i % 4) - 9.0, 0, 5.0 * (i % 3) - 4.0}}}}}});
+  }
+  return objs;
+}
+
 int run_lmm(const std::string& args, std::string* err) {
   TempDir tmp("run");
   fs::path errfile = tmp / "stderr.txt";

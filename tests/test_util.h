@@ -38,6 +38,14 @@ void write_quad_obj(const fs::path& file, double half, double y = 0.0);
 // is quad.obj beside the scene file), for tests that change one key of it.
 nlohmann::json minimal_scene();
 
+// Twelve thin panes of different kt (kPaneKt, glass with ior 1), tilted
+// differently, stacked from y = 1 to about 4.9 over |x|, |z| <= 3: a segment
+// from below to a light above crosses all of them, each twice (top and
+// bottom). Writes their meshes into `dir` and returns their scene objects.
+inline constexpr double kPaneKt[12] = {0.91, 0.83, 0.77, 0.69, 0.61, 0.57,
+                                       0.53, 0.47, 0.43, 0.37, 0.31, 0.29};
+nlohmann::json twelve_panes(const fs::path& dir);
+
 // Ends the current test as Skipped (CTest's SKIP_REGULAR_EXPRESSION matches
 // the line): for a back end whose probe fails here. Says why.
 #define LMM_SKIP_TEST(reason)                                \
