@@ -88,6 +88,22 @@ TEST_CASE("cli: errors exit non-zero and leave no output file", "[cli][errors]")
     REQUIRE_THAT(err, Contains("bad.json") && Contains("/camera"));
     REQUIRE_FALSE(fs::exists(d / "o.png"));
   }
+  SECTION("a wrong LMM_EMBREE_MAX_ISA") {
+    // Embree itself would ignore the name and use its best ISA.
+    ::setenv("LMM_EMBREE_MAX_ISA", "avx3", 1);
+    const int rc =
+        run_lmm(fmt::format("render {} -o {}", scene.string(), (d / "o.png").string()), &err);
+    ::unsetenv("LMM_EMBREE_MAX_ISA");
+    REQUIRE(rc != 0);
+    REQUIRE_THAT(err, Contains("LMM_EMBREE_MAX_ISA=avx3") && Contains("avx2"));
+    REQUIRE_FALSE(fs::exists(d / "o.png"));
+    ::setenv("LMM_EMBREE_MAX_ISA", "avx2", 1);  // a right one renders
+    const int ok =
+        run_lmm(fmt::format("render {} -o {}", scene.string(), (d / "o.png").string()), &err);
+    ::unsetenv("LMM_EMBREE_MAX_ISA");
+    REQUIRE(ok == 0);
+    REQUIRE(fs::exists(d / "o.png"));
+  }
   SECTION("bad --size and unknown option") {
     REQUIRE(
         run_lmm(fmt::format("render {} -o {} --size 12by5", scene.string(), (d / "o.png").string()),

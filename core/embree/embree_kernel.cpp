@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <glm/geometric.hpp>
 #include <mutex>
@@ -126,6 +127,19 @@ RTCRay make_ray(glm::vec3 org, glm::vec3 dir, float tfar) {
 EmbreeKernel::EmbreeKernel(std::vector<KernelObject> objects, int threads)
     : objects_(std::move(objects)), errors_(std::make_unique<ErrorSink>()) {
   std::string cfg = threads > 0 ? fmt::format("threads={},verbose=0", threads) : "verbose=0";
+  // LMM_EMBREE_MAX_ISA (sse2, sse4.2, avx, avx2, avx512): caps Embree's
+  // kernels, so that an AVX-512 machine can time an AVX2 machine's
+  // (docs/benchmarks.md, "Running it").
+  if (const char* max_isa = std::getenv("LMM_EMBREE_MAX_ISA"); max_isa && *max_isa) {
+    const std::string isa = max_isa;
+    // Embree ignores a name it does not know: refuse it here instead.
+    if (isa != "sse2" && isa != "sse4.2" && isa != "avx" && isa != "avx2" && isa != "avx512")
+      throw std::runtime_error(fmt::format(
+          "LMM_EMBREE_MAX_ISA={} is not an Embree ISA: use sse2, sse4.2, avx, avx2 or avx512, or "
+          "unset it",
+          isa));
+    cfg += ",max_isa=" + isa;
+  }
   device_ = rtcNewDevice(cfg.c_str());
   if (!device_)
     throw std::runtime_error(
