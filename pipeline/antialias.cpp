@@ -77,6 +77,16 @@ uint64_t supersample(const Tracer& shader, const LightMeshMethod* lmm, const Cam
         glm::vec3 dir[16], color[16];
         int slot[16];
         uint64_t my_traced = 0, my_full = 0;
+        // The chunk's pixels and their one-sample (centre) values, read
+        // before any of them is replaced.
+        const int np = int(r.size());
+        int px[kChunk], py[kChunk];
+        glm::vec3 centre[kChunk];
+        for (int i = 0; i < np; ++i) {
+          const uint32_t p = pixels[r.begin() + size_t(i)];
+          px[i] = int(p % uint32_t(W)), py[i] = int(p / uint32_t(W));
+          centre[i] = img.at(px[i], py[i]);
+        }
         auto trace = [&] {
           for (size_t s0 = 0; s0 < jobs.size(); s0 += 16) {
             const size_t count = std::min<size_t>(16, jobs.size() - s0);
@@ -86,9 +96,7 @@ uint64_t supersample(const Tracer& shader, const LightMeshMethod* lmm, const Cam
             RayHitRecord h[16];
             for (size_t s = 0; s < 16; ++s) {
               const auto [i, o] = jobs[s0 + (s < count ? s : 0)];
-              const uint32_t p = pixels[r.begin() + size_t(i)];
-              dirs[s] = cam.direction_at(int(p % uint32_t(W)) + (o % n + 0.5) / n,
-                                         int(p / uint32_t(W)) + (o / n + 0.5) / n);
+              dirs[s] = cam.direction_at(px[i] + (o % n + 0.5) / n, py[i] + (o / n + 0.5) / n);
               valid[s] = s < count ? -1 : 0;
             }
             shader.closest_hits16(cam.origin(), dirs, valid, h);
@@ -112,7 +120,6 @@ uint64_t supersample(const Tracer& shader, const LightMeshMethod* lmm, const Cam
           jobs.clear();
         };
         if (cancel && cancel->load(std::memory_order_relaxed)) return;
-        const int np = int(r.size());
         // Step 1 (two steps only): every pixel's corners. A pixel flagged
         // only because its neighbour differs is often uniform inside: when
         // its corners and its one-sample (centre) value agree to T, the
@@ -124,13 +131,11 @@ uint64_t supersample(const Tracer& shader, const LightMeshMethod* lmm, const Cam
           trace();
           for (int i = 0; i < np; ++i) {
             const glm::vec3* v = &sample[size_t(i) * size_t(per_pixel)];
-            const uint32_t p = pixels[r.begin() + size_t(i)];
-            const glm::vec3 centre = img.at(int(p % uint32_t(W)), int(p / uint32_t(W)));
             float gap = 0.0f;
             for (int a = 0; a < 4; ++a) {
               for (int b = a + 1; b < 4; ++b)
                 gap = std::max(gap, channel_gap(&v[order[size_t(a)]].x, &v[order[size_t(b)]].x));
-              gap = std::max(gap, channel_gap(&v[order[size_t(a)]].x, &centre.x));
+              gap = std::max(gap, channel_gap(&v[order[size_t(a)]].x, &centre[i].x));
             }
             uniform[size_t(i)] = gap <= float(threshold);
           }
@@ -144,17 +149,15 @@ uint64_t supersample(const Tracer& shader, const LightMeshMethod* lmm, const Cam
         trace();
         for (int i = 0; i < np; ++i) {
           const glm::vec3* v = &sample[size_t(i) * size_t(per_pixel)];
-          const uint32_t p = pixels[r.begin() + size_t(i)];
-          const int x = int(p % uint32_t(W)), y = int(p / uint32_t(W));
           glm::vec3 sum(0.0f);
           if (uniform[size_t(i)]) {
-            sum = img.at(x, y);
+            sum = centre[i];
             for (int s = 0; s < 4; ++s) sum += v[order[size_t(s)]];
-            img.set(x, y, sum / 5.0f);
+            img.set(px[i], py[i], sum / 5.0f);
           } else {
             ++my_full;
             for (int s = 0; s < per_pixel; ++s) sum += v[s];  // in sample order
-            img.set(x, y, sum / float(per_pixel));
+            img.set(px[i], py[i], sum / float(per_pixel));
           }
         }
         if (done) done->fetch_add(np, std::memory_order_relaxed);
