@@ -12,16 +12,17 @@ mpi=("$mpiexec" --oversubscribe --mca btl self,vader)
 [ "$(id -u)" -eq 0 ] && mpi+=(--allow-run-as-root)
 rm -rf "${work:?}/$case_" && mkdir -p "$work/$case_" && cd "$work/$case_" || exit 1
 
-# expect_failed_job RC EXPECTED-MESSAGE KEEP...: the job (its output in
-# log.txt) exited != 0, its log names rank 1 and says EXPECTED-MESSAGE, and
-# nothing is left beside the log but the inputs named KEEP.
+# expect_failed_job RC RANK EXPECTED-MESSAGE KEEP...: the job (its output in
+# log.txt) exited != 0, its log says RANK (the failing rank as the program or
+# mpirun names it) and EXPECTED-MESSAGE, and nothing is left beside the log
+# but the inputs named KEEP.
 expect_failed_job() {
-  local rc=$1 expect=$2 keep=(-e '^log.txt$') left f
-  shift 2
+  local rc=$1 rank=$2 expect=$3 keep=(-e '^log.txt$') left f
+  shift 3
   for f in "$@"; do keep+=(-e "^$f\$"); done
   echo "exit status $rc (expected != 0)"
   [ "$rc" -ne 0 ] || { echo "FAIL: the job succeeded"; exit 1; }
-  grep -q "rank 1" log.txt || { echo "FAIL: no message naming rank 1"; exit 1; }
+  grep -q -- "$rank" log.txt || { echo "FAIL: no message naming '$rank'"; exit 1; }
   grep -q -- "$expect" log.txt || { echo "FAIL: the message does not say '$expect'"; exit 1; }
   left=$(ls -A | grep -v "${keep[@]}" | wc -l)
   echo "files left beside the log: $left (expected 0)"

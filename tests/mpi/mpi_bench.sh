@@ -52,7 +52,7 @@ fails() {  # fails EXPECTED-MESSAGE RANK1-PREFIX...: rank 0 normal, rank 1 run t
   wait "$job"
   local rc=$?
   tail -n 20 log.txt
-  expect_failed_job "$rc" "$expect" scenes1 rank1.pid
+  expect_failed_job "$rc" "rank 1" "$expect" scenes1 rank1.pid
 }
 
 case $case_ in

@@ -30,8 +30,7 @@ fails() {  # fails EXPECTED-MESSAGE RANK1-COMMAND...: rank 0 normal, rank 1 as g
     >log.txt 2>&1
   local rc=$?
   cat log.txt
-  grep -q "rank 1 of 2" log.txt || { echo "FAIL: no message naming rank 1 of 2"; exit 1; }
-  expect_failed_job "$rc" "$expect" bad.json default
+  expect_failed_job "$rc" "rank 1 of 2" "$expect" bad.json default
 }
 
 case $case_ in
