@@ -129,7 +129,7 @@ struct SegmentEnds {
 };
 
 // The queue's helpers, portable. Each has an AVX-512 twin below that gives
-// the same bits (tests/test_candidates.cpp compares the sets they build).
+// the same bits (tests/test_shade_fast.cpp compares the sets they build).
 struct PortableLanes {
   // Lanes 0..n-1 of q as rays (lanes n..15 repeat lane 0: Embree asserts on
   // garbage); returns the lanes with a segment to test (a node at the ray

@@ -4,8 +4,9 @@
  * segment x -> L: 0 when an opaque surface cuts it, else the product of kt of
  * the transparent triangles crossed (an occlusion filter records them as the
  * ray passes; each counts once, multiplied in a fixed order, so a node's value
- * does not depend on the packet it went in). Rays go in 16-wide packets (rtcOccluded16) over the
- * batch in the order given; the host sends nodes brick by brick, so neighbouring rays are coherent.
+ * does not depend on the packet it went in). Rays go in 16-wide packets
+ * (rtcOccluded16) over the batch in the order given; the host sends nodes
+ * brick by brick, so neighbouring rays are coherent.
  *
  * Options (kOptions below, printed by `lmm modules`): threads=N, Embree's
  * BVH build threads (0: all cores); the host supplies its --threads.
