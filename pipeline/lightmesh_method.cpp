@@ -24,12 +24,6 @@ namespace lmm {
 
 namespace {
 
-// Nodes sorted brick by brick, so that a batch's rays start close together.
-uint64_t brick_order(glm::ivec3 n) {
-  uint64_t b = (uint64_t(n.z >> 2) << 42) | (uint64_t(n.y >> 2) << 21) | uint64_t(n.x >> 2);
-  return (b << 6) | uint64_t((n.x & 3) | ((n.y & 3) << 2) | ((n.z & 3) << 4));
-}
-
 constexpr size_t kBatch = 4096;
 
 }  // namespace
@@ -144,6 +138,11 @@ void LightMeshMethod::for_each_block_node(const glm::ivec3* base, const uint64_t
 
 void LightMeshMethod::visibility_block(const SurfacePoint* sp, int count, const uint8_t* need,
                                        float* S, RayCounters& rc) const {
+  block_sets(sp, count, need, S, rc, one_value_);
+}
+
+void LightMeshMethod::block_sets(const SurfacePoint* sp, int count, const uint8_t* need, float* S,
+                                 RayCounters& rc, bool one_value) const {
   const size_t nl = scene_.lights.size();
   glm::ivec3 base[16];
   int m[16];
@@ -163,13 +162,32 @@ void LightMeshMethod::visibility_block(const SurfacePoint* sp, int count, const 
       pending_index[own++] = i;
     }
   }
+  uint32_t settled = 0;  // points S was written for by the one-value rule
   if (own) {
     glm::ivec3 b2[16];
     int m2[16];
     SurfacePoint pending[16];
     for (int k = 0; k < own; ++k) pending[k] = sp[pending_index[k]];
     const uint64_t before = rc.segment;
-    interpolation_sets(pending, own, b2, local.data(), m2, rc);
+    if (one_value) {
+      thread_local std::vector<uint8_t> pneed;
+      thread_local std::vector<float> pS;
+      pneed.resize(16 * nl), pS.resize(16 * nl);
+      for (int k = 0; k < own; ++k)
+        std::copy(&need[size_t(pending_index[k]) * nl], &need[size_t(pending_index[k] + 1) * nl],
+                  &pneed[size_t(k) * nl]);
+      const uint32_t done =
+          one_value_sets(pending, own, pneed.data(), pS.data(), b2, local.data(), m2, rc);
+      for (int k = 0; k < own; ++k)
+        if (done >> k & 1) {
+          const int i = pending_index[k];
+          settled |= 1u << i;
+          for (size_t l = 0; l < nl; ++l)
+            if (need[size_t(i) * nl + l]) S[size_t(i) * nl + l] = pS[size_t(k) * nl + l];
+        }
+    } else {
+      interpolation_sets(pending, own, b2, local.data(), m2, rc);
+    }
     segment_tests_.fetch_add(rc.segment - before, std::memory_order_relaxed);
     for (int k = 0; k < own; ++k) {
       const int i = pending_index[k];
@@ -178,7 +196,7 @@ void LightMeshMethod::visibility_block(const SurfacePoint* sp, int count, const 
   }
   // Empty sets: the shadow ray of rt (formula (1)).
   for (int i = 0; i < count; ++i)
-    if (m[i] == 0)
+    if (m[i] == 0 && !(settled >> i & 1))
       for (size_t l = 0; l < nl; ++l)
         if (need[size_t(i) * nl + l]) S[size_t(i) * nl + l] = tracer_.shadow_ray(sp[i], int(l), rc);
 
@@ -295,7 +313,7 @@ void LightMeshMethod::visibility_at_depth(const SurfacePoint* sp, int count, int
         if (need[size_t(i) * nl + l]) S[size_t(i) * nl + l] = tracer_.shadow_ray(sp[i], int(l), rc);
     return;
   }
-  visibility_block(sp, count, need, S, rc);
+  block_sets(sp, count, need, S, rc, depth == 0 && one_value_);
 }
 
 void LightMeshMethod::fill(const HitBuffer& hits, const std::atomic<bool>* cancel,
@@ -482,6 +500,7 @@ nlohmann::json LightMeshMethod::stats() const {
           {"fill_segment_tests",
            {{"traced", fill_traced_.load()}, {"traced_in_streams", fill_streamed_.load()}}},
           {"sets", sets_.load()},
+          {"one_value_sets", one_value_sets_.load()},
           {"empty_sets", empty_sets_.load()},
           {"bytes", bytes},
           {"quantized_nodes", quantized},

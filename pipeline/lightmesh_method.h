@@ -78,6 +78,10 @@ class LightMeshMethod final : public LightVisibility {
   // Tests: the portable segment-packet code even where the AVX-512 one is
   // built (the same sets, bit for bit).
   void set_portable_segments(bool on) { portable_segments_ = on; }
+  // The one-value rule (pipeline/one_value.cpp) for the primary hits whose
+  // sets are built on the spot (anti-aliasing sub-samples), on by default;
+  // off, the same image with every such set built in full.
+  void set_one_value(bool on) { one_value_ = on; }
 
   // Benchmarks: the segment rays of the fill stage, logged tile by tile
   // (sets built again, untimed) and replayed alone (timed): the floor of the
@@ -153,12 +157,29 @@ class LightMeshMethod final : public LightVisibility {
   };
   void build_sets(const SurfacePoint* sp, int count, glm::ivec3* base, uint64_t* bits, int* m,
                   SetCounts& counts) const;
+  // visibility_block, the one-value rule used or not.
+  void block_sets(const SurfacePoint* sp, int count, const uint8_t* need, float* S, RayCounters& rc,
+                  bool one_value) const;
   // Counts count sets (m: their sizes) in the statistics sets, empty_sets.
   void note_sets(const int* m, int count) const;
+  // The same for the points i of lanes (bit i).
+  void note_sets_of(const int* m, int count, uint32_t lanes) const;
 
   template <int W>
   bool primary_block_w(const BlockPoints& pts, size_t slot0, const uint16_t* need, float* S) const;
   glm::ivec3 base_of(glm::vec3 p) const;
+  // Nodes sorted brick by brick, so that a batch's rays start close together.
+  static uint64_t brick_order(glm::ivec3 n) {
+    const uint64_t b = (uint64_t(n.z >> 2) << 42) | (uint64_t(n.y >> 2) << 21) | uint64_t(n.x >> 2);
+    return (b << 6) | uint64_t((n.x & 3) | ((n.y & 3) << 2) | ((n.z & 3) << 4));
+  }
+  // The one-value rule for count points without stored sets (need and S
+  // [point][light]): returns the points it settled, S written for their
+  // needed lights; the others are left for the full set.
+  // the others get their full sets in base, bits and m (a settled point's
+  // m is 0), as interpolation_sets gives them.
+  uint32_t one_value_sets(const SurfacePoint* sp, int count, const uint8_t* need, float* S,
+                          glm::ivec3* base, uint64_t* bits, int* m, RayCounters& rc) const;
   // The primary hits of pixel block b that need some light: their surface
   // points, needs ([point][light]) and pixel indices; returns how many.
   int block_points(const HitBuffer& hits, const Tile& b, SurfacePoint* sp, uint8_t* needs,
@@ -209,11 +230,12 @@ class LightMeshMethod final : public LightVisibility {
   PlanarGroups planar_;                             // blocks on one plane get coherent packets
   bool streams_ = true;                             // see set_streams
   bool portable_segments_ = false;                  // see set_portable_segments
+  bool one_value_ = true;                           // see set_one_value
   // Per pixel, words_ each; read only where mask_valid_ is set.
   std::vector<uint64_t, UninitHugePageAllocator<uint64_t>> masks_;
   std::vector<uint8_t, HugePageAllocator<uint8_t>> mask_valid_;
   mutable std::atomic<uint64_t> node_queries_{0}, segment_tests_{0}, empty_sets_{0}, sets_{0};
-  mutable std::atomic<uint64_t> lazy_nodes_{0};
+  mutable std::atomic<uint64_t> lazy_nodes_{0}, one_value_sets_{0};
   // The fill stage's segment rays, and those of them in stream calls.
   mutable std::atomic<uint64_t> fill_traced_{0}, fill_streamed_{0};
   // Process-unique, never 0: keys this mesh's per-thread CubeCache.

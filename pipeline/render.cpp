@@ -268,6 +268,7 @@ RenderResult render(const Scene& scene, const RenderOptions& opt) {
                                                    scene.render.lightmesh.r_over_h,
                                                    scene.render.lightmesh.secondary);
         method->set_streams(opt.fill_streams);
+        method->set_one_value(opt.one_value);
       }
       st.add_stage("lightmesh.setup", seconds_since(ts));
     }

@@ -56,6 +56,9 @@ struct RenderOptions {
   // Benchmarks and tests: false turns the lightmesh.fill stage's stream calls
   // off (LightMeshMethod::set_streams): the same image, every segment in packets.
   bool fill_streams = true;
+  // Benchmarks and tests: false turns lmm's one-value rule off
+  // (LightMeshMethod::set_one_value): the same image, every set built in full.
+  bool one_value = true;
   // A render shared with other processes (MPI ranks, pipeline/peers.h):
   // the same image, complete on process 0 only (the others hold their own
   // tiles); statistics merged there. Null: this process renders alone.

@@ -41,6 +41,14 @@ void LightMeshMethod::note_sets(const int* m, int count) const {
     if (m[i] == 0) empty_sets_.fetch_add(1, std::memory_order_relaxed);
 }
 
+void LightMeshMethod::note_sets_of(const int* m, int count, uint32_t lanes) const {
+  int n = 0, empty = 0;
+  for (int i = 0; i < count; ++i)
+    if (lanes >> i & 1) ++n, empty += m[i] == 0;
+  sets_.fetch_add(uint64_t(n), std::memory_order_relaxed);
+  empty_sets_.fetch_add(uint64_t(empty), std::memory_order_relaxed);
+}
+
 void LightMeshMethod::build_sets(const SurfacePoint* sp, int count, glm::ivec3* base,
                                  uint64_t* bits, int* m, SetCounts& counts) const {
   Candidates cd;

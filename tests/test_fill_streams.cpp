@@ -1,6 +1,9 @@
-// Method lmm, stage lightmesh.fill: Embree stream calls for the segment rays
-// of blocks of scattered normals give the image that 16-wide packets give,
-// bit for bit, with every back end that runs on the CPU.
+// Method lmm, exact shortcuts of rule (2) give the image without them, bit
+// for bit, with every back end that runs on the CPU: stage lightmesh.fill's
+// Embree stream calls for the segment rays of blocks of scattered normals
+// (against 16-wide packets), and the one-value rule of the anti-aliasing
+// sub-samples' sets (pipeline/one_value.cpp, against full sets). In the
+// ThreadSanitizer build too: both run on several threads.
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <cstring>
@@ -65,14 +68,25 @@ fs::path foliage_scene(const TempDir& d, int size) {
   return d / "scene.json";
 }
 
-RenderResult render_with(const fs::path& file, const std::string& module, bool streams) {
+RenderResult render_with(const fs::path& file, const std::string& module, bool streams, int aa = 1,
+                         bool one_value = true) {
   Scene s = load_scene(file);
   s.render.visibility = module;
+  s.render.aa = aa;
+  s.render.aa_threshold = 0.0;  // every pixel
   RenderOptions opt;
   opt.threads = 2;
   opt.module_search = {LMM_MODULE_DIR};
   opt.fill_streams = streams;
+  opt.one_value = one_value;
   return render(s, opt);
+}
+
+size_t differing(const Image& a, const Image& b) {
+  REQUIRE(a.rgb.size() == b.rgb.size());
+  size_t n = 0;
+  for (size_t i = 0; i < a.rgb.size(); ++i) n += std::memcmp(&a.rgb[i], &b.rgb[i], 4) != 0;
+  return n;
 }
 
 }  // namespace
@@ -84,10 +98,7 @@ TEST_CASE("lmm: the fill stage's stream calls give the image of packets", "[lmm]
     INFO("module " << module);
     const RenderResult on = render_with(f, module, true);
     const RenderResult off = render_with(f, module, false);
-    REQUIRE(on.image.rgb.size() == off.image.rgb.size());
-    size_t differ = 0;
-    for (size_t i = 0; i < on.image.rgb.size(); ++i) differ += on.image.rgb[i] != off.image.rgb[i];
-    CHECK(differ == 0);  // bit for bit: tolerance 0
+    CHECK(differing(on.image, off.image) == 0);  // bit for bit: tolerance 0
 
     const Json a = on.stats.extra["lightmesh"]["fill_segment_tests"];
     const Json b = off.stats.extra["lightmesh"]["fill_segment_tests"];
@@ -97,5 +108,34 @@ TEST_CASE("lmm: the fill stage's stream calls give the image of packets", "[lmm]
     REQUIRE(a["traced"].get<uint64_t>() == b["traced"].get<uint64_t>());
     REQUIRE(b["traced_in_streams"].get<uint64_t>() == 0);
     REQUIRE(a["traced_in_streams"].get<double>() > 0.05 * a["traced"].get<double>());
+  }
+}
+
+TEST_CASE("lmm: the one-value rule gives anti-aliasing sub-samples the image of full sets",
+          "[lmm][aa]") {
+  TempDir d("onevalue");
+  fs::path f = foliage_scene(d, 40);
+  // A slab over the floor that hides the second light from part of it: sets
+  // whose candidates are all dark for one light and all lit for the other.
+  write_box_obj(d / "slab.obj", {-4.5, 2.5, -4.5}, {-2.5, 2.7, -2.5});
+  Json j = Json::parse(read_text(f));
+  j["objects"].push_back({{"mesh", "slab.obj"}, {"material", {{"kd", 0.5}}}});
+  write_text(f, j.dump());
+  for (const std::string module : {"embree", "reference"}) {
+    INFO("module " << module);
+    const RenderResult on = render_with(f, module, true, 3, true);
+    const RenderResult off = render_with(f, module, true, 3, false);
+    CHECK(differing(on.image, off.image) == 0);  // bit for bit: tolerance 0
+
+    const Json a = on.stats.extra["lightmesh"], b = off.stats.extra["lightmesh"];
+    INFO("with the rule " << a.dump() << "\nwithout " << b.dump());
+    // The same sets counted either way; with the rule a share of the
+    // sub-samples' sets (the open floor's: every candidate lit, or every one
+    // dark, for both lights) is settled by one probe, without it none is.
+    REQUIRE(on.stats.extra["aa"]["samples"].get<double>() > 2000);
+    REQUIRE(a["sets"] == b["sets"]);
+    REQUIRE(b["one_value_sets"].get<uint64_t>() == 0);
+    CHECK(a["one_value_sets"].get<double>() > 0.2 * on.stats.extra["aa"]["samples"].get<double>());
+    CHECK(a["segment_tests"].get<double>() < 0.95 * b["segment_tests"].get<double>());
   }
 }

@@ -63,6 +63,7 @@ struct RenderArgs {
   bool replay_shade = false;
   bool replay_fill = false;
   bool no_fill_streams = false;
+  bool no_one_value = false;
 };
 
 struct CompareArgs {
@@ -290,6 +291,7 @@ int run_render(const RenderArgs& a, lmm::Peers* peers) {
         peers->size()));
   opt.after_render = lmm::bench::replay_stages(a.replay_fill, a.replay_shade);
   opt.fill_streams = !a.no_fill_streams;
+  opt.one_value = !a.no_one_value;
   if (!a.quiet && ::isatty(2) && !peers) opt.progress = progress_bar;
   opt.peers = peers;
   lmm::RenderResult r = lmm::render(scene, opt);
@@ -424,6 +426,9 @@ int main(int argc, char** argv) {
   render->add_flag("--no-fill-streams", ra.no_fill_streams,
                    "Benchmarks: lmm's fill stage traces every segment test in 16-wide packets "
                    "(no stream calls): the same image, for comparing costs");
+  render->add_flag("--no-one-value", ra.no_one_value,
+                   "Benchmarks: lmm builds every interpolation set of an anti-aliasing "
+                   "sub-sample in full (no one-value rule): the same image, for comparing costs");
 
   CompareArgs ca;
   CLI::App* compare = app.add_subcommand(
