@@ -176,8 +176,11 @@ void LightMeshMethod::block_sets(const SurfacePoint* sp, int count, const uint8_
       for (int k = 0; k < own; ++k)
         std::copy(&need[size_t(pending_index[k]) * nl], &need[size_t(pending_index[k] + 1) * nl],
                   &pneed[size_t(k) * nl]);
+      SetCounts sc;
       const uint32_t done =
-          one_value_sets(pending, own, pneed.data(), pS.data(), b2, local.data(), m2, rc);
+          one_value_sets(pending, own, pneed.data(), pS.data(), b2, local.data(), m2, sc);
+      rc.segment += sc.traced;
+      skipped_.fetch_add(sc.skipped, std::memory_order_relaxed);
       for (int k = 0; k < own; ++k)
         if (done >> k & 1) {
           const int i = pending_index[k];
@@ -325,6 +328,11 @@ void LightMeshMethod::fill(const HitBuffer& hits, const std::atomic<bool>* cance
   tbb::enumerable_thread_specific<std::vector<std::vector<glm::ivec3>>> requests(
       [nl] { return std::vector<std::vector<glm::ivec3>>(nl); });
   tbb::enumerable_thread_specific<SetCounts> counts;
+  // The one-value rule needs node values while the sets are built: computed
+  // lazily, a few at a time, which suits a thread-safe CPU module but not a
+  // serial (GPU) one, and not a render whose nodes are shared out among
+  // processes batch by batch.
+  fill_one_value_ = one_value_ && module_.thread_safe() && !share;
 
   auto fill_tile = [&](const Tile& t) {
     auto& req = requests.local();
@@ -340,8 +348,12 @@ void LightMeshMethod::fill(const HitBuffer& hits, const std::atomic<bool>* cance
     for_each_block(t, [&](const Tile& b) {
       const int n = block_points(hits, b, sp, needs.data(), px);
       if (!n) return;
-      build_sets(sp, n, base, bits.data(), m, sc);
-      note_sets(m, n);
+      if (fill_one_value_) {
+        one_value_sets(sp, n, needs.data(), nullptr, base, bits.data(), m, sc);
+      } else {
+        build_sets(sp, n, base, bits.data(), m, sc);
+        note_sets(m, n);
+      }
       for (int i = 0; i < n; ++i) {
         std::copy(&bits[size_t(i) * words_], &bits[size_t(i + 1) * words_],
                   &masks_[px[i] * words_]);
@@ -373,6 +385,7 @@ void LightMeshMethod::fill(const HitBuffer& hits, const std::atomic<bool>* cance
   for (const SetCounts& sc : counts) {
     segment_tests_ += sc.traced;
     fill_streamed_ += sc.streamed;
+    fill_skipped_ += sc.skipped, skipped_ += sc.skipped;
     fill_traced_ += sc.traced;
   }
 
@@ -435,7 +448,13 @@ LightMeshMethod::Replay LightMeshMethod::replay_fill(const HitBuffer& hits, int 
       SetCounts sc;
       for_each_block(t, [&](const Tile& b) {
         const int n = block_points(hits, b, sp, needs.data(), px);
-        if (n) build_sets(sp, n, base, bits.data(), m, sc);
+        if (!n) return;
+        // The fill's own rays: with the one-value rule (its node values are
+        // all known by now: no module call), the probes and the full sets.
+        if (fill_one_value_)
+          one_value_sets(sp, n, needs.data(), nullptr, base, bits.data(), m, sc);
+        else
+          build_sets(sp, n, base, bits.data(), m, sc);
       });
     }
     const auto t0 = std::chrono::steady_clock::now();
@@ -498,7 +517,10 @@ nlohmann::json LightMeshMethod::stats() const {
           {"lazy_nodes", lazy_nodes_.load()},
           {"segment_tests", segment_tests_.load()},
           {"fill_segment_tests",
-           {{"traced", fill_traced_.load()}, {"traced_in_streams", fill_streamed_.load()}}},
+           {{"traced", fill_traced_.load()},
+            {"traced_in_streams", fill_streamed_.load()},
+            {"answered_by_one_value", fill_skipped_.load()}}},
+          {"segment_tests_answered_by_one_value", skipped_.load()},
           {"sets", sets_.load()},
           {"one_value_sets", one_value_sets_.load()},
           {"empty_sets", empty_sets_.load()},

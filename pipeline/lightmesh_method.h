@@ -78,9 +78,10 @@ class LightMeshMethod final : public LightVisibility {
   // Tests: the portable segment-packet code even where the AVX-512 one is
   // built (the same sets, bit for bit).
   void set_portable_segments(bool on) { portable_segments_ = on; }
-  // The one-value rule (pipeline/one_value.cpp) for the primary hits whose
-  // sets are built on the spot (anti-aliasing sub-samples), on by default;
-  // off, the same image with every such set built in full.
+  // The one-value rule (pipeline/one_value.cpp) for the primary hits: in the
+  // fill stage (with a thread-safe module, rendering alone) and for the sets
+  // built on the spot (anti-aliasing sub-samples). On by default; off, the
+  // same image with every set built in full.
   void set_one_value(bool on) { one_value_ = on; }
 
   // Benchmarks: the segment rays of the fill stage, logged tile by tile
@@ -152,8 +153,9 @@ class LightMeshMethod final : public LightVisibility {
   // Rule (2) for up to 16 points, as interpolation_sets, counting in counts
   // the segment rays traced and those of them in stream calls (no set
   // statistics: note_sets adds those).
+  // skipped: the segment tests the one-value rule answered without a ray.
   struct SetCounts {
-    uint64_t traced = 0, streamed = 0;
+    uint64_t traced = 0, streamed = 0, skipped = 0;
   };
   void build_sets(const SurfacePoint* sp, int count, glm::ivec3* base, uint64_t* bits, int* m,
                   SetCounts& counts) const;
@@ -173,13 +175,14 @@ class LightMeshMethod final : public LightVisibility {
     const uint64_t b = (uint64_t(n.z >> 2) << 42) | (uint64_t(n.y >> 2) << 21) | uint64_t(n.x >> 2);
     return (b << 6) | uint64_t((n.x & 3) | ((n.y & 3) << 2) | ((n.z & 3) << 4));
   }
-  // The one-value rule for count points without stored sets (need and S
-  // [point][light]): returns the points it settled, S written for their
-  // needed lights; the others are left for the full set.
-  // the others get their full sets in base, bits and m (a settled point's
-  // m is 0), as interpolation_sets gives them.
+  // The one-value rule for count points (need and S [point][light]):
+  // returns the points it settled. With S, S is written for their needed
+  // lights and their m is 0; without (the fill stage), each keeps the set of
+  // its probe alone (m = 1, whose mean is the same S). The others get their
+  // full sets in base, bits and m, as build_sets gives them; the sets are
+  // counted (note_sets), the rays in counts.
   uint32_t one_value_sets(const SurfacePoint* sp, int count, const uint8_t* need, float* S,
-                          glm::ivec3* base, uint64_t* bits, int* m, RayCounters& rc) const;
+                          glm::ivec3* base, uint64_t* bits, int* m, SetCounts& counts) const;
   // The primary hits of pixel block b that need some light: their surface
   // points, needs ([point][light]) and pixel indices; returns how many.
   int block_points(const HitBuffer& hits, const Tile& b, SurfacePoint* sp, uint8_t* needs,
@@ -231,6 +234,7 @@ class LightMeshMethod final : public LightVisibility {
   bool streams_ = true;                             // see set_streams
   bool portable_segments_ = false;                  // see set_portable_segments
   bool one_value_ = true;                           // see set_one_value
+  bool fill_one_value_ = false;                     // the last fill used it
   // Per pixel, words_ each; read only where mask_valid_ is set.
   std::vector<uint64_t, UninitHugePageAllocator<uint64_t>> masks_;
   std::vector<uint8_t, HugePageAllocator<uint8_t>> mask_valid_;
@@ -238,6 +242,9 @@ class LightMeshMethod final : public LightVisibility {
   mutable std::atomic<uint64_t> lazy_nodes_{0}, one_value_sets_{0};
   // The fill stage's segment rays, and those of them in stream calls.
   mutable std::atomic<uint64_t> fill_traced_{0}, fill_streamed_{0};
+  // The segment tests the one-value rule answered without a ray, in the fill
+  // stage and in all.
+  mutable std::atomic<uint64_t> fill_skipped_{0}, skipped_{0};
   // Process-unique, never 0: keys this mesh's per-thread CubeCache.
   static inline std::atomic<uint64_t> next_id_{0};
   uint64_t id_;

@@ -1,16 +1,19 @@
-// Method lmm, the one-value rule for the sets of primary hits built on the
-// spot (anti-aliasing sub-samples, pipeline/antialias.h): formula (3) is a mean, so
+// Method lmm, the one-value rule for the sets of primary hits, in stage
+// lightmesh.fill and for those built on the spot (anti-aliasing sub-samples,
+// pipeline/antialias.h): formula (3) is a mean, so
 // where every candidate node of P (pipeline/candidates.h: inside the sphere,
 // in front, inside the lattice) holds exactly 0, or exactly 1, for a light,
 // S_l is that value for any non-empty subset of them. One segment test that
-// finds a member settles P for every light it needs: the set is not built.
+// finds a member settles P for every light it needs: the set is not built
+// (the fill stage stores the set of that one node, whose mean is the same).
 // Exact, the same bits as the full set (m/m = 1 and 0/m = 0 in floating
 // point); points with fractional node values (glass, a module's soft values)
 // or mixed ones, and points whose probe is blocked, get the full set.
-// Costs: the candidate nodes' values, members or not (computed here lazily,
-// as average_light would the members'), and one probe ray per point. Not
-// used for reflection and refraction hits, where it measured no faster (the
-// rays it saves are the cheap ones over open ground; docs/benchmarks.md).
+// Costs: the candidate nodes' values, members or not, computed here lazily
+// (in the fill stage a few at a time instead of in its large batches: used
+// there only with a thread-safe module and a render not shared among
+// processes), and one probe ray per point. Not used for reflection and
+// refraction hits, where it measured no faster (docs/benchmarks.md).
 // Deterministic: a node's value does not depend on the batch it was computed
 // in (tests/test_modules.cpp), and the probe depends on P alone.
 #include <algorithm>
@@ -25,7 +28,7 @@ namespace lmm {
 
 uint32_t LightMeshMethod::one_value_sets(const SurfacePoint* sp, int count, const uint8_t* need,
                                          float* S, glm::ivec3* base, uint64_t* bits, int* m,
-                                         RayCounters& rc) const {
+                                         SetCounts& counts) const {
   const size_t nl = scene_.lights.size();
   const size_t cube = offsets_.size();
   Candidates cd;
@@ -34,12 +37,16 @@ uint32_t LightMeshMethod::one_value_sets(const SurfacePoint* sp, int count, cons
   std::fill(bits, bits + size_t(count) * words_, 0);
   std::fill(m, m + count, 0);
   thread_local std::vector<uint16_t> trace;
+  auto traced = [&](uint64_t rays) {
+    counts.traced += rays;
+    if (cd.scattered && streams_) counts.streamed += rays;
+  };
   // The full sets of the lanes in `lanes`, the probed bits left out (blocked).
   auto full_sets = [&](uint32_t lanes) {
     if (!lanes) return;
     for (size_t bit = 0; bit < cube; ++bit)
       trace[bit] = uint16_t(cd.pass[bit] & lanes & ~uint32_t(trace[bit]));
-    rc.segment += trace_segments(cd, trace.data(), bits, m);
+    traced(trace_segments(cd, trace.data(), bits, m));
     note_sets_of(m, count, lanes);
   };
   trace.assign(cube, 0);
@@ -165,13 +172,17 @@ uint32_t LightMeshMethod::one_value_sets(const SurfacePoint* sp, int count, cons
       if (cand[size_t(i) * W + w]) probe = int(w * 64) + std::countr_zero(cand[size_t(i) * W + w]);
     trace[size_t(probe)] |= uint16_t(1u << i);
   }
-  rc.segment += trace_segments(cd, trace.data(), bits, m);
+  traced(trace_segments(cd, trace.data(), bits, m));
   uint32_t settled = 0;
   for (uint32_t b = live; b; b &= b - 1) {
     const int i = std::countr_zero(b);
     if (!m[i]) continue;
     settled |= 1u << i;
-    m[i] = 0;  // S is known: no mean to take
+    for (size_t w = 0; w < W; ++w)
+      counts.skipped += uint64_t(std::popcount(cand[size_t(i) * W + w]));
+    --counts.skipped;  // the probe
+    if (!S) continue;  // the probe's set of one: its mean is S too
+    m[i] = 0;          // S is known: no mean to take
     std::fill(&bits[size_t(i) * words_], &bits[size_t(i + 1) * words_], 0);
     for (size_t l = 0; l < nl; ++l)
       if (need[size_t(i) * nl + l])

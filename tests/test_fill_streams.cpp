@@ -129,13 +129,44 @@ TEST_CASE("lmm: the one-value rule gives anti-aliasing sub-samples the image of 
 
     const Json a = on.stats.extra["lightmesh"], b = off.stats.extra["lightmesh"];
     INFO("with the rule " << a.dump() << "\nwithout " << b.dump());
-    // The same sets counted either way; with the rule a share of the
-    // sub-samples' sets (the open floor's: every candidate lit, or every one
-    // dark, for both lights) is settled by one probe, without it none is.
+    // The same sets counted either way; with the rule a share of them (the
+    // open floor's: every candidate lit, or every one dark, for each light)
+    // is settled by one probe, without it none is.
     REQUIRE(on.stats.extra["aa"]["samples"].get<double>() > 2000);
     REQUIRE(a["sets"] == b["sets"]);
     REQUIRE(b["one_value_sets"].get<uint64_t>() == 0);
-    CHECK(a["one_value_sets"].get<double>() > 0.2 * on.stats.extra["aa"]["samples"].get<double>());
-    CHECK(a["segment_tests"].get<double>() < 0.95 * b["segment_tests"].get<double>());
+    // Every segment test of the full sets is traced or answered by the rule,
+    // and the sub-samples' sets (all but the fill stage's) answer more than
+    // five per sub-sample.
+    const uint64_t answered = a["segment_tests_answered_by_one_value"].get<uint64_t>();
+    CHECK(a["segment_tests"].get<uint64_t>() + answered == b["segment_tests"].get<uint64_t>());
+    const double in_aa =
+        double(answered) - a["fill_segment_tests"]["answered_by_one_value"].get<double>();
+    CHECK(in_aa > 5.0 * on.stats.extra["aa"]["samples"].get<double>());
+  }
+}
+
+TEST_CASE("lmm: the one-value rule gives the fill stage's sets the image of full sets",
+          "[lmm][fill]") {
+  TempDir d("onevaluefill");
+  const fs::path f = foliage_scene(d, 96);
+  for (const std::string module : {"embree", "reference"}) {
+    INFO("module " << module);
+    const RenderResult on = render_with(f, module, true, 1, true);
+    const RenderResult off = render_with(f, module, true, 1, false);
+    CHECK(differing(on.image, off.image) == 0);  // bit for bit: tolerance 0
+
+    const Json a = on.stats.extra["lightmesh"], b = off.stats.extra["lightmesh"];
+    INFO("with the rule " << a.dump() << "\nwithout " << b.dump());
+    // Every segment test the full sets trace is either traced or answered
+    // by the rule (the probes are among the traced); the open floor's sets
+    // are settled (a share of 0.2 at least), the foliage's are not.
+    const Json fa = a["fill_segment_tests"], fb = b["fill_segment_tests"];
+    REQUIRE(a["sets"] == b["sets"]);
+    REQUIRE(fb["answered_by_one_value"].get<uint64_t>() == 0);
+    CHECK(fa["traced"].get<uint64_t>() + fa["answered_by_one_value"].get<uint64_t>() ==
+          fb["traced"].get<uint64_t>());
+    CHECK(a["one_value_sets"].get<double>() > 0.2 * a["sets"].get<double>());
+    CHECK(a["one_value_sets"].get<double>() < 0.9 * a["sets"].get<double>());
   }
 }

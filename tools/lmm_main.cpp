@@ -427,8 +427,8 @@ int main(int argc, char** argv) {
                    "Benchmarks: lmm's fill stage traces every segment test in 16-wide packets "
                    "(no stream calls): the same image, for comparing costs");
   render->add_flag("--no-one-value", ra.no_one_value,
-                   "Benchmarks: lmm builds every interpolation set of an anti-aliasing "
-                   "sub-sample in full (no one-value rule): the same image, for comparing costs");
+                   "Benchmarks: lmm builds every interpolation set in full (no one-value "
+                   "rule): the same image, for comparing costs");
 
   CompareArgs ca;
   CLI::App* compare = app.add_subcommand(
