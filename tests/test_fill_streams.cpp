@@ -166,6 +166,8 @@ TEST_CASE("lmm: the one-value rule gives the fill stage's sets the image of full
     REQUIRE(fb["answered_by_one_value"].get<uint64_t>() == 0);
     CHECK(fa["traced"].get<uint64_t>() + fa["answered_by_one_value"].get<uint64_t>() ==
           fb["traced"].get<uint64_t>());
+    CHECK(fa["asked"] == fb["asked"]);
+    CHECK(fb["asked"] == fb["traced"]);
     CHECK(a["one_value_sets"].get<double>() > 0.2 * a["sets"].get<double>());
     CHECK(a["one_value_sets"].get<double>() < 0.9 * a["sets"].get<double>());
   }
