@@ -28,7 +28,7 @@ args=(--scenes gazebo,park --sizes 32,64 --h 2 --r-over-h 2.1
 # bench.csv without the columns that are times (see above).
 strip() {
   awk 'BEGIN { FS = OFS = "," }
-    NR == 1 { for (i = 1; i <= NF; i++) name[i] = $i; n = NF }
+    NR == 1 { for (i = 1; i <= NF; i++) { name[i] = $i; if ($i == "equal_time_of") n = i } }
     { eq = NR > 1 && $n != ""; line = ""
       for (i = 1; i <= NF; i++) { c = name[i]
         if (c ~ /_s$/ || c ~ /_ratio$/ || c == "peak_rss_bytes") continue

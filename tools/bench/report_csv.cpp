@@ -44,7 +44,7 @@ const char* const kCsvHeader =
     "embree_max_abs,embree_frac_over_1_255,node_samples,node_differ,node_disagree,rt_rmse,"
     "rt_psnr,rt_max_abs,rt_frac_over_1_255,leak,leak_pixels,leak_domain,leak_3d,leak_3d_pixels,"
     "fill_embree_s,shade_embree_s,fill_ratio,shade_ratio,times_s,light_samples,rmse_vs_area,"
-    "psnr_vs_area,equal_time_of";
+    "psnr_vs_area,equal_time_of,segment_tests_answered";
 
 void write_csv(const Report& rep, const std::filesystem::path& file) {
   std::ostringstream out;
@@ -103,6 +103,8 @@ void write_csv(const Report& rep, const std::filesystem::path& file) {
     c.push_back(r.vs_area ? num(r.vs_area->rmse) : "");
     c.push_back(r.vs_area ? num(r.vs_area->psnr) : "");
     c.push_back(r.equal_time_of);
+    // Last, so that readers of the older columns by position keep working.
+    c.push_back(lmm ? std::to_string(lm_u64(r, "segment_tests_answered_by_one_value")) : "");
     for (size_t i = 0; i < c.size(); ++i) out << (i ? "," : "") << c[i];
     out << "\n";
   }

@@ -226,7 +226,7 @@ std::vector<Table> result_tables(const Report& rep) {
               "fill / rays",
               "shade / rays",
               "shadow rays",
-              "segment tests",
+              "segment tests (+ answered by the one-value rule)",
               "nodes touched",
               "light mesh MiB",
               "peak RSS MiB"};
@@ -260,7 +260,9 @@ std::vector<Table> result_tables(const Report& rep) {
          st("lightmesh.setup"), st("camera.depth"), st("lightmesh.fill"), st("shade"),
          ratio(r.fill_ratio), ratio(r.shade_ratio),
          fmt::format("{:.2f} M", double(r.stats.rays.shadow + r.stats.rays.area_shadow) * 1e-6),
-         lmm ? fmt::format("{:.2f} M", lm.value("segment_tests", uint64_t(0)) * 1e-6) : "—",
+         lmm ? fmt::format("{:.2f} M (+ {:.2f} M)", lm.value("segment_tests", uint64_t(0)) * 1e-6,
+                           lm.value("segment_tests_answered_by_one_value", uint64_t(0)) * 1e-6)
+             : "—",
          lmm ? std::to_string(touched) : "—", lmm ? fmt::format("{:.1f}", mib) : "—",
          fmt::format("{:.0f}", double(r.peak_rss) / (1024.0 * 1024.0))});
   }
