@@ -117,6 +117,34 @@ void candidate_masks_portable(const CandidateLanes& c, int lanes, int K, double 
     masks_portable<16>(c, K, q2, on_plane, pass);
 }
 
+void lane_masks_portable(const uint16_t* pass, int cube, int words, uint64_t* out) {
+  for (int i = 0; i < 16; ++i)
+    for (int w = 0; w < words; ++w) {
+      uint64_t m = 0;
+      for (int b = 0; b < 64 && w * 64 + b < cube; ++b)
+        m |= uint64_t(pass[w * 64 + b] >> i & 1) << b;
+      out[i * words + w] = m;
+    }
+}
+
+void lane_masks(const uint16_t* pass, int cube, int words, uint64_t* out) {
+#if defined(__AVX512BW__)
+  // 32 entries at a time: one bit test per lane gives its 32 mask bits.
+  std::fill(out, out + 16 * words, uint64_t(0));
+  for (int at = 0; at < cube; at += 32) {
+    const int n = std::min(32, cube - at);
+    const __mmask32 valid = n == 32 ? ~__mmask32(0) : (__mmask32(1) << n) - 1;
+    const __m512i v = _mm512_maskz_loadu_epi16(valid, pass + at);
+    for (int i = 0; i < 16; ++i) {
+      const __mmask32 m = _mm512_test_epi16_mask(v, _mm512_set1_epi16(short(1 << i)));
+      out[i * words + at / 64] |= uint64_t(m) << (at % 64);
+    }
+  }
+#else
+  lane_masks_portable(pass, cube, words, out);
+#endif
+}
+
 void candidate_masks(const CandidateLanes& c, int lanes, int K, double q2, double on_plane,
                      uint16_t* pass) {
 #if defined(__AVX512F__)

@@ -27,4 +27,11 @@ void candidate_masks(const CandidateLanes& c, int lanes, int K, double q2, doubl
 void candidate_masks_portable(const CandidateLanes& c, int lanes, int K, double q2, double on_plane,
                               uint16_t* pass);
 
+// The transpose of pass (cube = K^3 entries): for each lane i < 16, the
+// offsets whose entry holds bit i, as a mask of `words` 64-bit words,
+// out[i * words + w] (words * 64 >= cube). Where the compiler targets
+// AVX-512BW, that version serves every call.
+void lane_masks(const uint16_t* pass, int cube, int words, uint64_t* out);
+void lane_masks_portable(const uint16_t* pass, int cube, int words, uint64_t* out);
+
 }  // namespace lmm

@@ -70,10 +70,8 @@ uint32_t LightMeshMethod::one_value_sets(const SurfacePoint* sp, int count, cons
   thread_local std::vector<uint64_t> cand, known, ones, other;
   thread_local std::vector<glm::ivec3> missing, batch;
   thread_local std::vector<uint32_t> missing_at;  // group * cube + bit
-  cand.assign(16 * W, 0);
-  for (size_t bit = 0; bit < cube; ++bit)
-    for (uint32_t b = pass[bit] & live; b; b &= b - 1)
-      cand[size_t(std::countr_zero(b)) * W + (bit >> 6)] |= uint64_t(1) << (bit & 63);
+  cand.resize(16 * W);
+  lane_masks(pass, int(cube), int(W), cand.data());
   int group[16], has[16];
   glm::ivec3 gbase[16];
   for (int i = 0; i < count; ++i) has[i] = live >> i & 1;

@@ -3,6 +3,7 @@
 // both must match the definition evaluated one candidate at a time.
 #include <catch2/catch.hpp>
 #include <random>
+#include <vector>
 
 #include "pipeline/candidates.h"
 
@@ -65,4 +66,29 @@ TEST_CASE("candidates: vector and portable tests agree bit for bit", "[lmm][cand
   REQUIRE(mismatches == 0);
   REQUIRE(members > 100000);  // the test saw real sets
   REQUIRE(ties > 0);          // and exact ties at the sphere (q2 = 4 on the lattice)
+}
+
+TEST_CASE("candidates: the per-lane masks are the transpose of the per-offset ones",
+          "[lmm][candidates]") {
+  std::mt19937 rng(11);
+  long wrong_portable = 0, differ = 0, bits = 0;
+  for (int round = 0; round < 400; ++round) {
+    const int K = 3 + round % 6, cube = K * K * K, words = (cube + 63) / 64;
+    std::vector<uint16_t> pass(static_cast<size_t>(cube));
+    for (uint16_t& p : pass) p = uint16_t(rng() & (round % 4 ? 0xFFFF : 0x8421));
+    std::vector<uint64_t> a(size_t(16 * words), ~0ull), b(size_t(16 * words), ~0ull);
+    lane_masks(pass.data(), cube, words, a.data());
+    lane_masks_portable(pass.data(), cube, words, b.data());
+    for (size_t k = 0; k < a.size(); ++k) differ += a[k] != b[k];
+    for (int i = 0; i < 16; ++i)
+      for (int bit = 0; bit < words * 64; ++bit) {
+        const bool want = bit < cube && (pass[size_t(bit)] >> i & 1);
+        const bool got = b[size_t(i * words + bit / 64)] >> (bit % 64) & 1;
+        wrong_portable += want != got;
+        bits += want;
+      }
+  }
+  REQUIRE(wrong_portable == 0);  // tolerance 0: the definition, bit by bit
+  REQUIRE(differ == 0);          // the build's version, word for word
+  REQUIRE(bits > 100000);
 }
