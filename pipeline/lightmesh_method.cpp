@@ -224,10 +224,8 @@ void LightMeshMethod::average_light(int l, const int* group, const glm::ivec3* g
                                     const uint8_t* need, float* S, CubeCache& cache) const {
   const size_t nl = scene_.lights.size();
   const size_t W = size_t(words_);
-  // Per base, the nodes of the union of its points' sets that the cube
-  // cache does not know are looked up, those not computed yet computed here.
   // [group][word]: the union of the group's sets; the cube's 1 and other
-  // nodes as far as the sets need them. On the stack for cubes of up to 512
+  // nodes as far as the sets need them (cube_values). On the stack for cubes of up to 512
   // nodes (r/h < 3.5); raw pointers, so that stores through S cannot make
   // the compiler reload them in the loops.
   constexpr size_t kStackWords = 16 * 8;
@@ -241,9 +239,6 @@ void LightMeshMethod::average_light(int l, const int* group, const glm::ivec3* g
   }
   uint64_t* ones = uni + gw;
   uint64_t* other = ones + gw;
-  thread_local std::vector<glm::ivec3> missing;
-  thread_local std::vector<uint32_t> missing_at;  // group * K^3 + bit
-  const size_t cube = offsets_.size();
   const glm::ivec3* offsets = offsets_.data();
   std::fill(uni, uni + gw, 0);
   bool any = false;
@@ -255,50 +250,61 @@ void LightMeshMethod::average_light(int l, const int* group, const glm::ivec3* g
     }
   if (!any) return;
   const NodeStore& store = *stores_[l];
-  bool lazy = false;
-  for (int g = 0; g < ng; ++g) {
-    const CubeCache::Entry e = cache.get(l, gbase[g]);
-    const uint64_t* u = uni + size_t(g) * W;
-    for (size_t w = 0; w < W; ++w)
-      for (uint64_t b = u[w] & ~e.known[w]; b; b &= b - 1) {
-        const size_t bit = w * 64 + size_t(std::countr_zero(b));
-        const glm::ivec3 node = gbase[g] + offsets[bit];
-        const uint16_t st = store.state(node);
-        if (NodeStore::known(st)) {
-          note_node(e, bit, store, st);
-        } else {
-          if (!lazy) missing.clear(), missing_at.clear(), lazy = true;
-          missing.push_back(node);
-          missing_at.push_back(uint32_t(size_t(g) * cube + bit));
-        }
-      }
-    // A copy: another group's base may share this entry's slot.
-    for (size_t w = 0; w < W; ++w)
-      ones[size_t(g) * W + w] = e.ones[w], other[size_t(g) * W + w] = e.other[w];
-  }
-  if (lazy) {
-    // Computed here, lazily, in one batch (two bases may share a node).
-    std::vector<glm::ivec3> batch(missing);
-    std::sort(batch.begin(), batch.end(),
-              [](glm::ivec3 a, glm::ivec3 b) { return brick_order(a) < brick_order(b); });
-    batch.erase(std::unique(batch.begin(), batch.end()), batch.end());
-    lazy_nodes_.fetch_add(batch.size(), std::memory_order_relaxed);
-    for (const glm::ivec3& n : batch) stores_[size_t(l)]->claim(n);
-    compute_nodes(l, batch);
-    for (size_t k = 0; k < missing.size(); ++k) {
-      const size_t g = missing_at[k] / cube, bit = missing_at[k] % cube;
-      const CubeCache::Entry e = cache.get(l, gbase[g]);
-      note_node(e, bit, store, store.state(missing[k]));
-      const uint64_t b = uint64_t(1) << (bit & 63);
-      ones[g * W + (bit >> 6)] |= e.ones[bit >> 6] & b;
-      other[g * W + (bit >> 6)] |= e.other[bit >> 6] & b;
-    }
-  }
+  cube_values(l, gbase, ng, uni, cache, nullptr, ones, other);
   for (int i = 0; i < count; ++i) {
     if (!m[i] || !need[size_t(i) * nl + l]) continue;
     const size_t g = size_t(group[i]);
     S[size_t(i) * nl + l] =
         set_sum(bits[i], ones + g * W, other + g * W, W, store, gbase[g], offsets) / float(m[i]);
+  }
+}
+
+void LightMeshMethod::cube_values(int l, const glm::ivec3* gbase, int ng, const uint64_t* want,
+                                  CubeCache& cache, uint64_t* known, uint64_t* ones,
+                                  uint64_t* other) const {
+  const size_t W = size_t(words_), cube = offsets_.size();
+  const NodeStore& store = *stores_[size_t(l)];
+  thread_local std::vector<glm::ivec3> missing;
+  thread_local std::vector<uint32_t> missing_at;  // group * K^3 + bit
+  missing.clear(), missing_at.clear();
+  for (int g = 0; g < ng; ++g) {
+    const CubeCache::Entry e = cache.get(l, gbase[g]);
+    const uint64_t* u = want + size_t(g) * W;
+    for (size_t w = 0; w < W; ++w)
+      for (uint64_t b = u[w] & ~e.known[w]; b; b &= b - 1) {
+        const size_t bit = w * 64 + size_t(std::countr_zero(b));
+        const glm::ivec3 node = gbase[g] + offsets_[bit];
+        const uint16_t st = store.state(node);
+        if (NodeStore::known(st)) {
+          note_node(e, bit, store, st);
+        } else {
+          missing.push_back(node);
+          missing_at.push_back(uint32_t(size_t(g) * cube + bit));
+        }
+      }
+    // A copy: another group's base may share this entry's slot.
+    for (size_t w = 0; w < W; ++w) {
+      if (known) known[size_t(g) * W + w] = e.known[w];
+      ones[size_t(g) * W + w] = e.ones[w], other[size_t(g) * W + w] = e.other[w];
+    }
+  }
+  if (missing.empty()) return;
+  // Computed here, lazily, in one batch (two bases may share a node).
+  std::vector<glm::ivec3> batch(missing);
+  std::sort(batch.begin(), batch.end(),
+            [](glm::ivec3 a, glm::ivec3 b) { return brick_order(a) < brick_order(b); });
+  batch.erase(std::unique(batch.begin(), batch.end()), batch.end());
+  lazy_nodes_.fetch_add(batch.size(), std::memory_order_relaxed);
+  for (const glm::ivec3& n : batch) stores_[size_t(l)]->claim(n);
+  compute_nodes(l, batch);
+  for (size_t k = 0; k < missing.size(); ++k) {
+    const size_t g = missing_at[k] / cube, bit = missing_at[k] % cube;
+    const CubeCache::Entry e = cache.get(l, gbase[g]);
+    note_node(e, bit, store, store.state(missing[k]));
+    const uint64_t b = uint64_t(1) << (bit & 63);
+    if (known) known[g * W + (bit >> 6)] |= e.known[bit >> 6] & b;
+    ones[g * W + (bit >> 6)] |= e.ones[bit >> 6] & b;
+    other[g * W + (bit >> 6)] |= e.other[bit >> 6] & b;
   }
 }
 

@@ -212,6 +212,13 @@ class LightMeshMethod final : public LightVisibility {
   // lights, need and S being [point][light]; fills unknown nodes lazily.
   void average_block(const glm::ivec3* base, const uint64_t* const* bits, const int* m, int count,
                      const uint8_t* need, float* S) const;
+  // For light l and ng bases (gbase), the values of the cube nodes in want
+  // ([group][word] masks): what the cube cache does not know is looked up in
+  // the node store, and the nodes not computed yet are computed here, in one
+  // batch. known (may be null), ones and other get each group's masks
+  // ([group][word], copies: another group's base may share a cache slot).
+  void cube_values(int l, const glm::ivec3* gbase, int ng, const uint64_t* want, CubeCache& cache,
+                   uint64_t* known, uint64_t* ones, uint64_t* other) const;
   // The same for light l alone, the points grouped by base (base_groups):
   // nodes of the sets not computed yet are computed here, in one batch.
   void average_light(int l, const int* group, const glm::ivec3* gbase, int ng,

@@ -22,7 +22,6 @@
 #include <vector>
 
 #include "pipeline/lightmesh_method.h"
-#include "pipeline/set_sums.h"
 
 namespace lmm {
 
@@ -67,16 +66,15 @@ uint32_t LightMeshMethod::one_value_sets(const SurfacePoint* sp, int count, cons
   // Per lane, its candidates as a mask over the cube (the sets' bit order);
   // lanes that share a base share a cube, and its cache entry per light.
   const size_t W = size_t(words_);
-  thread_local std::vector<uint64_t> cand, known, ones, other;
-  thread_local std::vector<glm::ivec3> missing, batch;
-  thread_local std::vector<uint32_t> missing_at;  // group * cube + bit
+  thread_local std::vector<uint64_t> cand, want, known, ones, other;
   cand.resize(16 * W);
   lane_masks(pass, int(cube), int(W), cand.data());
   int group[16], has[16];
   glm::ivec3 gbase[16];
   for (int i = 0; i < count; ++i) has[i] = live >> i & 1;
   const int ng = base_groups(cd.base, has, count, gbase, group);
-  known.resize(size_t(ng) * W), ones.resize(size_t(ng) * W), other.resize(size_t(ng) * W);
+  want.resize(size_t(ng) * W), known.resize(size_t(ng) * W);
+  ones.resize(size_t(ng) * W), other.resize(size_t(ng) * W);
   CubeCache& cache = CubeCache::local(id_, words_);
   // code[i * nl + l]: NodeStore::kOne or kZero, the value of all of lane i's
   // candidates for light l.
@@ -87,52 +85,13 @@ uint32_t LightMeshMethod::one_value_sets(const SurfacePoint* sp, int count, cons
     for (uint32_t b = live; b; b &= b - 1)
       if (need[size_t(std::countr_zero(b)) * nl + l]) lanes |= b & (~b + 1);
     if (!lanes) continue;
-    const NodeStore& store = *stores_[l];
-    missing.clear(), missing_at.clear();
-    for (int g = 0; g < ng; ++g) {
-      const CubeCache::Entry e = cache.get(int(l), gbase[g]);
-      for (size_t w = 0; w < W; ++w) {
-        uint64_t u = 0;
-        for (uint32_t b = lanes; b; b &= b - 1) {
-          const int i = std::countr_zero(b);
-          if (group[i] == g) u |= cand[size_t(i) * W + w];
-        }
-        for (u &= ~e.known[w]; u; u &= u - 1) {
-          const size_t bit = w * 64 + size_t(std::countr_zero(u));
-          const glm::ivec3 node = gbase[g] + offsets_[bit];
-          const uint16_t st = store.state(node);
-          if (NodeStore::known(st)) {
-            note_node(e, bit, store, st);
-          } else {
-            missing.push_back(node);
-            missing_at.push_back(uint32_t(size_t(g) * cube + bit));
-          }
-        }
-      }
-      // A copy: another group's base may share this entry's slot.
-      std::copy(e.known, e.known + W, &known[size_t(g) * W]);
-      std::copy(e.ones, e.ones + W, &ones[size_t(g) * W]);
-      std::copy(e.other, e.other + W, &other[size_t(g) * W]);
+    // Per group, the union of its lanes' candidates; their values.
+    std::fill(want.begin(), want.end(), 0);
+    for (uint32_t b = lanes; b; b &= b - 1) {
+      const int i = std::countr_zero(b);
+      for (size_t w = 0; w < W; ++w) want[size_t(group[i]) * W + w] |= cand[size_t(i) * W + w];
     }
-    if (!missing.empty()) {
-      // Computed here, lazily, as average_light would the members'.
-      batch = missing;
-      std::sort(batch.begin(), batch.end(),
-                [](glm::ivec3 a, glm::ivec3 b) { return brick_order(a) < brick_order(b); });
-      batch.erase(std::unique(batch.begin(), batch.end()), batch.end());
-      lazy_nodes_.fetch_add(batch.size(), std::memory_order_relaxed);
-      for (const glm::ivec3& n : batch) stores_[l]->claim(n);
-      compute_nodes(int(l), batch);
-      for (size_t k = 0; k < missing.size(); ++k) {
-        const size_t g = missing_at[k] / cube, bit = missing_at[k] % cube;
-        const CubeCache::Entry e = cache.get(int(l), gbase[g]);
-        note_node(e, bit, store, store.state(missing[k]));
-        const uint64_t b = uint64_t(1) << (bit & 63);
-        known[g * W + (bit >> 6)] |= e.known[bit >> 6] & b;
-        ones[g * W + (bit >> 6)] |= e.ones[bit >> 6] & b;
-        other[g * W + (bit >> 6)] |= e.other[bit >> 6] & b;
-      }
-    }
+    cube_values(int(l), gbase, ng, want.data(), cache, known.data(), ones.data(), other.data());
     for (uint32_t b = lanes; b; b &= b - 1) {
       const int i = std::countr_zero(b);
       const size_t g = size_t(group[i]);
