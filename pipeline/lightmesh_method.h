@@ -4,7 +4,9 @@
 // segment P -> x cuts no surface }. With an empty set (m = 0), S_l is the
 // shadow ray of `rt`. Node visibilities come from a visibility module:
 //   stage lightmesh.fill  D(P, r) of every primary hit, kept as a bit mask per
-//                         pixel; every node any set needs, queried from the
+//                         pixel (a point whose candidate nodes all hold one
+//                         value, 0 or 1, keeps one member: pipeline/one_value.cpp);
+//                         every node any set needs, queried from the
 //                         module in large batches, brick by brick, per light
 //   stage shade           the masks give D again at no cost; reflection and
 //                         refraction hits build D on the spot and fill the
