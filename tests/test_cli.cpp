@@ -137,3 +137,25 @@ TEST_CASE("cli: errors exit non-zero and leave no output file", "[cli][errors]")
     REQUIRE_THAT(err, Contains("does not exist"));
   }
 }
+
+TEST_CASE("cli: the light mesh's benchmark switches with a method that has none are refused",
+          "[cli][errors]") {
+  TempDir d("cliswitch");
+  const fs::path scene = write_scene(d);
+  const std::string out = (d / "o.png").string();
+  for (const char* opt : {"--no-fill-streams", "--no-one-value"})
+    for (const char* method : {"--method rt", "--method area", "--method lmm --penumbra light"}) {
+      INFO(opt << " " << method);
+      std::string err;
+      CHECK(run_lmm(fmt::format("render {} -o {} --h 0.5 {} {}", scene.string(), out, method, opt),
+                    &err) == 1);
+      CHECK_THAT(err, Contains(opt) && Contains("--penumbra fixed only"));
+      CHECK_FALSE(fs::exists(out));
+    }
+  std::string err;
+  REQUIRE(run_lmm(fmt::format("render {} -o {} --h 0.5 --method lmm --no-fill-streams "
+                              "--no-one-value -q",
+                              scene.string(), out),
+                  &err) == 0);
+  CHECK(fs::exists(out));
+}

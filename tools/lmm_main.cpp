@@ -269,6 +269,14 @@ int run_render(const RenderArgs& a, lmm::Peers* peers) {
         "{} applies to --method lmm only (this render's method is {}); add --method lmm, or "
         "leave it out",
         a.visibility.empty() ? "--module-options" : "--visibility", scene.render.method));
+  // The fixed-radius light mesh's switches: other methods, and --penumbra
+  // light, have neither its stream calls nor its one-value rule.
+  if ((a.no_fill_streams || a.no_one_value) && (scene.render.method != "lmm" || sized))
+    throw lmm::InputError(fmt::format(
+        "{} applies to --method lmm with --penumbra fixed only (this render's method is {}, "
+        "penumbra {}); leave it out",
+        a.no_fill_streams ? "--no-fill-streams" : "--no-one-value", scene.render.method,
+        scene.render.lightmesh.penumbra));
   if (a.light_radius)
     for (lmm::PointLight& l : scene.lights) l.radius = float(*a.light_radius);
   if (a.light_samples) scene.render.light_samples = *a.light_samples;
