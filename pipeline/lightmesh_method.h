@@ -161,13 +161,15 @@ class LightMeshMethod final : public LightVisibility {
   };
   void build_sets(const SurfacePoint* sp, int count, glm::ivec3* base, uint64_t* bits, int* m,
                   SetCounts& counts) const;
+  // Adds rays traced for the block cd to counts (in streams where
+  // trace_segments used them).
+  void count_rays(const Candidates& cd, uint64_t rays, SetCounts& counts) const;
   // visibility_block, the one-value rule used or not.
   void block_sets(const SurfacePoint* sp, int count, const uint8_t* need, float* S, RayCounters& rc,
                   bool one_value) const;
   // Counts count sets (m: their sizes) in the statistics sets, empty_sets.
-  void note_sets(const int* m, int count) const;
-  // The same for the points i of lanes (bit i).
-  void note_sets_of(const int* m, int count, uint32_t lanes) const;
+  // Only the points i of lanes (bit i), when given.
+  void note_sets(const int* m, int count, uint32_t lanes = 0xFFFF) const;
 
   template <int W>
   bool primary_block_w(const BlockPoints& pts, size_t slot0, const uint16_t* need, float* S) const;

@@ -36,17 +36,13 @@ uint32_t LightMeshMethod::one_value_sets(const SurfacePoint* sp, int count, cons
   std::fill(bits, bits + size_t(count) * words_, 0);
   std::fill(m, m + count, 0);
   thread_local std::vector<uint16_t> trace;
-  auto traced = [&](uint64_t rays) {
-    counts.traced += rays;
-    if (cd.scattered && streams_) counts.streamed += rays;
-  };
   // The full sets of the lanes in `lanes`, the probed bits left out (blocked).
   auto full_sets = [&](uint32_t lanes) {
     if (!lanes) return;
     for (size_t bit = 0; bit < cube; ++bit)
       trace[bit] = uint16_t(cd.pass[bit] & lanes & ~uint32_t(trace[bit]));
-    traced(trace_segments(cd, trace.data(), bits, m));
-    note_sets_of(m, count, lanes);
+    count_rays(cd, trace_segments(cd, trace.data(), bits, m), counts);
+    note_sets(m, count, lanes);
   };
   trace.assign(cube, 0);
   const uint16_t* pass = cd.pass;
@@ -129,7 +125,7 @@ uint32_t LightMeshMethod::one_value_sets(const SurfacePoint* sp, int count, cons
       if (cand[size_t(i) * W + w]) probe = int(w * 64) + std::countr_zero(cand[size_t(i) * W + w]);
     trace[size_t(probe)] |= uint16_t(1u << i);
   }
-  traced(trace_segments(cd, trace.data(), bits, m));
+  count_rays(cd, trace_segments(cd, trace.data(), bits, m), counts);
   uint32_t settled = 0;
   for (uint32_t b = live; b; b &= b - 1) {
     const int i = std::countr_zero(b);

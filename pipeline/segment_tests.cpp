@@ -35,13 +35,7 @@ void LightMeshMethod::interpolation_sets(const SurfacePoint* sp, int count, glm:
   note_sets(m, count);
 }
 
-void LightMeshMethod::note_sets(const int* m, int count) const {
-  sets_.fetch_add(uint64_t(count), std::memory_order_relaxed);
-  for (int i = 0; i < count; ++i)
-    if (m[i] == 0) empty_sets_.fetch_add(1, std::memory_order_relaxed);
-}
-
-void LightMeshMethod::note_sets_of(const int* m, int count, uint32_t lanes) const {
+void LightMeshMethod::note_sets(const int* m, int count, uint32_t lanes) const {
   int n = 0, empty = 0;
   for (int i = 0; i < count; ++i)
     if (lanes >> i & 1) ++n, empty += m[i] == 0;
@@ -56,9 +50,12 @@ void LightMeshMethod::build_sets(const SurfacePoint* sp, int count, glm::ivec3* 
   std::fill(bits, bits + size_t(count) * words_, 0);
   std::fill(m, m + count, 0);
   std::copy(cd.base, cd.base + count, base);
-  const uint64_t traced = trace_segments(cd, cd.pass, bits, m);
-  counts.traced += traced;
-  if (cd.scattered && streams_) counts.streamed += traced;
+  count_rays(cd, trace_segments(cd, cd.pass, bits, m), counts);
+}
+
+void LightMeshMethod::count_rays(const Candidates& cd, uint64_t rays, SetCounts& counts) const {
+  counts.traced += rays;
+  if (cd.scattered && streams_) counts.streamed += rays;
 }
 
 void LightMeshMethod::candidates(const SurfacePoint* sp, int count, Candidates& cd) const {
