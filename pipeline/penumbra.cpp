@@ -30,9 +30,6 @@ constexpr int kMaxLevels = 12;
 // share of the search radius of their centroid and their normals within
 // about 18 degrees of their mean.
 constexpr float kShareSpread = 0.1f, kShareCos = 0.95f;
-// Nodes of a ball of radius 4 steps (the largest interpolation radius on a
-// level but the coarsest, where the cut caps it): 268 in the whole ball.
-constexpr int kMaxCandidates = 320;
 
 glm::vec3 side(glm::vec3 ng, glm::vec3 dir) {
   return glm::dot(ng, dir) >= 0.0f ? ng : -ng;
@@ -100,7 +97,7 @@ void PenumbraMesh::ball_box(int L, glm::vec3 p, float r, glm::ivec3& lo, glm::iv
   // covers the whole lattice, and the bounds must stay ints.
   const double rh =
       std::min(double(r) / lv.grid.h, double(lv.grid.dims.x + lv.grid.dims.y + lv.grid.dims.z));
-  // One node of slack each side, as for_each_in_ball's rows.
+  // One node of slack each side: the bounds are in double, the ball's test in float.
   lo = glm::max(glm::ivec3(glm::ceil(q - rh)) - 1, glm::ivec3(0));
   hi = glm::min(glm::ivec3(glm::floor(q + rh)) + 1, lv.grid.dims - 1);
 }
@@ -167,40 +164,6 @@ const PenumbraMesh::Brick& PenumbraMesh::compute_brick(int L, int l, glm::ivec3 
     return *fresh.release();
   }
   return *expected;  // another thread's, the same values
-}
-
-template <class Fn>
-void PenumbraMesh::for_each_in_ball(int L, glm::vec3 p, float r, Fn&& fn) const {
-  const Level& lv = levels_[size_t(L)];
-  const double h = lv.grid.h;
-  const glm::dvec3 q = (glm::dvec3(p) - lv.grid.origin) / h;
-  const double rh =
-      std::min(double(r) / h, double(lv.grid.dims.x + lv.grid.dims.y + lv.grid.dims.z));
-  const float r2 = r * r;
-  const int z0 = std::max(0, int(std::ceil(q.z - rh))),
-            z1 = std::min(lv.grid.dims.z - 1, int(std::floor(q.z + rh)));
-  for (int z = z0; z <= z1; ++z) {
-    const double dz = double(z) - q.z, ry2 = rh * rh - dz * dz;
-    if (ry2 < 0) continue;
-    const double ry = std::sqrt(ry2);
-    const int y0 = std::max(0, int(std::ceil(q.y - ry))),
-              y1 = std::min(lv.grid.dims.y - 1, int(std::floor(q.y + ry)));
-    for (int y = y0; y <= y1; ++y) {
-      const double dy = double(y) - q.y, rx2 = ry2 - dy * dy;
-      if (rx2 < 0) continue;
-      // One node of slack each side: the chord is in double, the test in float.
-      const double rx = std::sqrt(rx2);
-      const int x0 = std::max(0, int(std::ceil(q.x - rx)) - 1),
-                x1 = std::min(lv.grid.dims.x - 1, int(std::floor(q.x + rx)) + 1);
-      const float fy = lv.y[size_t(y)] - p.y, fz = lv.z[size_t(z)] - p.z;
-      const float yz2 = fy * fy + fz * fz;
-      for (int x = x0; x <= x1; ++x) {
-        const float fx = lv.x[size_t(x)] - p.x;
-        if (fx * fx + yz2 >= r2) continue;
-        fn(glm::ivec3(x, y, z), glm::vec3(fx, fy, fz));
-      }
-    }
-  }
 }
 
 int PenumbraMesh::level_for(float r, float ratio) const {
@@ -302,6 +265,17 @@ PenumbraMesh::Estimate PenumbraMesh::estimate(const SurfacePoint& sp, int l,
 PenumbraMesh::Estimate PenumbraMesh::estimate(const SurfacePoint& sp, int l, float T_ray,
                                               RayCounters& rc, const Search* shared) const {
   Estimate e;
+  float T_own = 0.0f;
+  if (prepare(sp, l, T_ray, rc, shared, e, T_own)) {
+    const SurfacePoint* p = &sp;
+    Estimate* pe = &e;
+    interpolate(1, &p, &T_own, &pe, l, rc);
+  }
+  return e;
+}
+
+bool PenumbraMesh::prepare(const SurfacePoint& sp, int l, float T_ray, RayCounters& rc,
+                           const Search* shared, Estimate& e, float& T_own) const {
   const float R = radius_[size_t(l)];
   if (!(R > 0.0f)) {
     // rt's operations exactly (as AreaLights' radius 0): cosine times S.
@@ -309,12 +283,12 @@ PenumbraMesh::Estimate PenumbraMesh::estimate(const SurfacePoint& sp, int l, flo
     e.visibility =
         T_ray == T_ray ? glm::dot(sp.n, glm::normalize(c - sp.p)) * T_ray : point_term(sp, l, rc);
     e.cosine = 1.0f;
-    return e;
+    return false;
   }
   e.cosine = mean_cosine(sp, l);
   if (!(e.cosine > 0.0f)) {
     e.path = Path::Lit;  // the light is wholly behind the surface: no term
-    return e;
+    return false;
   }
   const glm::vec3 c = scene_.lights[size_t(l)].position;
   const glm::vec3 toc = c - sp.p;
@@ -322,7 +296,7 @@ PenumbraMesh::Estimate PenumbraMesh::estimate(const SurfacePoint& sp, int l, flo
 
   // P's own ray to the centre: its blocker, and the hard shadow's value.
   const glm::vec3 org = offset_origin(sp.p, side(sp.ng, toc), sp.scale);
-  float T_own = T_ray;
+  T_own = T_ray;
   if (!(T_own == T_own)) T_own = kernel_.transmittance(org, c), ++rc.shadow;
   // kt > 0 surfaces leave T > 0: T = 0 is an opaque blocker, found again
   // by a closest-hit ray for its distance (rare: the shadowed points alone).
@@ -338,7 +312,7 @@ PenumbraMesh::Estimate PenumbraMesh::estimate(const SurfacePoint& sp, int l, flo
   if (e.blockers == 0 && T_own == 1.0f && all_lit) {
     e.path = Path::Lit;
     e.visibility = 1.0f;
-    return e;
+    return false;
   }
   float r = kRatio * float(levels_[0].grid.h);  // no blocker: transparent shadows only
   if (e.blockers > 0) {
@@ -349,92 +323,19 @@ PenumbraMesh::Estimate PenumbraMesh::estimate(const SurfacePoint& sp, int l, flo
   if (r < kHardBelow * float(levels_[0].grid.h)) {
     e.path = Path::Hard;
     e.visibility = T_own;
-    return e;
+    return false;
   }
-
-  // Rule (2) with radius r on level L: nodes within r in front of P's
-  // tangent plane whose segment from P cuts no surface (hits within the
-  // node tolerance of the node not counted), 16 rays to a packet.
   e.path = Path::Interpolated;
-
   e.radius = r;
   e.level = level_for(r, kRatio);
-  const float margin = 1e-4f * float(levels_[size_t(e.level)].grid.h);
-  const glm::vec3 o = offset_origin(sp.p, sp.ngf, sp.scale);
-  alignas(64) RTCRay16 rays;
-  alignas(64) int valid[16];
-  float vals[16];
-  int lanes = 0;
-  double sum = 0.0;
-  uint64_t tests = 0;
-  auto flush = [&] {
-    if (!lanes) return;
-    for (int k = lanes; k < 16; ++k) {
-      // Unused lanes copy lane 0, masked off: Debian's Embree asserts on garbage.
-      rays.org_x[k] = rays.org_x[0], rays.org_y[k] = rays.org_y[0], rays.org_z[k] = rays.org_z[0];
-      rays.dir_x[k] = rays.dir_x[0], rays.dir_y[k] = rays.dir_y[0], rays.dir_z[k] = rays.dir_z[0];
-      rays.tnear[k] = 0.0f, rays.tfar[k] = rays.tfar[0];
-      rays.time[k] = 0.0f, rays.mask[k] = 0xFFFFFFFFu, rays.flags[k] = 0;
-      valid[k] = 0;
-    }
-    kernel_.occluded16(valid, rays, /*see_transparent=*/true, /*coherent=*/false);
-    for (int k = 0; k < lanes; ++k)
-      if (rays.tfar[k] >= 0.0f) sum += vals[k], ++e.nodes;
-    tests += uint64_t(lanes);
-    lanes = 0;
-  };
   glm::ivec3 lo, hi;
   ball_box(e.level, sp.p, r, lo, hi);
   if (const float v0 = box_value(e.level, l, lo, hi); v0 == v0) {
     e.path = Path::Uniform;  // every node around holds v0 (the box holds the ball)
     e.visibility = v0;
-    return e;
+    return false;
   }
-  // The candidates first (node values only): where they all hold one value,
-  // so does the mean of any non-empty subset, and no segment is traced.
-  struct Candidate {
-    glm::vec3 x;
-    float v;
-  };
-  Candidate cand[kMaxCandidates];
-  int nc = 0;
-  bool uniform = true;
-  for_each_in_ball(e.level, sp.p, r, [&](glm::ivec3 n, glm::vec3 dx) {
-    if (!(glm::dot(sp.n, dx) > margin) || nc == kMaxCandidates) return;
-    const float v = brick(e.level, l, n).v[local(n)];
-    uniform = uniform && (nc == 0 || v == cand[0].v);
-    cand[nc++] = {sp.p + dx, v};
-  });
-  if (nc > 0 && uniform) {
-    e.path = Path::Uniform;
-    e.nodes = nc;
-    e.visibility = cand[0].v;
-    return e;
-  }
-  for (int i = 0; i < nc; ++i) {
-    const glm::vec3 seg = cand[i].x - o;
-    const float len = glm::length(seg);
-    if (!(len > margin)) continue;
-    const float inv = 1.0f / len;
-    const int k = lanes;
-    rays.org_x[k] = o.x, rays.org_y[k] = o.y, rays.org_z[k] = o.z;
-    rays.dir_x[k] = seg.x * inv, rays.dir_y[k] = seg.y * inv, rays.dir_z[k] = seg.z * inv;
-    rays.tnear[k] = 0.0f, rays.tfar[k] = len - margin;
-    rays.time[k] = 0.0f, rays.mask[k] = 0xFFFFFFFFu, rays.flags[k] = 0;
-    valid[k] = -1;
-    vals[k] = cand[i].v;
-    if (++lanes == 16) flush();
-  }
-  flush();
-  rc.segment += tests;
-  segment_tests_ += tests;
-  if (e.nodes == 0) {
-    e.path = Path::Empty;
-    e.visibility = T_own;
-  } else {
-    e.visibility = float(sum / e.nodes);
-  }
-  return e;
+  return true;
 }
 
 void PenumbraMesh::visibility(const Tracer&, const SurfacePoint& sp, int, const uint8_t* need,
@@ -475,10 +376,37 @@ void PenumbraMesh::visibility16(const Tracer& tracer, const SurfacePoint* sp, in
       for (int k = 0; k < n; ++k) any = any || need[size_t(k) * nl + l];
       if (any && radius_[l] > 0.0f) shared = search(centre, normal, int(l));
     }
+    // Each point's radius and level first, then rule (2) for the points of
+    // one level together: their balls overlap, so their candidate nodes are
+    // found once and their segment rays go node by node, 16 to a packet.
+    Estimate est[16];
+    float T_own[16];
+    int todo[16], nt = 0;
+    for (int k = 0; k < n; ++k) {
+      const size_t i = size_t(k) * nl + l;
+      if (need[i] && prepare(sp[k], int(l), S[i], rc, share ? &shared : nullptr, est[k], T_own[k]))
+        todo[nt++] = k;
+    }
+    while (nt > 0) {
+      const int L = est[todo[0]].level;
+      const SurfacePoint* gp[16];
+      Estimate* ge[16];
+      float gT[16];
+      int g = 0, rest = 0;
+      for (int j = 0; j < nt; ++j) {
+        const int k = todo[j];
+        if (est[k].level == L)
+          gp[g] = &sp[k], ge[g] = &est[k], gT[g++] = T_own[k];
+        else
+          todo[rest++] = k;
+      }
+      interpolate(g, gp, gT, ge, int(l), rc);
+      nt = rest;
+    }
     for (int k = 0; k < n; ++k) {
       const size_t i = size_t(k) * nl + l;
       if (!need[i]) continue;
-      const Estimate e = estimate(sp[k], int(l), S[i], rc, share ? &shared : nullptr);
+      const Estimate& e = est[k];
       ++paths[size_t(e.path)];
       S[i] = e.path == Path::Point ? e.visibility : e.cosine * e.visibility;
     }

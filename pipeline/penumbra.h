@@ -155,11 +155,19 @@ class PenumbraMesh final : public LightVisibility {
   glm::vec3 position(const Level& lv, glm::ivec3 n) const {
     return {lv.x[size_t(n.x)], lv.y[size_t(n.y)], lv.z[size_t(n.z)]};
   }
-  // Calls fn(n, x - p) for the nodes n of level L with |x - p| < r (x the
-  // node's position) that lie on the lattice, row by row: each row's range
-  // from the ball's chord, then the exact test.
-  template <class Fn>
-  void for_each_in_ball(int L, glm::vec3 p, float r, Fn&& fn) const;
+  // estimate up to rule (2): true where P needs it (e.radius and e.level
+  // set, T_own its own ray's value); else e is final.
+  bool prepare(const SurfacePoint& sp, int light, float T_ray, RayCounters& rc,
+               const Search* shared, Estimate& e, float& T_own) const;
+  // Rule (2) for n <= 16 points of one level (their e.level) and a light
+  // (pipeline/penumbra_ball.cpp): the candidates of their balls found in one
+  // pass, each tested for all n points at once; the segment rays node by
+  // node, 16 to a packet. Each point's set and mean are those it has alone.
+  void interpolate(int n, const SurfacePoint* const* sp, const float* T_own, Estimate* const* e,
+                   int light, RayCounters& rc) const;
+  // interpolate for one group whose balls lie close together.
+  void interpolate_group(int n, const SurfacePoint* const* sp, const float* T_own,
+                         Estimate* const* e, int light, RayCounters& rc) const;
   // The coarsest level whose step is at most r / ratio (0 if none).
   int level_for(float r, float ratio) const;
   float mean_cosine(const SurfacePoint& sp, int light) const;

@@ -1,0 +1,254 @@
+// Rule (2) of `--penumbra light` for the points of one pixel block (see
+// penumbra.h, "interpolation"). Points of a block on one surface have balls
+// that overlap almost wholly: their candidate nodes are found in one pass
+// over the union of the balls, each node tested for all points at once (the
+// points are the lanes of a vector loop), and the segment rays go node by
+// node, the rays of nearby points to one node side by side in a packet.
+// Each point's candidates, segment rays and mean are those it has alone, in
+// the same order: grouping changes the cost, not the image.
+//
+// Limits: a block whose balls lie far apart (foliage, silhouettes: the
+// union's box holds more than kGroupSpread times the nodes of its largest
+// ball's box) is interpolated point by point, as a secondary hit is.
+#include <algorithm>
+#include <climits>
+#include <cmath>
+#include <glm/geometric.hpp>
+#include <vector>
+
+#if defined(__AVX512F__)
+#include <immintrin.h>
+#endif
+
+#include "core/ray_offset.h"
+#include "pipeline/penumbra.h"
+
+namespace lmm {
+
+namespace {
+
+constexpr double kGroupSpread = 2.0;
+// Rows are found from each ball's chord in double with this slack (in
+// steps), then every node tested in float: no node the float test keeps is
+// left out of a row.
+constexpr double kRowSlack = 0.5;
+
+// Up to 16 points as the lanes of a vector: positions, shading normals,
+// squared radii (< 0: no point), and per row of nodes (y, z fixed) the
+// squared distance and the normal's product over y and z.
+struct BallLanes {
+  alignas(64) float px[16], py[16], pz[16], nx[16], ny[16], nz[16], r2[16];
+  alignas(64) float yz2[16], nyz[16];
+  void row(float Y, float Z) {
+    for (int k = 0; k < 16; ++k) {
+      const float fy = Y - py[k], fz = Z - pz[k];
+      yz2[k] = fy * fy + fz * fz, nyz[k] = ny[k] * fy + nz[k] * fz;
+    }
+  }
+};
+
+// The lanes whose ball holds the node at X on the current row, in front of
+// the lane's tangent plane by more than `margin`.
+uint32_t node_lanes_portable(const BallLanes& b, float X, float margin) {
+  uint32_t m = 0;
+  for (int k = 0; k < 16; ++k) {
+    const float fx = X - b.px[k];
+    const bool in = (fx * fx + b.yz2[k] < b.r2[k]) & (b.nx[k] * fx + b.nyz[k] > margin);
+    m |= uint32_t(in) << k;
+  }
+  return m;
+}
+
+#if defined(__AVX512F__)
+// The same products and sums in the same order (the build has
+// -ffp-contract=off): the same lanes as the portable version.
+uint32_t node_lanes(const BallLanes& b, float X, float margin) {
+  const __m512 fx = _mm512_sub_ps(_mm512_set1_ps(X), _mm512_load_ps(b.px));
+  const __m512 d2 = _mm512_add_ps(_mm512_mul_ps(fx, fx), _mm512_load_ps(b.yz2));
+  const __m512 s = _mm512_add_ps(_mm512_mul_ps(_mm512_load_ps(b.nx), fx), _mm512_load_ps(b.nyz));
+  const __mmask16 in = _mm512_cmp_ps_mask(d2, _mm512_load_ps(b.r2), _CMP_LT_OQ);
+  return uint32_t(_mm512_mask_cmp_ps_mask(in, s, _mm512_set1_ps(margin), _CMP_GT_OQ));
+}
+#else
+uint32_t node_lanes(const BallLanes& b, float X, float margin) {
+  return node_lanes_portable(b, X, margin);
+}
+#endif
+
+}  // namespace
+
+void PenumbraMesh::interpolate(int n, const SurfacePoint* const* sp, const float* T_own,
+                               Estimate* const* e, int l, RayCounters& rc) const {
+  if (n > 1) {
+    const int L = e[0]->level;
+    glm::ivec3 ulo(INT_MAX), uhi(INT_MIN);
+    double largest = 0;
+    for (int k = 0; k < n; ++k) {
+      glm::ivec3 lo, hi;
+      ball_box(L, sp[k]->p, e[k]->radius, lo, hi);
+      ulo = glm::min(ulo, lo), uhi = glm::max(uhi, hi);
+      const glm::dvec3 ext = glm::dvec3(hi - lo + 1);
+      largest = std::max(largest, ext.x * ext.y * ext.z);
+    }
+    const glm::dvec3 ext = glm::dvec3(uhi - ulo + 1);
+    if (ext.x * ext.y * ext.z <= kGroupSpread * largest) {
+      interpolate_group(n, sp, T_own, e, l, rc);
+      return;
+    }
+  }
+  for (int k = 0; k < n; ++k) interpolate_group(1, &sp[k], &T_own[k], &e[k], l, rc);
+}
+
+void PenumbraMesh::interpolate_group(int n, const SurfacePoint* const* sp, const float* T_own,
+                                     Estimate* const* e, int l, RayCounters& rc) const {
+  const int L = e[0]->level;
+  const Level& lv = levels_[size_t(L)];
+  const double h = lv.grid.h;
+  const float margin = 1e-4f * float(h);
+  const double cap = double(lv.grid.dims.x + lv.grid.dims.y + lv.grid.dims.z);
+
+  // The points as lanes; lanes past n hold no node (r2 < 0).
+  BallLanes b;
+  double qx[16], qy[16], qz[16], rh2[16];
+  glm::ivec3 lo(INT_MAX), hi(INT_MIN);
+  for (int k = 0; k < 16; ++k) {
+    const SurfacePoint& p = *sp[k < n ? k : 0];
+    b.px[k] = p.p.x, b.py[k] = p.p.y, b.pz[k] = p.p.z;
+    b.nx[k] = p.n.x, b.ny[k] = p.n.y, b.nz[k] = p.n.z;
+    const glm::dvec3 q = (glm::dvec3(p.p) - lv.grid.origin) / h;
+    qx[k] = q.x, qy[k] = q.y, qz[k] = q.z;
+    b.r2[k] = -1.0f, rh2[k] = -1.0;
+    if (k >= n) continue;
+    const float r = e[k]->radius;
+    b.r2[k] = r * r;
+    // Capped at the lattice's size, as ball_box (the bounds must stay ints).
+    const double rh = std::min(double(r) / h, cap) + kRowSlack;
+    rh2[k] = rh * rh;
+    glm::ivec3 blo, bhi;
+    ball_box(L, p.p, r, blo, bhi);
+    lo = glm::min(lo, blo), hi = glm::max(hi, bhi);
+  }
+
+  // The candidates: nodes within r of a point and in front of its tangent
+  // plane, in z, y, x order, with the lanes that hold them.
+  struct Candidate {
+    glm::vec3 x;
+    float v;
+    uint32_t lanes;
+  };
+  thread_local std::vector<Candidate> cand;
+  cand.clear();
+  float first[16] = {};
+  int count[16] = {};
+  uint32_t seen = 0, mixed = 0;
+  for (int z = lo.z; z <= hi.z; ++z)
+    for (int y = lo.y; y <= hi.y; ++y) {
+      int x0 = INT_MAX, x1 = INT_MIN;
+      for (int k = 0; k < n; ++k) {
+        const double dz = double(z) - qz[k], dy = double(y) - qy[k];
+        const double rx2 = rh2[k] - dz * dz - dy * dy;
+        if (rx2 < 0) continue;
+        const double rx = std::sqrt(rx2);
+        x0 = std::min(x0, int(std::ceil(qx[k] - rx)) - 1);
+        x1 = std::max(x1, int(std::floor(qx[k] + rx)) + 1);
+      }
+      x0 = std::max(x0, 0), x1 = std::min(x1, lv.grid.dims.x - 1);
+      if (x0 > x1) continue;
+      const float Y = lv.y[size_t(y)], Z = lv.z[size_t(z)];
+      b.row(Y, Z);
+      for (int x = x0; x <= x1; ++x) {
+        const float X = lv.x[size_t(x)];
+        const uint32_t m = node_lanes(b, X, margin);
+        if (!m) continue;
+        const glm::ivec3 node(x, y, z);
+        const float v = brick(L, l, node).v[local(node)];
+        for (uint32_t f = m & ~seen; f; f &= f - 1) first[__builtin_ctz(f)] = v;
+        for (uint32_t s = m & seen & ~mixed; s; s &= s - 1) {
+          const int k = __builtin_ctz(s);
+          if (first[k] != v) mixed |= 1u << k;
+        }
+        for (uint32_t c = m; c; c &= c - 1) ++count[__builtin_ctz(c)];
+        seen |= m;
+        cand.push_back({glm::vec3(X, Y, Z), v, m});
+      }
+    }
+
+  // Where a point's candidates all hold one value, so does the mean of any
+  // non-empty subset: no segment is traced.
+  uint32_t trace = 0;
+  for (int k = 0; k < n; ++k) {
+    Estimate& ek = *e[k];
+    if (count[k] > 0 && !((mixed >> k) & 1u)) {
+      ek.path = Path::Uniform;
+      ek.nodes = count[k];
+      ek.visibility = first[k];
+    } else if (count[k] == 0) {
+      ek.path = Path::Empty;
+      ek.visibility = T_own[k];
+    } else {
+      trace |= 1u << k;
+    }
+  }
+  if (!trace) return;
+
+  // The segment rays, node by node (hits within the node tolerance of the
+  // node not counted); a packet's lanes are any points' rays.
+  glm::vec3 o[16];
+  for (int k = 0; k < n; ++k) o[k] = offset_origin(sp[k]->p, sp[k]->ngf, sp[k]->scale);
+  alignas(64) RTCRay16 rays;
+  alignas(64) int valid[16];
+  float vals[16];
+  int owner[16], lanes = 0;
+  double sum[16] = {};
+  int hits[16] = {};
+  uint64_t tests = 0;
+  auto flush = [&] {
+    if (!lanes) return;
+    for (int k = lanes; k < 16; ++k) {
+      // Unused lanes copy lane 0, masked off: Debian's Embree asserts on garbage.
+      rays.org_x[k] = rays.org_x[0], rays.org_y[k] = rays.org_y[0], rays.org_z[k] = rays.org_z[0];
+      rays.dir_x[k] = rays.dir_x[0], rays.dir_y[k] = rays.dir_y[0], rays.dir_z[k] = rays.dir_z[0];
+      rays.tnear[k] = 0.0f, rays.tfar[k] = rays.tfar[0];
+      rays.time[k] = 0.0f, rays.mask[k] = 0xFFFFFFFFu, rays.flags[k] = 0;
+      valid[k] = 0;
+    }
+    kernel_.occluded16(valid, rays, /*see_transparent=*/true, /*coherent=*/false);
+    for (int j = 0; j < lanes; ++j)
+      if (rays.tfar[j] >= 0.0f) sum[owner[j]] += vals[j], ++hits[owner[j]];
+    tests += uint64_t(lanes);
+    lanes = 0;
+  };
+  for (const Candidate& c : cand) {
+    for (uint32_t m = c.lanes & trace; m; m &= m - 1) {
+      const int k = __builtin_ctz(m);
+      const glm::vec3 seg = c.x - o[k];
+      const float len = glm::length(seg);
+      if (!(len > margin)) continue;
+      const float inv = 1.0f / len;
+      const int j = lanes;
+      rays.org_x[j] = o[k].x, rays.org_y[j] = o[k].y, rays.org_z[j] = o[k].z;
+      rays.dir_x[j] = seg.x * inv, rays.dir_y[j] = seg.y * inv, rays.dir_z[j] = seg.z * inv;
+      rays.tnear[j] = 0.0f, rays.tfar[j] = len - margin;
+      rays.time[j] = 0.0f, rays.mask[j] = 0xFFFFFFFFu, rays.flags[j] = 0;
+      valid[j] = -1;
+      vals[j] = c.v, owner[j] = k;
+      if (++lanes == 16) flush();
+    }
+  }
+  flush();
+  rc.segment += tests;
+  segment_tests_ += tests;
+  for (int k = 0; k < n; ++k) {
+    if (!((trace >> k) & 1u)) continue;
+    Estimate& ek = *e[k];
+    ek.nodes = hits[k];
+    if (hits[k] == 0) {
+      ek.path = Path::Empty;
+      ek.visibility = T_own[k];
+    } else {
+      ek.visibility = float(sum[k] / hits[k]);
+    }
+  }
+}
+
+}  // namespace lmm
