@@ -7,6 +7,7 @@
 
 #include "core/ray_offset.h"
 #include "pipeline/area_light.h"
+#include "pipeline/penumbra_lanes.h"
 
 namespace lmm {
 
@@ -156,6 +157,8 @@ const PenumbraMesh::Brick& PenumbraMesh::compute_brick(int L, int l, glm::ivec3 
   fresh->same = count ? fresh->v[idx[0]] : NAN;
   for (int k = 0; k < count; ++k) {
     if (fresh->v[idx[k]] != fresh->same) fresh->same = NAN;
+    if (fresh->v[idx[k]] == 1.0f) fresh->lit |= uint64_t(1) << idx[k];
+    if (fresh->t[idx[k]] < INFINITY) fresh->blocked |= uint64_t(1) << idx[k];
   }
   node_queries_ += uint64_t(count);
   Brick* expected = nullptr;
@@ -229,29 +232,40 @@ PenumbraMesh::Search PenumbraMesh::search(glm::vec3 p, glm::vec3 normal, int l) 
         const glm::ivec3 b0 = glm::ivec3(bx, by, bz) * kBrickEdge;
         const Brick& b = brick(C, l, b0);
         if (b.same == 1.0f) continue;  // lit through: no blocker
-        const glm::ivec3 n0 = glm::max(lo, b0), n1 = glm::min(hi, b0 + (kBrickEdge - 1));
-        for (int z = n0.z; z <= n1.z; ++z)
-          for (int y = n0.y; y <= n1.y; ++y)
-            for (int x = n0.x; x <= n1.x; ++x) {
-              const glm::ivec3 n(x, y, z);
-              const glm::vec3 dx = position(cl, n) - p;
-              if (glm::dot(dx, dx) >= s2 || !(glm::dot(normal, dx) > 1e-4f * hc)) continue;
-              ++reads;
-              f.all_lit = f.all_lit && b.v[local(n)] == 1.0f;
-              const float tb = b.t[local(n)];
-              if (!(tb < INFINITY)) continue;
-              // The node's blocker, seen from P: at axis distance a + tb, off
-              // the axis by the node's offset shrunk towards the light.
-              const float a = glm::dot(dx, u);
-              const float lateral = glm::length(dx - a * u);
-              const float dn = glm::length(toc - dx);
-              const float tau = a + tb;
-              if (!(tau > 0.0f) || !(tau < d)) continue;
-              if (lateral * std::max(0.0f, 1.0f - tb / dn) > R * tau / d) continue;
-              const float g = 1.0f - glm::dot(dx, dx) / s2;
-              const double wt = double(g) * double(g);
-              f.tau_sum += wt * tau, f.weight_sum += wt, ++f.blockers;
-            }
+        // The brick's nodes within s of p in front of its plane, 64 at a time.
+        const glm::ivec3 n0 = glm::max(lo, b0) - b0, n1 = glm::min(hi, b0 + (kBrickEdge - 1)) - b0;
+        BrickQuery q;
+        for (int i = 0; i < kBrickEdge; ++i) {
+          // Past the lattice's end (outside the box too): its last node.
+          q.X[i] = cl.x[size_t(std::min(b0.x + i, cl.grid.dims.x - 1))];
+          q.Y[i] = cl.y[size_t(std::min(b0.y + i, cl.grid.dims.y - 1))];
+          q.Z[i] = cl.z[size_t(std::min(b0.z + i, cl.grid.dims.z - 1))];
+        }
+        q.p[0] = p.x, q.p[1] = p.y, q.p[2] = p.z;
+        q.n[0] = normal.x, q.n[1] = normal.y, q.n[2] = normal.z;
+        q.s2 = s2, q.eps = 1e-4f * hc;
+        q.box = brick_box_mask(n0.x, n0.y, n0.z, n1.x, n1.y, n1.z);
+        const uint64_t near = brick_node_mask(q);
+        reads += uint64_t(__builtin_popcountll(near));
+        f.all_lit = f.all_lit && !(near & ~b.lit);
+        // The nodes in shadow with a blocker, in the order of their index.
+        for (uint64_t m = near & b.blocked; m; m &= m - 1) {
+          const int i = __builtin_ctzll(m);
+          const glm::ivec3 n = b0 + glm::ivec3(i & 3, (i >> 2) & 3, i >> 4);
+          const glm::vec3 dx = position(cl, n) - p;
+          const float tb = b.t[i];
+          // The node's blocker, seen from P: at axis distance a + tb, off
+          // the axis by the node's offset shrunk towards the light.
+          const float a = glm::dot(dx, u);
+          const float lateral = glm::length(dx - a * u);
+          const float dn = glm::length(toc - dx);
+          const float tau = a + tb;
+          if (!(tau > 0.0f) || !(tau < d)) continue;
+          if (lateral * std::max(0.0f, 1.0f - tb / dn) > R * tau / d) continue;
+          const float g = 1.0f - glm::dot(dx, dx) / s2;
+          const double wt = double(g) * double(g);
+          f.tau_sum += wt * tau, f.weight_sum += wt, ++f.blockers;
+        }
       }
   search_reads_ += reads;
   return f;

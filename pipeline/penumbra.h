@@ -127,6 +127,8 @@ class PenumbraMesh final : public LightVisibility {
     float v[kBrickNodes];  // visibility of the light (1 lit, 0 shadow, kt products)
     float t[kBrickNodes];  // distance to the first opaque blocker, INFINITY: none
     float same;            // the value every node of the brick holds, NaN if they differ
+    uint64_t lit = 0;      // bit i: v[i] == 1
+    uint64_t blocked = 0;  // bit i: t[i] < INFINITY
   };
   struct Level {
     LightMeshGrid grid;  // step h 2^L, origin the base grid's

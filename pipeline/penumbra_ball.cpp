@@ -16,12 +16,9 @@
 #include <glm/geometric.hpp>
 #include <vector>
 
-#if defined(__AVX512F__)
-#include <immintrin.h>
-#endif
-
 #include "core/ray_offset.h"
 #include "pipeline/penumbra.h"
+#include "pipeline/penumbra_lanes.h"
 
 namespace lmm {
 
@@ -32,48 +29,6 @@ constexpr double kGroupSpread = 2.0;
 // steps), then every node tested in float: no node the float test keeps is
 // left out of a row.
 constexpr double kRowSlack = 0.5;
-
-// Up to 16 points as the lanes of a vector: positions, shading normals,
-// squared radii (< 0: no point), and per row of nodes (y, z fixed) the
-// squared distance and the normal's product over y and z.
-struct BallLanes {
-  alignas(64) float px[16], py[16], pz[16], nx[16], ny[16], nz[16], r2[16];
-  alignas(64) float yz2[16], nyz[16];
-  void row(float Y, float Z) {
-    for (int k = 0; k < 16; ++k) {
-      const float fy = Y - py[k], fz = Z - pz[k];
-      yz2[k] = fy * fy + fz * fz, nyz[k] = ny[k] * fy + nz[k] * fz;
-    }
-  }
-};
-
-// The lanes whose ball holds the node at X on the current row, in front of
-// the lane's tangent plane by more than `margin`.
-uint32_t node_lanes_portable(const BallLanes& b, float X, float margin) {
-  uint32_t m = 0;
-  for (int k = 0; k < 16; ++k) {
-    const float fx = X - b.px[k];
-    const bool in = (fx * fx + b.yz2[k] < b.r2[k]) & (b.nx[k] * fx + b.nyz[k] > margin);
-    m |= uint32_t(in) << k;
-  }
-  return m;
-}
-
-#if defined(__AVX512F__)
-// The same products and sums in the same order (the build has
-// -ffp-contract=off): the same lanes as the portable version.
-uint32_t node_lanes(const BallLanes& b, float X, float margin) {
-  const __m512 fx = _mm512_sub_ps(_mm512_set1_ps(X), _mm512_load_ps(b.px));
-  const __m512 d2 = _mm512_add_ps(_mm512_mul_ps(fx, fx), _mm512_load_ps(b.yz2));
-  const __m512 s = _mm512_add_ps(_mm512_mul_ps(_mm512_load_ps(b.nx), fx), _mm512_load_ps(b.nyz));
-  const __mmask16 in = _mm512_cmp_ps_mask(d2, _mm512_load_ps(b.r2), _CMP_LT_OQ);
-  return uint32_t(_mm512_mask_cmp_ps_mask(in, s, _mm512_set1_ps(margin), _CMP_GT_OQ));
-}
-#else
-uint32_t node_lanes(const BallLanes& b, float X, float margin) {
-  return node_lanes_portable(b, X, margin);
-}
-#endif
 
 }  // namespace
 
@@ -109,21 +64,20 @@ void PenumbraMesh::interpolate_group(int n, const SurfacePoint* const* sp, const
 
   // The points as lanes; lanes past n hold no node (r2 < 0).
   BallLanes b;
-  double qx[16], qy[16], qz[16], rh2[16];
+  glm::dvec3 q[16];
+  double rh[16];
   glm::ivec3 lo(INT_MAX), hi(INT_MIN);
   for (int k = 0; k < 16; ++k) {
     const SurfacePoint& p = *sp[k < n ? k : 0];
     b.px[k] = p.p.x, b.py[k] = p.p.y, b.pz[k] = p.p.z;
     b.nx[k] = p.n.x, b.ny[k] = p.n.y, b.nz[k] = p.n.z;
-    const glm::dvec3 q = (glm::dvec3(p.p) - lv.grid.origin) / h;
-    qx[k] = q.x, qy[k] = q.y, qz[k] = q.z;
-    b.r2[k] = -1.0f, rh2[k] = -1.0;
+    b.r2[k] = -1.0f;
     if (k >= n) continue;
+    q[k] = (glm::dvec3(p.p) - lv.grid.origin) / h;
     const float r = e[k]->radius;
     b.r2[k] = r * r;
     // Capped at the lattice's size, as ball_box (the bounds must stay ints).
-    const double rh = std::min(double(r) / h, cap) + kRowSlack;
-    rh2[k] = rh * rh;
+    rh[k] = std::min(double(r) / h, cap) + kRowSlack;
     glm::ivec3 blo, bhi;
     ball_box(L, p.p, r, blo, bhi);
     lo = glm::min(lo, blo), hi = glm::max(hi, bhi);
@@ -141,24 +95,27 @@ void PenumbraMesh::interpolate_group(int n, const SurfacePoint* const* sp, const
   float first[16] = {};
   int count[16] = {};
   uint32_t seen = 0, mixed = 0;
+  // Rows from one sphere that holds every ball (in steps): one chord per
+  // row; the nodes it adds fail the lanes' test.
+  glm::dvec3 ctr(0.0);
+  for (int k = 0; k < n; ++k) ctr += q[k];
+  ctr /= double(n);
+  double cr = 0;
+  for (int k = 0; k < n; ++k) cr = std::max(cr, glm::length(q[k] - ctr) + rh[k]);
   for (int z = lo.z; z <= hi.z; ++z)
     for (int y = lo.y; y <= hi.y; ++y) {
-      int x0 = INT_MAX, x1 = INT_MIN;
-      for (int k = 0; k < n; ++k) {
-        const double dz = double(z) - qz[k], dy = double(y) - qy[k];
-        const double rx2 = rh2[k] - dz * dz - dy * dy;
-        if (rx2 < 0) continue;
-        const double rx = std::sqrt(rx2);
-        x0 = std::min(x0, int(std::ceil(qx[k] - rx)) - 1);
-        x1 = std::max(x1, int(std::floor(qx[k] + rx)) + 1);
-      }
-      x0 = std::max(x0, 0), x1 = std::min(x1, lv.grid.dims.x - 1);
+      const double dz = double(z) - ctr.z, dy = double(y) - ctr.y;
+      const double rx2 = cr * cr - dz * dz - dy * dy;
+      if (rx2 < 0) continue;
+      const double rx = std::sqrt(rx2);
+      const int x0 = std::max(int(std::ceil(ctr.x - rx)) - 1, 0),
+                x1 = std::min(int(std::floor(ctr.x + rx)) + 1, lv.grid.dims.x - 1);
       if (x0 > x1) continue;
       const float Y = lv.y[size_t(y)], Z = lv.z[size_t(z)];
       b.row(Y, Z);
       for (int x = x0; x <= x1; ++x) {
         const float X = lv.x[size_t(x)];
-        const uint32_t m = node_lanes(b, X, margin);
+        const uint32_t m = ball_node_lanes(b, X, margin);
         if (!m) continue;
         const glm::ivec3 node(x, y, z);
         const float v = brick(L, l, node).v[local(node)];
