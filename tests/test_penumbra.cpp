@@ -203,6 +203,38 @@ TEST_CASE("penumbra: a contact shadow closes at the wall and widens away, as are
   CHECK(worst < 0.3);
 }
 
+TEST_CASE("penumbra: a pixel block's points interpolated together get each one's own S",
+          "[penumbra]") {
+  TempDir d("penumbra_block");
+  const Rig rig(d, wall_scene(d, 1.0));
+  // 16 floor points on the wall's far shadow edge, their shading normals
+  // tilted 26 degrees apart so that each searches alone and the lanes'
+  // planes differ (pipeline/penumbra_ball.cpp groups them all the same).
+  SurfacePoint sp[16];
+  for (int k = 0; k < 16; ++k) {
+    sp[k] = Rig::floor_point(2.0 + 0.05 * (k % 4), 4.35 + 0.08 * (k / 4));
+    const float a = (k % 2 ? 0.23f : -0.23f) * float(1 + k % 3);
+    sp[k].n = glm::vec3(std::sin(a), std::cos(a), 0.0f);
+  }
+  uint8_t need[16];
+  std::fill(need, need + 16, uint8_t(1));
+  float S[16];
+  RayCounters rc;
+  rig.mesh->visibility16(*rig.tracer, sp, 16, need, S, rc);
+  int interpolated = 0, differ = 0;
+  for (int k = 0; k < 16; ++k) {
+    float one = -1;
+    rig.mesh->visibility(*rig.tracer, sp[k], 0, need, &one, rc);
+    const PenumbraMesh::Estimate e = rig.mesh->estimate(sp[k], 0, rc);
+    interpolated += e.path == PenumbraMesh::Path::Interpolated && e.nodes > 1;
+    INFO("point " << k << ": block " << S[k] << ", alone " << one);
+    differ += S[k] != one;
+  }
+  // Most of them on the edge (a mix of lit and dark nodes, rays traced).
+  REQUIRE(interpolated >= 10);
+  CHECK(differ == 0);
+}
+
 TEST_CASE("penumbra: a blocker near the light, and a receiver inside the light's radius",
           "[penumbra]") {
   SECTION("a small plate just under the light: a faint, wide shadow, as area's") {

@@ -1,0 +1,103 @@
+// The vector loops of --penumbra light (pipeline/penumbra_lanes.h): the
+// version the build uses must give the same bits as the portable one, also
+// at ties, and both must match the definition evaluated node by node.
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <random>
+
+#include "pipeline/penumbra_lanes.h"
+
+using namespace lmm;
+
+TEST_CASE("penumbra lanes: a ball's node test, vector and portable, as defined",
+          "[penumbra][candidates]") {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  long mismatches = 0, wrong = 0, members = 0, ties = 0;
+  for (int round = 0; round < 2000; ++round) {
+    // Every fourth round: points on the lattice and axis normals, where
+    // squared distances equal r2 and products equal the margin (ties).
+    const bool aligned = round % 4 == 3;
+    const float margin = aligned ? 0.0f : 1e-4f;
+    BallLanes b;
+    for (int k = 0; k < 16; ++k) {
+      b.px[k] = aligned ? float(k % 3) : 3.0f * u(rng);
+      b.py[k] = aligned ? 0.0f : 3.0f * u(rng), b.pz[k] = aligned ? 0.0f : 3.0f * u(rng);
+      float n[3] = {u(rng), u(rng), u(rng)};
+      if (aligned) n[0] = float(k % 2), n[1] = float(1 - k % 2), n[2] = 0.0f;
+      const float len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+      b.nx[k] = n[0] / len, b.ny[k] = n[1] / len, b.nz[k] = n[2] / len;
+      b.r2[k] = k % 5 == 4 ? -1.0f : (aligned ? 4.0f : 1.0f + 8.0f * (u(rng) + 1.0f));
+    }
+    for (int row = 0; row < 8; ++row) {
+      const float Y = aligned ? float(row % 3) : 3.0f * u(rng), Z = aligned ? 0.0f : 3.0f * u(rng);
+      b.row(Y, Z);
+      for (int x = -4; x <= 4; ++x) {
+        const float X = aligned ? float(x) : float(x) + 0.5f * u(rng);
+        const uint32_t a = ball_node_lanes(b, X, margin),
+                       p = ball_node_lanes_portable(b, X, margin);
+        mismatches += a != p;
+        for (int k = 0; k < 16; ++k) {
+          const float fx = X - b.px[k], fy = Y - b.py[k], fz = Z - b.pz[k];
+          const float d2 = fx * fx + (fy * fy + fz * fz);
+          const float s = b.nx[k] * fx + (b.ny[k] * fy + b.nz[k] * fz);
+          const bool want = d2 < b.r2[k] && s > margin;
+          wrong += want != bool((p >> k) & 1u);
+          members += want;
+          ties += d2 == b.r2[k] || (s == margin && d2 < b.r2[k]);
+        }
+      }
+    }
+  }
+  INFO("members " << members << ", ties " << ties);
+  REQUIRE(members > 10000);
+  REQUIRE(ties > 100);
+  CHECK(mismatches == 0);
+  CHECK(wrong == 0);
+}
+
+TEST_CASE("penumbra lanes: a brick's search mask, vector and portable, as defined",
+          "[penumbra][candidates]") {
+  std::mt19937 rng(13);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  long mismatches = 0, wrong = 0, members = 0, ties = 0;
+  for (int round = 0; round < 5000; ++round) {
+    const bool aligned = round % 4 == 3;
+    BrickQuery q;
+    const float o[3] = {4.0f * u(rng), 4.0f * u(rng), 4.0f * u(rng)};
+    for (int i = 0; i < 4; ++i) {
+      q.X[i] = aligned ? float(i) : o[0] + float(i);
+      q.Y[i] = aligned ? float(i) : o[1] + float(i), q.Z[i] = aligned ? float(i) : o[2] + float(i);
+    }
+    for (int a = 0; a < 3; ++a) q.p[a] = aligned ? 1.0f : o[a] + 1.5f + 2.0f * u(rng);
+    float n[3] = {u(rng), u(rng), u(rng)};
+    if (aligned) n[0] = 0.0f, n[1] = 1.0f, n[2] = 0.0f;
+    const float len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+    for (int a = 0; a < 3; ++a) q.n[a] = n[a] / len;
+    q.s2 = aligned ? 2.0f : 2.0f + 4.0f * (u(rng) + 1.0f);
+    q.eps = aligned ? 0.0f : 1e-4f;
+    std::uniform_int_distribution<int> lo(0, 1), ext(1, 3);
+    int l[3], h[3];
+    for (int a = 0; a < 3; ++a) l[a] = lo(rng), h[a] = std::min(3, l[a] + ext(rng));
+    q.box = brick_box_mask(l[0], l[1], l[2], h[0], h[1], h[2]);
+    const uint64_t v = brick_node_mask(q), p = brick_node_mask_portable(q);
+    mismatches += v != p;
+    for (int i = 0; i < 64; ++i) {
+      const int x = i & 3, y = (i >> 2) & 3, z = i >> 4;
+      const bool inbox = x >= l[0] && x <= h[0] && y >= l[1] && y <= h[1] && z >= l[2] && z <= h[2];
+      wrong += inbox != bool((q.box >> i) & 1u);
+      const float dx = q.X[x] - q.p[0], dy = q.Y[y] - q.p[1], dz = q.Z[z] - q.p[2];
+      const float d2 = (dx * dx + dy * dy) + dz * dz;
+      const float s = (q.n[0] * dx + q.n[1] * dy) + q.n[2] * dz;
+      const bool want = inbox && d2 < q.s2 && s > q.eps;
+      wrong += want != bool((p >> i) & 1u);
+      members += want;
+      ties += inbox && (d2 == q.s2 || (s == q.eps && d2 < q.s2));
+    }
+  }
+  INFO("members " << members << ", ties " << ties);
+  REQUIRE(members > 10000);
+  REQUIRE(ties > 100);
+  CHECK(mismatches == 0);
+  CHECK(wrong == 0);
+}
