@@ -102,14 +102,23 @@ void PenumbraMesh::interpolate_group(int n, const SurfacePoint* const* sp, const
   ctr /= double(n);
   double cr = 0;
   for (int k = 0; k < n; ++k) cr = std::max(cr, glm::length(q[k] - ctr) + rh[k]);
-  for (int z = lo.z; z <= hi.z; ++z)
+  // A slab's rows' chords at once (a vector loop; its square roots would
+  // otherwise stall the row loop one by one).
+  const int ny = hi.y - lo.y + 1;
+  thread_local std::vector<double> rx;
+  rx.resize(size_t(std::max(ny, 0)));
+  for (int z = lo.z; z <= hi.z; ++z) {
+    const double dz = double(z) - ctr.z, ry2 = cr * cr - dz * dz;
+    if (ry2 < 0) continue;
+    for (int j = 0; j < ny; ++j) {
+      const double dy = double(lo.y + j) - ctr.y;
+      rx[size_t(j)] = std::sqrt(std::max(ry2 - dy * dy, -1.0));
+    }
     for (int y = lo.y; y <= hi.y; ++y) {
-      const double dz = double(z) - ctr.z, dy = double(y) - ctr.y;
-      const double rx2 = cr * cr - dz * dz - dy * dy;
-      if (rx2 < 0) continue;
-      const double rx = std::sqrt(rx2);
-      const int x0 = std::max(int(std::ceil(ctr.x - rx)) - 1, 0),
-                x1 = std::min(int(std::floor(ctr.x + rx)) + 1, lv.grid.dims.x - 1);
+      const double r_x = rx[size_t(y - lo.y)];
+      if (!(r_x >= 0)) continue;
+      const int x0 = std::max(int(std::ceil(ctr.x - r_x)) - 1, 0),
+                x1 = std::min(int(std::floor(ctr.x + r_x)) + 1, lv.grid.dims.x - 1);
       if (x0 > x1) continue;
       const float Y = lv.y[size_t(y)], Z = lv.z[size_t(z)];
       b.row(Y, Z);
@@ -129,6 +138,7 @@ void PenumbraMesh::interpolate_group(int n, const SurfacePoint* const* sp, const
         cand.push_back({glm::vec3(X, Y, Z), v, m});
       }
     }
+  }
 
   // Where a point's candidates all hold one value, so does the mean of any
   // non-empty subset: no segment is traced.

@@ -1,21 +1,7 @@
 // See penumbra_lanes.h.
 #include "pipeline/penumbra_lanes.h"
 
-#if defined(__AVX512F__)
-#include <immintrin.h>
-#endif
-
 namespace lmm {
-
-uint32_t ball_node_lanes_portable(const BallLanes& b, float X, float margin) {
-  uint32_t m = 0;
-  for (int k = 0; k < 16; ++k) {
-    const float fx = X - b.px[k];
-    const bool in = (fx * fx + b.yz2[k] < b.r2[k]) & (b.nx[k] * fx + b.nyz[k] > margin);
-    m |= uint32_t(in) << k;
-  }
-  return m;
-}
 
 uint64_t brick_node_mask_portable(const BrickQuery& q) {
   uint64_t m = 0;
@@ -39,14 +25,6 @@ uint64_t brick_box_mask(int lox, int loy, int loz, int hix, int hiy, int hiz) {
 }
 
 #if defined(__AVX512F__)
-uint32_t ball_node_lanes(const BallLanes& b, float X, float margin) {
-  const __m512 fx = _mm512_sub_ps(_mm512_set1_ps(X), _mm512_load_ps(b.px));
-  const __m512 d2 = _mm512_add_ps(_mm512_mul_ps(fx, fx), _mm512_load_ps(b.yz2));
-  const __m512 s = _mm512_add_ps(_mm512_mul_ps(_mm512_load_ps(b.nx), fx), _mm512_load_ps(b.nyz));
-  const __mmask16 in = _mm512_cmp_ps_mask(d2, _mm512_load_ps(b.r2), _CMP_LT_OQ);
-  return uint32_t(_mm512_mask_cmp_ps_mask(in, s, _mm512_set1_ps(margin), _CMP_GT_OQ));
-}
-
 uint64_t brick_node_mask(const BrickQuery& q) {
   // One z-slice of 16 nodes (x fastest) per vector.
   const __m512 X = _mm512_setr_ps(q.X[0], q.X[1], q.X[2], q.X[3], q.X[0], q.X[1], q.X[2], q.X[3],
@@ -73,9 +51,6 @@ uint64_t brick_node_mask(const BrickQuery& q) {
   return m;
 }
 #else
-uint32_t ball_node_lanes(const BallLanes& b, float X, float margin) {
-  return ball_node_lanes_portable(b, X, margin);
-}
 uint64_t brick_node_mask(const BrickQuery& q) {
   return brick_node_mask_portable(q);
 }

@@ -6,6 +6,10 @@
 #pragma once
 #include <cstdint>
 
+#if defined(__AVX512F__)
+#include <immintrin.h>
+#endif
+
 namespace lmm {
 
 // Up to 16 points as the lanes of a vector: positions, shading normals and
@@ -24,9 +28,30 @@ struct BallLanes {
 
 // Bit k: lane k's ball holds the node at X on the current row (squared
 // distance < r2) and the node lies in front of the lane's tangent plane by
-// more than `margin`.
-uint32_t ball_node_lanes(const BallLanes& b, float X, float margin);
-uint32_t ball_node_lanes_portable(const BallLanes& b, float X, float margin);
+// more than `margin`. Inline: it runs once per node of a ball.
+inline uint32_t ball_node_lanes_portable(const BallLanes& b, float X, float margin) {
+  uint32_t m = 0;
+  for (int k = 0; k < 16; ++k) {
+    const float fx = X - b.px[k];
+    const bool in = (fx * fx + b.yz2[k] < b.r2[k]) & (b.nx[k] * fx + b.nyz[k] > margin);
+    m |= uint32_t(in) << k;
+  }
+  return m;
+}
+
+#if defined(__AVX512F__)
+inline uint32_t ball_node_lanes(const BallLanes& b, float X, float margin) {
+  const __m512 fx = _mm512_sub_ps(_mm512_set1_ps(X), _mm512_load_ps(b.px));
+  const __m512 d2 = _mm512_add_ps(_mm512_mul_ps(fx, fx), _mm512_load_ps(b.yz2));
+  const __m512 s = _mm512_add_ps(_mm512_mul_ps(_mm512_load_ps(b.nx), fx), _mm512_load_ps(b.nyz));
+  const __mmask16 in = _mm512_cmp_ps_mask(d2, _mm512_load_ps(b.r2), _CMP_LT_OQ);
+  return uint32_t(_mm512_mask_cmp_ps_mask(in, s, _mm512_set1_ps(margin), _CMP_GT_OQ));
+}
+#else
+inline uint32_t ball_node_lanes(const BallLanes& b, float X, float margin) {
+  return ball_node_lanes_portable(b, X, margin);
+}
+#endif
 
 // One 4x4x4 brick of nodes for one point p with normal n: X, Y, Z the nodes'
 // coordinates along each axis (4 each; node i = x + 4 y + 16 z), `box` the
