@@ -26,7 +26,10 @@
 //                   of the finest step: P's own ray, a penumbra narrower than
 //                   the grid can show). Where every node of the ball holds one
 //                   value, that value, with no segment test (the mean of any
-//                   non-empty subset).
+//                   non-empty subset). A pixel block's points of one level
+//                   are interpolated together (pipeline/penumbra_ball.cpp),
+//                   each with its own set; the blocker search reads a brick's
+//                   64 nodes at once (pipeline/penumbra_lanes.h).
 // S holds the cosine too (includes_cosine): the mean over the light's disk
 // (32 fixed points, as method area's disk) of max(0, cos), unshadowed, times
 // the interpolated visibility.
