@@ -175,30 +175,48 @@ int PenumbraMesh::level_for(float r, float ratio) const {
   return L;
 }
 
-float PenumbraMesh::mean_cosine(const SurfacePoint& sp, int light) const {
+void PenumbraMesh::mean_cosines(const SurfacePoint* sp, int n, int light, float* out) const {
   // The disk of radius R through c facing P, as method area samples it.
   const glm::vec3 c = scene_.lights[size_t(light)].position;
-  const float R = radius_[size_t(light)];
-  const glm::vec3 toc = c - sp.p;
-  const float d = glm::length(toc);
-  const glm::vec3 w = d > 0.0f ? toc / d : sp.n;
-  const glm::vec3 a = std::fabs(w.x) > 0.5f ? glm::vec3(0, 1, 0) : glm::vec3(1, 0, 0);
-  const glm::vec3 e1 = glm::normalize(glm::cross(a, w)), e2 = glm::cross(w, e1);
+  const float R = radius_[size_t(light)], rr = R * R;
   // n.(toc + R (x e1 + y e2)) and |toc + R (x e1 + y e2)|^2 are linear and
-  // quadratic in (x, y): a vector loop over the samples.
-  const float nc = glm::dot(sp.n, toc), n1 = R * glm::dot(sp.n, e1), n2 = R * glm::dot(sp.n, e2);
-  const float c1 = 2.0f * R * glm::dot(toc, e1), c2 = 2.0f * R * glm::dot(toc, e2);
-  const float cc = glm::dot(toc, toc), rr = R * R;
-  float sum = 0.0f;
-  for (int i = 0; i < kCosineSamples; ++i) {
-    const float x = disk_x_[size_t(i)], y = disk_y_[size_t(i)];
-    const float num = nc + n1 * x + n2 * y;
-    // |toc + R (x e1 + y e2)|^2 >= (d - R)^2 > 0 outside the light; inside
-    // it the point may be on the disk: a 0 guard, no branch.
-    const float len2 = std::max(cc + c1 * x + c2 * y + rr * (x * x + y * y), 1e-30f);
-    sum += std::max(num, 0.0f) / std::sqrt(len2);
+  // quadratic in (x, y): their coefficients per point, then the samples
+  // with the points as the lanes of a vector loop (each point's sum in the
+  // samples' order).
+  alignas(64) float nc[16], n1[16], n2[16], c1[16], c2[16], cc[16], sum[16];
+  for (int k = 0; k < n; ++k) {
+    const SurfacePoint& s = sp[k];
+    const glm::vec3 toc = c - s.p;
+    const float d = glm::length(toc);
+    const glm::vec3 w = d > 0.0f ? toc / d : s.n;
+    const glm::vec3 a = std::fabs(w.x) > 0.5f ? glm::vec3(0, 1, 0) : glm::vec3(1, 0, 0);
+    const glm::vec3 e1 = glm::normalize(glm::cross(a, w)), e2 = glm::cross(w, e1);
+    nc[k] = glm::dot(s.n, toc), n1[k] = R * glm::dot(s.n, e1), n2[k] = R * glm::dot(s.n, e2);
+    c1[k] = 2.0f * R * glm::dot(toc, e1), c2[k] = 2.0f * R * glm::dot(toc, e2);
+    cc[k] = glm::dot(toc, toc);
   }
-  return sum / float(kCosineSamples);
+  for (int k = 0; k < 16; ++k) {
+    sum[k] = 0.0f;
+    if (k < n) continue;  // unused lanes: the first point's sums, dropped
+    nc[k] = nc[0], n1[k] = n1[0], n2[k] = n2[0], c1[k] = c1[0], c2[k] = c2[0], cc[k] = cc[0];
+  }
+  for (int i = 0; i < kCosineSamples; ++i) {
+    const float x = disk_x_[size_t(i)], y = disk_y_[size_t(i)], q = rr * (x * x + y * y);
+    for (int k = 0; k < 16; ++k) {
+      const float num = nc[k] + n1[k] * x + n2[k] * y;
+      // |toc + R (x e1 + y e2)|^2 >= (d - R)^2 > 0 outside the light; inside
+      // it the point may be on the disk: a 0 guard, no branch.
+      const float len2 = std::max(cc[k] + c1[k] * x + c2[k] * y + q, 1e-30f);
+      sum[k] += std::max(num, 0.0f) / std::sqrt(len2);
+    }
+  }
+  for (int k = 0; k < n; ++k) out[k] = sum[k] / float(kCosineSamples);
+}
+
+float PenumbraMesh::mean_cosine(const SurfacePoint& sp, int light) const {
+  float c;
+  mean_cosines(&sp, 1, light, &c);
+  return c;
 }
 
 float PenumbraMesh::point_term(const SurfacePoint& sp, int light, RayCounters& rc) const {
@@ -289,7 +307,7 @@ PenumbraMesh::Estimate PenumbraMesh::estimate(const SurfacePoint& sp, int l, flo
 }
 
 bool PenumbraMesh::prepare(const SurfacePoint& sp, int l, float T_ray, RayCounters& rc,
-                           const Search* shared, Estimate& e, float& T_own) const {
+                           const Search* shared, Estimate& e, float& T_own, float cosine) const {
   const float R = radius_[size_t(l)];
   if (!(R > 0.0f)) {
     // rt's operations exactly (as AreaLights' radius 0): cosine times S.
@@ -299,7 +317,7 @@ bool PenumbraMesh::prepare(const SurfacePoint& sp, int l, float T_ray, RayCounte
     e.cosine = 1.0f;
     return false;
   }
-  e.cosine = mean_cosine(sp, l);
+  e.cosine = cosine == cosine ? cosine : mean_cosine(sp, l);
   if (!(e.cosine > 0.0f)) {
     e.path = Path::Lit;  // the light is wholly behind the surface: no term
     return false;
@@ -394,11 +412,14 @@ void PenumbraMesh::visibility16(const Tracer& tracer, const SurfacePoint* sp, in
     // one level together: their balls overlap, so their candidate nodes are
     // found once and their segment rays go node by node, 16 to a packet.
     Estimate est[16];
-    float T_own[16];
+    float T_own[16], cosine[16];
+    std::fill(cosine, cosine + 16, NAN);
+    if (radius_[l] > 0.0f) mean_cosines(sp, n, int(l), cosine);
     int todo[16], nt = 0;
     for (int k = 0; k < n; ++k) {
       const size_t i = size_t(k) * nl + l;
-      if (need[i] && prepare(sp[k], int(l), S[i], rc, share ? &shared : nullptr, est[k], T_own[k]))
+      if (need[i] &&
+          prepare(sp[k], int(l), S[i], rc, share ? &shared : nullptr, est[k], T_own[k], cosine[k]))
         todo[nt++] = k;
     }
     while (nt > 0) {

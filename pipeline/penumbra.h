@@ -163,7 +163,7 @@ class PenumbraMesh final : public LightVisibility {
   // estimate up to rule (2): true where P needs it (e.radius and e.level
   // set, T_own its own ray's value); else e is final.
   bool prepare(const SurfacePoint& sp, int light, float T_ray, RayCounters& rc,
-               const Search* shared, Estimate& e, float& T_own) const;
+               const Search* shared, Estimate& e, float& T_own, float cosine = NAN) const;
   // Rule (2) for n <= 16 points of one level (their e.level) and a light
   // (pipeline/penumbra_ball.cpp): the candidates of their balls found in one
   // pass, each tested for all n points at once; the segment rays node by
@@ -176,6 +176,8 @@ class PenumbraMesh final : public LightVisibility {
   // The coarsest level whose step is at most r / ratio (0 if none).
   int level_for(float r, float ratio) const;
   float mean_cosine(const SurfacePoint& sp, int light) const;
+  // mean_cosine of n <= 16 points at once (the same bits).
+  void mean_cosines(const SurfacePoint* sp, int n, int light, float* out) const;
   float point_term(const SurfacePoint& sp, int light, RayCounters& rc) const;
 
   const Scene& scene_;
