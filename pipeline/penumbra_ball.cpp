@@ -92,9 +92,7 @@ void PenumbraMesh::interpolate_group(int n, const SurfacePoint* const* sp, const
   };
   thread_local std::vector<Candidate> cand;
   cand.clear();
-  float first[16] = {};
-  int count[16] = {};
-  uint32_t seen = 0, mixed = 0;
+  SetLanes set;
   // Rows from one sphere that holds every ball (in steps): one chord per
   // row; the nodes it adds fail the lanes' test.
   glm::dvec3 ctr(0.0);
@@ -128,13 +126,7 @@ void PenumbraMesh::interpolate_group(int n, const SurfacePoint* const* sp, const
         if (!m) continue;
         const glm::ivec3 node(x, y, z);
         const float v = brick(L, l, node).v[local(node)];
-        for (uint32_t f = m & ~seen; f; f &= f - 1) first[__builtin_ctz(f)] = v;
-        for (uint32_t s = m & seen & ~mixed; s; s &= s - 1) {
-          const int k = __builtin_ctz(s);
-          if (first[k] != v) mixed |= 1u << k;
-        }
-        for (uint32_t c = m; c; c &= c - 1) ++count[__builtin_ctz(c)];
-        seen |= m;
+        note_candidate(set, m, v);
         cand.push_back({glm::vec3(X, Y, Z), v, m});
       }
     }
@@ -145,11 +137,11 @@ void PenumbraMesh::interpolate_group(int n, const SurfacePoint* const* sp, const
   uint32_t trace = 0;
   for (int k = 0; k < n; ++k) {
     Estimate& ek = *e[k];
-    if (count[k] > 0 && !((mixed >> k) & 1u)) {
+    if (set.count[k] > 0 && !((set.mixed >> k) & 1u)) {
       ek.path = Path::Uniform;
-      ek.nodes = count[k];
-      ek.visibility = first[k];
-    } else if (count[k] == 0) {
+      ek.nodes = set.count[k];
+      ek.visibility = set.first[k];
+    } else if (set.count[k] == 0) {
       ek.path = Path::Empty;
       ek.visibility = T_own[k];
     } else {

@@ -53,6 +53,41 @@ inline uint32_t ball_node_lanes(const BallLanes& b, float X, float margin) {
 }
 #endif
 
+// Per lane, what the candidates found so far hold: the first one's value,
+// how many, and whether any differs from the first (bit k of `mixed`).
+struct SetLanes {
+  alignas(64) float first[16] = {};
+  alignas(64) int32_t count[16] = {};
+  uint32_t seen = 0, mixed = 0;
+};
+// A candidate of value v for the lanes of m.
+inline void note_candidate_portable(SetLanes& s, uint32_t m, float v) {
+  for (int k = 0; k < 16; ++k) {
+    if (!((m >> k) & 1u)) continue;
+    if (!((s.seen >> k) & 1u))
+      s.first[k] = v;
+    else if (s.first[k] != v)
+      s.mixed |= 1u << k;
+    ++s.count[k];
+  }
+  s.seen |= m;
+}
+#if defined(__AVX512F__)
+inline void note_candidate(SetLanes& s, uint32_t m, float v) {
+  const __m512 V = _mm512_set1_ps(v);
+  const __m512 first = _mm512_load_ps(s.first);
+  s.mixed |= uint32_t(_mm512_mask_cmp_ps_mask(__mmask16(m & s.seen), first, V, _CMP_NEQ_UQ));
+  _mm512_store_ps(s.first, _mm512_mask_mov_ps(first, __mmask16(m & ~s.seen), V));
+  const __m512i c = _mm512_load_si512(s.count);
+  _mm512_store_si512(s.count, _mm512_mask_add_epi32(c, __mmask16(m), c, _mm512_set1_epi32(1)));
+  s.seen |= m;
+}
+#else
+inline void note_candidate(SetLanes& s, uint32_t m, float v) {
+  note_candidate_portable(s, m, v);
+}
+#endif
+
 // One 4x4x4 brick of nodes for one point p with normal n: X, Y, Z the nodes'
 // coordinates along each axis (4 each; node i = x + 4 y + 16 z), `box` the
 // nodes to consider. Bit i: node i is in box, |x_i - p|^2 < s2 and

@@ -101,3 +101,43 @@ TEST_CASE("penumbra lanes: a brick's search mask, vector and portable, as define
   CHECK(mismatches == 0);
   CHECK(wrong == 0);
 }
+
+TEST_CASE("penumbra lanes: the candidates' values per lane, vector and portable, as defined",
+          "[penumbra][candidates]") {
+  std::mt19937 rng(17);
+  std::uniform_int_distribution<uint32_t> bits(0, 0xFFFF);
+  long mismatches = 0, wrong = 0, mixed_lanes = 0, uniform_lanes = 0;
+  for (int round = 0; round < 2000; ++round) {
+    SetLanes a, p;
+    float first[16] = {};
+    int count[16] = {};
+    bool mixed[16] = {};
+    const int nodes = 1 + round % 40;
+    // Values 0, 1 and a transmittance; rounds alternate mostly-one-value runs.
+    const float values[3] = {0.0f, 1.0f, 0.25f};
+    for (int i = 0; i < nodes; ++i) {
+      const uint32_t m = round % 3 == 0 ? bits(rng) & bits(rng) : bits(rng);
+      const float v = values[(round % 2 && i % 7) ? 1 : bits(rng) % 3];
+      note_candidate(a, m, v);
+      note_candidate_portable(p, m, v);
+      for (int k = 0; k < 16; ++k) {
+        if (!((m >> k) & 1u)) continue;
+        if (count[k] == 0) first[k] = v;
+        mixed[k] = mixed[k] || v != first[k];
+        ++count[k];
+      }
+    }
+    for (int k = 0; k < 16; ++k) {
+      mismatches += a.count[k] != p.count[k] || ((a.mixed ^ p.mixed) >> k & 1u) ||
+                    (count[k] && a.first[k] != p.first[k]);
+      wrong += p.count[k] != count[k] || bool((p.mixed >> k) & 1u) != mixed[k] ||
+               (count[k] && p.first[k] != first[k]) || bool((p.seen >> k) & 1u) != (count[k] > 0);
+      mixed_lanes += mixed[k], uniform_lanes += count[k] > 0 && !mixed[k];
+    }
+  }
+  INFO("lanes: mixed " << mixed_lanes << ", one value " << uniform_lanes);
+  REQUIRE(mixed_lanes > 1000);
+  REQUIRE(uniform_lanes > 1000);
+  CHECK(mismatches == 0);
+  CHECK(wrong == 0);
+}
