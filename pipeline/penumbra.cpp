@@ -248,10 +248,17 @@ PenumbraMesh::Search PenumbraMesh::search(glm::vec3 p, glm::vec3 normal, int l) 
     for (int by = lo.y >> 2; by <= hi.y >> 2; ++by)
       for (int bx = lo.x >> 2; bx <= hi.x >> 2; ++bx) {
         const glm::ivec3 b0 = glm::ivec3(bx, by, bz) * kBrickEdge;
+        const glm::ivec3 n0 = glm::max(lo, b0) - b0, n1 = glm::min(hi, b0 + (kBrickEdge - 1)) - b0;
+        // A brick whose box lies wholly outside the search ball or behind
+        // p's plane, by a margin far above the node test's rounding, holds no
+        // node the test keeps: passed over before its values are needed.
+        const glm::vec3 blo = position(cl, b0 + n0) - p, bhi = position(cl, b0 + n1) - p;
+        const glm::vec3 gap = glm::max(glm::max(blo, -bhi), glm::vec3(0.0f));
+        const glm::vec3 front = glm::max(normal * blo, normal * bhi);
+        if (glm::dot(gap, gap) > 1.001f * s2 || front.x + front.y + front.z < -1e-3f * hc) continue;
         const Brick& b = brick(C, l, b0);
         if (b.same == 1.0f) continue;  // lit through: no blocker
         // The brick's nodes within s of p in front of its plane, 64 at a time.
-        const glm::ivec3 n0 = glm::max(lo, b0) - b0, n1 = glm::min(hi, b0 + (kBrickEdge - 1)) - b0;
         BrickQuery q;
         for (int i = 0; i < kBrickEdge; ++i) {
           // Past the lattice's end (outside the box too): its last node.
