@@ -32,8 +32,8 @@ std::vector<uint32_t> aa_pixels(const Image& img, double threshold);
 // by `shader` (lmm: `lmm` is its policy; else null): for n > 2 and T > 0 the
 // four corner cells first, and the mean of those four and the pixel's value
 // in img when the five agree to T (the flag rule's difference), else the mean
-// of all n x n. `done` counts the pixels finished, `cancel` stops early. Returns the sub-samples traced;
-// *refined gets the pixels given all n x n.
+// of all n x n. `done` counts the pixels finished, `cancel` stops early. Returns the sub-samples
+// traced; *refined gets the pixels given all n x n.
 uint64_t supersample(const Tracer& shader, const LightMeshMethod* lmm, const CameraRays& cam,
                      const glm::vec3& background, int n, double threshold,
                      const std::vector<uint32_t>& pixels, Image& img, RayCounters& rc,

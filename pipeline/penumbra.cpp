@@ -389,8 +389,18 @@ void PenumbraMesh::visibility(const Tracer&, const SurfacePoint& sp, int, const 
 
 void PenumbraMesh::visibility16(const Tracer& tracer, const SurfacePoint* sp, int n,
                                 const uint8_t* need, float* S, RayCounters& rc) const {
-  // P's own rays as rt's packets (one per light), then each point alone.
+  // P's own rays as rt's packets (one per light).
   tracer.shadow_rays16(sp, n, need, S, rc);
+  estimate_block(sp, n, need, S, rc, true);
+}
+
+void PenumbraMesh::visibility_batch(const Tracer&, const SurfacePoint* sp, int n, int,
+                                    const uint8_t* need, float* S, RayCounters& rc) const {
+  estimate_block(sp, n, need, S, rc, false);
+}
+
+void PenumbraMesh::estimate_block(const SurfacePoint* sp, int n, const uint8_t* need, float* S,
+                                  RayCounters& rc, bool block) const {
   const size_t nl = scene_.lights.size();
   PathCounts& paths = paths_.local();
   // A block on one smooth surface shares one blocker search, made at its
@@ -409,7 +419,7 @@ void PenumbraMesh::visibility16(const Tracer& tracer, const SurfacePoint* sp, in
   for (size_t l = 0; l < nl; ++l) {
     const float s = kSearch * radius_[l];
     Search shared;
-    const bool share = n > 1 && spread <= kShareSpread * s && bend >= kShareCos;
+    const bool share = block && n > 1 && spread <= kShareSpread * s && bend >= kShareCos;
     if (share) {
       bool any = false;
       for (int k = 0; k < n; ++k) any = any || need[size_t(k) * nl + l];
@@ -425,8 +435,8 @@ void PenumbraMesh::visibility16(const Tracer& tracer, const SurfacePoint* sp, in
     int todo[16], nt = 0;
     for (int k = 0; k < n; ++k) {
       const size_t i = size_t(k) * nl + l;
-      if (need[i] &&
-          prepare(sp[k], int(l), S[i], rc, share ? &shared : nullptr, est[k], T_own[k], cosine[k]))
+      if (need[i] && prepare(sp[k], int(l), block ? S[i] : NAN, rc, share ? &shared : nullptr,
+                             est[k], T_own[k], cosine[k]))
         todo[nt++] = k;
     }
     while (nt > 0) {

@@ -52,8 +52,9 @@
 // sized by their mean. The search sees blockers off P's own ray up to about
 // a third of the way to the light (nodes near P see nothing nearer the light
 // than that in P's cone; farther ones only on P's own ray). Secondary hits
-// (mirrors, glass) search and interpolate point by point. Radius 0: P's
-// shadow ray, exactly `rt`'s term.
+// (mirrors, glass) each search alone; shade traces them breadth first and
+// interpolates a level's hits 16 at a time (visibility_batch), as if point
+// by point. Radius 0: P's shadow ray, exactly `rt`'s term.
 #pragma once
 #include <tbb/combinable.h>
 
@@ -90,6 +91,11 @@ class PenumbraMesh final : public LightVisibility {
                   float* S, RayCounters& rc) const override;
   void visibility16(const Tracer& tracer, const SurfacePoint* sp, int n, const uint8_t* need,
                     float* S, RayCounters& rc) const override;
+  // Reflection and refraction hits, each as visibility() gives it (its own
+  // ray and search), their interpolation and cosines grouped.
+  void visibility_batch(const Tracer& tracer, const SurfacePoint* sp, int n, int depth,
+                        const uint8_t* need, float* S, RayCounters& rc) const override;
+  bool batches_secondaries() const override { return true; }
   bool includes_cosine() const override { return true; }
   float front_margin(int light) const override { return radius_[size_t(light)]; }
 
@@ -176,6 +182,11 @@ class PenumbraMesh final : public LightVisibility {
   // The coarsest level whose step is at most r / ratio (0 if none).
   int level_for(float r, float ratio) const;
   float mean_cosine(const SurfacePoint& sp, int light) const;
+  // S of n <= 16 points. `block`: a pixel block's primary hits, S holding
+  // their own rays' values (shadow_rays16), one blocker search shared where
+  // the block lies on one smooth surface; else every point as visibility().
+  void estimate_block(const SurfacePoint* sp, int n, const uint8_t* need, float* S, RayCounters& rc,
+                      bool block) const;
   // mean_cosine of n <= 16 points at once (the same bits).
   void mean_cosines(const SurfacePoint* sp, int n, int light, float* out) const;
   float point_term(const SurfacePoint& sp, int light, RayCounters& rc) const;

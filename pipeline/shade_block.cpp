@@ -20,11 +20,11 @@ struct Node {
   int child[2];  // reflection, refraction; -1: none
 };
 
-}  // namespace
-
-void shade_block_lmm(const Tracer& tracer, const LightMeshMethod& lmm, int n,
-                     const SurfacePoint* sp, const glm::vec3* dir, const uint8_t* need,
-                     const float* S, glm::vec3* color, RayCounters& rc) {
+// batch(sp, count, depth, need, S, rc): S of up to 16 hits of one level.
+template <class Batch>
+void shade_trees(const Tracer& tracer, Batch&& batch_visibility, int n, const SurfacePoint* sp,
+                 const glm::vec3* dir, const uint8_t* need, const float* S, glm::vec3* color,
+                 RayCounters& rc) {
   const Scene& scene = tracer.scene();
   const size_t nl = scene.lights.size();
   thread_local std::vector<Node> nodes;
@@ -37,7 +37,13 @@ void shade_block_lmm(const Tracer& tracer, const LightMeshMethod& lmm, int n,
   for (int k = 0; k < n && !any_secondary; ++k)
     any_secondary = tracer.shading()[sp[k].object].spawns;
   if (!any_secondary) {
-    local_terms16(tracer, sp, n, need, S, color);
+    // local_terms16 has the cosine factor outside S_l (lmm's and rt's terms).
+    if (!tracer.policy().includes_cosine()) {
+      local_terms16(tracer, sp, n, need, S, color);
+    } else {
+      for (int k = 0; k < n; ++k)
+        color[k] = tracer.local_term(sp[k], &need[size_t(k) * nl], &S[size_t(k) * nl]);
+    }
     return;
   }
   nodes.clear();
@@ -86,8 +92,8 @@ void shade_block_lmm(const Tracer& tracer, const LightMeshMethod& lmm, int n,
     int count = 0;
     auto flush = [&] {
       if (!count) return;
-      lmm.visibility_at_depth(batch, count, nodes[size_t(batch_node[0])].depth, bneed.data(),
-                              bS.data(), rc);
+      batch_visibility(batch, count, nodes[size_t(batch_node[0])].depth, bneed.data(), bS.data(),
+                       rc);
       for (int j = 0; j < count; ++j)
         std::copy(&bS[size_t(j) * nl], &bS[size_t(j + 1) * nl], &nS[size_t(batch_node[j]) * nl]);
       count = 0;
@@ -121,6 +127,28 @@ void shade_block_lmm(const Tracer& tracer, const LightMeshMethod& lmm, int n,
     col[i] = c;
   }
   std::copy(col.begin(), col.begin() + n, color);
+}
+
+}  // namespace
+
+void shade_block_lmm(const Tracer& tracer, const LightMeshMethod& lmm, int n,
+                     const SurfacePoint* sp, const glm::vec3* dir, const uint8_t* need,
+                     const float* S, glm::vec3* color, RayCounters& rc) {
+  shade_trees(
+      tracer,
+      [&](const SurfacePoint* b, int count, int depth, const uint8_t* bn, float* bs,
+          RayCounters& r) { lmm.visibility_at_depth(b, count, depth, bn, bs, r); },
+      n, sp, dir, need, S, color, rc);
+}
+
+void shade_block_batched(const Tracer& tracer, int n, const SurfacePoint* sp, const glm::vec3* dir,
+                         const uint8_t* need, const float* S, glm::vec3* color, RayCounters& rc) {
+  const LightVisibility& policy = tracer.policy();
+  shade_trees(
+      tracer,
+      [&](const SurfacePoint* b, int count, int depth, const uint8_t* bn, float* bs,
+          RayCounters& r) { policy.visibility_batch(tracer, b, count, depth, bn, bs, r); },
+      n, sp, dir, need, S, color, rc);
 }
 
 }  // namespace lmm

@@ -1,4 +1,5 @@
-// Stage shade, method lmm, for the primary hits of one 4x4 pixel block. The
+// Stage shade, method lmm (and `--penumbra light`, through its policy's
+// visibility_batch), for the primary hits of one 4x4 pixel block. The
 // reflection and refraction rays of the block are traced breadth first, level
 // by level (a level's reflections, then its refractions), and S_l of each
 // level's hits is computed up to 16 hits at a time with
@@ -21,5 +22,10 @@ namespace lmm {
 void shade_block_lmm(const Tracer& tracer, const LightMeshMethod& lmm, int n,
                      const SurfacePoint* sp, const glm::vec3* dir, const uint8_t* need,
                      const float* S, glm::vec3* color, RayCounters& rc);
+
+// The same for a tracer whose policy batches_secondaries() (the penumbra
+// mesh): each level's hits get S from LightVisibility::visibility_batch.
+void shade_block_batched(const Tracer& tracer, int n, const SurfacePoint* sp, const glm::vec3* dir,
+                         const uint8_t* need, const float* S, glm::vec3* color, RayCounters& rc);
 
 }  // namespace lmm

@@ -37,6 +37,10 @@ void shade_points(const Tracer& tracer, const LightMeshMethod* lmm, int n, const
     return;
   }
   tracer.block_visibility(sp, n, need, S.data(), rc);
+  if (tracer.policy().batches_secondaries()) {
+    shade_block_batched(tracer, n, sp, dir, need, S.data(), color, rc);
+    return;
+  }
   for (int k = 0; k < n; ++k)
     color[k] = tracer.shade_point(sp[k], dir[k], 0, &need[k * nl], &S[k * nl], rc);
 }

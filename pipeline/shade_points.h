@@ -2,8 +2,8 @@
 // S_l of all of them together by the shader's visibility policy (rt: 16-wide
 // shadow-ray packets per light; lmm: its sets built or read and the node
 // values fetched once; area: the lights sampled), then each point's radiance.
-// lmm traces reflection and refraction breadth first (shade_block.h), the
-// others depth first, point by point. The primary hits of a pixel block and
+// lmm and `--penumbra light` trace reflection and refraction breadth first
+// (shade_block.h), rt and area depth first, point by point. The primary hits of a pixel block and
 // the sub-samples of an anti-aliased pixel (antialias.h) both come here.
 #pragma once
 #include <glm/vec3.hpp>

@@ -47,6 +47,13 @@ void LightVisibility::visibility16(const Tracer& t, const SurfacePoint* sp, int 
   }
 }
 
+void LightVisibility::visibility_batch(const Tracer& t, const SurfacePoint* sp, int n, int depth,
+                                       const uint8_t* need, float* S, RayCounters& rc) const {
+  const size_t nl = t.scene().lights.size();
+  for (int k = 0; k < n; ++k)
+    visibility(t, sp[k], depth, need + size_t(k) * nl, S + size_t(k) * nl, rc);
+}
+
 std::vector<KernelObject> kernel_objects(const Scene& scene) {
   std::vector<KernelObject> out;
   for (const Object& o : scene.objects)

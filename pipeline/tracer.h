@@ -83,6 +83,14 @@ class LightVisibility {
   // [point][light]. The default asks visibility() point by point.
   virtual void visibility16(const Tracer& tracer, const SurfacePoint* sp, int n,
                             const uint8_t* need, float* S, RayCounters& rc) const;
+  // The same for n <= 16 reflection or refraction hits at recursion depth
+  // `depth`, each with the S visibility() gives it; the default asks
+  // visibility() point by point. A policy whose batches cost less says so
+  // with batches_secondaries(): shade then traces a block's reflection and
+  // refraction rays breadth first (pipeline/shade_block.h) to fill them.
+  virtual void visibility_batch(const Tracer& tracer, const SurfacePoint* sp, int n, int depth,
+                                const uint8_t* need, float* S, RayCounters& rc) const;
+  virtual bool batches_secondaries() const { return false; }
   // true: S_l already holds the cosine factor of the light's diffuse term
   // (an area light's cosine varies over the light; the term is their mean).
   virtual bool includes_cosine() const { return false; }
@@ -126,6 +134,8 @@ class Tracer {
                         RayCounters& rc) const {
     vis_->visibility16(*this, sp, count, need, S, rc);
   }
+  // The visibility policy (rt's shadow rays unless another was given).
+  const LightVisibility& policy() const { return *vis_; }
   // The closest hit of one ray (no hit: RayHitRecord::hit() is false).
   RayHitRecord closest_hit(glm::vec3 org, glm::vec3 dir) const;
   // The closest hits of 16 rays from `org` along dir[16], as one coherent

@@ -19,6 +19,7 @@
 #include "pipeline/module_registry.h"
 #include "pipeline/penumbra.h"
 #include "pipeline/render.h"
+#include "pipeline/shade_block.h"
 #include "pipeline/tracer.h"
 #include "pipeline/visibility_module.h"
 #include "tests/test_util.h"
@@ -232,6 +233,49 @@ TEST_CASE("penumbra: a pixel block's points interpolated together get each one's
   }
   // Most of them on the edge (a mix of lit and dark nodes, rays traced).
   REQUIRE(interpolated >= 10);
+  CHECK(differ == 0);
+}
+
+TEST_CASE("penumbra: mirror hits batched breadth first equal the depth-first recursion",
+          "[penumbra][shade]") {
+  TempDir d("penumbra_mirror");
+  Json j = wall_scene(d, 1.0);
+  // A mirror slab at x = 2.5 whose reflections of the floor fall on the
+  // wall's shadow edge (z about 3.6 at x = 0.8).
+  write_box_obj(d / "mirror.obj", {2.5, 0.0, -4.0}, {2.6, 2.0, 6.0});
+  j["objects"].push_back({{"mesh", "mirror.obj"}, {"material", {{"kd", 0.05}, {"ks", 0.8}}}});
+  const Rig rig(d, j);
+  const Tracer tracer(rig.scene, *rig.kernel, rig.mesh.get());
+  const size_t nl = rig.scene.lights.size();
+  SurfacePoint sp[16];
+  glm::vec3 dir[16];
+  std::vector<uint8_t> need(16 * nl);
+  std::vector<float> S(16 * nl, 0.0f);
+  for (int k = 0; k < 16; ++k) {
+    sp[k].p = glm::vec3(2.5f, 0.4f + 0.05f * float(k % 4), 3.35f + 0.1f * float(k / 4));
+    sp[k].ng = sp[k].ngf = sp[k].n = glm::vec3(-1, 0, 0);
+    sp[k].scale = 6.0f, sp[k].object = 2;
+    dir[k] = glm::normalize(glm::vec3(1.0f, -0.3f, 0.0f));
+    tracer.lights_needed(sp[k], &need[size_t(k) * nl]);
+  }
+  RayCounters rc;
+  tracer.block_visibility(sp, 16, need.data(), S.data(), rc);
+  const auto interpolated = [&] {
+    return rig.mesh->stats()["points"]["interpolated"].get<uint64_t>();
+  };
+  const uint64_t before = interpolated();
+  glm::vec3 batched[16];
+  shade_block_batched(tracer, 16, sp, dir, need.data(), S.data(), batched, rc);
+  const uint64_t reflected = interpolated() - before;
+  int differ = 0;
+  for (int k = 0; k < 16; ++k) {
+    const glm::vec3 one =
+        tracer.shade_point(sp[k], dir[k], 0, &need[size_t(k) * nl], &S[size_t(k) * nl], rc);
+    differ += one != batched[k];
+  }
+  // The reflections land in the penumbra: most interpolate, with rays.
+  REQUIRE(reflected >= 10);
+  REQUIRE(rc.reflection >= 32);
   CHECK(differ == 0);
 }
 
