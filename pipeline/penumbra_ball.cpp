@@ -9,7 +9,10 @@
 //
 // Limits: a block whose balls lie far apart (foliage, silhouettes: the
 // union's box holds more than kGroupSpread times the nodes of its largest
-// ball's box) is interpolated point by point, as a secondary hit is.
+// ball's box) has its candidates found point by point; its segment rays,
+// and those of a group whose normals spread widely, go to Embree in one
+// stream call (incoherent rays: Embree regroups them; the same rays, so the
+// same answers).
 #include <algorithm>
 #include <climits>
 #include <cmath>
@@ -25,12 +28,50 @@ namespace lmm {
 namespace {
 
 constexpr double kGroupSpread = 2.0;
+// A group whose normals spread more than about 45 degrees from their mean
+// (foliage) traces its segment rays in one stream call, as the fixed mesh's
+// scattered blocks do (pipeline/lightmesh_method.h).
+constexpr float kStreamBelowCos = 0.7f;
 // Rows are found from each ball's chord in double with this slack (in
 // steps), then every node tested in float: no node the float test keeps is
 // left out of a row.
 constexpr double kRowSlack = 0.5;
 
 }  // namespace
+
+struct PenumbraMesh::StreamRays {
+  struct Point {
+    Estimate* e;
+    float T_own;
+    double sum = 0;
+    int hits = 0;
+  };
+  std::vector<RTCRay> rays;
+  std::vector<float> vals;
+  std::vector<int> owner;  // index into points
+  std::vector<Point> points;
+  void clear() { rays.clear(), vals.clear(), owner.clear(), points.clear(); }
+};
+
+void PenumbraMesh::trace_stream(StreamRays& s, RayCounters& rc) const {
+  if (!s.rays.empty()) kernel_.occludedN(s.rays.data(), s.rays.size());
+  for (size_t i = 0; i < s.rays.size(); ++i)
+    if (s.rays[i].tfar >= 0.0f) {
+      StreamRays::Point& p = s.points[size_t(s.owner[i])];
+      p.sum += s.vals[i], ++p.hits;
+    }
+  rc.segment += s.rays.size();
+  segment_tests_ += s.rays.size();
+  for (StreamRays::Point& p : s.points) {
+    p.e->nodes = p.hits;
+    if (p.hits == 0) {
+      p.e->path = Path::Empty;
+      p.e->visibility = p.T_own;
+    } else {
+      p.e->visibility = float(p.sum / p.hits);
+    }
+  }
+}
 
 void PenumbraMesh::interpolate(int n, const SurfacePoint* const* sp, const float* T_own,
                                Estimate* const* e, int l, RayCounters& rc) const {
@@ -47,15 +88,35 @@ void PenumbraMesh::interpolate(int n, const SurfacePoint* const* sp, const float
     }
     const glm::dvec3 ext = glm::dvec3(uhi - ulo + 1);
     if (ext.x * ext.y * ext.z <= kGroupSpread * largest) {
-      interpolate_group(n, sp, T_own, e, l, rc);
+      glm::vec3 mean(0.0f);
+      for (int k = 0; k < n; ++k) mean += sp[k]->n;
+      mean = glm::normalize(mean);
+      float bend = 1.0f;
+      for (int k = 0; k < n; ++k) bend = std::min(bend, glm::dot(sp[k]->n, mean));
+      if (bend >= kStreamBelowCos) {
+        interpolate_group(n, sp, T_own, e, l, rc);
+      } else {
+        thread_local StreamRays st;
+        st.clear();
+        interpolate_group(n, sp, T_own, e, l, rc, &st);
+        trace_stream(st, rc);
+      }
       return;
     }
   }
-  for (int k = 0; k < n; ++k) interpolate_group(1, &sp[k], &T_own[k], &e[k], l, rc);
+  if (n == 1) {
+    interpolate_group(1, sp, T_own, e, l, rc);
+    return;
+  }
+  thread_local StreamRays stream;
+  stream.clear();
+  for (int k = 0; k < n; ++k) interpolate_group(1, &sp[k], &T_own[k], &e[k], l, rc, &stream);
+  trace_stream(stream, rc);
 }
 
 void PenumbraMesh::interpolate_group(int n, const SurfacePoint* const* sp, const float* T_own,
-                                     Estimate* const* e, int l, RayCounters& rc) const {
+                                     Estimate* const* e, int l, RayCounters& rc,
+                                     StreamRays* stream) const {
   const int L = e[0]->level;
   const Level& lv = levels_[size_t(L)];
   const double h = lv.grid.h;
@@ -154,6 +215,30 @@ void PenumbraMesh::interpolate_group(int n, const SurfacePoint* const* sp, const
   // node not counted); a packet's lanes are any points' rays.
   glm::vec3 o[16];
   for (int k = 0; k < n; ++k) o[k] = offset_origin(sp[k]->p, sp[k]->ngf, sp[k]->scale);
+  if (stream) {
+    int at[16];
+    for (uint32_t m = trace; m; m &= m - 1) {
+      const int k = __builtin_ctz(m);
+      at[k] = int(stream->points.size());
+      stream->points.push_back({e[k], T_own[k]});
+    }
+    for (const Candidate& c : cand) {
+      for (uint32_t m = c.lanes & trace; m; m &= m - 1) {
+        const int k = __builtin_ctz(m);
+        const glm::vec3 seg = c.x - o[k];
+        const float len = glm::length(seg);
+        if (!(len > margin)) continue;
+        const float inv = 1.0f / len;
+        RTCRay r;
+        r.org_x = o[k].x, r.org_y = o[k].y, r.org_z = o[k].z, r.tnear = 0.0f;
+        r.dir_x = seg.x * inv, r.dir_y = seg.y * inv, r.dir_z = seg.z * inv, r.time = 0.0f;
+        r.tfar = len - margin, r.mask = 0xFFFFFFFFu, r.id = 0, r.flags = 0;
+        stream->rays.push_back(r);
+        stream->vals.push_back(c.v), stream->owner.push_back(at[k]);
+      }
+    }
+    return;
+  }
   alignas(64) RTCRay16 rays;
   alignas(64) int valid[16];
   float vals[16];

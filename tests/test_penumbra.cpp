@@ -209,12 +209,15 @@ TEST_CASE("penumbra: a pixel block's points interpolated together get each one's
   TempDir d("penumbra_block");
   const Rig rig(d, wall_scene(d, 1.0));
   // 16 floor points on the wall's far shadow edge, their shading normals
-  // tilted 26 degrees apart so that each searches alone and the lanes'
-  // planes differ (pipeline/penumbra_ball.cpp groups them all the same).
+  // tilted apart so that each searches alone and the lanes' planes differ
+  // (pipeline/penumbra_ball.cpp groups them all the same): up to 40 degrees
+  // (their rays in packets), or up to 86 (a scattered group: one stream).
+  const float tilt = GENERATE(0.23f, 0.5f);
+  INFO("tilt step " << tilt << " rad");
   SurfacePoint sp[16];
   for (int k = 0; k < 16; ++k) {
     sp[k] = Rig::floor_point(2.0 + 0.05 * (k % 4), 4.35 + 0.08 * (k / 4));
-    const float a = (k % 2 ? 0.23f : -0.23f) * float(1 + k % 3);
+    const float a = (k % 2 ? tilt : -tilt) * float(1 + k % 3);
     sp[k].n = glm::vec3(std::sin(a), std::cos(a), 0.0f);
   }
   uint8_t need[16];
