@@ -215,6 +215,19 @@ void PenumbraMesh::interpolate_group(int n, const SurfacePoint* const* sp, const
   // node not counted); a packet's lanes are any points' rays.
   glm::vec3 o[16];
   for (int k = 0; k < n; ++k) o[k] = offset_origin(sp[k]->p, sp[k]->ngf, sp[k]->scale);
+  // ray(k, dir, tfar, value) for each traced lane's segment to each of its
+  // candidates, in the candidates' order (hits within the node tolerance of
+  // the node not counted; a segment shorter than that is no ray).
+  auto for_each_segment = [&](auto&& ray) {
+    for (const Candidate& c : cand)
+      for (uint32_t m = c.lanes & trace; m; m &= m - 1) {
+        const int k = __builtin_ctz(m);
+        const glm::vec3 seg = c.x - o[k];
+        const float len = glm::length(seg);
+        if (!(len > margin)) continue;
+        ray(k, seg * (1.0f / len), len - margin, c.v);
+      }
+  };
   if (stream) {
     int at[16];
     for (uint32_t m = trace; m; m &= m - 1) {
@@ -222,21 +235,14 @@ void PenumbraMesh::interpolate_group(int n, const SurfacePoint* const* sp, const
       at[k] = int(stream->points.size());
       stream->points.push_back({e[k], T_own[k]});
     }
-    for (const Candidate& c : cand) {
-      for (uint32_t m = c.lanes & trace; m; m &= m - 1) {
-        const int k = __builtin_ctz(m);
-        const glm::vec3 seg = c.x - o[k];
-        const float len = glm::length(seg);
-        if (!(len > margin)) continue;
-        const float inv = 1.0f / len;
-        RTCRay r;
-        r.org_x = o[k].x, r.org_y = o[k].y, r.org_z = o[k].z, r.tnear = 0.0f;
-        r.dir_x = seg.x * inv, r.dir_y = seg.y * inv, r.dir_z = seg.z * inv, r.time = 0.0f;
-        r.tfar = len - margin, r.mask = 0xFFFFFFFFu, r.id = 0, r.flags = 0;
-        stream->rays.push_back(r);
-        stream->vals.push_back(c.v), stream->owner.push_back(at[k]);
-      }
-    }
+    for_each_segment([&](int k, glm::vec3 dir, float tfar, float v) {
+      RTCRay r;
+      r.org_x = o[k].x, r.org_y = o[k].y, r.org_z = o[k].z, r.tnear = 0.0f;
+      r.dir_x = dir.x, r.dir_y = dir.y, r.dir_z = dir.z, r.time = 0.0f;
+      r.tfar = tfar, r.mask = 0xFFFFFFFFu, r.id = 0, r.flags = 0;
+      stream->rays.push_back(r);
+      stream->vals.push_back(v), stream->owner.push_back(at[k]);
+    });
     return;
   }
   alignas(64) RTCRay16 rays;
@@ -262,23 +268,16 @@ void PenumbraMesh::interpolate_group(int n, const SurfacePoint* const* sp, const
     tests += uint64_t(lanes);
     lanes = 0;
   };
-  for (const Candidate& c : cand) {
-    for (uint32_t m = c.lanes & trace; m; m &= m - 1) {
-      const int k = __builtin_ctz(m);
-      const glm::vec3 seg = c.x - o[k];
-      const float len = glm::length(seg);
-      if (!(len > margin)) continue;
-      const float inv = 1.0f / len;
-      const int j = lanes;
-      rays.org_x[j] = o[k].x, rays.org_y[j] = o[k].y, rays.org_z[j] = o[k].z;
-      rays.dir_x[j] = seg.x * inv, rays.dir_y[j] = seg.y * inv, rays.dir_z[j] = seg.z * inv;
-      rays.tnear[j] = 0.0f, rays.tfar[j] = len - margin;
-      rays.time[j] = 0.0f, rays.mask[j] = 0xFFFFFFFFu, rays.flags[j] = 0;
-      valid[j] = -1;
-      vals[j] = c.v, owner[j] = k;
-      if (++lanes == 16) flush();
-    }
-  }
+  for_each_segment([&](int k, glm::vec3 dir, float tfar, float v) {
+    const int j = lanes;
+    rays.org_x[j] = o[k].x, rays.org_y[j] = o[k].y, rays.org_z[j] = o[k].z;
+    rays.dir_x[j] = dir.x, rays.dir_y[j] = dir.y, rays.dir_z[j] = dir.z;
+    rays.tnear[j] = 0.0f, rays.tfar[j] = tfar;
+    rays.time[j] = 0.0f, rays.mask[j] = 0xFFFFFFFFu, rays.flags[j] = 0;
+    valid[j] = -1;
+    vals[j] = v, owner[j] = k;
+    if (++lanes == 16) flush();
+  });
   flush();
   rc.segment += tests;
   segment_tests_ += tests;
