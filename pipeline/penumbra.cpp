@@ -14,9 +14,9 @@ namespace lmm {
 namespace {
 
 // The blocker search covers s = kSearch * R around P, on the level with
-// 2 <= s / step < 4: nodes that near P see the blockers in P's cone towards
-// the disk up to about a third of the way to the light (docs/method.md).
-constexpr float kSearch = 0.5f, kSearchRatio = 2.0f;
+// 2 <= s / step < 4 (kSearch measured against the area reference:
+// docs/benchmarks.md, "The blocker search's radius").
+constexpr float kSearch = 0.35f, kSearchRatio = 2.0f;
 // Interpolation on the level with 2 <= r / step < 4.
 constexpr float kRatio = 2.0f;
 // Below this radius (in base steps) the grid cannot show the penumbra.

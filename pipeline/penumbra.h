@@ -10,7 +10,7 @@
 //   own ray         P's shadow ray to c (rt's, in 16-wide packets per pixel
 //                   block): its transmittance, and where an opaque surface
 //                   blocks it, that blocker's distance (a closest-hit ray).
-//   blocker search  the nodes within s = R/2 of P in front of its tangent
+//   blocker search  the nodes within s = 0.35 R of P in front of its tangent
 //                   plane, on the level with 2 <= s / step < 4; a node in
 //                   shadow whose blocker lies in P's cone towards the light's
 //                   disk is a blocker of P at distance tau along the axis,
