@@ -379,12 +379,7 @@ bool PenumbraMesh::prepare(const SurfacePoint& sp, int l, float T_ray, RayCounte
 
 void PenumbraMesh::visibility(const Tracer&, const SurfacePoint& sp, int, const uint8_t* need,
                               float* S, RayCounters& rc) const {
-  for (size_t l = 0; l < scene_.lights.size(); ++l) {
-    if (!need[l]) continue;
-    const Estimate e = estimate(sp, int(l), rc);
-    ++paths_.local()[size_t(e.path)];
-    S[l] = e.path == Path::Point ? e.visibility : e.cosine * e.visibility;
-  }
+  estimate_block(&sp, 1, need, S, rc, false);
 }
 
 void PenumbraMesh::visibility16(const Tracer& tracer, const SurfacePoint* sp, int n,
@@ -407,19 +402,22 @@ void PenumbraMesh::estimate_block(const SurfacePoint* sp, int n, const uint8_t* 
   // centroid: its points lie within a small part of the search radius of
   // each other, and the search's weights are smooth in the centre.
   glm::vec3 centre(0.0f), normal(0.0f);
-  for (int k = 0; k < n; ++k) centre += sp[k].p, normal += sp[k].n;
-  centre /= float(n);
-  const float nlen = glm::length(normal);
-  normal = nlen > 0.0f ? normal / nlen : sp[0].n;
-  float spread = 0.0f, bend = 1.0f;
-  for (int k = 0; k < n; ++k) {
-    spread = std::max(spread, glm::length(sp[k].p - centre));
-    bend = std::min(bend, glm::dot(sp[k].n, normal));
+  float spread = INFINITY, bend = -1.0f;  // secondary hits: no shared search
+  if (block && n > 1) {
+    for (int k = 0; k < n; ++k) centre += sp[k].p, normal += sp[k].n;
+    centre /= float(n);
+    const float nlen = glm::length(normal);
+    normal = nlen > 0.0f ? normal / nlen : sp[0].n;
+    spread = 0.0f, bend = 1.0f;
+    for (int k = 0; k < n; ++k) {
+      spread = std::max(spread, glm::length(sp[k].p - centre));
+      bend = std::min(bend, glm::dot(sp[k].n, normal));
+    }
   }
   for (size_t l = 0; l < nl; ++l) {
     const float s = kSearch * radius_[l];
     Search shared;
-    const bool share = block && n > 1 && spread <= kShareSpread * s && bend >= kShareCos;
+    const bool share = spread <= kShareSpread * s && bend >= kShareCos;
     if (share) {
       bool any = false;
       for (int k = 0; k < n; ++k) any = any || need[size_t(k) * nl + l];

@@ -176,13 +176,13 @@ class PenumbraMesh final : public LightVisibility {
   // node, 16 to a packet. Each point's set and mean are those it has alone.
   void interpolate(int n, const SurfacePoint* const* sp, const float* T_own, Estimate* const* e,
                    int light, RayCounters& rc) const;
-  // interpolate for one group whose balls lie close together. With
-  // `stream`, its segment rays are added there (trace_stream traces them)
-  // instead of traced in packets.
+  // interpolate for one group whose balls lie close together, lo..hi the
+  // union of their ball_box boxes. With `stream`, its segment rays are added
+  // there (trace_stream traces them) instead of traced in packets.
   struct StreamRays;
   void interpolate_group(int n, const SurfacePoint* const* sp, const float* T_own,
-                         Estimate* const* e, int light, RayCounters& rc,
-                         StreamRays* stream = nullptr) const;
+                         Estimate* const* e, int light, RayCounters& rc, glm::ivec3 lo,
+                         glm::ivec3 hi, StreamRays* stream = nullptr) const;
   // The rays of `s` in one Embree stream call, then each point's mean.
   void trace_stream(StreamRays& s, RayCounters& rc) const;
   // The coarsest level whose step is at most r / ratio (0 if none).

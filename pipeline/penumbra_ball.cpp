@@ -75,48 +75,45 @@ void PenumbraMesh::trace_stream(StreamRays& s, RayCounters& rc) const {
 
 void PenumbraMesh::interpolate(int n, const SurfacePoint* const* sp, const float* T_own,
                                Estimate* const* e, int l, RayCounters& rc) const {
-  if (n > 1) {
-    const int L = e[0]->level;
-    glm::ivec3 ulo(INT_MAX), uhi(INT_MIN);
-    double largest = 0;
-    for (int k = 0; k < n; ++k) {
-      glm::ivec3 lo, hi;
-      ball_box(L, sp[k]->p, e[k]->radius, lo, hi);
-      ulo = glm::min(ulo, lo), uhi = glm::max(uhi, hi);
-      const glm::dvec3 ext = glm::dvec3(hi - lo + 1);
-      largest = std::max(largest, ext.x * ext.y * ext.z);
-    }
-    const glm::dvec3 ext = glm::dvec3(uhi - ulo + 1);
-    if (ext.x * ext.y * ext.z <= kGroupSpread * largest) {
-      glm::vec3 mean(0.0f);
-      for (int k = 0; k < n; ++k) mean += sp[k]->n;
-      mean = glm::normalize(mean);
-      float bend = 1.0f;
-      for (int k = 0; k < n; ++k) bend = std::min(bend, glm::dot(sp[k]->n, mean));
-      if (bend >= kStreamBelowCos) {
-        interpolate_group(n, sp, T_own, e, l, rc);
-      } else {
-        thread_local StreamRays st;
-        st.clear();
-        interpolate_group(n, sp, T_own, e, l, rc, &st);
-        trace_stream(st, rc);
-      }
-      return;
-    }
+  // Each point's ball box, and their union.
+  const int L = e[0]->level;
+  glm::ivec3 lo[16], hi[16], ulo(INT_MAX), uhi(INT_MIN);
+  double largest = 0;
+  for (int k = 0; k < n; ++k) {
+    ball_box(L, sp[k]->p, e[k]->radius, lo[k], hi[k]);
+    ulo = glm::min(ulo, lo[k]), uhi = glm::max(uhi, hi[k]);
+    const glm::dvec3 ext = glm::dvec3(hi[k] - lo[k] + 1);
+    largest = std::max(largest, ext.x * ext.y * ext.z);
   }
-  if (n == 1) {
-    interpolate_group(1, sp, T_own, e, l, rc);
+  const glm::dvec3 ext = glm::dvec3(uhi - ulo + 1);
+  const bool close = ext.x * ext.y * ext.z <= kGroupSpread * largest;
+  float bend = 1.0f;
+  if (close && n > 1) {
+    glm::vec3 mean(0.0f);
+    for (int k = 0; k < n; ++k) mean += sp[k]->n;
+    mean = glm::normalize(mean);
+    for (int k = 0; k < n; ++k) bend = std::min(bend, glm::dot(sp[k]->n, mean));
+  }
+  if (close && bend >= kStreamBelowCos) {
+    interpolate_group(n, sp, T_own, e, l, rc, ulo, uhi);
     return;
   }
+  // Scattered: one stream call for the group's rays (its candidates found
+  // together while the balls lie close, else point by point).
   thread_local StreamRays stream;
   stream.clear();
-  for (int k = 0; k < n; ++k) interpolate_group(1, &sp[k], &T_own[k], &e[k], l, rc, &stream);
+  if (close) {
+    interpolate_group(n, sp, T_own, e, l, rc, ulo, uhi, &stream);
+  } else {
+    for (int k = 0; k < n; ++k)
+      interpolate_group(1, &sp[k], &T_own[k], &e[k], l, rc, lo[k], hi[k], &stream);
+  }
   trace_stream(stream, rc);
 }
 
 void PenumbraMesh::interpolate_group(int n, const SurfacePoint* const* sp, const float* T_own,
-                                     Estimate* const* e, int l, RayCounters& rc,
-                                     StreamRays* stream) const {
+                                     Estimate* const* e, int l, RayCounters& rc, glm::ivec3 lo,
+                                     glm::ivec3 hi, StreamRays* stream) const {
   const int L = e[0]->level;
   const Level& lv = levels_[size_t(L)];
   const double h = lv.grid.h;
@@ -127,7 +124,6 @@ void PenumbraMesh::interpolate_group(int n, const SurfacePoint* const* sp, const
   BallLanes b;
   glm::dvec3 q[16];
   double rh[16];
-  glm::ivec3 lo(INT_MAX), hi(INT_MIN);
   for (int k = 0; k < 16; ++k) {
     const SurfacePoint& p = *sp[k < n ? k : 0];
     b.px[k] = p.p.x, b.py[k] = p.p.y, b.pz[k] = p.p.z;
@@ -139,9 +135,6 @@ void PenumbraMesh::interpolate_group(int n, const SurfacePoint* const* sp, const
     b.r2[k] = r * r;
     // Capped at the lattice's size, as ball_box (the bounds must stay ints).
     rh[k] = std::min(double(r) / h, cap) + kRowSlack;
-    glm::ivec3 blo, bhi;
-    ball_box(L, p.p, r, blo, bhi);
-    lo = glm::min(lo, blo), hi = glm::max(hi, bhi);
   }
 
   // The candidates: nodes within r of a point and in front of its tangent
