@@ -23,6 +23,15 @@ float channel_gap(const float* a, const float* b) {
 
 }  // namespace
 
+bool aa_refines(const glm::vec3 corners[4], const glm::vec3& centre, double threshold) {
+  float gap = 0.0f;
+  for (int a = 0; a < 4; ++a) {
+    for (int b = a + 1; b < 4; ++b) gap = std::max(gap, channel_gap(&corners[a].x, &corners[b].x));
+    gap = std::max(gap, channel_gap(&corners[a].x, &centre.x));
+  }
+  return gap > float(kAaRefineGap * threshold);
+}
+
 std::vector<uint32_t> aa_pixels(const Image& img, double threshold) {
   const int W = img.width, H = img.height;
   std::vector<uint8_t> mark(size_t(W) * size_t(H), threshold <= 0.0 ? 1 : 0);
@@ -131,13 +140,8 @@ uint64_t supersample(const Tracer& shader, const LightMeshMethod* lmm, const Cam
           trace();
           for (int i = 0; i < np; ++i) {
             const glm::vec3* v = &sample[size_t(i) * size_t(per_pixel)];
-            float gap = 0.0f;
-            for (int a = 0; a < 4; ++a) {
-              for (int b = a + 1; b < 4; ++b)
-                gap = std::max(gap, channel_gap(&v[order[size_t(a)]].x, &v[order[size_t(b)]].x));
-              gap = std::max(gap, channel_gap(&v[order[size_t(a)]].x, &centre[i].x));
-            }
-            uniform[size_t(i)] = gap <= float(threshold);
+            const glm::vec3 corners[4] = {v[order[0]], v[order[1]], v[order[2]], v[order[3]]};
+            uniform[size_t(i)] = !aa_refines(corners, centre[i], threshold);
           }
         }
         // Step 2: the other sub-samples of the pixels that are not uniform.

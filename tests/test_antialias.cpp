@@ -160,3 +160,20 @@ TEST_CASE("aa: bad render.aa and render.aa_threshold are refused, naming the key
     }
   }
 }
+
+TEST_CASE("aa: a flagged pixel gets all n x n only where its five samples differ by over 2T",
+          "[aa]") {
+  const double T = 0.3;
+  const glm::vec3 centre(0.5f);
+  // Corners within 2T of each other and of the centre: the five's mean.
+  glm::vec3 c[4] = {glm::vec3(0.5f), glm::vec3(0.8f, 0.5f, 0.5f), glm::vec3(0.21f),
+                    glm::vec3(0.5f, 0.5f, 0.75f)};
+  // 0.8 - 0.21 = 0.59 <= 0.6: over T, within 2T.
+  REQUIRE(!aa_refines(c, centre, T));
+  c[2] = glm::vec3(0.19f);  // 0.61 apart: refined
+  REQUIRE(aa_refines(c, centre, T));
+  // The centre counts as a fifth sample; values are clamped to [0, 1].
+  const glm::vec3 same[4] = {glm::vec3(1.5f), glm::vec3(1.0f), glm::vec3(1.2f), glm::vec3(1.0f)};
+  REQUIRE(!aa_refines(same, glm::vec3(0.45f), T));  // 0.55 from the clamped corners
+  REQUIRE(aa_refines(same, glm::vec3(0.35f), T));   // 0.65
+}
