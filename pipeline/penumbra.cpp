@@ -27,10 +27,10 @@ constexpr int kCosineSamples = 32;
 // 8/9 of the way to the light); wider ones are cut to it.
 constexpr float kWidestPenumbra = 8.0f;
 constexpr int kMaxLevels = 12;
-// A pixel block shares one blocker search when its points lie within this
-// share of the search radius of their centroid and their normals within
-// about 18 degrees of their mean.
-constexpr float kShareSpread = 0.1f, kShareCos = 0.95f;
+// A pixel block (or a batch of secondary hits) shares one blocker search
+// when its points lie within this share of the search radius of their
+// centroid and their normals within PenumbraMesh::kShareCos of their mean.
+constexpr float kShareSpread = 0.1f;
 
 glm::vec3 side(glm::vec3 ng, glm::vec3 dir) {
   return glm::dot(ng, dir) >= 0.0f ? ng : -ng;
@@ -293,6 +293,7 @@ PenumbraMesh::Search PenumbraMesh::search(glm::vec3 p, glm::vec3 normal, int l) 
         }
       }
   search_reads_ += reads;
+  ++searches_;
   return f;
 }
 
@@ -379,31 +380,33 @@ bool PenumbraMesh::prepare(const SurfacePoint& sp, int l, float T_ray, RayCounte
 
 void PenumbraMesh::visibility(const Tracer&, const SurfacePoint& sp, int, const uint8_t* need,
                               float* S, RayCounters& rc) const {
-  estimate_block(&sp, 1, need, S, rc, false);
+  estimate_block(&sp, 1, need, S, rc, false, false);
 }
 
 void PenumbraMesh::visibility16(const Tracer& tracer, const SurfacePoint* sp, int n,
                                 const uint8_t* need, float* S, RayCounters& rc) const {
   // P's own rays as rt's packets (one per light).
   tracer.shadow_rays16(sp, n, need, S, rc);
-  estimate_block(sp, n, need, S, rc, true);
+  estimate_block(sp, n, need, S, rc, true, shared_work_);
 }
 
 void PenumbraMesh::visibility_batch(const Tracer&, const SurfacePoint* sp, int n, int,
                                     const uint8_t* need, float* S, RayCounters& rc) const {
-  estimate_block(sp, n, need, S, rc, false);
+  estimate_block(sp, n, need, S, rc, false, shared_work_);
 }
 
 void PenumbraMesh::estimate_block(const SurfacePoint* sp, int n, const uint8_t* need, float* S,
-                                  RayCounters& rc, bool block) const {
+                                  RayCounters& rc, bool block, bool share_work) const {
   const size_t nl = scene_.lights.size();
   PathCounts& paths = paths_.local();
   // A block on one smooth surface shares one blocker search, made at its
   // centroid: its points lie within a small part of the search radius of
-  // each other, and the search's weights are smooth in the centre.
+  // each other, and the search's weights are smooth in the centre. (A batch
+  // of secondary hits too: a flat mirror's reflections of one pixel block
+  // lie as close; scattered ones fail the test.)
   glm::vec3 centre(0.0f), normal(0.0f);
   float spread = INFINITY, bend = -1.0f;  // secondary hits: no shared search
-  if (block && n > 1) {
+  if (share_work && n > 1) {
     for (int k = 0; k < n; ++k) centre += sp[k].p, normal += sp[k].n;
     centre /= float(n);
     const float nlen = glm::length(normal);
@@ -417,7 +420,7 @@ void PenumbraMesh::estimate_block(const SurfacePoint* sp, int n, const uint8_t* 
   for (size_t l = 0; l < nl; ++l) {
     const float s = kSearch * radius_[l];
     Search shared;
-    const bool share = spread <= kShareSpread * s && bend >= kShareCos;
+    const bool share = spread <= kShareSpread * s && bend >= PenumbraMesh::kShareCos;
     if (share) {
       bool any = false;
       for (int k = 0; k < n; ++k) any = any || need[size_t(k) * nl + l];
@@ -450,7 +453,7 @@ void PenumbraMesh::estimate_block(const SurfacePoint* sp, int n, const uint8_t* 
         else
           todo[rest++] = k;
       }
-      interpolate(g, gp, gT, ge, int(l), rc);
+      interpolate(g, gp, gT, ge, int(l), rc, share_work);
       nt = rest;
     }
     for (int k = 0; k < n; ++k) {
@@ -477,7 +480,12 @@ nlohmann::json PenumbraMesh::stats() const {
           {"level_steps", steps},
           {"points", points},
           {"segment_tests", segment_tests_.load()},
+          {"segment_tests_shared", segment_tests_shared_.load()},
+          {"segment_tests_in_streams", segment_tests_streamed_.load()},
+          // Points near a cluster's first but out of its sight: their own rays.
+          {"segment_sharing_refused", share_refused_.load()},
           {"search_node_reads", search_reads_.load()},
+          {"blocker_searches", searches_.load()},
           {"bricks", bricks_.load()},
           {"node_queries", node_queries_.load()},
           // The fixed method's names for what the bench reports: nodes

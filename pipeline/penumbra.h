@@ -28,8 +28,11 @@
 //                   value, that value, with no segment test (the mean of any
 //                   non-empty subset). A pixel block's points of one level
 //                   are interpolated together (pipeline/penumbra_ball.cpp),
-//                   each with its own set; the blocker search reads a brick's
-//                   64 nodes at once (pipeline/penumbra_lanes.h).
+//                   each with its own set; points within kShareSegment steps
+//                   of each other on one surface, in sight of each other,
+//                   share their segment rays (the first one's segment to a
+//                   node stands for theirs). The blocker search reads a
+//                   brick's 64 nodes at once (pipeline/penumbra_lanes.h).
 // S holds the cosine too (includes_cosine): the mean over the light's disk
 // (32 fixed points, as method area's disk) of max(0, cos), unshadowed, times
 // the interpolated visibility.
@@ -52,9 +55,11 @@
 // sized by their mean. The search sees blockers off P's own ray up to about
 // a third of the way to the light (nodes near P see nothing nearer the light
 // than that in P's cone; farther ones only on P's own ray). Secondary hits
-// (mirrors, glass) each search alone; shade traces them breadth first and
-// interpolates a level's hits 16 at a time (visibility_batch), as if point
-// by point. Radius 0: P's shadow ray, exactly `rt`'s term.
+// (mirrors, glass) are traced breadth first and a level's hits estimated 16
+// at a time (visibility_batch), sharing a search and segment rays as a pixel
+// block does where they lie as close. Shared work is an approximation of
+// rule (2) per point (set_shared_work(false): each point's own, for tests
+// and comparisons). Radius 0: P's shadow ray, exactly `rt`'s term.
 #pragma once
 #include <tbb/combinable.h>
 
@@ -80,6 +85,13 @@ class PenumbraMesh final : public LightVisibility {
   // the one the module is given: penumbrae narrower than 2 h (contact
   // shadows) are interpolated on nodes finer than the fixed method's.
   static constexpr int kFinest = 4;
+  // Points share a blocker search or segment rays only where their normals
+  // lie within about 18 degrees (of their mean, or of each other).
+  static constexpr float kShareCos = 0.95f;
+  // Points of one level within this many of its steps of each other share
+  // their segment rays (docs/benchmarks.md: the images move by 54-62 dB
+  // against each point's own rays, their PSNR against area by 0.02 dB).
+  static constexpr float kShareSegment = 0.5f;
 
   // `base`: the finest level's grid (step h / kFinest); `module` answers node
   // visibility (and blocker distances when it can).
@@ -96,6 +108,9 @@ class PenumbraMesh final : public LightVisibility {
   void visibility_batch(const Tracer& tracer, const SurfacePoint* sp, int n, int depth,
                         const uint8_t* need, float* S, RayCounters& rc) const override;
   bool batches_secondaries() const override { return true; }
+  // Whether nearby points share blocker searches and segment rays (the
+  // default); false: every point's own, the same S as visibility() gives.
+  void set_shared_work(bool on) { shared_work_ = on; }
   bool includes_cosine() const override { return true; }
   float front_margin(int light) const override { return radius_[size_t(light)]; }
 
@@ -174,25 +189,33 @@ class PenumbraMesh final : public LightVisibility {
   // (pipeline/penumbra_ball.cpp): the candidates of their balls found in one
   // pass, each tested for all n points at once; the segment rays node by
   // node, 16 to a packet. Each point's set and mean are those it has alone.
+  // `share`: a pixel block's primary hits, whose points close together on
+  // one surface share their segment rays (penumbra_ball.cpp).
   void interpolate(int n, const SurfacePoint* const* sp, const float* T_own, Estimate* const* e,
-                   int light, RayCounters& rc) const;
+                   int light, RayCounters& rc, bool share = false) const;
   // interpolate for one group whose balls lie close together, lo..hi the
   // union of their ball_box boxes. With `stream`, its segment rays are added
   // there (trace_stream traces them) instead of traced in packets.
   struct StreamRays;
   void interpolate_group(int n, const SurfacePoint* const* sp, const float* T_own,
                          Estimate* const* e, int light, RayCounters& rc, glm::ivec3 lo,
-                         glm::ivec3 hi, StreamRays* stream = nullptr) const;
+                         glm::ivec3 hi, StreamRays* stream = nullptr, bool share = false) const;
+  // Clusters of the traced `lanes` (of n points, ray origins o) that share
+  // segment rays: rep[k] the lane whose rays stand for lane k's (k itself
+  // when alone), members[j] the lanes lane j's rays serve. near = 0: none.
+  void share_rays(int n, const SurfacePoint* const* sp, const glm::vec3* o, uint32_t lanes,
+                  float near, float margin, int* rep, uint32_t* members) const;
   // The rays of `s` in one Embree stream call, then each point's mean.
   void trace_stream(StreamRays& s, RayCounters& rc) const;
   // The coarsest level whose step is at most r / ratio (0 if none).
   int level_for(float r, float ratio) const;
   float mean_cosine(const SurfacePoint& sp, int light) const;
   // S of n <= 16 points. `block`: a pixel block's primary hits, S holding
-  // their own rays' values (shadow_rays16), one blocker search shared where
-  // the block lies on one smooth surface; else every point as visibility().
+  // their own rays' values (shadow_rays16). `share`: one blocker search
+  // where the points lie on one smooth surface, and segment rays shared by
+  // nearby points; else every point as visibility().
   void estimate_block(const SurfacePoint* sp, int n, const uint8_t* need, float* S, RayCounters& rc,
-                      bool block) const;
+                      bool block, bool share) const;
   // mean_cosine of n <= 16 points at once (the same bits).
   void mean_cosines(const SurfacePoint* sp, int n, int light, float* out) const;
   float point_term(const SurfacePoint& sp, int light, RayCounters& rc) const;
@@ -206,10 +229,12 @@ class PenumbraMesh final : public LightVisibility {
   float tolerance_;
   bool host_transparency_;  // the module ignores kt: apply it here
   bool host_distances_;     // the module gives no blocker distances: trace them here
+  bool shared_work_ = true;
   using PathCounts = std::array<uint64_t, 6>;  // per Path
   mutable tbb::combinable<PathCounts> paths_{[] { return PathCounts{}; }};
   mutable std::atomic<uint64_t> segment_tests_{0}, bricks_{0}, node_queries_{0},
-      host_blocker_rays_{0}, search_reads_{0};
+      host_blocker_rays_{0}, search_reads_{0}, segment_tests_shared_{0}, segment_tests_streamed_{0},
+      searches_{0}, share_refused_{0};
 };
 
 }  // namespace lmm

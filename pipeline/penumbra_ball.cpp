@@ -62,6 +62,7 @@ void PenumbraMesh::trace_stream(StreamRays& s, RayCounters& rc) const {
     }
   rc.segment += s.rays.size();
   segment_tests_ += s.rays.size();
+  segment_tests_streamed_ += s.rays.size();
   for (StreamRays::Point& p : s.points) {
     p.e->nodes = p.hits;
     if (p.hits == 0) {
@@ -73,8 +74,59 @@ void PenumbraMesh::trace_stream(StreamRays& s, RayCounters& rc) const {
   }
 }
 
+void PenumbraMesh::share_rays(int n, const SurfacePoint* const* sp, const glm::vec3* o,
+                              uint32_t lanes, float near, float margin, int* rep,
+                              uint32_t* members) const {
+  // Greedy, in lane order: a lane joins the first earlier cluster whose
+  // first lane lies within `near` on a surface facing the same way.
+  const float near2 = near * near;
+  for (uint32_t m = lanes; m; m &= m - 1) {
+    const int k = __builtin_ctz(m);
+    rep[k] = k;
+    if (near2 > 0.0f)
+      for (uint32_t r = lanes & ((1u << k) - 1u); r; r &= r - 1) {
+        const int j = __builtin_ctz(r);
+        const glm::vec3 dj = o[k] - o[j];
+        if (rep[j] == j && glm::dot(dj, dj) <= near2 &&
+            glm::dot(sp[k]->ngf, sp[j]->ngf) >= kShareCos) {
+          rep[k] = j;
+          break;
+        }
+      }
+  }
+  // A point joins only in sight of its cluster's first (no segment shared
+  // across a thin wall between them): one packet of rays between them.
+  alignas(64) RTCRay16 rays;
+  alignas(64) int valid[16];
+  int joined = -1;
+  for (int k = 0; k < 16; ++k) {
+    valid[k] = 0;
+    const int j = k < n && ((lanes >> k) & 1u) ? rep[k] : k;
+    const glm::vec3 seg = o[k < n ? k : 0] - o[j < n ? j : 0];
+    const float len = glm::length(seg);
+    if (j != k && len > margin) valid[k] = -1, joined = k;
+    const glm::vec3 dir = valid[k] ? seg / len : glm::vec3(0, 0, 1);
+    const glm::vec3 org = o[j < n ? j : 0];
+    rays.org_x[k] = org.x, rays.org_y[k] = org.y, rays.org_z[k] = org.z;
+    rays.dir_x[k] = dir.x, rays.dir_y[k] = dir.y, rays.dir_z[k] = dir.z;
+    rays.tnear[k] = 0.0f, rays.tfar[k] = valid[k] ? len - margin : 1.0f;
+    rays.time[k] = 0.0f, rays.mask[k] = 0xFFFFFFFFu, rays.flags[k] = 0;
+  }
+  if (joined >= 0) {
+    kernel_.occluded16(valid, rays, /*see_transparent=*/true, /*coherent=*/false);
+    uint64_t refused = 0;
+    for (int k = 0; k < n; ++k)
+      if (valid[k] && !(rays.tfar[k] >= 0.0f)) rep[k] = k, ++refused;
+    share_refused_ += refused;
+  }
+  for (uint32_t m = lanes; m; m &= m - 1) {
+    const int k = __builtin_ctz(m);
+    members[rep[k]] |= 1u << k;
+  }
+}
+
 void PenumbraMesh::interpolate(int n, const SurfacePoint* const* sp, const float* T_own,
-                               Estimate* const* e, int l, RayCounters& rc) const {
+                               Estimate* const* e, int l, RayCounters& rc, bool share) const {
   // Each point's ball box, and their union.
   const int L = e[0]->level;
   glm::ivec3 lo[16], hi[16], ulo(INT_MAX), uhi(INT_MIN);
@@ -95,7 +147,7 @@ void PenumbraMesh::interpolate(int n, const SurfacePoint* const* sp, const float
     for (int k = 0; k < n; ++k) bend = std::min(bend, glm::dot(sp[k]->n, mean));
   }
   if (close && bend >= kStreamBelowCos) {
-    interpolate_group(n, sp, T_own, e, l, rc, ulo, uhi);
+    interpolate_group(n, sp, T_own, e, l, rc, ulo, uhi, nullptr, share);
     return;
   }
   // Scattered: one stream call for the group's rays (its candidates found
@@ -113,7 +165,7 @@ void PenumbraMesh::interpolate(int n, const SurfacePoint* const* sp, const float
 
 void PenumbraMesh::interpolate_group(int n, const SurfacePoint* const* sp, const float* T_own,
                                      Estimate* const* e, int l, RayCounters& rc, glm::ivec3 lo,
-                                     glm::ivec3 hi, StreamRays* stream) const {
+                                     glm::ivec3 hi, StreamRays* stream, bool share) const {
   const int L = e[0]->level;
   const Level& lv = levels_[size_t(L)];
   const double h = lv.grid.h;
@@ -238,13 +290,17 @@ void PenumbraMesh::interpolate_group(int n, const SurfacePoint* const* sp, const
     });
     return;
   }
+  int rep[16];
+  uint32_t members[16] = {};
+  share_rays(n, sp, o, trace, share ? float(kShareSegment * h) : 0.0f, margin, rep, members);
   alignas(64) RTCRay16 rays;
   alignas(64) int valid[16];
   float vals[16];
-  int owner[16], lanes = 0;
+  uint32_t owner[16];
+  int lanes = 0;
   double sum[16] = {};
   int hits[16] = {};
-  uint64_t tests = 0;
+  uint64_t tests = 0, shared = 0;
   auto flush = [&] {
     if (!lanes) return;
     for (int k = lanes; k < 16; ++k) {
@@ -257,23 +313,37 @@ void PenumbraMesh::interpolate_group(int n, const SurfacePoint* const* sp, const
     }
     kernel_.occluded16(valid, rays, /*see_transparent=*/true, /*coherent=*/false);
     for (int j = 0; j < lanes; ++j)
-      if (rays.tfar[j] >= 0.0f) sum[owner[j]] += vals[j], ++hits[owner[j]];
+      if (rays.tfar[j] >= 0.0f)
+        for (uint32_t m = owner[j]; m; m &= m - 1) {
+          const int k = __builtin_ctz(m);
+          sum[k] += vals[j], ++hits[k];
+        }
     tests += uint64_t(lanes);
     lanes = 0;
   };
-  for_each_segment([&](int k, glm::vec3 dir, float tfar, float v) {
-    const int j = lanes;
-    rays.org_x[j] = o[k].x, rays.org_y[j] = o[k].y, rays.org_z[j] = o[k].z;
-    rays.dir_x[j] = dir.x, rays.dir_y[j] = dir.y, rays.dir_z[j] = dir.z;
-    rays.tnear[j] = 0.0f, rays.tfar[j] = tfar;
-    rays.time[j] = 0.0f, rays.mask[j] = 0xFFFFFFFFu, rays.flags[j] = 0;
-    valid[j] = -1;
-    vals[j] = v, owner[j] = k;
-    if (++lanes == 16) flush();
-  });
+  for (const Candidate& c : cand)
+    for (uint32_t m = c.lanes & trace; m;) {
+      const int k = rep[__builtin_ctz(m)];
+      const uint32_t who = m & members[k];
+      m &= ~who;
+      const glm::vec3 seg = c.x - o[k];
+      const float len = glm::length(seg);
+      if (!(len > margin)) continue;
+      const glm::vec3 dir = seg * (1.0f / len);
+      const int j = lanes;
+      rays.org_x[j] = o[k].x, rays.org_y[j] = o[k].y, rays.org_z[j] = o[k].z;
+      rays.dir_x[j] = dir.x, rays.dir_y[j] = dir.y, rays.dir_z[j] = dir.z;
+      rays.tnear[j] = 0.0f, rays.tfar[j] = len - margin;
+      rays.time[j] = 0.0f, rays.mask[j] = 0xFFFFFFFFu, rays.flags[j] = 0;
+      valid[j] = -1;
+      vals[j] = c.v, owner[j] = who;
+      shared += uint64_t(__builtin_popcount(who) - 1);
+      if (++lanes == 16) flush();
+    }
   flush();
   rc.segment += tests;
   segment_tests_ += tests;
+  segment_tests_shared_ += shared;
   for (int k = 0; k < n; ++k) {
     if (!((trace >> k) & 1u)) continue;
     Estimate& ek = *e[k];

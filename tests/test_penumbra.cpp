@@ -208,6 +208,7 @@ TEST_CASE("penumbra: a pixel block's points interpolated together get each one's
           "[penumbra]") {
   TempDir d("penumbra_block");
   const Rig rig(d, wall_scene(d, 1.0));
+  rig.mesh->set_shared_work(false);  // each point's own rays: exactly visibility()'s S
   // 16 floor points on the wall's far shadow edge, their shading normals
   // tilted apart so that each searches alone and the lanes' planes differ
   // (pipeline/penumbra_ball.cpp groups them all the same): up to 40 degrees
@@ -248,6 +249,7 @@ TEST_CASE("penumbra: mirror hits batched breadth first equal the depth-first rec
   write_box_obj(d / "mirror.obj", {2.5, 0.0, -4.0}, {2.6, 2.0, 6.0});
   j["objects"].push_back({{"mesh", "mirror.obj"}, {"material", {{"kd", 0.05}, {"ks", 0.8}}}});
   const Rig rig(d, j);
+  rig.mesh->set_shared_work(false);  // each hit's own search and rays: the recursion's S
   const Tracer tracer(rig.scene, *rig.kernel, rig.mesh.get());
   const size_t nl = rig.scene.lights.size();
   SurfacePoint sp[16];
@@ -280,6 +282,50 @@ TEST_CASE("penumbra: mirror hits batched breadth first equal the depth-first rec
   REQUIRE(reflected >= 10);
   REQUIRE(rc.reflection >= 32);
   CHECK(differ == 0);
+}
+
+TEST_CASE("penumbra: nearby points share segment rays, never across a wall between them",
+          "[penumbra]") {
+  // A plate at y = 3 over x > 0 casts a wide penumbra along x = 0 on the
+  // floor; a low fence (x in [-0.01, 0.01], 0.4 high) runs along it, edge-on
+  // to the light above x = 0. Floor points 0.06 apart on either side of
+  // the fence interpolate on the same coarse level (step 0.4 for radius
+  // about 1.1), close enough to share, but each sees nodes the other's
+  // segments reach through the fence.
+  TempDir d("penumbra_share");
+  Json j = wall_scene(d, 1.0, {0, 6, -1});
+  write_box_obj(d / "wall.obj", {-0.01, 0.0, -3.0}, {0.01, 0.4, 3.0});
+  write_box_obj(d / "plate.obj", {0.0, 2.9, -3.0}, {3.0, 3.0, 3.0});
+  j["objects"].push_back({{"mesh", "plate.obj"}});
+  const Rig rig(d, j);
+  // Lanes: 0 and 1 on the fence's -x side, 2 and 3 on its +x side, 0.05
+  // apart along it; lanes 0 and 2 open the clusters.
+  const glm::vec2 at[4] = {{-0.03f, 0.0f}, {-0.03f, 0.05f}, {0.03f, 0.0f}, {0.03f, 0.05f}};
+  SurfacePoint sp[4];
+  for (int k = 0; k < 4; ++k) sp[k] = Rig::floor_point(at[k].x, at[k].y);
+  uint8_t need[4] = {1, 1, 1, 1};
+  float S[4], alone[4];
+  RayCounters rc;
+  const auto stat = [&](const char* key) { return rig.mesh->stats()[key].get<uint64_t>(); };
+  const uint64_t shared0 = stat("segment_tests_shared"), refused0 = stat("segment_sharing_refused");
+  // As a block's points: the shadow-ray values first (visibility16's input).
+  rig.mesh->visibility_batch(*rig.tracer, sp, 4, 0, need, S, rc);
+  for (int k = 0; k < 4; ++k) {
+    rig.mesh->visibility(*rig.tracer, sp[k], 0, need, &alone[k], rc);
+    const PenumbraMesh::Estimate e = rig.mesh->estimate(sp[k], 0, rc);
+    INFO("point " << k << ": path " << int(e.path) << ", radius " << e.radius << ", level "
+                  << e.level << ", batch " << S[k] << ", alone " << alone[k]);
+    REQUIRE(e.path == PenumbraMesh::Path::Interpolated);
+    REQUIRE(e.level >= 3);  // step 0.4: the four lie within kShareSegment steps
+    // Sharing moves S by little, and the clusters' first points not at all.
+    CHECK(std::fabs(S[k] - alone[k]) <= 0.02f);
+  }
+  CHECK(S[0] == alone[0]);
+  CHECK(S[2] == alone[2]);
+  // Lane 1 shares lane 0's rays; lanes 2 and 3 lie across the fence from
+  // lane 0, so they are refused and trace their own.
+  CHECK(stat("segment_sharing_refused") - refused0 == 2);
+  CHECK(stat("segment_tests_shared") > shared0);
 }
 
 TEST_CASE("penumbra: a blocker near the light, and a receiver inside the light's radius",
