@@ -4,8 +4,11 @@
 // over the union of the balls, each node tested for all points at once (the
 // points are the lanes of a vector loop), and the segment rays go node by
 // node, the rays of nearby points to one node side by side in a packet.
-// Each point's candidates, segment rays and mean are those it has alone, in
-// the same order: grouping changes the cost, not the image.
+// Each point's candidates and mean are those it has alone, in the same
+// order; its segment rays too unless it shares them (share_rays: points
+// within kShareSegment steps on one surface, in sight of each other, take
+// the first one's segment to a node as theirs; off, grouping changes the
+// cost, not the image).
 //
 // Limits: a block whose balls lie far apart (foliage, silhouettes: the
 // union's box holds more than kGroupSpread times the nodes of its largest
