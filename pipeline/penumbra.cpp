@@ -405,7 +405,7 @@ void PenumbraMesh::estimate_block(const SurfacePoint* sp, int n, const uint8_t* 
   // of secondary hits too: a flat mirror's reflections of one pixel block
   // lie as close; scattered ones fail the test.)
   glm::vec3 centre(0.0f), normal(0.0f);
-  float spread = INFINITY, bend = -1.0f;  // secondary hits: no shared search
+  float spread = INFINITY, bend = -1.0f;  // share_work off: no shared search
   if (share_work && n > 1) {
     for (int k = 0; k < n; ++k) centre += sp[k].p, normal += sp[k].n;
     centre /= float(n);

@@ -189,8 +189,8 @@ class PenumbraMesh final : public LightVisibility {
   // (pipeline/penumbra_ball.cpp): the candidates of their balls found in one
   // pass, each tested for all n points at once; the segment rays node by
   // node, 16 to a packet. Each point's set and mean are those it has alone.
-  // `share`: a pixel block's primary hits, whose points close together on
-  // one surface share their segment rays (penumbra_ball.cpp).
+  // `share`: points close together on one surface may share their segment
+  // rays (share_rays; pixel blocks and batches of secondary hits).
   void interpolate(int n, const SurfacePoint* const* sp, const float* T_own, Estimate* const* e,
                    int light, RayCounters& rc, bool share = false) const;
   // interpolate for one group whose balls lie close together, lo..hi the
