@@ -299,7 +299,7 @@ TEST_CASE("penumbra: nearby points share segment rays, never across a wall betwe
   j["objects"].push_back({{"mesh", "plate.obj"}});
   const Rig rig(d, j);
   // Lanes: 0 and 1 on the fence's -x side, 2 and 3 on its +x side, 0.05
-  // apart along it; lanes 0 and 2 open the clusters.
+  // apart along it; all four lie within reach of lane 0.
   const glm::vec2 at[4] = {{-0.03f, 0.0f}, {-0.03f, 0.05f}, {0.03f, 0.0f}, {0.03f, 0.05f}};
   SurfacePoint sp[4];
   for (int k = 0; k < 4; ++k) sp[k] = Rig::floor_point(at[k].x, at[k].y);
@@ -308,7 +308,7 @@ TEST_CASE("penumbra: nearby points share segment rays, never across a wall betwe
   RayCounters rc;
   const auto stat = [&](const char* key) { return rig.mesh->stats()[key].get<uint64_t>(); };
   const uint64_t shared0 = stat("segment_tests_shared"), refused0 = stat("segment_sharing_refused");
-  // As a block's points: the shadow-ray values first (visibility16's input).
+  // As one batch (each point's own shadow ray traced inside), then alone.
   rig.mesh->visibility_batch(*rig.tracer, sp, 4, 0, need, S, rc);
   for (int k = 0; k < 4; ++k) {
     rig.mesh->visibility(*rig.tracer, sp[k], 0, need, &alone[k], rc);
@@ -323,7 +323,7 @@ TEST_CASE("penumbra: nearby points share segment rays, never across a wall betwe
   CHECK(S[0] == alone[0]);
   CHECK(S[2] == alone[2]);
   // Lane 1 shares lane 0's rays; lanes 2 and 3 lie across the fence from
-  // lane 0, so they are refused and trace their own.
+  // lane 0, so they are refused and each traces its own.
   CHECK(stat("segment_sharing_refused") - refused0 == 2);
   CHECK(stat("segment_tests_shared") > shared0);
 }
