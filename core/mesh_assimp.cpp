@@ -254,8 +254,20 @@ void check_gltf_json(const std::filesystem::path& file, const std::string& bytes
   if (const std::optional<size_t> deep = json_too_deep(json))
     fail(file, fmt::format("byte {} of the JSON: arrays and objects nested more than {} deep",
                            *deep, kMaxJsonDepth));
-  const Json doc = Json::parse(json, nullptr, /*allow_exceptions=*/false);
-  if (!doc.is_object() || !doc.contains("nodes") || !doc["nodes"].is_array()) return;
+  // glTF's JSON must parse: Assimp, given text that is not JSON, tries its
+  // other importers on it, and one read past the end of its buffer (a
+  // fuzzer find, tests/fuzz/regressions/gltf/not_json_strlen_overrun.gltf).
+  Json doc;
+  try {
+    doc = Json::parse(json);
+  } catch (const Json::exception& e) {
+    fail(file, fmt::format("its glTF JSON{} does not parse: {}; fix or re-export the file",
+                           json.size() < bytes.size() ? " (the .glb's JSON chunk)" : "", e.what()));
+  }
+  if (!doc.is_object())
+    fail(file, fmt::format("its glTF JSON is {}, not an object; fix or re-export the file",
+                           doc.type_name()));
+  if (!doc.contains("nodes") || !doc["nodes"].is_array()) return;
   const Json& nodes = doc["nodes"];
   std::vector<int64_t> parent(nodes.size(), -1);
   for (size_t i = 0; i < nodes.size(); ++i) {

@@ -66,10 +66,12 @@ TEST_CASE("hard.fuzz: a number beyond double's range in the scene JSON", "[hard]
 }
 
 TEST_CASE("hard.fuzz: a glTF data: URI with a bad base64 character", "[hard][fuzz][errors]") {
-  // fuzz_gltf: Assimp's decoder throws (and leaks its buffer: tests/asan/
-  // lsan.supp); lmm reports the file as one the importer cannot read.
+  // fuzz_gltf: Assimp's decoder threw (and leaked its buffer: tests/asan/
+  // lsan.supp). The bad character is also ill-formed UTF-8, which glTF's JSON
+  // may not hold: lmm's own JSON check now refuses the file before Assimp.
   const std::string msg = regression_error("gltf", "assimp_base64_leak.gltf");
-  REQUIRE_THAT(msg, Contains("the glTF importer cannot read it: Invalid base64 char value"));
+  REQUIRE_THAT(msg, Contains("its glTF JSON does not parse") && Contains("ill-formed UTF-8 byte") &&
+                        Contains("fix or re-export the file"));
 }
 
 TEST_CASE("hard.fuzz: a .glb whose JSON chunk claims more bytes than the file has",
@@ -94,4 +96,13 @@ TEST_CASE("hard.fuzz: every stored crash input is a clean InputError", "[hard][f
     }
   }
   REQUIRE(n >= 1);
+}
+
+TEST_CASE("hard.fuzz: a .gltf that is not JSON", "[hard][fuzz][errors]") {
+  // fuzz_gltf (CI, heap-buffer-overflow in strlen inside libassimp): 30
+  // bytes of text with a NUL, not JSON; Assimp tried its other importers on
+  // them. lmm refuses glTF whose JSON does not parse before Assimp reads it.
+  const std::string msg = regression_error("gltf", "not_json_strlen_overrun.gltf");
+  REQUIRE_THAT(msg, Contains("its glTF JSON does not parse: [json.exception.parse_error.101]") &&
+                        Contains("fix or re-export the file"));
 }
