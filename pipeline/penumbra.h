@@ -200,11 +200,11 @@ class PenumbraMesh final : public LightVisibility {
   void interpolate_group(int n, const SurfacePoint* const* sp, const float* T_own,
                          Estimate* const* e, int light, RayCounters& rc, glm::ivec3 lo,
                          glm::ivec3 hi, StreamRays* stream = nullptr, bool share = false) const;
-  // Clusters of the traced `lanes` (of n points, ray origins o) that share
+  // Clusters of the traced `lanes` (points sp, ray origins o) that share
   // segment rays: rep[k] the lane whose rays stand for lane k's (k itself
   // when alone), members[j] the lanes lane j's rays serve. near = 0: none.
-  void share_rays(int n, const SurfacePoint* const* sp, const glm::vec3* o, uint32_t lanes,
-                  float near, float margin, int* rep, uint32_t* members) const;
+  void share_rays(const SurfacePoint* const* sp, const glm::vec3* o, uint32_t lanes, float near,
+                  float margin, int* rep, uint32_t* members) const;
   // The rays of `s` in one Embree stream call, then each point's mean.
   void trace_stream(StreamRays& s, RayCounters& rc) const;
   // The coarsest level whose step is at most r / ratio (0 if none).

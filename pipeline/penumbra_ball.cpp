@@ -77,12 +77,12 @@ void PenumbraMesh::trace_stream(StreamRays& s, RayCounters& rc) const {
   }
 }
 
-void PenumbraMesh::share_rays(int n, const SurfacePoint* const* sp, const glm::vec3* o,
-                              uint32_t lanes, float near, float margin, int* rep,
-                              uint32_t* members) const {
+void PenumbraMesh::share_rays(const SurfacePoint* const* sp, const glm::vec3* o, uint32_t lanes,
+                              float near, float margin, int* rep, uint32_t* members) const {
   // Greedy, in lane order: a lane joins the first earlier cluster whose
   // first lane lies within `near` on a surface facing the same way.
   const float near2 = near * near;
+  uint32_t joined = 0;  // lanes that joined another's cluster
   for (uint32_t m = lanes; m; m &= m - 1) {
     const int k = __builtin_ctz(m);
     rep[k] = k;
@@ -93,33 +93,33 @@ void PenumbraMesh::share_rays(int n, const SurfacePoint* const* sp, const glm::v
         if (rep[j] == j && glm::dot(dj, dj) <= near2 &&
             glm::dot(sp[k]->ngf, sp[j]->ngf) >= kShareCos) {
           rep[k] = j;
+          if (glm::length(dj) > margin) joined |= 1u << k;
           break;
         }
       }
   }
   // A point joins only in sight of its cluster's first (no segment shared
   // across a thin wall between them): one packet of rays between them.
-  alignas(64) RTCRay16 rays;
-  alignas(64) int valid[16];
-  int joined = -1;
-  for (int k = 0; k < 16; ++k) {
-    valid[k] = 0;
-    const int j = k < n && ((lanes >> k) & 1u) ? rep[k] : k;
-    const glm::vec3 seg = o[k < n ? k : 0] - o[j < n ? j : 0];
-    const float len = glm::length(seg);
-    if (j != k && len > margin) valid[k] = -1, joined = k;
-    const glm::vec3 dir = valid[k] ? seg / len : glm::vec3(0, 0, 1);
-    const glm::vec3 org = o[j < n ? j : 0];
-    rays.org_x[k] = org.x, rays.org_y[k] = org.y, rays.org_z[k] = org.z;
-    rays.dir_x[k] = dir.x, rays.dir_y[k] = dir.y, rays.dir_z[k] = dir.z;
-    rays.tnear[k] = 0.0f, rays.tfar[k] = valid[k] ? len - margin : 1.0f;
-    rays.time[k] = 0.0f, rays.mask[k] = 0xFFFFFFFFu, rays.flags[k] = 0;
-  }
-  if (joined >= 0) {
+  if (joined) {
+    alignas(64) RTCRay16 rays;
+    alignas(64) int valid[16];
+    for (int k = 0; k < 16; ++k) {
+      valid[k] = (joined >> k) & 1u ? -1 : 0;
+      // Unused lanes: lane 0's origin, a unit ray (Debian's Embree asserts on garbage).
+      const glm::vec3 org = o[valid[k] ? rep[k] : 0];
+      const glm::vec3 seg = valid[k] ? o[k] - org : glm::vec3(0, 0, 1);
+      const float len = glm::length(seg);
+      rays.org_x[k] = org.x, rays.org_y[k] = org.y, rays.org_z[k] = org.z;
+      rays.dir_x[k] = seg.x / len, rays.dir_y[k] = seg.y / len, rays.dir_z[k] = seg.z / len;
+      rays.tnear[k] = 0.0f, rays.tfar[k] = valid[k] ? len - margin : 1.0f;
+      rays.time[k] = 0.0f, rays.mask[k] = 0xFFFFFFFFu, rays.flags[k] = 0;
+    }
     kernel_.occluded16(valid, rays, /*see_transparent=*/true, /*coherent=*/false);
     uint64_t refused = 0;
-    for (int k = 0; k < n; ++k)
-      if (valid[k] && !(rays.tfar[k] >= 0.0f)) rep[k] = k, ++refused;
+    for (uint32_t m = joined; m; m &= m - 1) {
+      const int k = __builtin_ctz(m);
+      if (!(rays.tfar[k] >= 0.0f)) rep[k] = k, ++refused;
+    }
     share_refused_ += refused;
   }
   for (uint32_t m = lanes; m; m &= m - 1) {
@@ -263,17 +263,25 @@ void PenumbraMesh::interpolate_group(int n, const SurfacePoint* const* sp, const
   // node not counted); a packet's lanes are any points' rays.
   glm::vec3 o[16];
   for (int k = 0; k < n; ++k) o[k] = offset_origin(sp[k]->p, sp[k]->ngf, sp[k]->scale);
-  // ray(k, dir, tfar, value) for each traced lane's segment to each of its
-  // candidates, in the candidates' order (hits within the node tolerance of
+  // Who shares whose segments (stream groups: nobody, their normals scatter).
+  int rep[16];
+  uint32_t members[16] = {};
+  share_rays(sp, o, trace, share && !stream ? float(kShareSegment * h) : 0.0f, margin, rep,
+             members);
+  // ray(k, who, dir, tfar, value) for each cluster's segment to each
+  // candidate of its traced lanes `who`, from its first lane k (alone: who
+  // is k's bit), in the candidates' order (hits within the node tolerance of
   // the node not counted; a segment shorter than that is no ray).
   auto for_each_segment = [&](auto&& ray) {
     for (const Candidate& c : cand)
-      for (uint32_t m = c.lanes & trace; m; m &= m - 1) {
-        const int k = __builtin_ctz(m);
+      for (uint32_t m = c.lanes & trace; m;) {
+        const int k = rep[__builtin_ctz(m)];
+        const uint32_t who = m & members[k];
+        m &= ~who;
         const glm::vec3 seg = c.x - o[k];
         const float len = glm::length(seg);
         if (!(len > margin)) continue;
-        ray(k, seg * (1.0f / len), len - margin, c.v);
+        ray(k, who, seg * (1.0f / len), len - margin, c.v);
       }
   };
   if (stream) {
@@ -283,7 +291,7 @@ void PenumbraMesh::interpolate_group(int n, const SurfacePoint* const* sp, const
       at[k] = int(stream->points.size());
       stream->points.push_back({e[k], T_own[k]});
     }
-    for_each_segment([&](int k, glm::vec3 dir, float tfar, float v) {
+    for_each_segment([&](int k, uint32_t, glm::vec3 dir, float tfar, float v) {
       RTCRay r;
       r.org_x = o[k].x, r.org_y = o[k].y, r.org_z = o[k].z, r.tnear = 0.0f;
       r.dir_x = dir.x, r.dir_y = dir.y, r.dir_z = dir.z, r.time = 0.0f;
@@ -293,9 +301,6 @@ void PenumbraMesh::interpolate_group(int n, const SurfacePoint* const* sp, const
     });
     return;
   }
-  int rep[16];
-  uint32_t members[16] = {};
-  share_rays(n, sp, o, trace, share ? float(kShareSegment * h) : 0.0f, margin, rep, members);
   alignas(64) RTCRay16 rays;
   alignas(64) int valid[16];
   float vals[16];
@@ -324,25 +329,17 @@ void PenumbraMesh::interpolate_group(int n, const SurfacePoint* const* sp, const
     tests += uint64_t(lanes);
     lanes = 0;
   };
-  for (const Candidate& c : cand)
-    for (uint32_t m = c.lanes & trace; m;) {
-      const int k = rep[__builtin_ctz(m)];
-      const uint32_t who = m & members[k];
-      m &= ~who;
-      const glm::vec3 seg = c.x - o[k];
-      const float len = glm::length(seg);
-      if (!(len > margin)) continue;
-      const glm::vec3 dir = seg * (1.0f / len);
-      const int j = lanes;
-      rays.org_x[j] = o[k].x, rays.org_y[j] = o[k].y, rays.org_z[j] = o[k].z;
-      rays.dir_x[j] = dir.x, rays.dir_y[j] = dir.y, rays.dir_z[j] = dir.z;
-      rays.tnear[j] = 0.0f, rays.tfar[j] = len - margin;
-      rays.time[j] = 0.0f, rays.mask[j] = 0xFFFFFFFFu, rays.flags[j] = 0;
-      valid[j] = -1;
-      vals[j] = c.v, owner[j] = who;
-      shared += uint64_t(__builtin_popcount(who) - 1);
-      if (++lanes == 16) flush();
-    }
+  for_each_segment([&](int k, uint32_t who, glm::vec3 dir, float tfar, float v) {
+    const int j = lanes;
+    rays.org_x[j] = o[k].x, rays.org_y[j] = o[k].y, rays.org_z[j] = o[k].z;
+    rays.dir_x[j] = dir.x, rays.dir_y[j] = dir.y, rays.dir_z[j] = dir.z;
+    rays.tnear[j] = 0.0f, rays.tfar[j] = tfar;
+    rays.time[j] = 0.0f, rays.mask[j] = 0xFFFFFFFFu, rays.flags[j] = 0;
+    valid[j] = -1;
+    vals[j] = v, owner[j] = who;
+    shared += uint64_t(__builtin_popcount(who) - 1);
+    if (++lanes == 16) flush();
+  });
   flush();
   rc.segment += tests;
   segment_tests_ += tests;
