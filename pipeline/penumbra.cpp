@@ -17,8 +17,13 @@ namespace {
 // 2 <= s / step < 4 (kSearch measured against the area reference:
 // docs/benchmarks.md, "The blocker search's radius").
 constexpr float kSearch = 0.35f, kSearchRatio = 2.0f;
-// Interpolation on the level with 2 <= r / step < 4.
-constexpr float kRatio = 2.0f;
+// Interpolation on the level with 1.6 <= r / step < 3.2 (measured against
+// the area reference with 2, 1.9, ..., 1.4: docs/benchmarks.md, "The ball's
+// level"; 1.6 holds 9-70 candidates in a half ball).
+constexpr float kRatio = 1.6f;
+// The radius (in base steps) where only transparent surfaces shadow P (no
+// opaque blocker gives a distance): a narrow penumbra on the finest level.
+constexpr float kTransparentRadius = 2.0f;
 // Below this radius (in base steps) the grid cannot show the penumbra.
 constexpr float kHardBelow = 0.75f;
 // Sample points of the light's disk for its mean cosine.
@@ -354,7 +359,7 @@ bool PenumbraMesh::prepare(const SurfacePoint& sp, int l, float T_ray, RayCounte
     e.visibility = 1.0f;
     return false;
   }
-  float r = kRatio * float(levels_[0].grid.h);  // no blocker: transparent shadows only
+  float r = kTransparentRadius * float(levels_[0].grid.h);
   if (e.blockers > 0) {
     e.tau = float(tau_sum / weight_sum);
     const float w = R * e.tau / std::max(d - e.tau, 0.05f * d);

@@ -22,7 +22,7 @@
 //                   the penumbra's half-width at P; r = kKernel * w, at most
 //                   kKernel * 8 R.
 //   interpolation   rule (2) with radius r on the level of step h_L with
-//                   2 <= r / h_L < 4 (the finest level below that; r < 0.75
+//                   1.6 <= r / h_L < 3.2 (the finest level below that; r < 0.75
 //                   of the finest step: P's own ray, a penumbra narrower than
 //                   the grid can show). Where every node of the ball holds one
 //                   value, that value, with no segment test (the mean of any
@@ -89,9 +89,10 @@ class PenumbraMesh final : public LightVisibility {
   // lie within about 18 degrees (of their mean, or of each other).
   static constexpr float kShareCos = 0.95f;
   // Points of one level within this many of its steps of each other share
-  // their segment rays (docs/benchmarks.md: the images move by 54-62 dB
-  // against each point's own rays, their PSNR against area by 0.02 dB).
-  static constexpr float kShareSegment = 0.5f;
+  // their segment rays (docs/benchmarks.md, "Shared work" and "The ball's
+  // level": against each point's own rays the images move by 46-49 dB,
+  // their PSNR against area by 0.03 dB).
+  static constexpr float kShareSegment = 1.0f;
 
   // `base`: the finest level's grid (step h / kFinest); `module` answers node
   // visibility (and blocker distances when it can).

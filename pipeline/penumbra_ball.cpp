@@ -17,6 +17,7 @@
 // stream call (incoherent rays: Embree regroups them; the same rays, so the
 // same answers).
 #include <algorithm>
+#include <array>
 #include <climits>
 #include <cmath>
 #include <glm/geometric.hpp>
@@ -51,17 +52,26 @@ struct PenumbraMesh::StreamRays {
   };
   std::vector<RTCRay> rays;
   std::vector<float> vals;
-  std::vector<int> owner;  // index into points
+  // Ray i serves the lanes who[i] of group owner[i] (a point and those that
+  // share its segments); groups[g][lane]: that lane's index in points.
+  std::vector<int> owner;
+  std::vector<uint32_t> who;
+  std::vector<std::array<int, 16>> groups;
   std::vector<Point> points;
-  void clear() { rays.clear(), vals.clear(), owner.clear(), points.clear(); }
+  void clear() {
+    rays.clear(), vals.clear(), owner.clear(), who.clear(), groups.clear(), points.clear();
+  }
 };
 
 void PenumbraMesh::trace_stream(StreamRays& s, RayCounters& rc) const {
   if (!s.rays.empty()) kernel_.occludedN(s.rays.data(), s.rays.size());
   for (size_t i = 0; i < s.rays.size(); ++i)
     if (s.rays[i].tfar >= 0.0f) {
-      StreamRays::Point& p = s.points[size_t(s.owner[i])];
-      p.sum += s.vals[i], ++p.hits;
+      const std::array<int, 16>& g = s.groups[size_t(s.owner[i])];
+      for (uint32_t m = s.who[i]; m; m &= m - 1) {
+        StreamRays::Point& p = s.points[size_t(g[size_t(__builtin_ctz(m))])];
+        p.sum += s.vals[i], ++p.hits;
+      }
     }
   rc.segment += s.rays.size();
   segment_tests_ += s.rays.size();
@@ -158,7 +168,7 @@ void PenumbraMesh::interpolate(int n, const SurfacePoint* const* sp, const float
   thread_local StreamRays stream;
   stream.clear();
   if (close) {
-    interpolate_group(n, sp, T_own, e, l, rc, ulo, uhi, &stream);
+    interpolate_group(n, sp, T_own, e, l, rc, ulo, uhi, &stream, share);
   } else {
     for (int k = 0; k < n; ++k)
       interpolate_group(1, &sp[k], &T_own[k], &e[k], l, rc, lo[k], hi[k], &stream);
@@ -263,11 +273,10 @@ void PenumbraMesh::interpolate_group(int n, const SurfacePoint* const* sp, const
   // node not counted); a packet's lanes are any points' rays.
   glm::vec3 o[16];
   for (int k = 0; k < n; ++k) o[k] = offset_origin(sp[k]->p, sp[k]->ngf, sp[k]->scale);
-  // Who shares whose segments (stream groups: nobody, their normals scatter).
+  // Who shares whose segments (in stream groups few: their normals scatter).
   int rep[16];
   uint32_t members[16] = {};
-  share_rays(sp, o, trace, share && !stream ? float(kShareSegment * h) : 0.0f, margin, rep,
-             members);
+  share_rays(sp, o, trace, share ? float(kShareSegment * h) : 0.0f, margin, rep, members);
   // ray(k, who, dir, tfar, value) for each cluster's segment to each
   // candidate of its traced lanes `who`, from its first lane k (alone: who
   // is k's bit), in the candidates' order (hits within the node tolerance of
@@ -285,20 +294,25 @@ void PenumbraMesh::interpolate_group(int n, const SurfacePoint* const* sp, const
       }
   };
   if (stream) {
-    int at[16];
+    std::array<int, 16> at{};
     for (uint32_t m = trace; m; m &= m - 1) {
       const int k = __builtin_ctz(m);
-      at[k] = int(stream->points.size());
+      at[size_t(k)] = int(stream->points.size());
       stream->points.push_back({e[k], T_own[k]});
     }
-    for_each_segment([&](int k, uint32_t, glm::vec3 dir, float tfar, float v) {
+    const int gi = int(stream->groups.size());
+    stream->groups.push_back(at);
+    uint64_t shared = 0;
+    for_each_segment([&](int k, uint32_t who, glm::vec3 dir, float tfar, float v) {
       RTCRay r;
       r.org_x = o[k].x, r.org_y = o[k].y, r.org_z = o[k].z, r.tnear = 0.0f;
       r.dir_x = dir.x, r.dir_y = dir.y, r.dir_z = dir.z, r.time = 0.0f;
       r.tfar = tfar, r.mask = 0xFFFFFFFFu, r.id = 0, r.flags = 0;
       stream->rays.push_back(r);
-      stream->vals.push_back(v), stream->owner.push_back(at[k]);
+      stream->vals.push_back(v), stream->owner.push_back(gi), stream->who.push_back(who);
+      shared += uint64_t(__builtin_popcount(who) - 1);
     });
+    segment_tests_shared_ += shared;
     return;
   }
   alignas(64) RTCRay16 rays;

@@ -257,7 +257,7 @@ TEST_CASE("penumbra: mirror hits batched breadth first equal the depth-first rec
   std::vector<uint8_t> need(16 * nl);
   std::vector<float> S(16 * nl, 0.0f);
   for (int k = 0; k < 16; ++k) {
-    sp[k].p = glm::vec3(2.5f, 0.4f + 0.05f * float(k % 4), 3.35f + 0.1f * float(k / 4));
+    sp[k].p = glm::vec3(2.5f, 0.4f + 0.05f * float(k % 4), 3.45f + 0.05f * float(k / 4));
     sp[k].ng = sp[k].ngf = sp[k].n = glm::vec3(-1, 0, 0);
     sp[k].scale = 6.0f, sp[k].object = 2;
     dir[k] = glm::normalize(glm::vec3(1.0f, -0.3f, 0.0f));
