@@ -36,10 +36,11 @@ constexpr double kGroupSpread = 2.0;
 // (foliage) traces its segment rays in one stream call, as the fixed mesh's
 // scattered blocks do (pipeline/lightmesh_method.h).
 constexpr float kStreamBelowCos = 0.7f;
-// Rows are found from each ball's chord in double with this slack (in
-// steps), then every node tested in float: no node the float test keeps is
-// left out of a row.
-constexpr double kRowSlack = 0.5;
+// Rows are found from each ball's chord in float, its radius grown by this
+// slack (in steps) plus kRowSlackRel of the point's coordinates (in steps:
+// the float test's rounding grows with them), then every node tested by the
+// float test: no node it keeps is left out of a row.
+constexpr double kRowSlack = 0.05, kRowSlackRel = 1e-5;
 
 }  // namespace
 
@@ -199,7 +200,8 @@ void PenumbraMesh::interpolate_group(int n, const SurfacePoint* const* sp, const
     const float r = e[k]->radius;
     b.r2[k] = r * r;
     // Capped at the lattice's size, as ball_box (the bounds must stay ints).
-    rh[k] = std::min(double(r) / h, cap) + kRowSlack;
+    const double far = std::max({std::fabs(p.p.x), std::fabs(p.p.y), std::fabs(p.p.z)}) + r;
+    rh[k] = std::min(double(r) / h, cap) + kRowSlack + kRowSlackRel * far / h;
   }
 
   // The candidates: nodes within r of a point and in front of its tangent
@@ -212,30 +214,19 @@ void PenumbraMesh::interpolate_group(int n, const SurfacePoint* const* sp, const
   thread_local std::vector<Candidate> cand;
   cand.clear();
   SetLanes set;
-  // Rows from one sphere that holds every ball (in steps): one chord per
-  // row; the nodes it adds fail the lanes' test.
-  glm::dvec3 ctr(0.0);
-  for (int k = 0; k < n; ++k) ctr += q[k];
-  ctr /= double(n);
-  double cr = 0;
-  for (int k = 0; k < n; ++k) cr = std::max(cr, glm::length(q[k] - ctr) + rh[k]);
-  // A slab's rows' chords at once (a vector loop; its square roots would
-  // otherwise stall the row loop one by one).
-  const int ny = hi.y - lo.y + 1;
-  thread_local std::vector<double> rx;
-  rx.resize(size_t(std::max(ny, 0)));
+  // Each row's x-range from the balls' chords (in steps, with the slack
+  // above: the float test below decides).
+  RowLanes rows;
+  for (int k = 0; k < 16; ++k) {
+    rows.qx[k] = k < n ? float(q[k].x) : 0.0f, rows.qy[k] = k < n ? float(q[k].y) : 0.0f;
+    rows.qz[k] = k < n ? float(q[k].z) : 0.0f, rows.rr[k] = k < n ? float(rh[k] * rh[k]) : -1.0f;
+  }
   for (int z = lo.z; z <= hi.z; ++z) {
-    const double dz = double(z) - ctr.z, ry2 = cr * cr - dz * dz;
-    if (ry2 < 0) continue;
-    for (int j = 0; j < ny; ++j) {
-      const double dy = double(lo.y + j) - ctr.y;
-      rx[size_t(j)] = std::sqrt(std::max(ry2 - dy * dy, -1.0));
-    }
+    if (!rows.slab(float(z))) continue;
     for (int y = lo.y; y <= hi.y; ++y) {
-      const double r_x = rx[size_t(y - lo.y)];
-      if (!(r_x >= 0)) continue;
-      const int x0 = std::max(int(std::ceil(ctr.x - r_x)) - 1, 0),
-                x1 = std::min(int(std::floor(ctr.x + r_x)) + 1, lv.grid.dims.x - 1);
+      float s0, s1;
+      if (!row_span(rows, float(y), s0, s1)) continue;
+      const int x0 = std::max(int(std::ceil(s0)), lo.x), x1 = std::min(int(std::floor(s1)), hi.x);
       if (x0 > x1) continue;
       const float Y = lv.y[size_t(y)], Z = lv.z[size_t(z)];
       b.row(Y, Z);

@@ -53,6 +53,65 @@ inline uint32_t ball_node_lanes(const BallLanes& b, float X, float margin) {
 }
 #endif
 
+// Up to 16 balls cut by the rows of a lattice (coordinates in steps):
+// centres q and squared radii rr (< 0: no ball). slab(z) keeps each ball's
+// squared radius left in the plane z; row_span gives the x-range, in steps,
+// that the balls cover on the row y of that plane (false: none).
+struct RowLanes {
+  alignas(64) float qx[16], qy[16], qz[16], rr[16];
+  alignas(64) float ry2[16];
+  bool slab(float z) {
+    float top = -1.0f;
+    for (int k = 0; k < 16; ++k) {
+      const float dz = z - qz[k];
+      ry2[k] = rr[k] - dz * dz;
+      top = ry2[k] > top ? ry2[k] : top;
+    }
+    return top >= 0.0f;
+  }
+};
+inline bool row_span_portable(const RowLanes& r, float y, float& x0, float& x1) {
+  float lo = 0.0f, hi = -1.0f;
+  bool any = false;
+  for (int k = 0; k < 16; ++k) {
+    const float dy = y - r.qy[k], rx2 = r.ry2[k] - dy * dy;
+    if (!(rx2 >= 0.0f)) continue;
+    const float rx = __builtin_sqrtf(rx2), a = r.qx[k] - rx, b = r.qx[k] + rx;
+    lo = any && lo < a ? lo : a, hi = any && hi > b ? hi : b, any = true;
+  }
+  x0 = lo, x1 = hi;
+  return any;
+}
+#if defined(__AVX512F__)
+// The least of 16 lanes. The zero-masked forms throughout: GCC 12 warns of
+// an uninitialised operand in the unmasked ones' own header.
+inline float reduce_min(__m512 v) {
+  const __mmask16 all = 0xFFFF;
+  v = _mm512_maskz_min_ps(all, v, _mm512_maskz_shuffle_f32x4(all, v, v, 0x4E));
+  v = _mm512_maskz_min_ps(all, v, _mm512_maskz_shuffle_f32x4(all, v, v, 0xB1));
+  v = _mm512_maskz_min_ps(all, v, _mm512_maskz_permute_ps(all, v, 0x4E));
+  v = _mm512_maskz_min_ps(all, v, _mm512_maskz_permute_ps(all, v, 0xB1));
+  return _mm512_cvtss_f32(v);
+}
+inline bool row_span(const RowLanes& r, float y, float& x0, float& x1) {
+  const __m512 dy = _mm512_sub_ps(_mm512_set1_ps(y), _mm512_load_ps(r.qy));
+  const __m512 rx2 = _mm512_sub_ps(_mm512_load_ps(r.ry2), _mm512_mul_ps(dy, dy));
+  const __mmask16 m = _mm512_cmp_ps_mask(rx2, _mm512_setzero_ps(), _CMP_GE_OQ);
+  if (!m) return false;
+  const __m512 rx = _mm512_maskz_sqrt_ps(m, rx2);
+  const __m512 qx = _mm512_load_ps(r.qx), inf = _mm512_set1_ps(__builtin_inff());
+  // Lanes without a chord: +inf to both minima.
+  x0 = reduce_min(_mm512_mask_blend_ps(m, inf, _mm512_sub_ps(qx, rx)));
+  x1 = -reduce_min(
+      _mm512_mask_blend_ps(m, inf, _mm512_sub_ps(_mm512_setzero_ps(), _mm512_add_ps(qx, rx))));
+  return true;
+}
+#else
+inline bool row_span(const RowLanes& r, float y, float& x0, float& x1) {
+  return row_span_portable(r, y, x0, x1);
+}
+#endif
+
 // Per lane, what the candidates found so far hold: the first one's value,
 // how many, and whether any differs from the first (bit k of `mixed`).
 struct SetLanes {

@@ -1,6 +1,7 @@
 // The vector loops of --penumbra light (pipeline/penumbra_lanes.h): the
 // version the build uses must give the same bits as the portable one, also
 // at ties, and both must match the definition evaluated node by node.
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <random>
@@ -140,4 +141,54 @@ TEST_CASE("penumbra lanes: the candidates' values per lane, vector and portable,
   REQUIRE(uniform_lanes > 1000);
   CHECK(mismatches == 0);
   CHECK(wrong == 0);
+}
+
+TEST_CASE("penumbra lanes: a row's span over 16 balls, vector and portable, as defined",
+          "[penumbra][candidates]") {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> u(0.0f, 1.0f);
+  long mismatches = 0, outside = 0, loose = 0, rows = 0, members = 0;
+  for (int round = 0; round < 500; ++round) {
+    RowLanes r;
+    for (int k = 0; k < 16; ++k) {
+      r.qx[k] = 40.0f + 8.0f * u(rng), r.qy[k] = 40.0f + 8.0f * u(rng);
+      r.qz[k] = 40.0f + 8.0f * u(rng);
+      const float rad = 0.5f + 4.5f * u(rng);
+      r.rr[k] = k % 7 == 6 ? -1.0f : rad * rad;
+    }
+    for (int z = 34; z <= 54; ++z) {
+      const bool slab = r.slab(float(z));
+      for (int y = 34; y <= 54; ++y) {
+        float a0 = 0, a1 = 0, p0 = 0, p1 = 0;
+        const bool a = row_span(r, float(y), a0, a1), p = row_span_portable(r, float(y), p0, p1);
+        mismatches += a != p || (a && (a0 != p0 || a1 != p1));
+        // The balls' chords on this row, in double.
+        double lo = INFINITY, hi = -INFINITY;
+        for (int k = 0; k < 16; ++k) {
+          const double dy = y - double(r.qy[k]), dz = z - double(r.qz[k]);
+          const double c2 = double(r.rr[k]) - dy * dy - dz * dz;
+          if (r.rr[k] < 0 || c2 < 0) continue;
+          lo = std::min(lo, r.qx[k] - std::sqrt(c2)), hi = std::max(hi, r.qx[k] + std::sqrt(c2));
+          for (int x = 30; x <= 60; ++x)
+            if ((x - double(r.qx[k])) * (x - double(r.qx[k])) < c2) {
+              ++members;
+              outside += !p || x < std::ceil(p0) || x > std::floor(p1);
+            }
+        }
+        rows += p;
+        // No chord: no span (and no slab without one); else the span is the chords'.
+        if (!(lo <= hi)) {
+          loose += p;
+          continue;
+        }
+        loose += !slab || !p || std::fabs(p0 - lo) > 1e-3 || std::fabs(p1 - hi) > 1e-3;
+      }
+    }
+  }
+  INFO("rows " << rows << ", members " << members);
+  REQUIRE(rows > 10000);
+  REQUIRE(members > 50000);
+  CHECK(mismatches == 0);
+  CHECK(outside == 0);
+  CHECK(loose == 0);
 }
