@@ -400,6 +400,57 @@ void PenumbraMesh::visibility_batch(const Tracer&, const SurfacePoint* sp, int n
   estimate_block(sp, n, need, S, rc, false, shared_work_);
 }
 
+void PenumbraMesh::share_searches(const SurfacePoint* sp, int n, int l, Search* found,
+                                  int* of) const {
+  const float near = kShareSpread * (kSearch * radius_[size_t(l)]);
+  // The points of cluster c (bit k of members[c]) pass if they lie within
+  // `near` of their centroid, their normals within kShareCos of their mean.
+  auto passes = [&](uint32_t members, glm::vec3& centre, glm::vec3& normal) {
+    centre = normal = glm::vec3(0.0f);
+    int m = 0;
+    for (uint32_t b = members; b; b &= b - 1, ++m) {
+      const int k = __builtin_ctz(b);
+      centre += sp[k].p, normal += sp[k].n;
+    }
+    centre /= float(m);
+    const float len = glm::length(normal);
+    normal = len > 0.0f ? normal / len : sp[__builtin_ctz(members)].n;
+    for (uint32_t b = members; b; b &= b - 1) {
+      const int k = __builtin_ctz(b);
+      if (glm::length(sp[k].p - centre) > near || glm::dot(sp[k].n, normal) < kShareCos)
+        return false;
+    }
+    return true;
+  };
+  glm::vec3 centre, normal;
+  const uint32_t all = (1u << n) - 1u;
+  if (passes(all, centre, normal)) {
+    found[0] = search(centre, normal, l);
+    std::fill(of, of + n, 0);
+    return;
+  }
+  // Greedy, in point order: a point joins the first cluster whose first
+  // point lies within `near` and faces within kShareCos of it.
+  int first[16], nc = 0;
+  uint32_t members[16] = {};
+  for (int k = 0; k < n; ++k) {
+    int c = 0;
+    for (; c < nc; ++c) {
+      const glm::vec3 d = sp[k].p - sp[first[c]].p;
+      if (glm::dot(d, d) <= near * near && glm::dot(sp[k].n, sp[first[c]].n) >= kShareCos) break;
+    }
+    if (c == nc) first[nc++] = k;
+    members[c] |= 1u << k;
+  }
+  int used = 0;
+  for (int c = 0; c < nc; ++c) {
+    if (__builtin_popcount(members[c]) < 2 || !passes(members[c], centre, normal)) continue;
+    found[used] = search(centre, normal, l);
+    for (uint32_t b = members[c]; b; b &= b - 1) of[__builtin_ctz(b)] = used;
+    ++used;
+  }
+}
+
 void PenumbraMesh::estimate_block(const SurfacePoint* sp, int n, const uint8_t* need, float* S,
                                   RayCounters& rc, bool block, bool share_work) const {
   const size_t nl = scene_.lights.size();
@@ -408,29 +459,16 @@ void PenumbraMesh::estimate_block(const SurfacePoint* sp, int n, const uint8_t* 
   // centroid: its points lie within a small part of the search radius of
   // each other, and the search's weights are smooth in the centre. (A batch
   // of secondary hits too: a flat mirror's reflections of one pixel block
-  // lie as close; scattered ones fail the test.)
-  glm::vec3 centre(0.0f), normal(0.0f);
-  float spread = INFINITY, bend = -1.0f;  // share_work off: no shared search
-  if (share_work && n > 1) {
-    for (int k = 0; k < n; ++k) centre += sp[k].p, normal += sp[k].n;
-    centre /= float(n);
-    const float nlen = glm::length(normal);
-    normal = nlen > 0.0f ? normal / nlen : sp[0].n;
-    spread = 0.0f, bend = 1.0f;
-    for (int k = 0; k < n; ++k) {
-      spread = std::max(spread, glm::length(sp[k].p - centre));
-      bend = std::min(bend, glm::dot(sp[k].n, normal));
-    }
-  }
+  // lie as close; scattered ones fail the test.) A block that fails as a
+  // whole (it spans a depth step, or lies far off where its pixels are wide
+  // apart) shares by clusters that pass the same test.
   for (size_t l = 0; l < nl; ++l) {
-    const float s = kSearch * radius_[l];
-    Search shared;
-    const bool share = spread <= kShareSpread * s && bend >= PenumbraMesh::kShareCos;
-    if (share) {
-      bool any = false;
-      for (int k = 0; k < n; ++k) any = any || need[size_t(k) * nl + l];
-      if (any && radius_[l] > 0.0f) shared = search(centre, normal, int(l));
-    }
+    Search found[16];
+    int of[16];  // point k's search: found[of[k]], -1: its own
+    std::fill(of, of + 16, -1);
+    bool any = false;
+    for (int k = 0; k < n; ++k) any = any || need[size_t(k) * nl + l];
+    if (share_work && n > 1 && any && radius_[l] > 0.0f) share_searches(sp, n, int(l), found, of);
     // Each point's radius and level first, then rule (2) for the points of
     // one level together: their balls overlap, so their candidate nodes are
     // found once and their segment rays go node by node, 16 to a packet.
@@ -441,8 +479,8 @@ void PenumbraMesh::estimate_block(const SurfacePoint* sp, int n, const uint8_t* 
     int todo[16], nt = 0;
     for (int k = 0; k < n; ++k) {
       const size_t i = size_t(k) * nl + l;
-      if (need[i] && prepare(sp[k], int(l), block ? S[i] : NAN, rc, share ? &shared : nullptr,
-                             est[k], T_own[k], cosine[k]))
+      if (need[i] && prepare(sp[k], int(l), block ? S[i] : NAN, rc,
+                             of[k] >= 0 ? &found[of[k]] : nullptr, est[k], T_own[k], cosine[k]))
         todo[nt++] = k;
     }
     while (nt > 0) {

@@ -15,7 +15,8 @@
 //                   shadow whose blocker lies in P's cone towards the light's
 //                   disk is a blocker of P at distance tau along the axis,
 //                   weighted (1 - |x - P|^2 / s^2)^2; P's own blocker weighs 1.
-//                   A pixel block on one smooth surface shares one search.
+//                   A pixel block on one smooth surface shares one search
+//                   (one that is not: its clusters that are).
 //                   No blocker, P's ray lit and every node searched lit:
 //                   S = 1 (no segment test).
 //   radius          w = R tau / (d - tau), tau the blockers' weighted mean:
@@ -217,6 +218,11 @@ class PenumbraMesh final : public LightVisibility {
   // nearby points; else every point as visibility().
   void estimate_block(const SurfacePoint* sp, int n, const uint8_t* need, float* S, RayCounters& rc,
                       bool block, bool share) const;
+  // The blocker searches that the points of a block (or batch) share for
+  // light l: found[of[k]] is point k's (of[k] = -1: its own). The whole
+  // block shares one where it lies on one smooth surface, else clusters that
+  // pass the same test.
+  void share_searches(const SurfacePoint* sp, int n, int light, Search* found, int* of) const;
   // mean_cosine of n <= 16 points at once (the same bits).
   void mean_cosines(const SurfacePoint* sp, int n, int light, float* out) const;
   float point_term(const SurfacePoint& sp, int light, RayCounters& rc) const;

@@ -5,6 +5,7 @@
 // determinism, bad input.
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <cstring>
@@ -282,6 +283,40 @@ TEST_CASE("penumbra: mirror hits batched breadth first equal the depth-first rec
   REQUIRE(reflected >= 10);
   REQUIRE(rc.reflection >= 32);
   CHECK(differ == 0);
+}
+
+TEST_CASE("penumbra: a block that lies in two places shares its blocker search by clusters",
+          "[penumbra]") {
+  // Eight floor points on the wall's shadow edge at x = 0.8 (z about 3.6)
+  // and eight at x = 3 (z about 5.25): the block as a whole spreads far over
+  // a tenth of the search radius (0.035 for R = 1), each group of eight lies
+  // within 0.013 of its first point.
+  TempDir d("penumbra_clusters");
+  const Rig rig(d, wall_scene(d, 1.0));
+  SurfacePoint sp[16];
+  for (int k = 0; k < 16; ++k) {
+    const double x = k < 8 ? 0.8 : 3.0, z = k < 8 ? 3.6 : 5.25;
+    sp[k] = Rig::floor_point(x + 0.004 * (k % 4), z + 0.004 * ((k / 4) % 2));
+  }
+  uint8_t need[16];
+  std::fill(need, need + 16, uint8_t(1));
+  float S[16], alone[16];
+  RayCounters rc;
+  const auto searches = [&] { return rig.mesh->stats()["blocker_searches"].get<uint64_t>(); };
+  const uint64_t before = searches();
+  rig.mesh->visibility_batch(*rig.tracer, sp, 16, 0, need, S, rc);
+  const uint64_t batch = searches() - before;
+  int penumbra = 0;
+  for (int k = 0; k < 16; ++k) {
+    rig.mesh->visibility(*rig.tracer, sp[k], 0, need, &alone[k], rc);
+    const PenumbraMesh::Estimate e = rig.mesh->estimate(sp[k], 0, rc);
+    INFO("point " << k << ": path " << int(e.path) << ", batch " << S[k] << ", alone " << alone[k]);
+    penumbra += e.path == PenumbraMesh::Path::Interpolated;
+    // A cluster's search, made at its centroid, moves S by little.
+    CHECK(std::fabs(S[k] - alone[k]) <= 0.02f);
+  }
+  REQUIRE(penumbra >= 12);
+  CHECK(batch == 2);  // one per cluster (each point's own: 16)
 }
 
 TEST_CASE("penumbra: nearby points share segment rays, never across a wall between them",
