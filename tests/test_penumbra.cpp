@@ -285,6 +285,46 @@ TEST_CASE("penumbra: mirror hits batched breadth first equal the depth-first rec
   CHECK(differ == 0);
 }
 
+TEST_CASE("penumbra: a group whose normals scatter shares segment rays in its stream call",
+          "[penumbra]") {
+  // Eight points 0.004 apart on the wall's shadow edge (x = 0.8, z about
+  // 3.6): four facing up, four with normals tilted 60 degrees either way
+  // about x (as leaves), so that the group's normals spread too far for
+  // packets and its rays go in one stream call. Points facing alike share.
+  TempDir d("penumbra_stream_share");
+  const Rig rig(d, wall_scene(d, 1.0));
+  SurfacePoint sp[8];
+  const float c = 0.5f, s = 0.8660254f;
+  for (int k = 0; k < 8; ++k) {
+    sp[k] = Rig::floor_point(0.8 + 0.004 * (k % 4), 3.6 + 0.004 * (k / 4));
+    if (k >= 4) sp[k].n = sp[k].ngf = sp[k].ng = glm::vec3(0.0f, c, k % 2 ? s : -s);
+  }
+  uint8_t need[8];
+  std::fill(need, need + 8, uint8_t(1));
+  float S[8], alone[8];
+  RayCounters rc;
+  const auto stat = [&](const char* key) { return rig.mesh->stats()[key].get<uint64_t>(); };
+  const uint64_t streamed0 = stat("segment_tests_in_streams"),
+                 shared0 = stat("segment_tests_shared");
+  rig.mesh->visibility_batch(*rig.tracer, sp, 8, 0, need, S, rc);
+  const uint64_t streamed = stat("segment_tests_in_streams") - streamed0,
+                 shared = stat("segment_tests_shared") - shared0;
+  int interpolated = 0;
+  for (int k = 0; k < 8; ++k) {
+    rig.mesh->visibility(*rig.tracer, sp[k], 0, need, &alone[k], rc);
+    const PenumbraMesh::Estimate e = rig.mesh->estimate(sp[k], 0, rc);
+    INFO("point " << k << ": path " << int(e.path) << ", batch " << S[k] << ", alone " << alone[k]);
+    interpolated += e.path == PenumbraMesh::Path::Interpolated;
+    // A shared segment moves S by little (a point that lost its share
+    // would fall back to its own ray's 0 or 1).
+    CHECK(std::fabs(S[k] - alone[k]) <= 0.02f);
+  }
+  CHECK(S[0] == alone[0]);  // the first point's rays are its own
+  REQUIRE(interpolated >= 6);
+  CHECK(streamed > 0);
+  CHECK(shared > 0);
+}
+
 TEST_CASE("penumbra: a block that lies in two places shares its blocker search by clusters",
           "[penumbra]") {
   // Eight floor points on the wall's shadow edge at x = 0.8 (z about 3.6)
