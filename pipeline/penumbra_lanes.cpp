@@ -50,6 +50,36 @@ uint64_t brick_node_mask(const BrickQuery& q) {
   }
   return m;
 }
+#elif defined(__AVX2__)
+uint64_t brick_node_mask(const BrickQuery& q) {
+  // One z-slice of 16 nodes (x fastest) as two halves of 8: y 0-1, then 2-3.
+  const __m256 X = _mm256_setr_ps(q.X[0], q.X[1], q.X[2], q.X[3], q.X[0], q.X[1], q.X[2], q.X[3]);
+  const __m256 dx = _mm256_sub_ps(X, _mm256_set1_ps(q.p[0]));
+  const __m256 nx = _mm256_set1_ps(q.n[0]), ny = _mm256_set1_ps(q.n[1]),
+               nz = _mm256_set1_ps(q.n[2]);
+  const __m256 s2 = _mm256_set1_ps(q.s2), eps = _mm256_set1_ps(q.eps);
+  __m256 xy2[2], nxy[2];
+  for (int h = 0; h < 2; ++h) {
+    const __m256 Y = _mm256_setr_ps(q.Y[2 * h], q.Y[2 * h], q.Y[2 * h], q.Y[2 * h], q.Y[2 * h + 1],
+                                    q.Y[2 * h + 1], q.Y[2 * h + 1], q.Y[2 * h + 1]);
+    const __m256 dy = _mm256_sub_ps(Y, _mm256_set1_ps(q.p[1]));
+    xy2[h] = _mm256_add_ps(_mm256_mul_ps(dx, dx), _mm256_mul_ps(dy, dy));
+    nxy[h] = _mm256_add_ps(_mm256_mul_ps(nx, dx), _mm256_mul_ps(ny, dy));
+  }
+  uint64_t m = 0;
+  for (int z = 0; z < 4; ++z) {
+    if (!((q.box >> (16 * z)) & 0xFFFFu)) continue;
+    const __m256 dz = _mm256_set1_ps(q.Z[z] - q.p[2]);
+    for (int h = 0; h < 2; ++h) {
+      const __m256 d2 = _mm256_add_ps(xy2[h], _mm256_mul_ps(dz, dz));
+      const __m256 s = _mm256_add_ps(nxy[h], _mm256_mul_ps(nz, dz));
+      const __m256 in =
+          _mm256_and_ps(_mm256_cmp_ps(d2, s2, _CMP_LT_OQ), _mm256_cmp_ps(s, eps, _CMP_GT_OQ));
+      m |= uint64_t(uint32_t(_mm256_movemask_ps(in))) << (16 * z + 8 * h);
+    }
+  }
+  return m & q.box;
+}
 #else
 uint64_t brick_node_mask(const BrickQuery& q) {
   return brick_node_mask_portable(q);

@@ -1,12 +1,13 @@
 // The vector loops of `--penumbra light` (pipeline/penumbra.h): which nodes
 // of a ball or a brick a point needs, for many nodes or points at once. Each
-// has an AVX-512 version (used where the build has it) beside the portable
-// one, with the same products and sums in the same order (the build has
-// -ffp-contract=off): both give the same bits (tests/test_penumbra_lanes.cpp).
+// has an AVX-512 version and an AVX2 one (two 8-lane halves; the build uses
+// the widest it has) beside the portable one, with the same products and
+// sums in the same order (the build has -ffp-contract=off): all give the same
+// bits (tests/test_penumbra_lanes.cpp, run by each build on its own kind).
 #pragma once
 #include <cstdint>
 
-#if defined(__AVX512F__)
+#if defined(__AVX512F__) || defined(__AVX2__)
 #include <immintrin.h>
 #endif
 
@@ -46,6 +47,21 @@ inline uint32_t ball_node_lanes(const BallLanes& b, float X, float margin) {
   const __m512 s = _mm512_add_ps(_mm512_mul_ps(_mm512_load_ps(b.nx), fx), _mm512_load_ps(b.nyz));
   const __mmask16 in = _mm512_cmp_ps_mask(d2, _mm512_load_ps(b.r2), _CMP_LT_OQ);
   return uint32_t(_mm512_mask_cmp_ps_mask(in, s, _mm512_set1_ps(margin), _CMP_GT_OQ));
+}
+#elif defined(__AVX2__)
+inline uint32_t ball_node_lanes(const BallLanes& b, float X, float margin) {
+  const __m256 x = _mm256_set1_ps(X), mg = _mm256_set1_ps(margin);
+  uint32_t m = 0;
+  for (int h = 0; h < 16; h += 8) {
+    const __m256 fx = _mm256_sub_ps(x, _mm256_load_ps(b.px + h));
+    const __m256 d2 = _mm256_add_ps(_mm256_mul_ps(fx, fx), _mm256_load_ps(b.yz2 + h));
+    const __m256 s =
+        _mm256_add_ps(_mm256_mul_ps(_mm256_load_ps(b.nx + h), fx), _mm256_load_ps(b.nyz + h));
+    const __m256 in = _mm256_and_ps(_mm256_cmp_ps(d2, _mm256_load_ps(b.r2 + h), _CMP_LT_OQ),
+                                    _mm256_cmp_ps(s, mg, _CMP_GT_OQ));
+    m |= uint32_t(_mm256_movemask_ps(in)) << h;
+  }
+  return m;
 }
 #else
 inline uint32_t ball_node_lanes(const BallLanes& b, float X, float margin) {
@@ -106,6 +122,34 @@ inline bool row_span(const RowLanes& r, float y, float& x0, float& x1) {
       _mm512_mask_blend_ps(m, inf, _mm512_sub_ps(_mm512_setzero_ps(), _mm512_add_ps(qx, rx))));
   return true;
 }
+#elif defined(__AVX2__)
+// The least of 8 lanes.
+inline float reduce_min(__m256 v) {
+  __m128 b = _mm_min_ps(_mm256_castps256_ps128(v), _mm256_extractf128_ps(v, 1));
+  b = _mm_min_ps(b, _mm_movehl_ps(b, b));
+  b = _mm_min_ss(b, _mm_shuffle_ps(b, b, 1));
+  return _mm_cvtss_f32(b);
+}
+inline bool row_span(const RowLanes& r, float y, float& x0, float& x1) {
+  const __m256 Y = _mm256_set1_ps(y), zero = _mm256_setzero_ps(),
+               inf = _mm256_set1_ps(__builtin_inff());
+  __m256 lo = inf, nhi = inf;
+  int any = 0;
+  for (int h = 0; h < 16; h += 8) {
+    const __m256 dy = _mm256_sub_ps(Y, _mm256_load_ps(r.qy + h));
+    const __m256 rx2 = _mm256_sub_ps(_mm256_load_ps(r.ry2 + h), _mm256_mul_ps(dy, dy));
+    const __m256 in = _mm256_cmp_ps(rx2, zero, _CMP_GE_OQ);
+    any |= _mm256_movemask_ps(in);
+    const __m256 rx = _mm256_sqrt_ps(_mm256_and_ps(rx2, in));  // 0 where no chord
+    const __m256 qx = _mm256_load_ps(r.qx + h);
+    // Lanes without a chord: +inf to both minima.
+    lo = _mm256_min_ps(lo, _mm256_blendv_ps(inf, _mm256_sub_ps(qx, rx), in));
+    nhi = _mm256_min_ps(nhi, _mm256_blendv_ps(inf, _mm256_sub_ps(zero, _mm256_add_ps(qx, rx)), in));
+  }
+  if (!any) return false;
+  x0 = reduce_min(lo), x1 = -reduce_min(nhi);
+  return true;
+}
 #else
 inline bool row_span(const RowLanes& r, float y, float& x0, float& x1) {
   return row_span_portable(r, y, x0, x1);
@@ -139,6 +183,29 @@ inline void note_candidate(SetLanes& s, uint32_t m, float v) {
   _mm512_store_ps(s.first, _mm512_mask_mov_ps(first, __mmask16(m & ~s.seen), V));
   const __m512i c = _mm512_load_si512(s.count);
   _mm512_store_si512(s.count, _mm512_mask_add_epi32(c, __mmask16(m), c, _mm512_set1_epi32(1)));
+  s.seen |= m;
+}
+#elif defined(__AVX2__)
+// Lanes of an 8-bit mask as all-ones or zero 32-bit lanes.
+inline __m256i lane_mask8(uint32_t bits) {
+  const __m256i bit = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
+  return _mm256_cmpeq_epi32(_mm256_and_si256(_mm256_set1_epi32(int(bits)), bit), bit);
+}
+inline void note_candidate(SetLanes& s, uint32_t m, float v) {
+  const __m256 V = _mm256_set1_ps(v);
+  for (int h = 0; h < 16; h += 8) {
+    const uint32_t mh = (m >> h) & 0xFFu, seen = (s.seen >> h) & 0xFFu;
+    if (!mh) continue;
+    const __m256 first = _mm256_load_ps(s.first + h);
+    const uint32_t differ = uint32_t(_mm256_movemask_ps(_mm256_cmp_ps(first, V, _CMP_NEQ_UQ)));
+    s.mixed |= (differ & mh & seen) << h;
+    _mm256_store_ps(s.first + h,
+                    _mm256_blendv_ps(first, V, _mm256_castsi256_ps(lane_mask8(mh & ~seen))));
+    const __m256i c = _mm256_load_si256(reinterpret_cast<const __m256i*>(s.count + h));
+    // The mask's lanes are -1: subtracting them counts one.
+    _mm256_store_si256(reinterpret_cast<__m256i*>(s.count + h),
+                       _mm256_sub_epi32(c, lane_mask8(mh)));
+  }
   s.seen |= m;
 }
 #else
