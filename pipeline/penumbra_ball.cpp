@@ -186,22 +186,26 @@ void PenumbraMesh::interpolate_group(int n, const SurfacePoint* const* sp, const
   const float margin = 1e-4f * float(h);
   const double cap = double(lv.grid.dims.x + lv.grid.dims.y + lv.grid.dims.z);
 
-  // The points as lanes; lanes past n hold no node (r2 < 0).
+  // The points as lanes; lanes past n hold no node (r2 < 0). `rows` finds
+  // each row's x-range from the balls' chords, in steps, the radii grown by
+  // the slack above (the float test below decides).
   BallLanes b;
-  glm::dvec3 q[16];
-  double rh[16];
+  RowLanes rows;
   for (int k = 0; k < 16; ++k) {
     const SurfacePoint& p = *sp[k < n ? k : 0];
     b.px[k] = p.p.x, b.py[k] = p.p.y, b.pz[k] = p.p.z;
     b.nx[k] = p.n.x, b.ny[k] = p.n.y, b.nz[k] = p.n.z;
     b.r2[k] = -1.0f;
+    rows.qx[k] = rows.qy[k] = rows.qz[k] = 0.0f, rows.rr[k] = -1.0f;
     if (k >= n) continue;
-    q[k] = (glm::dvec3(p.p) - lv.grid.origin) / h;
+    const glm::dvec3 q = (glm::dvec3(p.p) - lv.grid.origin) / h;
     const float r = e[k]->radius;
     b.r2[k] = r * r;
     // Capped at the lattice's size, as ball_box (the bounds must stay ints).
     const double far = std::max({std::fabs(p.p.x), std::fabs(p.p.y), std::fabs(p.p.z)}) + r;
-    rh[k] = std::min(double(r) / h, cap) + kRowSlack + kRowSlackRel * far / h;
+    const double rh = std::min(double(r) / h, cap) + kRowSlack + kRowSlackRel * far / h;
+    rows.qx[k] = float(q.x), rows.qy[k] = float(q.y), rows.qz[k] = float(q.z);
+    rows.rr[k] = float(rh * rh);
   }
 
   // The candidates: nodes within r of a point and in front of its tangent
@@ -214,13 +218,6 @@ void PenumbraMesh::interpolate_group(int n, const SurfacePoint* const* sp, const
   thread_local std::vector<Candidate> cand;
   cand.clear();
   SetLanes set;
-  // Each row's x-range from the balls' chords (in steps, with the slack
-  // above: the float test below decides).
-  RowLanes rows;
-  for (int k = 0; k < 16; ++k) {
-    rows.qx[k] = k < n ? float(q[k].x) : 0.0f, rows.qy[k] = k < n ? float(q[k].y) : 0.0f;
-    rows.qz[k] = k < n ? float(q[k].z) : 0.0f, rows.rr[k] = k < n ? float(rh[k] * rh[k]) : -1.0f;
-  }
   for (int z = lo.z; z <= hi.z; ++z) {
     if (!rows.slab(float(z))) continue;
     for (int y = lo.y; y <= hi.y; ++y) {
