@@ -145,6 +145,24 @@ Profile profile(F&& S, double x, double z0, double z1, int n) {
   return p;
 }
 
+// Each of n points alone (visibility(): its own search and rays) against its
+// S from a batch: within `tol` of it, each point's comparison reported;
+// `alone` gets the points' own S. Returns how many interpolate alone.
+int check_batch_against_alone(const Rig& rig, const SurfacePoint* sp, int n, const float* S,
+                              float tol, float* alone) {
+  RayCounters rc;
+  const uint8_t need[1] = {1};
+  int interpolated = 0;
+  for (int k = 0; k < n; ++k) {
+    rig.mesh->visibility(*rig.tracer, sp[k], 0, need, &alone[k], rc);
+    const PenumbraMesh::Estimate e = rig.mesh->estimate(sp[k], 0, rc);
+    INFO("point " << k << ": path " << int(e.path) << ", batch " << S[k] << ", alone " << alone[k]);
+    interpolated += e.path == PenumbraMesh::Path::Interpolated;
+    CHECK(std::fabs(S[k] - alone[k]) <= tol);
+  }
+  return interpolated;
+}
+
 }  // namespace
 
 TEST_CASE("penumbra: fixed is the default, and the key 'fixed' changes nothing", "[penumbra]") {
@@ -309,16 +327,9 @@ TEST_CASE("penumbra: a group whose normals scatter shares segment rays in its st
   rig.mesh->visibility_batch(*rig.tracer, sp, 8, 0, need, S, rc);
   const uint64_t streamed = stat("segment_tests_in_streams") - streamed0,
                  shared = stat("segment_tests_shared") - shared0;
-  int interpolated = 0;
-  for (int k = 0; k < 8; ++k) {
-    rig.mesh->visibility(*rig.tracer, sp[k], 0, need, &alone[k], rc);
-    const PenumbraMesh::Estimate e = rig.mesh->estimate(sp[k], 0, rc);
-    INFO("point " << k << ": path " << int(e.path) << ", batch " << S[k] << ", alone " << alone[k]);
-    interpolated += e.path == PenumbraMesh::Path::Interpolated;
-    // A shared segment moves S by little (a point that lost its share
-    // would fall back to its own ray's 0 or 1).
-    CHECK(std::fabs(S[k] - alone[k]) <= 0.02f);
-  }
+  // A shared segment moves S by little (a point that lost its share would
+  // fall back to its own ray's 0 or 1).
+  const int interpolated = check_batch_against_alone(rig, sp, 8, S, 0.02f, alone);
   CHECK(S[0] == alone[0]);  // the first point's rays are its own
   REQUIRE(interpolated >= 6);
   CHECK(streamed > 0);
@@ -346,15 +357,8 @@ TEST_CASE("penumbra: a block that lies in two places shares its blocker search b
   const uint64_t before = searches();
   rig.mesh->visibility_batch(*rig.tracer, sp, 16, 0, need, S, rc);
   const uint64_t batch = searches() - before;
-  int penumbra = 0;
-  for (int k = 0; k < 16; ++k) {
-    rig.mesh->visibility(*rig.tracer, sp[k], 0, need, &alone[k], rc);
-    const PenumbraMesh::Estimate e = rig.mesh->estimate(sp[k], 0, rc);
-    INFO("point " << k << ": path " << int(e.path) << ", batch " << S[k] << ", alone " << alone[k]);
-    penumbra += e.path == PenumbraMesh::Path::Interpolated;
-    // A cluster's search, made at its centroid, moves S by little.
-    CHECK(std::fabs(S[k] - alone[k]) <= 0.02f);
-  }
+  // A cluster's search, made at its centroid, moves S by little.
+  const int penumbra = check_batch_against_alone(rig, sp, 16, S, 0.02f, alone);
   REQUIRE(penumbra >= 12);
   CHECK(batch == 2);  // one per cluster (each point's own: 16)
 }
