@@ -176,6 +176,18 @@ TEST_CASE("cli: lmm bench --quick writes every output", "[bench][cli]") {
     }
     ++rows;
     methods.insert(method);
+    // rt rendered before each repetition of every other row: with one
+    // repetition, the ratio is this row's time over that rt's.
+    if (method == "rt") {
+      REQUIRE(col(row, "rt_beside_s").empty());
+      REQUIRE(col(row, "over_rt_beside_ratio").empty());
+    } else {
+      INFO(method);
+      REQUIRE(std::stod(col(row, "rt_beside_s")) > 0.0);
+      REQUIRE(std::stod(col(row, "over_rt_beside_ratio")) ==
+              Approx(std::stod(col(row, "total_s")) / std::stod(col(row, "rt_beside_s")))
+                  .epsilon(1e-4));
+    }
     if (method.rfind("area:", 0) == 0) {
       REQUIRE(method == "area:" + col(row, "light_samples"));
       REQUIRE(col(row, "h").empty());

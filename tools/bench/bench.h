@@ -59,6 +59,10 @@ struct Options {
   bool equal_time = true;                            // an area run at each LMM row's cost
   bool check_reference = false;  // also render area:4N and report the reference's error
   int repeat = 1;
+  // Each repetition of a row other than rt renders rt just before it, so that
+  // the row's time / RT is a ratio of two times taken a moment apart (the
+  // host's speed moves by a quarter between rows; false: --no-rt-beside).
+  bool rt_beside = true;
   int threads = 0;                   // 0: all cores
   double heat_scale = 32.0 / 255.0;  // error shown white in the heat maps
   int thumb = 512;                   // longest side of the pictures in the report; 0: full size
@@ -103,10 +107,11 @@ struct Run {
   int size = 0;
   double h = 0, r_over_h = 0;  // 0 for rt
   std::string method, module;
-  int samples = 0;               // area runs: light samples
-  std::string equal_time_of;     // an area run sized to cost the same as this lmm row's method
-  std::vector<double> total_s;   // per repetition: sum of the render's stages
-  std::vector<double> render_s;  // per repetition: first ray to last pixel
+  int samples = 0;                  // area runs: light samples
+  std::string equal_time_of;        // an area run sized to cost the same as this lmm row's method
+  std::vector<double> total_s;      // per repetition: sum of the render's stages
+  std::vector<double> render_s;     // per repetition: first ray to last pixel
+  std::vector<double> rt_beside_s;  // per repetition: rt's total_s just before it (rt_beside)
   std::vector<std::pair<std::string, std::vector<double>>> stages;  // per repetition
   RenderStats stats;  // of the first repetition (rays, light-mesh counters)
   // lmm runs, per repetition: the fill and shade stages' Embree queries
@@ -126,6 +131,10 @@ struct Run {
   double min_total() const;
   double max_total() const;
   double median_stage(const std::string& name) const;  // -1 when absent
+  // The median over the repetitions of total_s / rt_beside_s (-1 without
+  // rt_beside_s); over_rt(rt_row) falls back to the rt row's median.
+  double median_over_rt_beside() const;
+  double over_rt(const Run* rt_row) const;
 };
 
 double median(std::vector<double> v);

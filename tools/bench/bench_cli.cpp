@@ -55,6 +55,10 @@ CLI::App* add_subcommand(CLI::App& app, Options& o) {
   b->add_option("--repeat", o.repeat, "Repetitions of each run (median and min..max reported)")
       ->check(CLI::Range(1, 100))
       ->capture_default_str();
+  b->add_flag("!--no-rt-beside", o.rt_beside,
+              "Render rt before each repetition of every other row and report time / RT as "
+              "the median of those pairs' ratios (the default); with this flag, over the rt "
+              "row's median instead");
   b->add_option("--threads", o.threads, "Worker threads (default: all cores)")
       ->check(CLI::Range(1, 1024));
   b->add_option("--heat-scale", o.heat_scale,

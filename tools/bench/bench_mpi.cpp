@@ -89,7 +89,7 @@ Image get_image(In& in) {
 // One repetition's Run (render_run with repeat 1); `first`: with its
 // statistics and node disagreement (the row's come from its first).
 void put_run(Out& o, const Run& r, bool first) {
-  o.dbl(r.total_s), o.dbl(r.render_s);
+  o.dbl(r.total_s), o.dbl(r.render_s), o.dbl(r.rt_beside_s);
   o.pod(uint64_t(r.stages.size()));
   for (const auto& [name, v] : r.stages) o.str(name), o.dbl(v);
   o.dbl(r.fill_embree_s), o.dbl(r.shade_embree_s), o.dbl(r.fill_ratio), o.dbl(r.shade_ratio);
@@ -109,7 +109,7 @@ void put_run(Out& o, const Run& r, bool first) {
 }
 // Adds one repetition to `r` (the row's first fills it).
 void get_run(In& in, Run& r) {
-  for (std::vector<double>* v : {&r.total_s, &r.render_s}) {
+  for (std::vector<double>* v : {&r.total_s, &r.render_s, &r.rt_beside_s}) {
     const std::vector<double> x = in.dbl();
     v->insert(v->end(), x.begin(), x.end());
   }

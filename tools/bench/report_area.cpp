@@ -42,9 +42,9 @@ std::string radii(const std::vector<Run>& runs) {
 
 std::vector<Table> area_tables(const Report& rep) {
   std::vector<Table> out;
-  std::map<std::pair<std::string, int>, double> rt_time;
+  std::map<std::pair<std::string, int>, const Run*> rt_row;
   for (const Run& r : rep.runs)
-    if (r.method == "rt") rt_time[{r.scene, r.size}] = r.median_total();
+    if (r.method == "rt") rt_row[{r.scene, r.size}] = &r;
 
   Table a;
   a.title = "Against the area-light reference";
@@ -52,7 +52,9 @@ std::vector<Table> area_tables(const Report& rep) {
       "Each point light as a sphere of its scene radius (light radii: {}), rendered by method "
       "area with {} samples per light and shading point: the soft shadows a light of that "
       "size casts. RMSE and PSNR against it, 0–1 scale of linear radiance; time = median of "
-      "the sum of the render's stages, and over RT's of the same scene and size. area:N = "
+      "the sum of the render's stages; time / RT = the median over the repetitions of "
+      "that time over RT's rendered just before it, the same scene and size (with "
+      "--no-rt-beside: over the RT row's median). area:N = "
       "method area with N samples; rows marked \"equal time\" are sized to cost what the named "
       "lmm row costs (table below).",
       radii(rep.runs), rep.opt.reference_samples);
@@ -60,14 +62,13 @@ std::vector<Table> area_tables(const Report& rep) {
               "time / RT", "RMSE vs area", "PSNR vs area"};
   for (const Run& r : rep.runs) {
     const bool lmm = !r.module.empty();
-    const double t = rt_time.count({r.scene, r.size}) ? rt_time[{r.scene, r.size}] : 0.0;
+    const double t = r.over_rt(rt_row[{r.scene, r.size}]);
     std::string method = r.method;
     if (!r.equal_time_of.empty()) method += " (equal time of " + r.equal_time_of + ")";
     a.rows.push_back({r.scene, fmt::format("{}²", r.size), config(r, lmm),
                       lmm ? fmt::format("{:g}", r.r_over_h) : "", method,
                       fmt::format("{:.3f}", r.median_total()),
-                      t > 0 ? fmt::format("{:.2f}", r.median_total() / t) : "—", rmse(r.vs_area),
-                      psnr(r.vs_area)});
+                      t > 0 ? fmt::format("{:.2f}", t) : "—", rmse(r.vs_area), psnr(r.vs_area)});
   }
   out.push_back(a);
 

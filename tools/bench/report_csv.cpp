@@ -44,7 +44,7 @@ const char* const kCsvHeader =
     "embree_max_abs,embree_frac_over_1_255,node_samples,node_differ,node_disagree,rt_rmse,"
     "rt_psnr,rt_max_abs,rt_frac_over_1_255,leak,leak_pixels,leak_domain,leak_3d,leak_3d_pixels,"
     "fill_embree_s,shade_embree_s,fill_ratio,shade_ratio,times_s,light_samples,rmse_vs_area,"
-    "psnr_vs_area,equal_time_of,segment_tests_answered";
+    "psnr_vs_area,equal_time_of,segment_tests_answered,rt_beside_s,over_rt_beside_ratio";
 
 void write_csv(const Report& rep, const std::filesystem::path& file) {
   std::ostringstream out;
@@ -105,6 +105,11 @@ void write_csv(const Report& rep, const std::filesystem::path& file) {
     c.push_back(r.equal_time_of);
     // Last, so that readers of the older columns by position keep working.
     c.push_back(lmm ? std::to_string(lm_u64(r, "segment_tests_answered_by_one_value")) : "");
+    // rt rendered before each repetition (Options::rt_beside): its median,
+    // and the median of the repetitions' time / that rt's.
+    c.push_back(r.rt_beside_s.empty() ? "" : num(median(r.rt_beside_s)));
+    const double beside = r.median_over_rt_beside();
+    c.push_back(beside > 0 ? num(beside) : "");
     for (size_t i = 0; i < c.size(); ++i) out << (i ? "," : "") << c[i];
     out << "\n";
   }

@@ -44,9 +44,9 @@ std::string quote(const std::filesystem::path& p) {
 }  // namespace
 
 bool write_plot(const Report& rep, const std::filesystem::path& dir) {
-  std::map<std::pair<std::string, int>, double> rt_time;
+  std::map<std::pair<std::string, int>, const Run*> rt_row;
   for (const Run& r : rep.runs)
-    if (r.method == "rt") rt_time[{r.scene, r.size}] = r.median_total();
+    if (r.method == "rt") rt_row[{r.scene, r.size}] = &r;
   // One block per (method, scene): colour by method, symbol by scene.
   std::vector<std::string> methods, scenes = rep.opt.scenes;
   for (const Method& m : rep.plan.methods) methods.push_back(m.name);
@@ -60,10 +60,10 @@ bool write_plot(const Report& rep, const std::filesystem::path& dir) {
         if (r.method != methods[mi] || r.scene != scenes[si] || !r.vs_rt ||
             !r.equal_time_of.empty())
           continue;
-        const double t = rt_time[{r.scene, r.size}];
-        if (t <= 0) continue;
+        const double over_rt = r.over_rt(rt_row[{r.scene, r.size}]);
+        if (over_rt <= 0) continue;
         const double nan = std::nan("");
-        const Point p{r.median_total() / t, r.vs_rt->rmse, r.leak ? r.leak->share : nan,
+        const Point p{over_rt, r.vs_rt->rmse, r.leak ? r.leak->share : nan,
                       r.vs_area ? r.vs_area->rmse : nan};
         all.push_back(p);
         auto v = [](double x) {

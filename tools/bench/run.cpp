@@ -93,7 +93,20 @@ Run render_run(Scene& scene, const std::string& scene_name, const Method& m, dou
   // Each repetition of an lmm run also replays its fill and shade stages'
   // Embree queries alone, after the timed stages (replay.h).
   ro.after_render = replay_stages(!m.module.empty(), !m.module.empty());
+  const bool beside = o.rt_beside && m.name != "rt";
+  RenderSettings rt_settings = scene.render;
+  rt_settings.method = "rt";
+  RenderOptions rt_ro;
+  rt_ro.threads = o.threads;
   for (int i = 0; i < o.repeat; ++i) {
+    if (beside) {
+      std::swap(scene.render, rt_settings);
+      const RenderResult rt = render(scene, rt_ro);
+      std::swap(scene.render, rt_settings);
+      double total = 0;
+      for (const auto& st : rt.stats.stages) total += st.second;
+      run.rt_beside_s.push_back(total);
+    }
     reset_peak_rss();
     RenderResult r = render(scene, ro);
     for (const char* key : {"fill_replay", "shade_replay"}) {
@@ -145,6 +158,7 @@ void print_progress(Progress& p, const Run& r) {
   if (!r.module.empty()) line += fmt::format("h={:g} r/h={:g} ", r.h, r.r_over_h);
   line += fmt::format("{}: {:.3f} s", r.method, r.median_total());
   if (r.total_s.size() > 1) line += fmt::format(" ({:.3f}..{:.3f})", r.min_total(), r.max_total());
+  if (!r.rt_beside_s.empty()) line += fmt::format(", {:.2f}x rt beside", r.median_over_rt_beside());
   if (r.vs_rt && !r.module.empty()) line += fmt::format(", rmse vs rt {:.4g}", r.vs_rt->rmse);
   if (r.vs_area) line += fmt::format(", rmse vs area ref {:.4g}", r.vs_area->rmse);
   if (!r.equal_time_of.empty()) line += fmt::format(" (equal time of {})", r.equal_time_of);
@@ -228,6 +242,18 @@ double Run::min_total() const {
 }
 double Run::max_total() const {
   return *std::max_element(total_s.begin(), total_s.end());
+}
+double Run::median_over_rt_beside() const {
+  if (rt_beside_s.empty() || rt_beside_s.size() != total_s.size()) return -1.0;
+  std::vector<double> q;
+  for (size_t i = 0; i < total_s.size(); ++i) q.push_back(total_s[i] / rt_beside_s[i]);
+  return median(q);
+}
+double Run::over_rt(const Run* rt_row) const {
+  if (method == "rt") return 1.0;
+  const double beside = median_over_rt_beside();
+  if (beside > 0) return beside;
+  return rt_row && rt_row->median_total() > 0 ? median_total() / rt_row->median_total() : -1.0;
 }
 double Run::median_stage(const std::string& name) const {
   for (const auto& [n, v] : stages)
