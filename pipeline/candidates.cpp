@@ -3,7 +3,7 @@
 
 #include <algorithm>
 
-#if defined(__AVX512F__)
+#if defined(__AVX512F__) || defined(__AVX2__)
 #include <immintrin.h>
 #endif
 
@@ -104,6 +104,67 @@ void masks_avx512(const CandidateLanes& c, int K, double q2, double on_plane, ui
     }
   }
 }
+#elif defined(__AVX2__)
+// Four 4-lane quarters (AVX2 machines: Zen 3 and older); the same IEEE
+// operations in the same order as the portable loop (-ffp-contract=off),
+// comparisons with the same predicates as the AVX-512 version.
+void masks_avx2(const CandidateLanes& c, int K, double q2, double on_plane, uint16_t* pass) {
+  const __m256d Q2 = _mm256_set1_pd(q2), ON = _mm256_set1_pd(on_plane);
+  __m256d FX[4], FY[4], FZ[4], NX[4], NY[4], NZ[4], LOX[4], HIX[4], LOY[4], HIY[4], LOZ[4], HIZ[4];
+  for (int h = 0; h < 4; ++h) {
+    FX[h] = _mm256_load_pd(c.fx + 4 * h), FY[h] = _mm256_load_pd(c.fy + 4 * h);
+    FZ[h] = _mm256_load_pd(c.fz + 4 * h), NX[h] = _mm256_load_pd(c.nx + 4 * h);
+    NY[h] = _mm256_load_pd(c.ny + 4 * h), NZ[h] = _mm256_load_pd(c.nz + 4 * h);
+    LOX[h] = _mm256_load_pd(c.lox + 4 * h), HIX[h] = _mm256_load_pd(c.hix + 4 * h);
+    LOY[h] = _mm256_load_pd(c.loy + 4 * h), HIY[h] = _mm256_load_pd(c.hiy + 4 * h);
+    LOZ[h] = _mm256_load_pd(c.loz + 4 * h), HIZ[h] = _mm256_load_pd(c.hiz + 4 * h);
+  }
+  for (int dz = 0; dz < K; ++dz) {
+    const __m256d D = _mm256_set1_pd(double(dz));
+    __m256d TZ[4], SZ[4], OKZ[4];
+    int any_z = 0;
+    for (int h = 0; h < 4; ++h) {
+      const __m256d e = _mm256_sub_pd(D, FZ[h]);
+      TZ[h] = _mm256_mul_pd(e, e), SZ[h] = _mm256_mul_pd(NZ[h], e);
+      OKZ[h] = _mm256_and_pd(
+          _mm256_and_pd(_mm256_cmp_pd(TZ[h], Q2, _CMP_LT_OQ), _mm256_cmp_pd(D, LOZ[h], _CMP_GE_OQ)),
+          _mm256_cmp_pd(D, HIZ[h], _CMP_LE_OQ));
+      any_z |= _mm256_movemask_pd(OKZ[h]);
+    }
+    if (!any_z) continue;
+    for (int dy = 0; dy < K; ++dy) {
+      const __m256d Dy = _mm256_set1_pd(double(dy));
+      __m256d TYZ[4], SYZ[4], OKY[4];
+      int any_y = 0;
+      for (int h = 0; h < 4; ++h) {
+        const __m256d e = _mm256_sub_pd(Dy, FY[h]);
+        TYZ[h] = _mm256_add_pd(TZ[h], _mm256_mul_pd(e, e));
+        SYZ[h] = _mm256_add_pd(SZ[h], _mm256_mul_pd(NY[h], e));
+        OKY[h] = _mm256_and_pd(_mm256_and_pd(OKZ[h], _mm256_cmp_pd(TYZ[h], Q2, _CMP_LT_OQ)),
+                               _mm256_and_pd(_mm256_cmp_pd(Dy, LOY[h], _CMP_GE_OQ),
+                                             _mm256_cmp_pd(Dy, HIY[h], _CMP_LE_OQ)));
+        any_y |= _mm256_movemask_pd(OKY[h]);
+      }
+      if (!any_y) continue;
+      for (int dx = 0; dx < K; ++dx) {
+        const __m256d Dx = _mm256_set1_pd(double(dx));
+        uint32_t mask = 0;
+        for (int h = 0; h < 4; ++h) {
+          const __m256d e = _mm256_sub_pd(Dx, FX[h]);
+          const __m256d d2 = _mm256_add_pd(TYZ[h], _mm256_mul_pd(e, e));
+          const __m256d s = _mm256_add_pd(SYZ[h], _mm256_mul_pd(NX[h], e));
+          const __m256d ok =
+              _mm256_and_pd(_mm256_and_pd(OKY[h], _mm256_and_pd(_mm256_cmp_pd(d2, Q2, _CMP_NGE_UQ),
+                                                                _mm256_cmp_pd(s, ON, _CMP_NLE_UQ))),
+                            _mm256_and_pd(_mm256_cmp_pd(Dx, LOX[h], _CMP_GE_OQ),
+                                          _mm256_cmp_pd(Dx, HIX[h], _CMP_LE_OQ)));
+          mask |= uint32_t(_mm256_movemask_pd(ok)) << (4 * h);
+        }
+        pass[dx + K * (dy + K * dz)] = uint16_t(mask);
+      }
+    }
+  }
+}
 #endif
 
 }  // namespace
@@ -140,6 +201,26 @@ void lane_masks(const uint16_t* pass, int cube, int words, uint64_t* out) {
       out[i * words + at / 64] |= uint64_t(m) << (at % 64);
     }
   }
+#elif defined(__AVX2__)
+  // 32 entries at a time: bit i shifted to each entry's sign, the two halves
+  // packed to bytes (signed saturation keeps the sign; the lanes' 128-bit
+  // order put back) and their signs gathered.
+  std::fill(out, out + 16 * words, uint64_t(0));
+  alignas(32) uint16_t buf[32];
+  for (int at = 0; at < cube; at += 32) {
+    const int n = std::min(32, cube - at);
+    std::fill(buf + n, buf + 32, uint16_t(0));
+    std::copy(pass + at, pass + at + n, buf);
+    const __m256i lo = _mm256_load_si256(reinterpret_cast<const __m256i*>(buf));
+    const __m256i hi = _mm256_load_si256(reinterpret_cast<const __m256i*>(buf + 16));
+    for (int i = 0; i < 16; ++i) {
+      const __m128i shift = _mm_cvtsi32_si128(15 - i);
+      const __m256i b =
+          _mm256_packs_epi16(_mm256_sll_epi16(lo, shift), _mm256_sll_epi16(hi, shift));
+      const uint32_t m = uint32_t(_mm256_movemask_epi8(_mm256_permute4x64_epi64(b, 0xD8)));
+      out[i * words + at / 64] |= uint64_t(m) << (at % 64);
+    }
+  }
 #else
   lane_masks_portable(pass, cube, words, out);
 #endif
@@ -153,6 +234,15 @@ void candidate_masks(const CandidateLanes& c, int lanes, int K, double q2, doubl
   (void)lanes;
   std::fill(pass, pass + K * K * K, uint16_t(0));
   masks_avx512(c, K, q2, on_plane, pass);
+#elif defined(__AVX2__)
+  // All 16 lanes for more than 4 points; 4 and fewer (reflection and
+  // refraction hits) take the portable 4-lane loop, as cheap for them.
+  if (lanes <= 4) {
+    candidate_masks_portable(c, lanes, K, q2, on_plane, pass);
+    return;
+  }
+  std::fill(pass, pass + K * K * K, uint16_t(0));
+  masks_avx2(c, K, q2, on_plane, pass);
 #else
   candidate_masks_portable(c, lanes, K, q2, on_plane, pass);
 #endif

@@ -20,7 +20,8 @@ struct CandidateLanes {
 // pass[dx + K * (dy + K * dz)] = bit i set when point i's set may hold the
 // node at offset (dx, dy, dz): |d|^2 < q2 and (n, d) > on_plane, in h units.
 // Lanes [0, lanes) are tested (4 or 16); unused lanes must have empty
-// ranges. Where the compiler targets AVX-512, that version serves every call.
+// ranges. Where the compiler targets AVX-512, that version serves every call;
+// where it targets AVX2, that version the 16-lane calls.
 void candidate_masks(const CandidateLanes& c, int lanes, int K, double q2, double on_plane,
                      uint16_t* pass);
 // The portable version, always built (tests compare the two).
@@ -30,7 +31,7 @@ void candidate_masks_portable(const CandidateLanes& c, int lanes, int K, double 
 // The transpose of pass (cube = K^3 entries): for each lane i < 16, the
 // offsets whose entry holds bit i, as a mask of `words` 64-bit words,
 // out[i * words + w] (words * 64 >= cube). Where the compiler targets
-// AVX-512BW, that version serves every call.
+// AVX-512BW or AVX2, that version serves every call.
 void lane_masks(const uint16_t* pass, int cube, int words, uint64_t* out);
 void lane_masks_portable(const uint16_t* pass, int cube, int words, uint64_t* out);
 

@@ -16,6 +16,8 @@
 // compress intrinsics (GCC bug 105593): not our variables.
 #pragma GCC diagnostic ignored "-Wuninitialized"
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#elif defined(__AVX2__)
+#include <immintrin.h>
 #endif
 
 namespace lmm {
@@ -265,6 +267,65 @@ struct Avx512Lanes {
   }
 };
 using NativeLanes = Avx512Lanes;
+#elif defined(__AVX2__)
+// AVX2 machines (Zen 3 and older): the packing in two 8-lane halves, with
+// the same operations as the portable loop; the queue stays portable (AVX2
+// has no compress-store).
+struct Avx2Lanes : PortableLanes {
+  static uint32_t pack(const SegmentQueue& q, int n, const SegmentEnds& e, RTCRay16& rays,
+                       int* valid) {
+    const __m256 zero = _mm256_setzero_ps(), one = _mm256_set1_ps(1.0f);
+    const __m256 tol = _mm256_set1_ps(e.end_tol);
+    uint32_t live = 0;
+    for (int h = 0; h < 2; ++h) {
+      const __m256i at = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+      // Lanes n..15 take lane 0's indices, as the portable copy does.
+      const __m256i used = _mm256_cmpgt_epi32(_mm256_set1_epi32(n - 8 * h), at);
+      auto lane = [&](const int* a) {
+        return _mm256_blendv_epi8(_mm256_set1_epi32(a[0]),
+                                  _mm256_load_si256(reinterpret_cast<const __m256i*>(a + 8 * h)),
+                                  used);
+      };
+      const __m256i P = lane(q.point);
+      const __m256 OX = _mm256_i32gather_ps(e.ox, P, 4), OY = _mm256_i32gather_ps(e.oy, P, 4),
+                   OZ = _mm256_i32gather_ps(e.oz, P, 4);
+      const __m256 DX = _mm256_sub_ps(_mm256_i32gather_ps(e.tx, lane(q.nx), 4), OX);
+      const __m256 DY = _mm256_sub_ps(_mm256_i32gather_ps(e.ty, lane(q.ny), 4), OY);
+      const __m256 DZ = _mm256_sub_ps(_mm256_i32gather_ps(e.tz, lane(q.nz), 4), OZ);
+      const __m256 D = _mm256_sqrt_ps(_mm256_add_ps(
+          _mm256_add_ps(_mm256_mul_ps(DX, DX), _mm256_mul_ps(DY, DY)), _mm256_mul_ps(DZ, DZ)));
+      const __m256 u = _mm256_castsi256_ps(used);
+      const __m256 lm = _mm256_and_ps(u, _mm256_cmp_ps(D, zero, _CMP_GT_OQ));
+      const __m256 dead = _mm256_andnot_ps(lm, u);  // get a sane direction, masked
+      _mm256_store_ps(rays.org_x + 8 * h, OX), _mm256_store_ps(rays.org_y + 8 * h, OY);
+      _mm256_store_ps(rays.org_z + 8 * h, OZ);
+      _mm256_store_ps(rays.dir_x + 8 * h, _mm256_blendv_ps(_mm256_div_ps(DX, D), zero, dead));
+      _mm256_store_ps(rays.dir_y + 8 * h, _mm256_blendv_ps(_mm256_div_ps(DY, D), zero, dead));
+      _mm256_store_ps(rays.dir_z + 8 * h, _mm256_blendv_ps(_mm256_div_ps(DZ, D), one, dead));
+      // max(d - tol, 0) = (d - tol > 0) ? d - tol : 0, as std::max(0.0f, d - tol)
+      _mm256_store_ps(rays.tfar + 8 * h,
+                      _mm256_blendv_ps(_mm256_max_ps(_mm256_sub_ps(D, tol), zero), zero, dead));
+      _mm256_store_si256(reinterpret_cast<__m256i*>(valid + 8 * h), _mm256_castps_si256(lm));
+      live |= uint32_t(_mm256_movemask_ps(lm)) << (8 * h);
+    }
+    return live;
+  }
+  static uint32_t unblocked(const RTCRay16& rays, uint32_t live) {
+    const __m256 zero = _mm256_setzero_ps();
+    const uint32_t lo =
+        uint32_t(_mm256_movemask_ps(_mm256_cmp_ps(_mm256_load_ps(rays.tfar), zero, _CMP_GE_OQ)));
+    const uint32_t hi = uint32_t(
+        _mm256_movemask_ps(_mm256_cmp_ps(_mm256_load_ps(rays.tfar + 8), zero, _CMP_GE_OQ)));
+    return live & (lo | hi << 8);
+  }
+  static void drop_front(SegmentQueue& q) {
+    for (int* a : {q.point, q.bit, q.nx, q.ny, q.nz})
+      for (int h = 0; h < 2; ++h)
+        _mm256_store_si256(reinterpret_cast<__m256i*>(a + 8 * h),
+                           _mm256_load_si256(reinterpret_cast<const __m256i*>(a + 16 + 8 * h)));
+  }
+};
+using NativeLanes = Avx2Lanes;
 #else
 using NativeLanes = PortableLanes;
 #endif
