@@ -1,4 +1,4 @@
-/* lmm visibility-module contract, ABI version 1 (minor 4).
+/* lmm visibility-module contract, ABI version 1 (minor 5).
  *
  * A visibility module is a shared library that answers one question for the
  * renderer's `lightmesh.fill` stage: how much of point light L reaches each
@@ -45,7 +45,7 @@ extern "C" {
 
 #define LMM_MODULE_ABI_VERSION 1u
 /* Minor versions append members (struct_size tells which are present). */
-#define LMM_MODULE_ABI_MINOR 4u
+#define LMM_MODULE_ABI_MINOR 5u
 #define LMM_MODULE_ENTRY_SYMBOL "lmm_module_entry_v1"
 
 /* Capability flags. */
@@ -98,6 +98,26 @@ typedef struct lmm_object_desc {
   float kt;                  /* transparency in [0,1]; 0 = opaque */
 } lmm_object_desc;
 
+/* Since ABI 1.5: rays the host traces for a module over its own
+ * acceleration structure of the same objects, so that a ray-tracing module
+ * need not build a second one (lmm_scene_desc.host_rays). Both calls may run
+ * on any thread at once; points are 3 floats each; `to` is 3 floats. 0 = ok.
+ *   transmittance   out[i] for the segment points[i] -> to: 0 where an
+ *                   opaque surface cuts it, else the product of kt of the
+ *                   transparent surfaces crossed (each once); surfaces within
+ *                   tnear of the point not counted; 1 for a point at `to`.
+ *   opaque_blocker  dist[i]: the distance from points[i] to the first opaque
+ *                   surface (kt == 0) on the segment to `to`, surfaces within
+ *                   tnear of the point not counted; INFINITY where none. */
+typedef struct lmm_host_rays {
+  uint32_t struct_size;      /* sizeof(lmm_host_rays) */
+  void* host;                /* the first argument of both calls */
+  int (*transmittance)(void* host, const float* points, uint32_t count, const float* to,
+                       float tnear, float* out);
+  int (*opaque_blocker)(void* host, const float* points, uint32_t count, const float* to,
+                        float tnear, float* dist);
+} lmm_host_rays;
+
 typedef struct lmm_scene_desc {
   uint32_t struct_size;      /* sizeof(lmm_scene_desc) */
   uint32_t object_count;
@@ -115,10 +135,17 @@ typedef struct lmm_scene_desc {
   double grid_origin[3];
   double grid_step;
   uint32_t grid_dims[3];
+  /* Since ABI 1.5 (present when struct_size >= LMM_SCENE_DESC_SIZE_V1_5):
+   * the host's rays over these objects (lmm_host_rays), or NULL. Valid until
+   * the next set_scene or destroy on the context. A module may use them
+   * instead of tracing its own (the `embree` module does, unless told
+   * own_bvh=1); a module that ignores them is unaffected. */
+  const lmm_host_rays* host_rays;
 } lmm_scene_desc;
 
 #define LMM_SCENE_DESC_SIZE_V1_0 (offsetof(lmm_scene_desc, tolerance) + sizeof(float))
 #define LMM_SCENE_DESC_SIZE_V1_1 (offsetof(lmm_scene_desc, grid_dims) + 3 * sizeof(uint32_t))
+#define LMM_SCENE_DESC_SIZE_V1_5 (offsetof(lmm_scene_desc, host_rays) + sizeof(void*))
 
 /* Since ABI 1.2: the scene camera, for camera_depth. The pinhole camera of
  * shared/scene-format.md: f = normalize(look_at - eye), r = normalize(f x up),

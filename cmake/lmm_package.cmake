@@ -7,6 +7,8 @@ include(CMakePackageConfigHelpers)
 # The package's version is the module ABI's, read from the header so that the
 # two cannot drift apart: SameMajorVersion then means "same ABI major", the
 # rule the host applies when it loads a module (pipeline/module_registry.cpp).
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS
+                                      ${PROJECT_SOURCE_DIR}/backends/lmm_module.h)
 file(STRINGS ${PROJECT_SOURCE_DIR}/backends/lmm_module.h _lmm_abi_lines
      REGEX "^#define LMM_MODULE_ABI_(VERSION|MINOR) ")
 string(REGEX MATCH "LMM_MODULE_ABI_VERSION ([0-9]+)" _ "${_lmm_abi_lines}")

@@ -23,6 +23,7 @@
 #include "pipeline/area_light.h"
 #include "pipeline/camera_depth.h"
 #include "pipeline/camera_rays.h"
+#include "pipeline/host_rays.h"
 #include "pipeline/lightmesh_method.h"
 #include "pipeline/local_terms.h"
 #include "pipeline/memory_estimate.h"
@@ -252,6 +253,7 @@ RenderResult render(const Scene& scene, const RenderOptions& opt) {
     st.add_stage("bvh.build", seconds_since(t0));
     check_cancel(opt);
 
+    const HostRays host_rays(es);  // outlives `module`
     std::unique_ptr<VisibilityModule> module;
     Tracer tracer(scene, es);
     std::unique_ptr<LightMeshMethod> method;
@@ -260,7 +262,7 @@ RenderResult render(const Scene& scene, const RenderOptions& opt) {
       auto ts = Clock::now();
       module = std::make_unique<VisibilityModule>(
           *module_info, options_with_host_settings(*module_info, opt.module_options, threads));
-      module->set_scene(scene, float(grid->h * 1e-4), &*grid);
+      module->set_scene(scene, float(grid->h * 1e-4), &*grid, host_rays.table());
       if (sized) {
         penumbra = std::make_unique<PenumbraMesh>(scene, es, *module, *grid);
       } else {

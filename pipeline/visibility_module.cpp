@@ -25,7 +25,8 @@ void VisibilityModule::fail(const char* call) {
                                        info_.table->last_error(ctx_)));
 }
 
-void VisibilityModule::set_scene(const Scene& scene, float tolerance, const LightMeshGrid* grid) {
+void VisibilityModule::set_scene(const Scene& scene, float tolerance, const LightMeshGrid* grid,
+                                 const lmm_host_rays* host_rays) {
   std::vector<lmm_object_desc> objs;
   for (const Object& o : scene.objects)
     objs.push_back({&o.positions[0].x, uint32_t(o.positions.size()), &o.triangles[0].x,
@@ -47,6 +48,7 @@ void VisibilityModule::set_scene(const Scene& scene, float tolerance, const Ligh
     }
     d.grid_step = grid->h;
   }
+  d.host_rays = host_rays;
   if (info_.table->set_scene(ctx_, &d) != 0) fail("set_scene");
 }
 

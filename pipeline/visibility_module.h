@@ -22,8 +22,11 @@ class VisibilityModule {
 
   // Hands the scene's triangles, kt and light positions to the module.
   // `grid`: the light mesh every query point is a node of (ABI 1.1); null
-  // when the points are arbitrary (tests).
-  void set_scene(const Scene& scene, float tolerance, const LightMeshGrid* grid = nullptr);
+  // when the points are arbitrary (tests). `host_rays`: the host's rays over
+  // the same objects (ABI 1.5, pipeline/host_rays.h), alive as long as this
+  // context, or null.
+  void set_scene(const Scene& scene, float tolerance, const LightMeshGrid* grid = nullptr,
+                 const lmm_host_rays* host_rays = nullptr);
   // Visibility of light `light` from n points into out[n]. Serialised when
   // the module does not declare LMM_CAP_THREAD_SAFE_QUERY. `nodes`: the
   // points' indices on the set_scene grid, passed on to a module with

@@ -11,11 +11,14 @@
 #include <cstdlib>
 #include <thread>
 
+#include "core/embree/embree_kernel.h"
 #include "core/error.h"
 #include "core/image.h"
 #include "core/metrics.h"
 #include "core/scene.h"
+#include "pipeline/host_rays.h"
 #include "pipeline/module_registry.h"
+#include "pipeline/tracer.h"
 #include "pipeline/visibility_module.h"
 #include "tests/test_util.h"
 
@@ -36,18 +39,19 @@ std::string open_error(const fs::path& f) {
   return "";
 }
 
+// The 8x8 camera of these tests' scenes.
+Json camera8() {
+  return {
+      {"eye", {0, 3, 8}}, {"look_at", {0, 0, 0}}, {"fov_y_deg", 45}, {"width", 8}, {"height", 8}};
+}
+
 // A small opaque scene: a floor, two boxes and a tilted plate, two lights.
 Scene small_scene(const TempDir& d) {
   write_quad_obj(d / "floor.obj", 6.0);
   write_box_obj(d / "a.obj", {-1.3, 0.0, -0.7}, {0.4, 1.1, 0.9});
   write_box_obj(d / "b.obj", {1.1, 0.3, -2.0}, {2.2, 2.4, -0.6});
   Json j{{"format", "whitted-scene-1"},
-         {"camera",
-          {{"eye", {0, 3, 8}},
-           {"look_at", {0, 0, 0}},
-           {"fov_y_deg", 45},
-           {"width", 8},
-           {"height", 8}}},
+         {"camera", camera8()},
          {"lights",
           {{{"type", "point"}, {"position", {2.3, 5.1, 1.7}}, {"intensity", 1}},
            {{"type", "point"}, {"position", {-3.1, 3.9, -2.2}}, {"intensity", 1}}}},
@@ -67,6 +71,20 @@ std::vector<glm::vec3> probe_points() {
       for (int i = 0; i < 14; ++i)
         pts.push_back({-4.93f + 0.71f * i, 0.137f + 0.31f * j, -4.87f + 0.69f * k});
   return pts;
+}
+
+// The twelve panes (test_util.h) under point lights at `lights` (with
+// `extra` objects), seen by an 8x8 camera, loaded.
+Scene panes_scene(const TempDir& d, const std::vector<glm::vec3>& lights,
+                  Json extra = Json::array()) {
+  Json objs = twelve_panes(d.path);
+  for (const Json& o : extra) objs.push_back(o);
+  Json ls = Json::array();
+  for (const glm::vec3& p : lights)
+    ls.push_back({{"type", "point"}, {"position", {p.x, p.y, p.z}}, {"intensity", 1}});
+  Json j{{"format", "whitted-scene-1"}, {"camera", camera8()}, {"lights", ls}, {"objects", objs}};
+  write_text(d / "scene.json", j.dump());
+  return load_scene(d / "scene.json");
 }
 
 // backends/README.md's "Build it out of tree", as a stranger runs it: this
@@ -386,10 +404,12 @@ TEST_CASE("modules: lmm modules --json lists every module and every load failure
   // Options as the module declares them (ABI 1.4).
   REQUIRE(embree->at("abi").at("minor") == 4);
   REQUIRE(embree->at("declares_options") == true);
-  REQUIRE(embree->at("options").size() == 1);
+  REQUIRE(embree->at("options").size() == 2);
   REQUIRE(embree->at("options")[0].at("name") == "threads");
   REQUIRE(embree->at("options")[0].at("default") == "0");
   REQUIRE(embree->at("options")[0].at("host_setting") == "threads");
+  REQUIRE(embree->at("options")[1].at("name") == "own_bvh");
+  REQUIRE(embree->at("options")[1].at("default") == "0");
   REQUIRE(j.at("failures").size() == 1);
   REQUIRE_THAT(j.at("failures")[0].at("reason").get<std::string>(), Contains("ABI version 999"));
   REQUIRE_THAT(j.at("search_path")[0].get<std::string>(), Contains("lmm_test_bad_abi.so"));
@@ -403,8 +423,9 @@ TEST_CASE("modules: an ABI 1.4 module's options, host setting and alias reach th
   // A name wins over another module's alias ("declares" calls itself embree).
   REQUIRE(embree.file.filename() == "lmm_module_embree.so");
   REQUIRE(embree.abi_minor == 4);
-  REQUIRE(embree.options.size() == 1);
+  REQUIRE(embree.options.size() == 2);
   REQUIRE(embree.options[0].name == "threads");
+  REQUIRE(embree.options[1].host_setting == LMM_HOST_SETTING_NONE);
   REQUIRE(embree.options[0].host_setting == LMM_HOST_SETTING_THREADS);
   // The host appends what the user did not give, and only that.
   CHECK(options_with_host_settings(embree, "", 3) == "threads=3");
@@ -485,18 +506,7 @@ TEST_CASE("modules: a node's value does not depend on the nodes queried beside i
   // packet's other rays. (The fill sends nodes in a fixed order, but the
   // shade stage's lazy nodes go in batches made by thread timing.)
   TempDir d("packetmates");
-  const Json objs = twelve_panes(d.path);
-  Json j{{"format", "whitted-scene-1"},
-         {"camera",
-          {{"eye", {0, 3, 8}},
-           {"look_at", {0, 0, 0}},
-           {"fov_y_deg", 45},
-           {"width", 8},
-           {"height", 8}}},
-         {"lights", {{{"type", "point"}, {"position", {0.4, 9.0, 0.3}}, {"intensity", 1}}}},
-         {"objects", objs}};
-  write_text(d / "scene.json", j.dump());
-  const Scene scene = load_scene(d / "scene.json");
+  const Scene scene = panes_scene(d, {{0.4f, 9.0f, 0.3f}});
   ModuleRegistry reg({LMM_MODULE_DIR});
   for (const char* name : {"embree", "reference"}) {
     INFO("module " << name);
@@ -523,5 +533,51 @@ TEST_CASE("modules: a node's value does not depend on the nodes queried beside i
                 << " see the light through all twelve panes (product " << all << ")");
     REQUIRE(differ == 0);
     REQUIRE(through_all > 200);
+  }
+}
+
+TEST_CASE("modules: the embree module over the host's rays gives its own BVH's values",
+          "[modules][host-rays]") {
+  // ABI 1.5: where the host offers its rays (its render BVH), the embree
+  // module traces with them instead of building a BVH of its own. Values and
+  // blocker distances must be those of its own BVH, bit for bit, through
+  // transparent panes (kt products) and opaque boxes alike.
+  TempDir d("hostrays");
+  write_box_obj(d / "box.obj", {-1.0, 1.5, -1.0}, {0.2, 1.9, 0.4});
+  const Scene scene = panes_scene(d, {{0.4f, 9.0f, 0.3f}, {-3.1f, 5.9f, -2.2f}},
+                                  Json::array({{{"mesh", "box.obj"}}}));
+  const EmbreeKernel kernel(kernel_objects(scene), 2);
+  const HostRays host(kernel);
+  ModuleRegistry reg({LMM_MODULE_DIR});
+  VisibilityModule shared(reg.select("embree", "test"), "");
+  VisibilityModule own(reg.select("embree", "test"), "own_bvh=1");
+  shared.set_scene(scene, 1e-5f, nullptr, host.table());
+  own.set_scene(scene, 1e-5f, nullptr, host.table());
+  CHECK(shared.stats()["bvh"] == "host");
+  CHECK(own.stats()["bvh"] == "own");
+  std::vector<glm::vec3> pts;
+  for (int k = 0; k < 16; ++k)
+    for (int i = 0; i < 16; ++i)
+      pts.push_back({-2.4f + 0.31f * i, 0.2f + 0.013f * k, -2.3f + 0.29f * k});
+  for (uint32_t l = 0; l < 2; ++l) {
+    INFO("light " << l);
+    const size_t n = pts.size();
+    std::vector<float> v[2], t[2];
+    VisibilityModule* m[2] = {&shared, &own};
+    for (int w = 0; w < 2; ++w) {
+      v[w].resize(n), t[w].resize(n);
+      m[w]->query_blockers(l, pts.data(), n, v[w].data(), t[w].data());
+    }
+    size_t differ = 0, partial = 0, blocked = 0;
+    for (size_t i = 0; i < n; ++i) {
+      differ += v[0][i] != v[1][i] || t[0][i] != t[1][i];
+      partial += v[1][i] > 0.0f && v[1][i] < 1.0f;
+      blocked += v[1][i] == 0.0f && t[1][i] < INFINITY;
+    }
+    INFO(differ << " of " << n << " differ; " << partial << " behind panes, " << blocked
+                << " behind the box");
+    REQUIRE(differ == 0);  // tolerance 0: the same rays
+    REQUIRE(partial > 50);
+    if (l == 1) REQUIRE(blocked > 10);
   }
 }

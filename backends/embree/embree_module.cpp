@@ -8,8 +8,15 @@
  * (rtcOccluded16) over the batch in the order given; the host sends nodes
  * brick by brick, so neighbouring rays are coherent.
  *
+ * Where the host offers its own rays over the same objects (ABI 1.5,
+ * lmm_host_rays: the render's BVH), the module traces with them and builds
+ * no BVH of its own: the same rays (core/embree/node_rays.cpp serves both),
+ * without a second BVH build (garden: 0.07 s).
+ *
  * Options (kOptions below, printed by `lmm modules`): threads=N, Embree's
  * BVH build threads (0: all cores); the host supplies its --threads.
+ * own_bvh=1: build the module's own BVH even where the host offers its rays
+ * (comparisons; the same values).
  * Limits: the segment starts at x (a node is a free point, not a surface
  * point); surfaces within the scene's `tolerance` of x do not count, as the
  * contract says. A node lying on a surface is still a hard case, which is why
@@ -29,7 +36,6 @@
 
 #include "backends/lmm_module.h"
 #include "core/embree/embree_kernel.h"
-#include "core/ray_offset.h"
 
 namespace {
 
@@ -47,6 +53,8 @@ struct Context {
   std::mutex query_error_lock;           // failures only: the hot path takes no lock
   std::deque<std::string> query_errors;  // push_back keeps earlier strings in place
   int threads = 0;
+  bool own_bvh = false;                 // option own_bvh=1
+  const lmm_host_rays* host = nullptr;  // the host's rays, when used (no kernel then)
   std::vector<std::vector<glm::vec3>> positions;
   std::vector<std::vector<glm::u32vec3>> triangles;
   std::vector<glm::vec3> lights;
@@ -98,9 +106,11 @@ void* create_context(const char* options) {
         return nullptr;
       }
       c->threads = int(n);
+    } else if (kv == "own_bvh=0" || kv == "own_bvh=1") {
+      c->own_bvh = kv.back() == '1';
     } else {
-      g_create_error =
-          "embree: unknown option \"" + kv + "\"; the only option is threads=N (lmm modules)";
+      g_create_error = "embree: unknown option \"" + kv +
+                       "\"; the options are threads=N and own_bvh=0|1 (lmm modules)";
       return nullptr;
     }
   }
@@ -126,22 +136,28 @@ int set_scene_desc(Context* c, const lmm_scene_desc* s) {
   if (!s || s->struct_size < LMM_SCENE_DESC_SIZE_V1_0)  // it reads no grid
     return fail(c, "embree: set_scene: scene description missing or from an older host");
   c->kernel.reset();
-  c->positions.assign(s->object_count, {});
-  c->triangles.assign(s->object_count, {});
+  c->host = nullptr;
+  // The host's rays (ABI 1.5) over the same objects, unless told otherwise:
+  // then the triangles are checked but not copied.
+  const lmm_host_rays* h = s->struct_size >= LMM_SCENE_DESC_SIZE_V1_5 ? s->host_rays : nullptr;
+  const bool use_host = !c->own_bvh && h && h->struct_size >= sizeof(lmm_host_rays) &&
+                        h->transmittance && h->opaque_blocker;
+  c->positions.assign(use_host ? 0 : s->object_count, {});
+  c->triangles.assign(use_host ? 0 : s->object_count, {});
   std::vector<lmm::KernelObject> objs;
   for (uint32_t i = 0; i < s->object_count; ++i) {
     const lmm_object_desc& o = s->objects[i];
     if ((o.vertex_count && !o.positions) || (o.triangle_count && !o.indices))
       return fail(c, "embree: set_scene: object " + std::to_string(i) + " has a null array");
+    for (uint32_t k = 0; k < 3 * o.triangle_count; ++k)
+      if (o.indices[k] >= o.vertex_count)
+        return fail(c, "embree: set_scene: object " + std::to_string(i) + " triangle " +
+                           std::to_string(k / 3) + " has a vertex index out of range");
+    if (use_host) continue;
     auto* p = reinterpret_cast<const glm::vec3*>(o.positions);
     auto* t = reinterpret_cast<const glm::u32vec3*>(o.indices);
     c->positions[i].assign(p, p + o.vertex_count);
     c->triangles[i].assign(t, t + o.triangle_count);
-    for (uint32_t k = 0; k < o.triangle_count; ++k)
-      for (int j = 0; j < 3; ++j)
-        if (c->triangles[i][k][j] >= o.vertex_count)
-          return fail(c, "embree: set_scene: object " + std::to_string(i) + " triangle " +
-                             std::to_string(k) + " has a vertex index out of range");
     objs.push_back(
         {c->positions[i].data(), o.vertex_count, c->triangles[i].data(), o.triangle_count, o.kt});
   }
@@ -150,6 +166,10 @@ int set_scene_desc(Context* c, const lmm_scene_desc* s) {
   for (uint32_t l = 0; l < s->light_count; ++l)
     c->lights.push_back(
         {s->light_positions[3 * l], s->light_positions[3 * l + 1], s->light_positions[3 * l + 2]});
+  if (use_host) {
+    c->host = h;
+    return 0;
+  }
   try {
     c->kernel = std::make_unique<lmm::EmbreeKernel>(std::move(objs), c->threads);
   } catch (const std::exception& e) {
@@ -159,44 +179,20 @@ int set_scene_desc(Context* c, const lmm_scene_desc* s) {
 }
 
 int query_points(Context* c, uint32_t light, const float* points, uint32_t count, float* out) {
-  if (!c->kernel) return fail_query(c, "embree: query before set_scene");
+  if (!c->kernel && !c->host) return fail_query(c, "embree: query before set_scene");
   if (count && (!points || !out)) return fail_query(c, "embree: query: points or out is NULL");
   if (light >= c->lights.size())
     return fail_query(c, "embree: light " + std::to_string(light) +
                              " does not exist (the scene has " + std::to_string(c->lights.size()) +
                              ")");
   const glm::vec3 L = c->lights[light];
-  uint64_t rays = 0, packets = 0;
-  for (uint32_t base = 0; base < count; base += 16) {
-    const uint32_t n = std::min<uint32_t>(16, count - base);
-    alignas(64) int valid[16];
-    alignas(64) RTCRay16 r;
-    for (uint32_t k = 0; k < 16; ++k) {
-      // Masked-off lanes repeat lane 0: Debian's Embree asserts on garbage.
-      const uint32_t src = base + (k < n ? k : 0);
-      glm::vec3 x(points[3 * src], points[3 * src + 1], points[3 * src + 2]);
-      glm::vec3 d = L - x;
-      float dist = glm::length(d);
-      valid[k] = (k < n && dist > 0.0f) ? -1 : 0;
-      d = dist > 0.0f ? d / dist : glm::vec3(0, 0, 1);
-      r.org_x[k] = x.x, r.org_y[k] = x.y, r.org_z[k] = x.z;
-      r.dir_x[k] = d.x, r.dir_y[k] = d.y, r.dir_z[k] = d.z;
-      r.tnear[k] = 0.0f;
-      r.tfar[k] = dist > 0.0f ? lmm::shadow_tfar(x, L, dist) : 0.0f;
-      // A surface through the node itself is not an occluder (the contract).
-      if (r.tfar[k] > c->tolerance) r.tnear[k] = c->tolerance;
-      r.time[k] = 0.0f;
-      r.mask[k] = 0xFFFFFFFFu;
-      r.id[k] = k;
-      r.flags[k] = 0;
-    }
-    alignas(64) float T[16];
-    c->kernel->occluded16(valid, r, /*see_transparent=*/false, /*coherent=*/true, T);
-    ++packets;
-    rays += n;
-    for (uint32_t k = 0; k < n; ++k)
-      out[base + k] = valid[k] ? T[k] : 1.0f;  // invalid: x is the light
+  uint64_t packets = (count + 15) / 16;
+  if (c->kernel) {
+    packets = c->kernel->node_transmittance(points, count, L, c->tolerance, out);
+  } else if (c->host->transmittance(c->host->host, points, count, &L.x, c->tolerance, out) != 0) {
+    return fail_query(c, "embree: the host's rays (transmittance) failed");
   }
+  const uint64_t rays = count;
   c->rays += rays, c->packets += packets;
   return 0;
 }
@@ -234,7 +230,13 @@ int query_blockers(void* ctx, uint32_t light, const float* points, uint32_t coun
     const glm::vec3 L = c->lights[light];
     for (uint32_t i = 0; i < count; ++i) {
       const glm::vec3 x(points[3 * i], points[3 * i + 1], points[3 * i + 2]);
-      dist[i] = out[i] > 0.0f ? INFINITY : c->kernel->opaque_blocker(x, L, c->tolerance);
+      if (out[i] > 0.0f)
+        dist[i] = INFINITY;
+      else if (c->kernel)
+        dist[i] = c->kernel->opaque_blocker(x, L, c->tolerance);
+      else if (c->host->opaque_blocker(c->host->host, &points[3 * i], 1, &L.x, c->tolerance,
+                                       &dist[i]) != 0)
+        return fail_query(c, "embree: the host's rays (opaque_blocker) failed");
     }
     return 0;
   } catch (const std::exception& e) {
@@ -251,13 +253,17 @@ const char* last_error(void* ctx) {
 const char* stats_json(void* ctx) {
   auto* c = static_cast<Context*>(ctx);
   c->stats = "{\"occlusion_rays\": " + std::to_string(c->rays.load()) +
-             ", \"packets16\": " + std::to_string(c->packets.load()) + "}";
+             ", \"packets16\": " + std::to_string(c->packets.load()) + ", \"bvh\": \"" +
+             (c->host ? "host" : "own") + "\"}";
   return c->stats.c_str();
 }
 
 const lmm_option_desc kOptions[] = {
     {"threads", "int 0..4096", "0", "threads building the BVH (0: all cores)",
      LMM_HOST_SETTING_THREADS},
+    {"own_bvh", "0|1", "0",
+     "1: build the module's own BVH even where the host offers its rays (the same values)",
+     LMM_HOST_SETTING_NONE},
 };
 
 const lmm_module_v1 kModule = {

@@ -98,6 +98,14 @@ class EmbreeKernel {
   // short rays that start on scattered surfaces (foliage).
   void occludedN(RTCRay* rays, size_t n) const;
 
+  // Light-mesh nodes' transmittance (node_rays.cpp): out[i] for the segment
+  // from (points[3i], points[3i+1], points[3i+2]) to `to`, as transmittance()
+  // but in 16-wide coherent packets in the order given, surfaces within
+  // `tnear` of the node not counted, 1 for a node at `to`. Returns the
+  // packets traced. The `embree` module's query over either BVH.
+  uint64_t node_transmittance(const float* points, uint32_t count, glm::vec3 to, float tnear,
+                              float* out) const;
+
   size_t object_count() const { return objects_.size(); }
 
  private:
