@@ -320,7 +320,8 @@ PenumbraMesh::Estimate PenumbraMesh::estimate(const SurfacePoint& sp, int l, flo
 }
 
 bool PenumbraMesh::prepare(const SurfacePoint& sp, int l, float T_ray, RayCounters& rc,
-                           const Search* shared, Estimate& e, float& T_own, float cosine) const {
+                           const Search* shared, Estimate& e, float& T_own, float cosine,
+                           float t_blocker) const {
   const float R = radius_[size_t(l)];
   if (!(R > 0.0f)) {
     // rt's operations exactly (as AreaLights' radius 0): cosine times S.
@@ -345,7 +346,9 @@ bool PenumbraMesh::prepare(const SurfacePoint& sp, int l, float T_ray, RayCounte
   if (!(T_own == T_own)) T_own = kernel_.transmittance(org, c), ++rc.shadow;
   // kt > 0 surfaces leave T > 0: T = 0 is an opaque blocker, found again
   // by a closest-hit ray for its distance (rare: the shadowed points alone).
-  const float t_own = T_own > 0.0f ? INFINITY : kernel_.opaque_blocker(org, c, 0.0f);
+  const float t_own = T_own > 0.0f             ? INFINITY
+                      : t_blocker == t_blocker ? t_blocker
+                                               : kernel_.opaque_blocker(org, c, 0.0f);
 
   // The blocker search around P (or the one its pixel block shares).
   const Search found = shared ? *shared : search(sp.p, sp.n, l);
@@ -395,9 +398,11 @@ void PenumbraMesh::visibility16(const Tracer& tracer, const SurfacePoint* sp, in
   estimate_block(sp, n, need, S, rc, true, shared_work_);
 }
 
-void PenumbraMesh::visibility_batch(const Tracer&, const SurfacePoint* sp, int n, int,
+void PenumbraMesh::visibility_batch(const Tracer& tracer, const SurfacePoint* sp, int n, int,
                                     const uint8_t* need, float* S, RayCounters& rc) const {
-  estimate_block(sp, n, need, S, rc, false, shared_work_);
+  // Their own rays in packets too: the same rays as each point's alone.
+  tracer.shadow_rays16(sp, n, need, S, rc);
+  estimate_block(sp, n, need, S, rc, true, shared_work_);
 }
 
 void PenumbraMesh::share_searches(const SurfacePoint* sp, int n, int l, Search* found,
@@ -476,11 +481,34 @@ void PenumbraMesh::estimate_block(const SurfacePoint* sp, int n, const uint8_t* 
     float T_own[16], cosine[16];
     std::fill(cosine, cosine + 16, NAN);
     if (radius_[l] > 0.0f) mean_cosines(sp, n, int(l), cosine);
+    // The shadowed points' own blockers (prepare's closest hits) in one
+    // packet: the points whose own ray found an opaque surface.
+    float t_blocker[16];
+    std::fill(t_blocker, t_blocker + 16, NAN);
+    if (block && radius_[l] > 0.0f && n > 1) {
+      const glm::vec3 c = scene_.lights[l].position;
+      alignas(64) int valid[16] = {};
+      glm::vec3 org[16];
+      bool shadowed = false;
+      for (int k = 0; k < n; ++k) {
+        const size_t i = size_t(k) * nl + l;
+        if (!need[i] || !(cosine[k] > 0.0f) || S[i] > 0.0f) continue;
+        org[k] = offset_origin(sp[k].p, side(sp[k].ng, c - sp[k].p), sp[k].scale);
+        valid[k] = -1, shadowed = true;
+      }
+      if (shadowed) {
+        float t[16];
+        kernel_.opaque_blockers16(valid, org, c, t);
+        for (int k = 0; k < n; ++k)
+          if (valid[k]) t_blocker[k] = t[k];
+      }
+    }
     int todo[16], nt = 0;
     for (int k = 0; k < n; ++k) {
       const size_t i = size_t(k) * nl + l;
-      if (need[i] && prepare(sp[k], int(l), block ? S[i] : NAN, rc,
-                             of[k] >= 0 ? &found[of[k]] : nullptr, est[k], T_own[k], cosine[k]))
+      if (need[i] &&
+          prepare(sp[k], int(l), block ? S[i] : NAN, rc, of[k] >= 0 ? &found[of[k]] : nullptr,
+                  est[k], T_own[k], cosine[k], t_blocker[k]))
         todo[nt++] = k;
     }
     while (nt > 0) {

@@ -106,7 +106,8 @@ class PenumbraMesh final : public LightVisibility {
   void visibility16(const Tracer& tracer, const SurfacePoint* sp, int n, const uint8_t* need,
                     float* S, RayCounters& rc) const override;
   // Reflection and refraction hits, each as visibility() gives it (its own
-  // ray and search), their interpolation and cosines grouped.
+  // ray and search), their own rays, closest hits, interpolation and
+  // cosines grouped.
   void visibility_batch(const Tracer& tracer, const SurfacePoint* sp, int n, int depth,
                         const uint8_t* need, float* S, RayCounters& rc) const override;
   bool batches_secondaries() const override { return true; }
@@ -185,8 +186,11 @@ class PenumbraMesh final : public LightVisibility {
   }
   // estimate up to rule (2): true where P needs it (e.radius and e.level
   // set, T_own its own ray's value); else e is final.
+  // `t_blocker`: the distance to P's own opaque blocker where T_ray is 0,
+  // already traced (NaN: trace it here).
   bool prepare(const SurfacePoint& sp, int light, float T_ray, RayCounters& rc,
-               const Search* shared, Estimate& e, float& T_own, float cosine = NAN) const;
+               const Search* shared, Estimate& e, float& T_own, float cosine = NAN,
+               float t_blocker = NAN) const;
   // Rule (2) for n <= 16 points of one level (their e.level) and a light
   // (pipeline/penumbra_ball.cpp): the candidates of their balls found in one
   // pass, each tested for all n points at once; the segment rays node by

@@ -543,3 +543,46 @@ TEST_CASE("penumbra: a bad penumbra value or a misplaced --light-radius is one c
   REQUIRE_FALSE(fs::exists(d / "a.png"));
   REQUIRE_FALSE(fs::exists(d / "b.png"));
 }
+
+TEST_CASE("penumbra: closest opaque blockers in packets equal the single rays'", "[penumbra]") {
+  // prepare's closest hits of a block's shadowed points go in one packet
+  // (EmbreeKernel::opaque_blockers16); a lane whose first hit is glass goes
+  // on alone. Each lane must give opaque_blocker's distance exactly: through
+  // panes (kt) onto an opaque box inside their stack, and onto nothing.
+  TempDir d("penumbra_packets");
+  Json objs = twelve_panes(d.path);
+  write_box_obj(d / "box.obj", {-1.0, 1.5, -1.0}, {0.2, 1.9, 0.4});
+  objs.push_back({{"mesh", "box.obj"}});
+  Json j = minimal_scene();
+  j["objects"] = objs;
+  j["lights"] = {{{"type", "point"}, {"position", {0.4, 9.0, 0.3}}, {"intensity", 1}}};
+  write_text(d / "scene.json", j.dump());
+  const Scene s = load_scene(d / "scene.json");
+  const EmbreeKernel k(kernel_objects(s), 1);
+  const glm::vec3 c = s.lights[0].position;
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> ux(-2.5f, 2.5f), uy(0.1f, 0.9f), uz(-2.5f, 2.5f);
+  int differ = 0, through_glass = 0, unblocked = 0;
+  for (int p = 0; p < 64; ++p) {
+    glm::vec3 from[16];
+    alignas(64) int valid[16];
+    for (int l = 0; l < 16; ++l) {
+      from[l] = {ux(rng), uy(rng), uz(rng)};
+      valid[l] = (l + p) % 5 == 0 ? 0 : -1;  // some lanes masked off
+    }
+    float t[16];
+    k.opaque_blockers16(valid, from, c, t);
+    for (int l = 0; l < 16; ++l) {
+      const float single = valid[l] ? k.opaque_blocker(from[l], c, 0.0f) : INFINITY;
+      differ += !(t[l] == single || (std::isinf(t[l]) && std::isinf(single)));
+      if (!valid[l]) continue;
+      through_glass += single < INFINITY && k.transparent_transmittance(from[l], c) < 1.0f;
+      unblocked += std::isinf(single);
+    }
+  }
+  INFO(differ << " lanes differ; " << through_glass << " blocked behind glass, " << unblocked
+              << " unblocked");
+  REQUIRE(differ == 0);  // tolerance 0: the same rays
+  REQUIRE(through_glass > 50);
+  REQUIRE(unblocked > 50);
+}

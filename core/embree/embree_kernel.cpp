@@ -218,6 +218,8 @@ RayLog::Scope::~Scope() {
 }
 size_t RayLog::rays() const {
   size_t n = intersect1.size() + occluded1.size();
+  for (const HitPacket& p : intersect16)
+    for (int k = 0; k < 16; ++k) n += p.valid[k] != 0;
   for (const Packet& p : occluded16)
     for (int k = 0; k < 16; ++k) n += p.valid[k] != 0;
   for (const std::vector<RTCRay>& s : occluded_streams) n += s.size();
@@ -236,6 +238,13 @@ size_t EmbreeKernel::replay(const RayLog& log) const {
     RTCIntersectContext ctx;
     rtcInitIntersectContext(&ctx);
     rtcIntersect1(all_, &ctx, &rh);
+  }
+  for (const RayLog::HitPacket& p : log.intersect16) {
+    RayLog::HitPacket q = p;
+    RTCIntersectContext ctx;
+    rtcInitIntersectContext(&ctx);
+    ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+    rtcIntersect16(q.valid, all_, &ctx, &q.rays);
   }
   for (RTCRay r : log.occluded1) {
     KernelContext kc;
@@ -303,6 +312,51 @@ float EmbreeKernel::opaque_blocker(glm::vec3 from, glm::vec3 to, float tnear) co
     t0 = std::nextafter(rh.ray.tfar, INFINITY);
   }
   return INFINITY;
+}
+
+void EmbreeKernel::opaque_blockers16(const int* valid, const glm::vec3* from, glm::vec3 to,
+                                     float* t) const {
+  int first = -1;
+  for (int k = 0; k < 16 && first < 0; ++k)
+    if (valid[k]) first = k;
+  std::fill(t, t + 16, INFINITY);
+  if (first < 0) return;
+  alignas(64) int mask[16];
+  alignas(64) RTCRayHit16 rh;
+  float tfar[16];
+  for (int k = 0; k < 16; ++k) {
+    // Masked lanes copy an active one: Debian's Embree asserts on garbage.
+    const glm::vec3 o = from[valid[k] ? k : first];
+    glm::vec3 d = to - o;
+    const float dist = glm::length(d);
+    d = dist > 0.0f ? d / dist : glm::vec3(0, 0, 1);
+    tfar[k] = dist > 0.0f ? shadow_tfar(o, to, dist) : 0.0f;
+    // opaque_blocker's first step, its loop's test (0 < tfar) included.
+    mask[k] = valid[k] && dist > 0.0f && 0.0f < tfar[k] ? -1 : 0;
+    rh.ray.org_x[k] = o.x, rh.ray.org_y[k] = o.y, rh.ray.org_z[k] = o.z;
+    rh.ray.dir_x[k] = d.x, rh.ray.dir_y[k] = d.y, rh.ray.dir_z[k] = d.z;
+    rh.ray.tnear[k] = 0.0f, rh.ray.tfar[k] = tfar[k] > 0.0f ? tfar[k] : 1.0f;
+    rh.ray.time[k] = 0.0f, rh.ray.mask[k] = 0xFFFFFFFFu, rh.ray.id[k] = unsigned(k);
+    rh.ray.flags[k] = 0;
+    rh.hit.geomID[k] = rh.hit.primID[k] = rh.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
+  }
+  if (t_log) {
+    t_log->intersect16.emplace_back();
+    RayLog::HitPacket& p = t_log->intersect16.back();
+    p.rays = rh;
+    std::copy(mask, mask + 16, p.valid);
+  }
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+  rtcIntersect16(mask, all_, &ctx, &rh);
+  for (int k = 0; k < 16; ++k) {
+    if (!mask[k] || rh.hit.geomID[k] == RTC_INVALID_GEOMETRY_ID) continue;
+    const float hit = rh.ray.tfar[k];
+    t[k] = !(objects_[rh.hit.geomID[k]].kt > 0.0f)
+               ? hit
+               : opaque_blocker(from[k], to, std::nextafter(hit, INFINITY));  // past the glass
+  }
 }
 
 }  // namespace lmm

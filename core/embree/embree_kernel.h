@@ -45,7 +45,12 @@ struct RayLog {
     bool coherent;
   };
   std::vector<RTCRayHit> intersect1;
-  std::vector<RTCRay> occluded1;  // transmittance (accumulating) queries
+  struct HitPacket {
+    alignas(64) RTCRayHit16 rays;
+    int valid[16];
+  };
+  std::vector<HitPacket> intersect16;  // opaque_blockers16's first hits
+  std::vector<RTCRay> occluded1;       // transmittance (accumulating) queries
   std::vector<Packet> occluded16;
   std::vector<std::vector<RTCRay>> occluded_streams;  // occludedN calls
   size_t rays() const;
@@ -85,6 +90,12 @@ class EmbreeKernel {
   // INFINITY where there is none (closest hits, stepping past transparent
   // ones: a few rays where glass lies between).
   float opaque_blocker(glm::vec3 from, glm::vec3 to, float tnear) const;
+  // opaque_blocker (tnear 0) for the lanes k with valid[k] != 0, from
+  // from[k] to `to`, into t[k] (INFINITY elsewhere): the first hits in one
+  // 16-wide packet (neighbouring points' rays to one light are coherent);
+  // a lane whose first hit is transparent goes on alone. The same
+  // distances as opaque_blocker's, lane by lane.
+  void opaque_blockers16(const int* valid, const glm::vec3* from, glm::vec3 to, float* t) const;
   // 16 occlusion rays at once (tfar < 0 on return where blocked; ray ids are
   // set to the lane). With `see_transparent` every surface blocks; otherwise
   // transparent ones multiply their kt into T[lane] (if T is given; 0 where
