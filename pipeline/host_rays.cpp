@@ -25,10 +25,8 @@ int opaque_blocker(void* host, const float* points, uint32_t count, const float*
   if (count && (!points || !dist || !to)) return 1;
   try {
     const RayLog::Scope not_logged(nullptr);
-    const auto* k = static_cast<const EmbreeKernel*>(host);
-    const glm::vec3 L(to[0], to[1], to[2]);
-    for (uint32_t i = 0; i < count; ++i)
-      dist[i] = k->opaque_blocker({points[3 * i], points[3 * i + 1], points[3 * i + 2]}, L, tnear);
+    static_cast<const EmbreeKernel*>(host)->node_blockers(points, count, {to[0], to[1], to[2]},
+                                                          tnear, dist);
     return 0;
   } catch (...) {
     return 1;

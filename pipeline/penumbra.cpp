@@ -498,7 +498,7 @@ void PenumbraMesh::estimate_block(const SurfacePoint* sp, int n, const uint8_t* 
       }
       if (shadowed) {
         float t[16];
-        kernel_.opaque_blockers16(valid, org, c, t);
+        kernel_.opaque_blockers16(valid, org, c, 0.0f, t);
         for (int k = 0; k < n; ++k)
           if (valid[k]) t_blocker[k] = t[k];
       }

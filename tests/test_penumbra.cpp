@@ -571,7 +571,7 @@ TEST_CASE("penumbra: closest opaque blockers in packets equal the single rays'",
       valid[l] = (l + p) % 5 == 0 ? 0 : -1;  // some lanes masked off
     }
     float t[16];
-    k.opaque_blockers16(valid, from, c, t);
+    k.opaque_blockers16(valid, from, c, 0.0f, t);
     for (int l = 0; l < 16; ++l) {
       const float single = valid[l] ? k.opaque_blocker(from[l], c, 0.0f) : INFINITY;
       differ += !(t[l] == single || (std::isinf(t[l]) && std::isinf(single)));

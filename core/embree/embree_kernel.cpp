@@ -315,7 +315,7 @@ float EmbreeKernel::opaque_blocker(glm::vec3 from, glm::vec3 to, float tnear) co
 }
 
 void EmbreeKernel::opaque_blockers16(const int* valid, const glm::vec3* from, glm::vec3 to,
-                                     float* t) const {
+                                     float tnear, float* t) const {
   int first = -1;
   for (int k = 0; k < 16 && first < 0; ++k)
     if (valid[k]) first = k;
@@ -324,6 +324,7 @@ void EmbreeKernel::opaque_blockers16(const int* valid, const glm::vec3* from, gl
   alignas(64) int mask[16];
   alignas(64) RTCRayHit16 rh;
   float tfar[16];
+  const float t0 = std::max(0.0f, tnear);
   for (int k = 0; k < 16; ++k) {
     // Masked lanes copy an active one: Debian's Embree asserts on garbage.
     const glm::vec3 o = from[valid[k] ? k : first];
@@ -331,11 +332,11 @@ void EmbreeKernel::opaque_blockers16(const int* valid, const glm::vec3* from, gl
     const float dist = glm::length(d);
     d = dist > 0.0f ? d / dist : glm::vec3(0, 0, 1);
     tfar[k] = dist > 0.0f ? shadow_tfar(o, to, dist) : 0.0f;
-    // opaque_blocker's first step, its loop's test (0 < tfar) included.
-    mask[k] = valid[k] && dist > 0.0f && 0.0f < tfar[k] ? -1 : 0;
+    // opaque_blocker's first step, its loop's test (t0 < tfar) included.
+    mask[k] = valid[k] && dist > 0.0f && t0 < tfar[k] ? -1 : 0;
     rh.ray.org_x[k] = o.x, rh.ray.org_y[k] = o.y, rh.ray.org_z[k] = o.z;
     rh.ray.dir_x[k] = d.x, rh.ray.dir_y[k] = d.y, rh.ray.dir_z[k] = d.z;
-    rh.ray.tnear[k] = 0.0f, rh.ray.tfar[k] = tfar[k] > 0.0f ? tfar[k] : 1.0f;
+    rh.ray.tnear[k] = mask[k] ? t0 : 0.0f, rh.ray.tfar[k] = mask[k] ? tfar[k] : 1.0f;
     rh.ray.time[k] = 0.0f, rh.ray.mask[k] = 0xFFFFFFFFu, rh.ray.id[k] = unsigned(k);
     rh.ray.flags[k] = 0;
     rh.hit.geomID[k] = rh.hit.primID[k] = rh.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;

@@ -90,12 +90,13 @@ class EmbreeKernel {
   // INFINITY where there is none (closest hits, stepping past transparent
   // ones: a few rays where glass lies between).
   float opaque_blocker(glm::vec3 from, glm::vec3 to, float tnear) const;
-  // opaque_blocker (tnear 0) for the lanes k with valid[k] != 0, from
-  // from[k] to `to`, into t[k] (INFINITY elsewhere): the first hits in one
-  // 16-wide packet (neighbouring points' rays to one light are coherent);
-  // a lane whose first hit is transparent goes on alone. The same
-  // distances as opaque_blocker's, lane by lane.
-  void opaque_blockers16(const int* valid, const glm::vec3* from, glm::vec3 to, float* t) const;
+  // opaque_blocker for the lanes k with valid[k] != 0, from from[k] to
+  // `to`, into t[k] (INFINITY elsewhere): the first hits in one 16-wide
+  // packet (neighbouring points' rays to one light are coherent); a lane
+  // whose first hit is transparent goes on alone. The same distances as
+  // opaque_blocker's, lane by lane.
+  void opaque_blockers16(const int* valid, const glm::vec3* from, glm::vec3 to, float tnear,
+                         float* t) const;
   // 16 occlusion rays at once (tfar < 0 on return where blocked; ray ids are
   // set to the lane). With `see_transparent` every surface blocks; otherwise
   // transparent ones multiply their kt into T[lane] (if T is given; 0 where
@@ -116,6 +117,10 @@ class EmbreeKernel {
   // packets traced. The `embree` module's query over either BVH.
   uint64_t node_transmittance(const float* points, uint32_t count, glm::vec3 to, float tnear,
                               float* out) const;
+  // opaque_blocker for each of `count` points (3 floats each), 16 at a time
+  // in packets (opaque_blockers16), into dist.
+  void node_blockers(const float* points, uint32_t count, glm::vec3 to, float tnear,
+                     float* dist) const;
 
   size_t object_count() const { return objects_.size(); }
 

@@ -1,7 +1,7 @@
-// Lattice nodes' transmittance to a light (embree_kernel.h): the `embree`
-// module's query, kept beside the kernel so that the module over its own BVH
-// and the host serving it over the host's (lmm_host_rays,
-// pipeline/host_rays.cpp) make the same rays, bit for bit.
+// Lattice nodes' transmittance to a light and their blockers' distances
+// (embree_kernel.h): the `embree` module's queries, kept beside the kernel so that the module over
+// its own BVH and the host serving it over the host's (lmm_host_rays, pipeline/host_rays.cpp) make
+// the same rays, bit for bit.
 #include <algorithm>
 #include <cmath>
 #include <glm/geometric.hpp>
@@ -43,6 +43,23 @@ uint64_t EmbreeKernel::node_transmittance(const float* points, uint32_t count, g
     for (uint32_t k = 0; k < n; ++k) out[base + k] = valid[k] ? T[k] : 1.0f;  // invalid: at `to`
   }
   return packets;
+}
+
+void EmbreeKernel::node_blockers(const float* points, uint32_t count, glm::vec3 to, float tnear,
+                                 float* dist) const {
+  for (uint32_t base = 0; base < count; base += 16) {
+    const uint32_t n = std::min<uint32_t>(16, count - base);
+    alignas(64) int valid[16];
+    glm::vec3 from[16];
+    float t[16];
+    for (uint32_t k = 0; k < 16; ++k) {
+      const uint32_t src = base + (k < n ? k : 0);
+      from[k] = {points[3 * src], points[3 * src + 1], points[3 * src + 2]};
+      valid[k] = k < n ? -1 : 0;
+    }
+    opaque_blockers16(valid, from, to, tnear, t);
+    std::copy(t, t + n, dist + base);
+  }
 }
 
 }  // namespace lmm
