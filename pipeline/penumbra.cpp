@@ -140,15 +140,18 @@ const PenumbraMesh::Brick& PenumbraMesh::compute_brick(int L, int l, glm::ivec3 
   float v[kBrickNodes], t[kBrickNodes];
   if (host_distances_) {
     module_.query(uint32_t(l), pts, size_t(count), v, base);
-    const glm::vec3 c = scene_.lights[size_t(l)].position;
-    uint64_t rays = 0;
+    // The shadowed nodes' blockers, in packets (node_blockers).
+    glm::vec3 dark[kBrickNodes];
+    int at[kBrickNodes], rays = 0;
     for (int k = 0; k < count; ++k) {
       t[k] = INFINITY;
-      if (v[k] > 0.0f) continue;
-      t[k] = kernel_.opaque_blocker(pts[k], c, tolerance_);
-      ++rays;
+      if (!(v[k] > 0.0f)) dark[rays] = pts[k], at[rays++] = k;
     }
-    host_blocker_rays_ += rays;
+    float dist[kBrickNodes];
+    kernel_.node_blockers(&dark[0].x, uint32_t(rays), scene_.lights[size_t(l)].position, tolerance_,
+                          dist);
+    for (int j = 0; j < rays; ++j) t[at[j]] = dist[j];
+    host_blocker_rays_ += uint64_t(rays);
   } else {
     module_.query_blockers(uint32_t(l), pts, size_t(count), v, t);
   }
