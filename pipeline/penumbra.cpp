@@ -41,6 +41,12 @@ glm::vec3 side(glm::vec3 ng, glm::vec3 dir) {
   return glm::dot(ng, dir) >= 0.0f ? ng : -ng;
 }
 
+// Where P's own ray to the light's centre c starts (rt's shadow ray's
+// origin: off the surface on the light's side).
+glm::vec3 own_origin(const SurfacePoint& sp, glm::vec3 c) {
+  return offset_origin(sp.p, side(sp.ng, c - sp.p), sp.scale);
+}
+
 }  // namespace
 
 PenumbraMesh::PenumbraMesh(const Scene& scene, const EmbreeKernel& kernel, VisibilityModule& module,
@@ -230,7 +236,7 @@ float PenumbraMesh::mean_cosine(const SurfacePoint& sp, int light) const {
 float PenumbraMesh::point_term(const SurfacePoint& sp, int light, RayCounters& rc) const {
   // rt's operations exactly (as AreaLights' radius 0): cosine times S.
   const glm::vec3 c = scene_.lights[size_t(light)].position;
-  const glm::vec3 org = offset_origin(sp.p, side(sp.ng, c - sp.p), sp.scale);
+  const glm::vec3 org = own_origin(sp, c);
   ++rc.shadow;
   return glm::dot(sp.n, glm::normalize(c - sp.p)) * kernel_.transmittance(org, c);
 }
@@ -344,7 +350,7 @@ bool PenumbraMesh::prepare(const SurfacePoint& sp, int l, float T_ray, RayCounte
   const float d = glm::length(toc);
 
   // P's own ray to the centre: its blocker, and the hard shadow's value.
-  const glm::vec3 org = offset_origin(sp.p, side(sp.ng, toc), sp.scale);
+  const glm::vec3 org = own_origin(sp, c);
   T_own = T_ray;
   if (!(T_own == T_own)) T_own = kernel_.transmittance(org, c), ++rc.shadow;
   // kt > 0 surfaces leave T > 0: T = 0 is an opaque blocker, found again
@@ -496,7 +502,7 @@ void PenumbraMesh::estimate_block(const SurfacePoint* sp, int n, const uint8_t* 
       for (int k = 0; k < n; ++k) {
         const size_t i = size_t(k) * nl + l;
         if (!need[i] || !(cosine[k] > 0.0f) || S[i] > 0.0f) continue;
-        org[k] = offset_origin(sp[k].p, side(sp[k].ng, c - sp[k].p), sp[k].scale);
+        org[k] = own_origin(sp[k], c);
         valid[k] = -1, shadowed = true;
       }
       if (shadowed) {
