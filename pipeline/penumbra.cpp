@@ -385,13 +385,6 @@ bool PenumbraMesh::prepare(const SurfacePoint& sp, int l, float T_ray, RayCounte
   e.path = Path::Interpolated;
   e.radius = r;
   e.level = level_for(r, kRatio);
-  glm::ivec3 lo, hi;
-  ball_box(e.level, sp.p, r, lo, hi);
-  if (const float v0 = box_value(e.level, l, lo, hi); v0 == v0) {
-    e.path = Path::Uniform;  // every node around holds v0 (the box holds the ball)
-    e.visibility = v0;
-    return false;
-  }
   return true;
 }
 

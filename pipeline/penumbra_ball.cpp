@@ -240,7 +240,11 @@ void PenumbraMesh::interpolate_group(int n, const SurfacePoint* const* sp, const
   }
 
   // Where a point's candidates all hold one value, so does the mean of any
-  // non-empty subset: no segment is traced.
+  // non-empty subset: no segment is traced. A point without candidates takes
+  // the value every node of its ball's box holds where there is one (the
+  // box's bricks all uniform and equal), else its own ray's. (That test
+  // before the candidates' settled 143 of park's 817k points for a tenth of
+  // the estimate's time: here it runs for the few empty sets alone.)
   uint32_t trace = 0;
   for (int k = 0; k < n; ++k) {
     Estimate& ek = *e[k];
@@ -249,8 +253,11 @@ void PenumbraMesh::interpolate_group(int n, const SurfacePoint* const* sp, const
       ek.nodes = set.count[k];
       ek.visibility = set.first[k];
     } else if (set.count[k] == 0) {
-      ek.path = Path::Empty;
-      ek.visibility = T_own[k];
+      glm::ivec3 blo, bhi;
+      ball_box(L, sp[k]->p, ek.radius, blo, bhi);
+      const float v0 = box_value(L, l, blo, bhi);
+      ek.path = v0 == v0 ? Path::Uniform : Path::Empty;
+      ek.visibility = v0 == v0 ? v0 : T_own[k];
     } else {
       trace |= 1u << k;
     }
