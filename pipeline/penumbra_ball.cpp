@@ -218,7 +218,45 @@ void PenumbraMesh::interpolate_group(int n, const SurfacePoint* const* sp, const
   thread_local std::vector<Candidate> cand;
   cand.clear();
   SetLanes set;
-  for (int z = lo.z; z <= hi.z; ++z) {
+  if (n == 1) {
+    // A lone point (half the groups: scattered blocks, secondary hits): its
+    // row's nodes are the lanes, 16 at a time; the same nodes in the same
+    // order as the loop below finds for it.
+    const float qx = rows.qx[0], qy = rows.qy[0], qz = rows.qz[0], rr = rows.rr[0];
+    const float px = b.px[0], py = b.py[0], pz = b.pz[0], nx = b.nx[0], ny = b.ny[0],
+                nz = b.nz[0], r2 = b.r2[0];
+    for (int z = lo.z; z <= hi.z; ++z) {
+      const float dz = float(z) - qz, ry2 = rr - dz * dz;
+      if (!(ry2 >= 0.0f)) continue;
+      for (int y = lo.y; y <= hi.y; ++y) {
+        const float dy = float(y) - qy, rx2 = ry2 - dy * dy;
+        if (!(rx2 >= 0.0f)) continue;
+        const float rx = __builtin_sqrtf(rx2);
+        const int x0 = std::max(int(std::ceil(qx - rx)), lo.x),
+                  x1 = std::min(int(std::floor(qx + rx)), hi.x);
+        if (x0 > x1) continue;
+        const float Y = lv.y[size_t(y)], Z = lv.z[size_t(z)];
+        const float fy = Y - py, fz = Z - pz;
+        const float yz2 = fy * fy + fz * fz, nyz = ny * fy + nz * fz;
+        for (int xs = x0; xs <= x1; xs += 16) {
+          const int count = std::min(16, x1 - xs + 1);
+          for (uint32_t m = row_node_mask(&lv.x[size_t(xs)], count, px, nx, yz2, nyz, r2, margin);
+               m; m &= m - 1) {
+            const int x = xs + __builtin_ctz(m);
+            const glm::ivec3 node(x, y, z);
+            const float v = brick(L, l, node).v[local(node)];
+            if (!(set.seen & 1u))
+              set.first[0] = v, set.seen = 1u;
+            else if (set.first[0] != v)
+              set.mixed = 1u;
+            ++set.count[0];
+            cand.push_back({glm::vec3(lv.x[size_t(x)], Y, Z), v, 1u});
+          }
+        }
+      }
+    }
+  }
+  for (int z = lo.z; z <= hi.z && n > 1; ++z) {
     if (!rows.slab(float(z))) continue;
     for (int y = lo.y; y <= hi.y; ++y) {
       float s0, s1;

@@ -69,6 +69,57 @@ inline uint32_t ball_node_lanes(const BallLanes& b, float X, float margin) {
 }
 #endif
 
+// One point's ball on one row of up to 16 nodes (X: their x coordinates,
+// count of them): bit i, the node at X[i] passes the test ball_node_lanes
+// makes for a lane holding that point, with the same products and sums
+// (yz2, nyz: the row's y and z terms, as BallLanes::row makes them). A lone
+// point's candidates go through it (nodes as the lanes instead of points).
+inline uint32_t row_node_mask_portable(const float* X, int count, float px, float nx, float yz2,
+                                       float nyz, float r2, float margin) {
+  uint32_t m = 0;
+  for (int i = 0; i < count; ++i) {
+    const float fx = X[i] - px;
+    const bool in = (fx * fx + yz2 < r2) & (nx * fx + nyz > margin);
+    m |= uint32_t(in) << i;
+  }
+  return m;
+}
+#if defined(__AVX512F__)
+inline uint32_t row_node_mask(const float* X, int count, float px, float nx, float yz2, float nyz,
+                              float r2, float margin) {
+  const __mmask16 valid = __mmask16((1u << count) - 1u);
+  const __m512 fx = _mm512_sub_ps(_mm512_maskz_loadu_ps(valid, X), _mm512_set1_ps(px));
+  const __m512 d2 = _mm512_add_ps(_mm512_mul_ps(fx, fx), _mm512_set1_ps(yz2));
+  const __m512 s = _mm512_add_ps(_mm512_mul_ps(_mm512_set1_ps(nx), fx), _mm512_set1_ps(nyz));
+  const __mmask16 in = _mm512_mask_cmp_ps_mask(valid, d2, _mm512_set1_ps(r2), _CMP_LT_OQ);
+  return uint32_t(_mm512_mask_cmp_ps_mask(in, s, _mm512_set1_ps(margin), _CMP_GT_OQ));
+}
+#elif defined(__AVX2__)
+inline uint32_t row_node_mask(const float* X, int count, float px, float nx, float yz2, float nyz,
+                              float r2, float margin) {
+  const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+  uint32_t m = 0;
+  for (int h = 0; h < count; h += 8) {
+    // Lanes at or past count: not loaded (maskload reads nothing there).
+    const __m256i load = _mm256_cmpgt_epi32(_mm256_set1_epi32(count - h), lane);
+    const __m256 fx = _mm256_sub_ps(_mm256_maskload_ps(X + h, load), _mm256_set1_ps(px));
+    const __m256 d2 = _mm256_add_ps(_mm256_mul_ps(fx, fx), _mm256_set1_ps(yz2));
+    const __m256 s = _mm256_add_ps(_mm256_mul_ps(_mm256_set1_ps(nx), fx), _mm256_set1_ps(nyz));
+    const __m256 in = _mm256_and_ps(
+        _mm256_and_ps(_mm256_cmp_ps(d2, _mm256_set1_ps(r2), _CMP_LT_OQ),
+                      _mm256_cmp_ps(s, _mm256_set1_ps(margin), _CMP_GT_OQ)),
+        _mm256_castsi256_ps(load));
+    m |= uint32_t(_mm256_movemask_ps(in)) << h;
+  }
+  return m;
+}
+#else
+inline uint32_t row_node_mask(const float* X, int count, float px, float nx, float yz2, float nyz,
+                              float r2, float margin) {
+  return row_node_mask_portable(X, count, px, nx, yz2, nyz, r2, margin);
+}
+#endif
+
 // Up to 16 balls cut by the rows of a lattice (coordinates in steps):
 // centres q and squared radii rr (< 0: no ball). slab(z) keeps each ball's
 // squared radius left in the plane z; row_span gives the x-range, in steps,

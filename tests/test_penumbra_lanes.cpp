@@ -5,6 +5,7 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <random>
+#include <vector>
 
 #include "pipeline/penumbra_lanes.h"
 
@@ -52,6 +53,56 @@ TEST_CASE("penumbra lanes: a ball's node test, vector and portable, as defined",
   }
   INFO("members " << members << ", ties " << ties);
   REQUIRE(members > 10000);
+  REQUIRE(ties > 100);
+  CHECK(mismatches == 0);
+  CHECK(wrong == 0);
+}
+
+TEST_CASE("penumbra lanes: a lone point's row of nodes, vector and portable, as the ball's test",
+          "[penumbra][candidates]") {
+  // row_node_mask stands in for ball_node_lanes where a group holds one
+  // point: each bit must be the bit the ball's test gives that point in a
+  // lane, for every count 1..16, also at ties.
+  std::mt19937 rng(12);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  long mismatches = 0, wrong = 0, members = 0, ties = 0;
+  for (int round = 0; round < 4000; ++round) {
+    const bool aligned = round % 4 == 3;
+    const float margin = aligned ? 0.0f : 1e-4f;
+    BallLanes b;
+    for (int k = 0; k < 16; ++k)
+      b.px[k] = b.py[k] = b.pz[k] = b.nx[k] = b.ny[k] = b.nz[k] = 0.0f, b.r2[k] = -1.0f;
+    b.px[0] = aligned ? float(round % 3) : 3.0f * u(rng);
+    b.py[0] = aligned ? 0.0f : 3.0f * u(rng), b.pz[0] = aligned ? 0.0f : 3.0f * u(rng);
+    float n[3] = {u(rng), u(rng), u(rng)};
+    if (aligned) n[0] = float(round % 2), n[1] = float(1 - round % 2), n[2] = 0.0f;
+    const float len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+    b.nx[0] = n[0] / len, b.ny[0] = n[1] / len, b.nz[0] = n[2] / len;
+    b.r2[0] = aligned ? 4.0f : 1.0f + 20.0f * (u(rng) + 1.0f);
+    const int count = 1 + round % 16;
+    const float Y = aligned ? float(round % 3) : 3.0f * u(rng), Z = aligned ? 0.0f : 3.0f * u(rng);
+    b.row(Y, Z);
+    // The row's x coordinates in a buffer of exactly `count` floats: the
+    // vector versions must not read past it (the asan build checks).
+    std::vector<float> X(static_cast<size_t>(count));
+    for (int i = 0; i < count; ++i)
+      X[size_t(i)] = aligned ? float(i - 8) : float(i - 8) + 0.5f * u(rng);
+    const uint32_t a = row_node_mask(X.data(), count, b.px[0], b.nx[0], b.yz2[0], b.nyz[0],
+                                     b.r2[0], margin);
+    const uint32_t p = row_node_mask_portable(X.data(), count, b.px[0], b.nx[0], b.yz2[0],
+                                              b.nyz[0], b.r2[0], margin);
+    mismatches += a != p;
+    wrong += (a >> count) != 0u;
+    for (int i = 0; i < count; ++i) {
+      const bool want = ball_node_lanes_portable(b, X[size_t(i)], margin) & 1u;
+      wrong += want != bool((a >> i) & 1u);
+      members += want;
+      const float fx = X[size_t(i)] - b.px[0];
+      ties += fx * fx + b.yz2[0] == b.r2[0] || b.nx[0] * fx + b.nyz[0] == margin;
+    }
+  }
+  INFO("members " << members << ", ties " << ties);
+  REQUIRE(members > 3000);
   REQUIRE(ties > 100);
   CHECK(mismatches == 0);
   CHECK(wrong == 0);
