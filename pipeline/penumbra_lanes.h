@@ -128,13 +128,15 @@ struct RowLanes {
   alignas(64) float qx[16], qy[16], qz[16], rr[16];
   alignas(64) float ry2[16];
   bool slab(float z) {
-    float top = -1.0f;
+    // An OR of compares, not a running maximum: GCC vectorises the one and
+    // not the other (a chain of sixteen scalar maxima per plane).
+    int any = 0;
     for (int k = 0; k < 16; ++k) {
       const float dz = z - qz[k];
       ry2[k] = rr[k] - dz * dz;
-      top = ry2[k] > top ? ry2[k] : top;
+      any |= ry2[k] >= 0.0f;
     }
-    return top >= 0.0f;
+    return any != 0;
   }
 };
 inline bool row_span_portable(const RowLanes& r, float y, float& x0, float& x1) {
