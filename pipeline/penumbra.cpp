@@ -349,15 +349,16 @@ bool PenumbraMesh::prepare(const SurfacePoint& sp, int l, float T_ray, RayCounte
   const glm::vec3 toc = c - sp.p;
   const float d = glm::length(toc);
 
-  // P's own ray to the centre: its blocker, and the hard shadow's value.
-  const glm::vec3 org = own_origin(sp, c);
+  // P's own ray to the centre: its blocker, and the hard shadow's value
+  // (its origin made only for the rays traced here: most points come with
+  // both from their block's packets).
   T_own = T_ray;
-  if (!(T_own == T_own)) T_own = kernel_.transmittance(org, c), ++rc.shadow;
+  if (!(T_own == T_own)) T_own = kernel_.transmittance(own_origin(sp, c), c), ++rc.shadow;
   // kt > 0 surfaces leave T > 0: T = 0 is an opaque blocker, found again
   // by a closest-hit ray for its distance (rare: the shadowed points alone).
   const float t_own = T_own > 0.0f             ? INFINITY
                       : t_blocker == t_blocker ? t_blocker
-                                               : kernel_.opaque_blocker(org, c, 0.0f);
+                                               : kernel_.opaque_blocker(own_origin(sp, c), c, 0.0f);
 
   // The blocker search around P (or the one its pixel block shares).
   const Search found = shared ? *shared : search(sp.p, sp.n, l);

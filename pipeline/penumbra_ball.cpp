@@ -223,8 +223,8 @@ void PenumbraMesh::interpolate_group(int n, const SurfacePoint* const* sp, const
     // row's nodes are the lanes, 16 at a time; the same nodes in the same
     // order as the loop below finds for it.
     const float qx = rows.qx[0], qy = rows.qy[0], qz = rows.qz[0], rr = rows.rr[0];
-    const float px = b.px[0], py = b.py[0], pz = b.pz[0], nx = b.nx[0], ny = b.ny[0],
-                nz = b.nz[0], r2 = b.r2[0];
+    const float px = b.px[0], py = b.py[0], pz = b.pz[0], nx = b.nx[0], ny = b.ny[0], nz = b.nz[0],
+                r2 = b.r2[0];
     for (int z = lo.z; z <= hi.z; ++z) {
       const float dz = float(z) - qz, ry2 = rr - dz * dz;
       if (!(ry2 >= 0.0f)) continue;

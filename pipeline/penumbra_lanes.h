@@ -105,10 +105,10 @@ inline uint32_t row_node_mask(const float* X, int count, float px, float nx, flo
     const __m256 fx = _mm256_sub_ps(_mm256_maskload_ps(X + h, load), _mm256_set1_ps(px));
     const __m256 d2 = _mm256_add_ps(_mm256_mul_ps(fx, fx), _mm256_set1_ps(yz2));
     const __m256 s = _mm256_add_ps(_mm256_mul_ps(_mm256_set1_ps(nx), fx), _mm256_set1_ps(nyz));
-    const __m256 in = _mm256_and_ps(
-        _mm256_and_ps(_mm256_cmp_ps(d2, _mm256_set1_ps(r2), _CMP_LT_OQ),
-                      _mm256_cmp_ps(s, _mm256_set1_ps(margin), _CMP_GT_OQ)),
-        _mm256_castsi256_ps(load));
+    const __m256 in =
+        _mm256_and_ps(_mm256_and_ps(_mm256_cmp_ps(d2, _mm256_set1_ps(r2), _CMP_LT_OQ),
+                                    _mm256_cmp_ps(s, _mm256_set1_ps(margin), _CMP_GT_OQ)),
+                      _mm256_castsi256_ps(load));
     m |= uint32_t(_mm256_movemask_ps(in)) << h;
   }
   return m;

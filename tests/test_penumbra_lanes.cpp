@@ -87,10 +87,10 @@ TEST_CASE("penumbra lanes: a lone point's row of nodes, vector and portable, as 
     std::vector<float> X(static_cast<size_t>(count));
     for (int i = 0; i < count; ++i)
       X[size_t(i)] = aligned ? float(i - 8) : float(i - 8) + 0.5f * u(rng);
-    const uint32_t a = row_node_mask(X.data(), count, b.px[0], b.nx[0], b.yz2[0], b.nyz[0],
-                                     b.r2[0], margin);
-    const uint32_t p = row_node_mask_portable(X.data(), count, b.px[0], b.nx[0], b.yz2[0],
-                                              b.nyz[0], b.r2[0], margin);
+    const uint32_t a =
+        row_node_mask(X.data(), count, b.px[0], b.nx[0], b.yz2[0], b.nyz[0], b.r2[0], margin);
+    const uint32_t p = row_node_mask_portable(X.data(), count, b.px[0], b.nx[0], b.yz2[0], b.nyz[0],
+                                              b.r2[0], margin);
     mismatches += a != p;
     wrong += (a >> count) != 0u;
     for (int i = 0; i < count; ++i) {
