@@ -489,7 +489,14 @@ TEST_CASE("penumbra: blocker distances of the modules and the host agree", "[pen
     shadowed += host[i] < INFINITY;
   }
   REQUIRE(shadowed > 200);  // the wall hides a good share of the points
-  for (const char* name : {"embree", "reference"}) {
+  const ModuleInfo* gl = nullptr;
+  for (const ModuleInfo& m : reg.modules())
+    if (m.name == "gl-shadowmap") gl = &m;
+  const bool gl_usable = gl && gl->usable;
+  if (!gl_usable) WARN("gl-shadowmap left out: " << (gl ? gl->probe_message : "not found"));
+  std::vector<const char*> exact = {"embree", "reference"};
+  if (gl_usable) exact.push_back("gl-shadowmap");  // blockers=rays, its default
+  for (const char* name : exact) {
     INFO(name);
     VisibilityModule m(reg.select(name, "test"), "");
     REQUIRE(m.has_blocker_distance());
@@ -510,6 +517,37 @@ TEST_CASE("penumbra: blocker distances of the modules and the host agree", "[pen
     CHECK(mismatched == 0);
     CHECK(worst < 1e-4);
   }
+  // gl-shadowmap's blockers=map: the wall's distance from the light through
+  // the node's texel plus the slope bias, so near, not equal (the bias is up
+  // to 8 texel footprints, 1.6 % of the distance at 1024 texels); shadow and
+  // light as the host's rays but for points within a texel of the wall's
+  // silhouette (the edge rays re-test those).
+  if (!gl_usable) return;
+  VisibilityModule m(reg.select("gl-shadowmap", "test"), "blockers=map");
+  REQUIRE(m.has_blocker_distance());
+  m.set_scene(s, 1e-5f);
+  std::vector<float> v(pts.size()), t(pts.size());
+  m.query_blockers(0, pts.data(), pts.size(), v.data(), t.data());
+  int mismatched = 0, compared = 0;
+  double worst = 0;
+  for (size_t i = 0; i < pts.size(); ++i) {
+    if ((v[i] == 0.0f) != (t[i] < INFINITY)) mismatched += 1000;  // never allowed
+    if ((t[i] < INFINITY) != (host[i] < INFINITY)) {
+      ++mismatched;
+      continue;
+    }
+    if (!(t[i] < INFINITY)) continue;
+    // Relative to the point's distance from the light: the map's texel
+    // footprint and bias scale with it.
+    const double dl = glm::length(s.lights[0].position - pts[i]);
+    worst = std::max(worst, std::fabs(double(t[i]) - double(host[i])) / dl);
+    ++compared;
+  }
+  INFO("gl-shadowmap: mismatched " << mismatched << " of " << pts.size() << ", compared "
+                                   << compared << ", worst difference / distance " << worst);
+  REQUIRE(compared > 200);
+  CHECK(mismatched <= 20);
+  CHECK(worst < 0.03);
 }
 
 TEST_CASE("penumbra: the same bits for 1 and 2 threads and either tile order", "[penumbra]") {

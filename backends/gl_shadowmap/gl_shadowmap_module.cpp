@@ -4,10 +4,12 @@
  *
  * Computes: for light L and nodes x, V = 1 if no opaque surface lies between
  * x and L according to L's shadow map, else 0 (shadow_maps.h: faces, the
- * stored distance, the bias, the lookup). Objects with kt > 0 are left out
- * of the maps: the module does not declare LMM_CAP_TRANSPARENT_OCCLUDERS, so
- * the host multiplies in their transmittance for the nodes called lit (and
- * only in scenes that have such objects). camera_depth: visibility_buffer.h.
+ * stored distance, the bias, the lookup); with query_blockers (ABI 1.3,
+ * LMM_CAP_BLOCKER_DISTANCE, for `--penumbra light`) also the distance from x
+ * to its blocker, d - map: the surface the map holds, the nearest the light. Objects with kt > 0
+ * are left out of the maps: the module does not declare LMM_CAP_TRANSPARENT_OCCLUDERS, so the host
+ * multiplies in their transmittance for the nodes called lit (and only in scenes that have such
+ * objects). camera_depth: visibility_buffer.h.
  *
  * Options ("key=value,..."): size=N texels per face edge (default 1024);
  * slope=F slope-bias factor (1.5); lookup=cpu|gpu where steps 7.4-7.5 run
@@ -78,6 +80,11 @@ struct Context {
   std::unique_ptr<GlGeometry> geo;
   std::unique_ptr<ShadowMaps> maps;
   std::unique_ptr<VisibilityBuffer> camera;
+  // query_blockers: the map's distances (blockers=map) or rays (rays, the
+  // default): the host's (ABI 1.5), else the edge rays' kernel.
+  bool blockers_map = false;
+  const lmm_host_rays* host_rays = nullptr;
+  float tolerance = 0.0f;
 };
 
 thread_local std::string g_create_error;
@@ -128,10 +135,13 @@ void* create(const char* options) {
       c->opt.gpu_lookup = val == "gpu";
     } else if (key == "edge_rays" && (val == "0" || val == "1")) {
       c->opt.edge_rays = val == "1";
+    } else if (key == "blockers" && (val == "rays" || val == "map")) {
+      c->blockers_map = val == "map";
     } else {
       g_create_error = "gl-shadowmap: bad option \"" + kv +
                        "\"; options are size=N (texels per cube face edge), slope=F, "
-                       "lookup=cpu|gpu, cull=0|1, cache_mb=M, edge_rays=0|1 (lmm modules)";
+                       "lookup=cpu|gpu, cull=0|1, cache_mb=M, edge_rays=0|1, blockers=rays|map "
+                       "(lmm modules)";
       return nullptr;
     }
   }
@@ -197,6 +207,9 @@ int set_scene(void* ctx, const lmm_scene_desc* s) {
     c->geo.reset();
     const std::string err = SceneGeometry::build(*s, &c->geometry);
     if (!err.empty()) return fail(c, "set_scene: " + err);
+    c->tolerance = s->tolerance;
+    const lmm_host_rays* h = s->struct_size >= LMM_SCENE_DESC_SIZE_V1_5 ? s->host_rays : nullptr;
+    c->host_rays = h && h->struct_size >= sizeof(lmm_host_rays) ? h : nullptr;
     c->geo = std::make_unique<GlGeometry>(c->geometry);
     // With a light-mesh grid the host will ask for nodes: make the maps (and
     // compile their shaders) and the edge rays' BVH now, in lightmesh.setup.
@@ -208,7 +221,9 @@ int set_scene(void* ctx, const lmm_scene_desc* s) {
   return 0;
 }
 
-int query(void* ctx, uint32_t light, const float* points, uint32_t count, float* out) {
+// query, and with dist the blockers' distances (ABI 1.3, query_blockers).
+int lookup(void* ctx, uint32_t light, const float* points, uint32_t count, float* out,
+           float* dist) {
   auto* c = static_cast<Context*>(ctx);
   if (!c->geo) return fail(c, "query before set_scene");
   if (light >= c->geometry.lights.size())
@@ -217,10 +232,51 @@ int query(void* ctx, uint32_t light, const float* points, uint32_t count, float*
   try {
     EglContext::Current cur(*c->egl);
     if (!c->maps) make_maps(c);
-    c->maps->query(light, points, count, out);
+    c->maps->query(light, points, count, out, dist);
   } catch (const std::exception& e) {
     return fail(c, std::string("query: ") + e.what());
   }
+  return 0;
+}
+
+int query(void* ctx, uint32_t light, const float* points, uint32_t count, float* out) {
+  return lookup(ctx, light, points, count, out, nullptr);
+}
+
+int query_blockers(void* ctx, uint32_t light, const float* points, uint32_t count, float* out,
+                   float* dist) {
+  auto* c = static_cast<Context*>(ctx);
+  if (count && !dist) return fail(c, "query_blockers: dist is NULL");
+  if (c->blockers_map) return lookup(ctx, light, points, count, out, dist);
+  if (const int rc = lookup(ctx, light, points, count, out, nullptr)) return rc;
+  // The map's blocker is the surface nearest the light; the method sizes
+  // penumbrae by the one nearest the node (the host's rays), measured the
+  // better (backends/gl_shadowmap/README.md): closest hits for the nodes
+  // in shadow, in the order given.
+  std::vector<float> xs, ds;
+  std::vector<uint32_t> at;
+  for (uint32_t i = 0; i < count; ++i) {
+    dist[i] = INFINITY;
+    if (out[i] > 0.0f) continue;
+    xs.insert(xs.end(), {points[3 * i], points[3 * i + 1], points[3 * i + 2]});
+    at.push_back(i);
+  }
+  if (at.empty()) return 0;
+  ds.resize(at.size());
+  const uint32_t m = uint32_t(at.size());
+  const glm::vec3 L(c->geometry.lights[light]);  // the host's floats, exactly
+  if (c->host_rays) {
+    if (c->host_rays->opaque_blocker(c->host_rays->host, xs.data(), m, &L.x, c->tolerance,
+                                     ds.data()) != 0)
+      return fail(c, "query_blockers: the host's rays (opaque_blocker) failed");
+  } else if (c->exact) {
+    c->exact->node_blockers(xs.data(), m, L, c->tolerance, ds.data());
+  } else {
+    return fail(c,
+                "query_blockers: blockers=rays needs the host's rays (a host of ABI 1.5) or "
+                "edge_rays=1 with lookup=cpu; or give --module-options blockers=map");
+  }
+  for (uint32_t j = 0; j < m; ++j) dist[at[j]] = ds[j];
   return 0;
 }
 
@@ -270,6 +326,7 @@ const char* stats_json(void* ctx) {
                    {"query_ms", s.query_ms},
                    {"edge_rays", s.edge_rays},
                    {"edge_ms", s.edge_ms},
+                   {"edge_blockers", s.edge_blockers},
                    {"nodes_looked_up", s.nodes},
                    {"queries", s.queries},
                    {"passes", passes}};
@@ -298,16 +355,19 @@ const lmm_option_desc kOptions[] = {
      LMM_HOST_SETTING_NONE},
     {"edge_rays", "0|1", "1", "re-test nodes the map is unsure of with Embree rays (lookup=cpu)",
      LMM_HOST_SETTING_NONE},
+    {"blockers", "rays|map", "rays",
+     "--penumbra light's blocker distances: closest hits (the host's rays) or the map's",
+     LMM_HOST_SETTING_NONE},
 };
 
 const lmm_module_v1 kModule = {
     .abi_version = LMM_MODULE_ABI_VERSION,
     .struct_size = sizeof(lmm_module_v1),
     .name = "gl-shadowmap",
-    .version = "1.0.0",
+    .version = "1.1.0",
     .description =
         "LMM-SM: cube-face shadow maps of each light (OpenGL 4.5, headless EGL); GL camera depth",
-    .capabilities = LMM_CAP_CAMERA_DEPTH,
+    .capabilities = LMM_CAP_CAMERA_DEPTH | LMM_CAP_BLOCKER_DISTANCE,
     .probe = probe,
     .create = create,
     .destroy = destroy,
@@ -316,7 +376,7 @@ const lmm_module_v1 kModule = {
     .last_error = last_error,
     .stats_json = stats_json,
     .camera_depth = camera_depth,
-    .query_blockers = nullptr,
+    .query_blockers = query_blockers,
     .options = kOptions,
     .option_count = sizeof kOptions / sizeof kOptions[0],
     .alias = "gl",

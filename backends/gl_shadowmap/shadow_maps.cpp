@@ -10,8 +10,8 @@
 #include <stdexcept>
 #include <thread>
 
-#include "core/embree/embree_kernel.h"
 #include "backends/gl_shadowmap/gl_program.h"
+#include "core/embree/embree_kernel.h"
 #include "core/ray_offset.h"
 
 namespace lmm::gl {
@@ -55,8 +55,10 @@ const char* kLookup = R"(#version 450 core
 layout(local_size_x = 64) in;
 layout(std430, binding = 0) readonly buffer Nodes { vec4 nodes[]; };
 layout(std430, binding = 1) writeonly buffer Vis { float vis[]; };
+layout(std430, binding = 2) writeonly buffer Blk { float blk[]; };
 layout(binding = 0) uniform sampler2DArray maps;
 uniform uint count_;
+uniform uint blockers_;  // 1: blk[i] = the blocker's distance from the node (query_blockers)
 uniform int size_;
 uniform float tol_;
 uniform vec3 rights_[6], ups_[6], fwds_[6];
@@ -65,14 +67,21 @@ void main() {
   if (i >= count_) return;
   vec4 n = nodes[i];
   uint f = floatBitsToUint(n.w);
-  if (f > 5u) { vis[i] = 1.0; return; }
+  const float inf = uintBitsToFloat(0x7f800000u);
+  if (f > 5u) {
+    vis[i] = 1.0;
+    if (blockers_ != 0u) blk[i] = inf;
+    return;
+  }
   vec3 p = n.xyz;
   float fw = dot(fwds_[f], p);
   vec2 ndc = vec2(dot(rights_[f], p), dot(ups_[f], p)) / fw;
   ivec2 t = clamp(ivec2(floor((ndc * 0.5 + 0.5) * float(size_))), ivec2(0), ivec2(size_ - 1));
   float m = texelFetch(maps, ivec3(t, int(f)), 0).r;
   float d = length(p);
-  vis[i] = d <= m + tol_ + 2e-6 * d ? 1.0 : 0.0;
+  const bool lit = d <= m + tol_ + 2e-6 * d;
+  vis[i] = lit ? 1.0 : 0.0;
+  if (blockers_ != 0u) blk[i] = lit ? inf : d - m;
 }
 )";
 
@@ -147,6 +156,7 @@ ShadowMaps::ShadowMaps(const SceneGeometry& g, GlGeometry& geo, const ShadowOpti
     lookup_prog_ = make_compute_program("gl-shadowmap lookup", kLookup);
     glCreateBuffers(1, &node_buf_);
     glCreateBuffers(1, &out_buf_);
+    glCreateBuffers(1, &blk_buf_);
   }
   glCreateBuffers(1, &cull_ebo_);
   glCreateVertexArrays(1, &cull_vao_);
@@ -172,6 +182,7 @@ ShadowMaps::~ShadowMaps() {
   glDeleteBuffers(1, &cull_ebo_);
   glDeleteBuffers(1, &node_buf_);
   glDeleteBuffers(1, &out_buf_);
+  glDeleteBuffers(1, &blk_buf_);
   glDeleteProgram(lookup_prog_);
   glDeleteProgram(prog_);
   glDeleteFramebuffers(1, &fbo_);
@@ -318,7 +329,8 @@ void ShadowMaps::edge_rays(uint32_t light, const float* points, const std::vecto
   });
 }
 
-void ShadowMaps::query(uint32_t light, const float* points, uint32_t count, float* out) {
+void ShadowMaps::query(uint32_t light, const float* points, uint32_t count, float* out,
+                       float* dist) {
   auto tq = Clock::now();
   ++st_.queries;
   st_.nodes += count;
@@ -399,14 +411,19 @@ void ShadowMaps::query(uint32_t light, const float* points, uint32_t count, floa
         const Ref& r = refs[i];
         if (r.face == 6) {
           out[i] = 1.0f;
+          if (dist) dist[i] = INFINITY;
           continue;
         }
         const FaceCopy& c = faces[r.face];
         const size_t w = size_t(c.rect.x1 - c.rect.x0);
         auto lit_by = [&](float m) { return r.d <= m + tol + 2e-6f * r.d; };
-        const bool lit =
-            lit_by(c.texels[size_t(r.y - uint32_t(c.rect.y0)) * w + (r.x - uint32_t(c.rect.x0))]);
+        const float m0 =
+            c.texels[size_t(r.y - uint32_t(c.rect.y0)) * w + (r.x - uint32_t(c.rect.x0))];
+        const bool lit = lit_by(m0);
         out[i] = lit ? 1.0f : 0.0f;
+        // The map's blocker: the surface nearest the light through the
+        // node's texel, its distance (plus the slope bias) m0 from the light.
+        if (dist) dist[i] = lit ? INFINITY : r.d - m0;
         if (!exact_) continue;
         const int x = int(r.x), y = int(r.y);
         if (x - 1 < c.rect.x0 || x + 1 >= c.rect.x1 || y - 1 < c.rect.y0 || y + 1 >= c.rect.y1) {
@@ -427,6 +444,20 @@ void ShadowMaps::query(uint32_t light, const float* points, uint32_t count, floa
       for (uint32_t i = 0; i < count; ++i)
         if (uncertain[i]) idx.push_back(i);
       edge_rays(light, points, idx, out);
+      if (dist) {
+        // A re-tested node: lit, no blocker; dark where its texel saw no
+        // blocker (an occluder between texel centres), its exact closest hit.
+        const glm::vec3 Lf(g_.lights[light]);
+        for (const uint32_t i : idx) {
+          if (out[i] > 0.0f) {
+            dist[i] = INFINITY;
+          } else if (!(dist[i] < INFINITY)) {
+            const glm::vec3 x(points[3 * i], points[3 * i + 1], points[3 * i + 2]);
+            dist[i] = exact_->opaque_blocker(x, Lf, tol);
+            ++st_.edge_blockers;
+          }
+        }
+      }
       st_.edge_rays += idx.size();
       st_.edge_ms += ms_since(te);
     }
@@ -443,10 +474,12 @@ void ShadowMaps::query(uint32_t light, const float* points, uint32_t count, floa
       node_cap_ = std::max<size_t>(count, 1024);
       glNamedBufferData(node_buf_, GLsizeiptr(node_cap_ * 16), nullptr, GL_DYNAMIC_DRAW);
       glNamedBufferData(out_buf_, GLsizeiptr(node_cap_ * 4), nullptr, GL_DYNAMIC_READ);
+      glNamedBufferData(blk_buf_, GLsizeiptr(node_cap_ * 4), nullptr, GL_DYNAMIC_READ);
     }
     if (count) glNamedBufferSubData(node_buf_, 0, GLsizeiptr(size_t(count) * 16), nodes.data());
     glUseProgram(lookup_prog_);
     glUniform1ui(glGetUniformLocation(lookup_prog_, "count_"), count);
+    glUniform1ui(glGetUniformLocation(lookup_prog_, "blockers_"), dist ? 1u : 0u);
     glUniform1i(glGetUniformLocation(lookup_prog_, "size_"), N_);
     glUniform1f(glGetUniformLocation(lookup_prog_, "tol_"), tol);
     float fr[18], fu[18], ff[18];
@@ -460,11 +493,13 @@ void ShadowMaps::query(uint32_t light, const float* points, uint32_t count, floa
     glBindTextureUnit(0, tex_);
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 0, node_buf_);
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, out_buf_);
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2, blk_buf_);
     timer_->begin();
     if (count) glDispatchCompute((count + 63) / 64, 1, 1);
     st_.lookup_gpu_ms += timer_->end_ms();
     glMemoryBarrier(GL_BUFFER_UPDATE_BARRIER_BIT);
     if (count) glGetNamedBufferSubData(out_buf_, 0, GLsizeiptr(size_t(count) * 4), out);
+    if (count && dist) glGetNamedBufferSubData(blk_buf_, 0, GLsizeiptr(size_t(count) * 4), dist);
     check_gl("gl-shadowmap: GPU lookup");
     st_.lookup_ms += ms_since(t0);
   }

@@ -11,7 +11,8 @@
 // reversed float Z with an infinite far plane, used only to find the nearest.
 //
 // Lookup (7.2-7.5): d = |x - L| (double), the texel of x on its face, lit iff
-// d <= map + tolerance + 2e-6 d. Either on the CPU after reading the
+// d <= map + tolerance + 2e-6 d; in shadow, the blocker lies d - map from x
+// (query_blockers, for `--penumbra light`). Either on the CPU after reading the
 // rendered rectangles back (lookup=cpu, kept per light and face so later
 // lazy queries reuse them), or by a compute shader over the nodes
 // (lookup=gpu: no map readback, nodes up and results down).
@@ -63,6 +64,7 @@ struct ShadowStats {
   double gpu_ms = 0, readback_ms = 0, upload_ms = 0, lookup_ms = 0, lookup_gpu_ms = 0;
   double query_ms = 0;             // wall time inside query(), all of it
   uint64_t edge_rays = 0;          // nodes re-tested by an exact ray (edge_rays=1)
+  uint64_t edge_blockers = 0;      // of them, dark with no blocker in their texel: a closest hit
   double edge_ms = 0;              // finding them and tracing their rays
   std::vector<PassRecord> passes;  // the first kMaxPassRecords
   static constexpr size_t kMaxPassRecords = 48;
@@ -79,7 +81,14 @@ class ShadowMaps {
   ShadowMaps(const ShadowMaps&) = delete;
   ShadowMaps& operator=(const ShadowMaps&) = delete;
 
-  void query(uint32_t light, const float* points, uint32_t count, float* out);
+  // out[i]: 1 lit, 0 in shadow. dist (may be null): the distance from node
+  // i to its blocker, INFINITY where lit; from the map, the surface nearest
+  // the light through the node's texel (its slope bias included, so up to
+  // that bias short), where the host's rays give the one nearest the node:
+  // the two differ only where several occluders overlap. A node the edge
+  // rays find dark behind a texel that saw no blocker: its exact closest hit.
+  void query(uint32_t light, const float* points, uint32_t count, float* out,
+             float* dist = nullptr);
   const ShadowStats& stats() const { return st_; }
   int size() const { return N_; }
 
@@ -116,7 +125,7 @@ class ShadowMaps {
   double near_;
   GLuint tex_ = 0, depth_ = 0, fbo_ = 0, prog_ = 0, lookup_prog_ = 0;
   std::unique_ptr<GpuTimer> timer_;
-  GLuint node_buf_ = 0, out_buf_ = 0, cull_vao_ = 0, cull_ebo_ = 0;
+  GLuint node_buf_ = 0, out_buf_ = 0, blk_buf_ = 0, cull_vao_ = 0, cull_ebo_ = 0;
   size_t cull_cap_ = 0;
   std::vector<uint8_t> outside_;  // per vertex: outside bits of the current pyramid
   std::vector<uint32_t> culled_;  // indices of the triangles kept
