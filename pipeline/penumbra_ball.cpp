@@ -4,11 +4,12 @@
 // over the union of the balls, each node tested for all points at once (the
 // points are the lanes of a vector loop), and the segment rays go node by
 // node, the rays of nearby points to one node side by side in a packet.
-// Each point's candidates and mean are those it has alone, in the same
-// order; its segment rays too unless it shares them (share_rays: points
-// within kShareSegment steps on one surface, in sight of each other, take
-// the first one's segment to a node as theirs; off, grouping changes the
-// cost, not the image).
+// A lone point's candidates are found with its row's nodes as the lanes
+// instead (row_node_mask: the same test, nodes and order). Each point's
+// candidates and mean are those it has alone, in the same order; its segment rays too unless it
+// shares them (share_rays: points within kShareSegment steps on one surface, in sight of each
+// other, take the first one's segment to a node as theirs; off, grouping changes the cost, not the
+// image).
 //
 // Limits: a block whose balls lie far apart (foliage, silhouettes: the
 // union's box holds more than kGroupSpread times the nodes of its largest
@@ -280,9 +281,10 @@ void PenumbraMesh::interpolate_group(int n, const SurfacePoint* const* sp, const
   // Where a point's candidates all hold one value, so does the mean of any
   // non-empty subset: no segment is traced. A point without candidates takes
   // the value every node of its ball's box holds where there is one (the
-  // box's bricks all uniform and equal), else its own ray's. (That test
-  // before the candidates' settled 143 of park's 817k points for a tenth of
-  // the estimate's time: here it runs for the few empty sets alone.)
+  // box's bricks all uniform and equal), else its own ray's. The box test
+  // runs here, for the few empty sets, not before the candidates: where a
+  // point needs rule (2) its box is almost never uniform (docs/benchmarks.md,
+  // "A lone point's candidates; the box test moved").
   uint32_t trace = 0;
   for (int k = 0; k < n; ++k) {
     Estimate& ek = *e[k];
