@@ -6,10 +6,11 @@
 // node, the rays of nearby points to one node side by side in a packet.
 // A lone point's candidates are found with its row's nodes as the lanes
 // instead (row_node_mask: the same test, nodes and order). Each point's
-// candidates and mean are those it has alone, in the same order; its segment rays too unless it
-// shares them (share_rays: points within kShareSegment steps on one surface, in sight of each
-// other, take the first one's segment to a node as theirs; off, grouping changes the cost, not the
-// image).
+// candidates and mean are those it has alone, in the same order; its
+// segment rays too unless it shares them (share_rays: points within
+// kShareSegment steps on one surface, in sight of each other, take the
+// first one's segment to a node as theirs; off, grouping changes the cost,
+// not the image).
 //
 // Limits: a block whose balls lie far apart (foliage, silhouettes: the
 // union's box holds more than kGroupSpread times the nodes of its largest
