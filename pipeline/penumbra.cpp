@@ -5,6 +5,7 @@
 #include <cmath>
 #include <glm/geometric.hpp>
 
+#include "core/dark_nodes.h"
 #include "core/ray_offset.h"
 #include "pipeline/area_light.h"
 #include "pipeline/penumbra_lanes.h"
@@ -147,16 +148,14 @@ const PenumbraMesh::Brick& PenumbraMesh::compute_brick(int L, int l, glm::ivec3 
   if (host_distances_) {
     module_.query(uint32_t(l), pts, size_t(count), v, base);
     // The shadowed nodes' blockers, in packets (node_blockers).
-    glm::vec3 dark[kBrickNodes];
-    int at[kBrickNodes], rays = 0;
-    for (int k = 0; k < count; ++k) {
-      t[k] = INFINITY;
-      if (!(v[k] > 0.0f)) dark[rays] = pts[k], at[rays++] = k;
-    }
-    float dist[kBrickNodes];
-    kernel_.node_blockers(&dark[0].x, uint32_t(rays), scene_.lights[size_t(l)].position, tolerance_,
-                          dist);
-    for (int j = 0; j < rays; ++j) t[at[j]] = dist[j];
+    uint32_t rays = 0;
+    dark_node_blockers(
+        &pts[0].x, uint32_t(count), v, t,
+        [&](const float* xs, uint32_t m, float* ds) {
+          kernel_.node_blockers(xs, m, scene_.lights[size_t(l)].position, tolerance_, ds);
+          return true;
+        },
+        &rays);
     host_blocker_rays_ += uint64_t(rays);
   } else {
     module_.query_blockers(uint32_t(l), pts, size_t(count), v, t);

@@ -35,6 +35,7 @@
 #include <vector>
 
 #include "backends/lmm_module.h"
+#include "core/dark_nodes.h"
 #include "core/embree/embree_kernel.h"
 
 namespace {
@@ -229,23 +230,15 @@ int query_blockers(void* ctx, uint32_t light, const float* points, uint32_t coun
     if (const int rc = query_points(c, light, points, count, out)) return rc;
     // The shadowed points' blockers, together (packets of neighbours).
     const glm::vec3 L = c->lights[light];
-    thread_local std::vector<float> xs, ds;
-    thread_local std::vector<uint32_t> at;
-    xs.clear(), at.clear();
-    for (uint32_t i = 0; i < count; ++i) {
-      dist[i] = INFINITY;
-      if (out[i] > 0.0f) continue;
-      xs.insert(xs.end(), {points[3 * i], points[3 * i + 1], points[3 * i + 2]});
-      at.push_back(i);
-    }
-    ds.resize(at.size());
-    const uint32_t m = uint32_t(at.size());
-    if (c->kernel)
-      c->kernel->node_blockers(xs.data(), m, L, c->tolerance, ds.data());
-    else if (m && c->host->opaque_blocker(c->host->host, xs.data(), m, &L.x, c->tolerance,
-                                          ds.data()) != 0)
-      return fail_query(c, "embree: the host's rays (opaque_blocker) failed");
-    for (uint32_t j = 0; j < m; ++j) dist[at[j]] = ds[j];
+    const bool ok = lmm::dark_node_blockers(
+        points, count, out, dist, [&](const float* xs, uint32_t m, float* ds) {
+          if (c->kernel) {
+            c->kernel->node_blockers(xs, m, L, c->tolerance, ds);
+            return true;
+          }
+          return c->host->opaque_blocker(c->host->host, xs, m, &L.x, c->tolerance, ds) == 0;
+        });
+    if (!ok) return fail_query(c, "embree: the host's rays (opaque_blocker) failed");
     return 0;
   } catch (const std::exception& e) {
     return fail_query(c, std::string("embree: query_blockers failed: ") + e.what());

@@ -62,6 +62,7 @@
 #include "backends/gl_shadowmap/shadow_maps.h"
 #include "backends/gl_shadowmap/visibility_buffer.h"
 #include "backends/lmm_module.h"
+#include "core/dark_nodes.h"
 #include "core/embree/embree_kernel.h"
 
 namespace {
@@ -253,31 +254,20 @@ int query_blockers(void* ctx, uint32_t light, const float* points, uint32_t coun
   // penumbrae by the one nearest the node (the host's rays), measured the
   // better (backends/gl_shadowmap/README.md): closest hits for the nodes
   // in shadow, in the order given.
-  std::vector<float> xs, ds;
-  std::vector<uint32_t> at;
-  for (uint32_t i = 0; i < count; ++i) {
-    dist[i] = INFINITY;
-    if (out[i] > 0.0f) continue;
-    xs.insert(xs.end(), {points[3 * i], points[3 * i + 1], points[3 * i + 2]});
-    at.push_back(i);
-  }
-  if (at.empty()) return 0;
-  ds.resize(at.size());
-  const uint32_t m = uint32_t(at.size());
-  const glm::vec3 L(c->geometry.lights[light]);  // the host's floats, exactly
-  if (c->host_rays) {
-    if (c->host_rays->opaque_blocker(c->host_rays->host, xs.data(), m, &L.x, c->tolerance,
-                                     ds.data()) != 0)
-      return fail(c, "query_blockers: the host's rays (opaque_blocker) failed");
-  } else if (c->exact) {
-    c->exact->node_blockers(xs.data(), m, L, c->tolerance, ds.data());
-  } else {
+  if (!c->host_rays && !c->exact)
     return fail(c,
                 "query_blockers: blockers=rays needs the host's rays (a host of ABI 1.5) or "
                 "edge_rays=1 with lookup=cpu; or give --module-options blockers=map");
-  }
-  for (uint32_t j = 0; j < m; ++j) dist[at[j]] = ds[j];
-  return 0;
+  const glm::vec3 L(c->geometry.lights[light]);  // the host's floats, exactly
+  const bool ok = lmm::dark_node_blockers(
+      points, count, out, dist, [&](const float* xs, uint32_t m, float* ds) {
+        if (c->host_rays)
+          return c->host_rays->opaque_blocker(c->host_rays->host, xs, m, &L.x, c->tolerance, ds) ==
+                 0;
+        c->exact->node_blockers(xs, m, L, c->tolerance, ds);
+        return true;
+      });
+  return ok ? 0 : fail(c, "query_blockers: the host's rays (opaque_blocker) failed");
 }
 
 int camera_depth(void* ctx, const lmm_camera_desc* cam, uint32_t w, uint32_t h,
