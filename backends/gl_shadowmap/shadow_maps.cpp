@@ -12,7 +12,6 @@
 
 #include "backends/gl_shadowmap/gl_program.h"
 #include "core/embree/embree_kernel.h"
-#include "core/ray_offset.h"
 
 namespace lmm::gl {
 
@@ -294,37 +293,21 @@ void ShadowMaps::evict_other_lights(uint32_t light) {
 
 void ShadowMaps::edge_rays(uint32_t light, const float* points, const std::vector<uint32_t>& idx,
                            float* out) {
-  // As the embree module: the segment x -> L in float, surfaces within the
-  // tolerance of x and at the light itself do not count.
+  // The embree module's rays (EmbreeKernel::node_transmittance: the segment
+  // x -> L in float, surfaces within the tolerance of x and at the light
+  // itself not counted) over the opaque objects alone: 1 lit, 0 blocked.
   const glm::vec3 L(g_.lights[light]);
   const float tol = float(g_.tolerance);
   const uint32_t n_all = uint32_t(idx.size());
   parallel_chunks((n_all + 15) / 16, [&](uint32_t begin, uint32_t end) {
     for (uint32_t p = begin; p < end; ++p) {
       const uint32_t base = 16 * p, n = std::min<uint32_t>(16, n_all - base);
-      alignas(64) int valid[16];
-      alignas(64) RTCRay16 r;
-      for (uint32_t k = 0; k < 16; ++k) {
-        // Masked-off lanes repeat lane 0 (Debian's Embree asserts on garbage).
-        const uint32_t src = idx[base + (k < n ? k : 0)];
-        const glm::vec3 x(points[3 * src], points[3 * src + 1], points[3 * src + 2]);
-        glm::vec3 d = L - x;
-        const float dist = glm::length(d);
-        valid[k] = (k < n && dist > 0.0f) ? -1 : 0;
-        d = dist > 0.0f ? d / dist : glm::vec3(0, 0, 1);
-        r.org_x[k] = x.x, r.org_y[k] = x.y, r.org_z[k] = x.z;
-        r.dir_x[k] = d.x, r.dir_y[k] = d.y, r.dir_z[k] = d.z;
-        r.tfar[k] = dist > 0.0f ? lmm::shadow_tfar(x, L, dist) : 0.0f;
-        r.tnear[k] = r.tfar[k] > tol ? tol : 0.0f;
-        r.time[k] = 0.0f;
-        r.mask[k] = 0xFFFFFFFFu;
-        r.id[k] = k;
-        r.flags[k] = 0;
-      }
-      // Only opaque objects are in the kernel: every hit blocks.
-      exact_->occluded16(valid, r, /*see_transparent=*/true, /*coherent=*/false);
+      float x[48], T[16];
       for (uint32_t k = 0; k < n; ++k)
-        out[idx[base + k]] = valid[k] && r.tfar[k] < 0.0f ? 0.0f : 1.0f;
+        for (int a = 0; a < 3; ++a)
+          x[3 * k + uint32_t(a)] = points[3 * idx[base + k] + uint32_t(a)];
+      exact_->node_transmittance(x, n, L, tol, T);
+      for (uint32_t k = 0; k < n; ++k) out[idx[base + k]] = T[k];
     }
   });
 }
