@@ -31,7 +31,7 @@ struct Material {
 struct PointLight {
   glm::vec3 position{0.0f};
   glm::vec3 intensity{0.0f};
-  float radius = 0.0f;  // method area's spherical light; unused by rt and lmm
+  float radius = 0.0f;  // method area's sphere, --penumbra light's size; unused by rt, lmm fixed
 };
 
 struct Camera {

@@ -4,7 +4,9 @@
 //   camera.depth  the closest hit of every pixel's primary ray (16-wide packets)
 //   lightmesh.setup  method lmm: the visibility module gets the scene (its BVH)
 //   lightmesh.fill   method lmm: interpolation sets and node visibility
-//   shade         formula (1) (rt) or (3) (lmm), recursion for mirrors and glass
+//   shade         formula (1) (rt) or (3) (lmm), recursion for mirrors and glass;
+//                 --penumbra light builds its sets here (it has no lightmesh.fill)
+//   aa            --aa > 1: the flagged pixels' sub-samples (antialias.h)
 // Work is split into 16x16 tiles run by TBB; each pixel depends on nothing but
 // its own rays, so the image is bit-identical for any thread count or tile order.
 #pragma once

@@ -5,6 +5,7 @@
 #include <catch2/catch.hpp>
 
 #include "core/image.h"
+#include "core/metrics.h"
 #include "tests/test_util.h"
 
 using namespace lmm;
@@ -158,4 +159,61 @@ TEST_CASE("cli: the light mesh's benchmark switches with a method that has none 
                               scene.string(), out),
                   &err) == 0);
   CHECK(fs::exists(out));
+}
+
+TEST_CASE("cli: --origin and --secondary override render.lightmesh.origin and .secondary",
+          "[cli]") {
+  TempDir d("cliorigin");
+  const fs::path scene = write_scene(d);
+  Json j = Json::parse(read_text(scene));
+  // A mirror box lit from behind: its front reflects the box's shadow on the
+  // floor, where the secondary switch shows.
+  j["objects"][1]["material"] = {{"kd", 0.2}, {"ks", 0.7}};
+  j["lights"][0]["position"] = {1, 4, -3};
+  j["render"] = {{"method", "lmm"}, {"lightmesh", {{"h", 0.25}}}};
+  write_text(d / "base.json", j.dump());
+  Json keyed = j;
+  keyed["render"]["lightmesh"]["origin"] = {0.1, 0.05, 0.2};
+  keyed["render"]["lightmesh"]["secondary"] = false;
+  write_text(d / "keyed.json", keyed.dump());
+  std::string err;
+  auto render = [&](const std::string& file, const std::string& args, const std::string& out) {
+    const int rc =
+        run_lmm(fmt::format("render {} -o {} --threads 2 --stats-json {} {}", (d / file).string(),
+                            (d / out).string(), (d / (out + ".json")).string(), args),
+                &err);
+    INFO(err);
+    REQUIRE(rc == 0);
+    return read_image(d / out);
+  };
+  const Image by_keys = render("keyed.json", "", "keys.pfm");
+  const Image by_options =
+      render("base.json", "--origin 0.1,0.05,0.2 --secondary false", "options.pfm");
+  REQUIRE(by_keys.rgb == by_options.rgb);  // the same render, bit for bit
+  // The grid goes through the given point: its reported corner is that point
+  // minus whole steps.
+  const Json st = Json::parse(read_text(d / "options.pfm.json"));
+  const double given[3] = {0.1, 0.05, 0.2};
+  for (int i = 0; i < 3; ++i) {
+    const double steps = (given[i] - st["lightmesh"]["origin"][size_t(i)].get<double>()) / 0.25;
+    REQUIRE(steps == Approx(std::round(steps)).margin(1e-9));
+  }
+  // Each option changes the image on its own.
+  const Image base = render("base.json", "", "base.pfm");
+  const Image moved = render("base.json", "--origin 0.1,0.05,0.2", "moved.pfm");
+  const Image flat = render("base.json", "--secondary false", "flat.pfm");
+  const Image same = render("base.json", "--secondary true", "same.pfm");
+  CHECK(compare_images(base, moved).rmse > 1e-4);
+  CHECK(compare_images(base, flat).rmse > 1e-4);
+  CHECK(base.rgb == same.rgb);
+  // Bad values: the option, the value and what to give, and no image.
+  for (const char* bad : {"--origin 1,2", "--origin 1,nan,0", "--origin 1e13,0,0", "--origin 1,,2",
+                          "--secondary maybe"}) {
+    INFO(bad);
+    REQUIRE(run_lmm(fmt::format("render {} -o {} {}", (d / "base.json").string(),
+                                (d / "bad.png").string(), bad),
+                    &err) != 0);
+    REQUIRE_THAT(err, Contains(std::string(bad).substr(0, std::string(bad).find(' '))));
+    REQUIRE_FALSE(fs::exists(d / "bad.png"));
+  }
 }

@@ -1,9 +1,11 @@
 // `lmm`: the command-line renderer. Subcommands:
-//   lmm render SCENE.json|MODEL.glb -o OUT [--print-scene FILE] [--size WxH] [--threads N]
-//   [--method rt|lmm|area]
-//              [--quiet] [--stats-json FILE] [--h H] [--r-over-h R]
-//              [--light-radius R] [--light-samples N] [--aa N] [--aa-threshold T]
-//              [--visibility NAME] [--camera-depth NAME]
+//   lmm render SCENE.json|MODEL.glb (-o OUT | --print-scene FILE) [--size WxH] [--threads N]
+//              [--method rt|lmm|area] [--quiet] [--stats-json FILE]
+//              [--h H] [--r-over-h R] [--origin X,Y,Z] [--secondary true|false]
+//              [--penumbra fixed|light] [--light-radius R] [--light-samples N]
+//              [--aa N] [--aa-threshold T] [--visibility NAME] [--module-options K=V,..]
+//              [--camera-depth NAME]
+//              [--replay-fill] [--replay-shade] [--no-fill-streams] [--no-one-value]
 //   lmm modules [--json]
 //   lmm compare A B [--heatmap OUT.png] [--json]
 //   lmm bench [--quick] [--scenes ..] [--sizes ..] [--h ..] [--r-over-h ..]
@@ -22,6 +24,7 @@
 
 #include "core/error.h"
 #include "core/image.h"
+#include "core/input_limits.h"
 #include "core/metrics.h"
 #include "core/scene.h"
 #include "core/scene_from_model.h"
@@ -53,7 +56,7 @@ extern "C" void on_signal(int sig) {
 
 struct RenderArgs {
   std::string scene, output, size, method, stats_json, visibility, camera_depth, module_options;
-  std::string print_scene, penumbra;
+  std::string print_scene, penumbra, origin, secondary;
   std::optional<double> h, r_over_h, light_radius;
   std::optional<int> light_samples;
   std::optional<int> aa;
@@ -178,6 +181,38 @@ void progress_bar(const char* stage, double f) {
   std::fflush(stderr);
 }
 
+// --origin X,Y,Z: three finite coordinates within what the kernels trace, as
+// the scene key render.lightmesh.origin must be.
+glm::dvec3 parse_origin(const std::string& text) {
+  std::vector<std::string> parts(1);
+  for (char c : text) {
+    if (c == ',')
+      parts.emplace_back();
+    else
+      parts.back().push_back(c);
+  }
+  if (parts.size() != 3)
+    throw lmm::InputError(fmt::format(
+        "--origin {}: expected three numbers X,Y,Z (a light-mesh node's position), e.g. 0,0.5,0",
+        text));
+  glm::dvec3 p;
+  for (int i = 0; i < 3; ++i) {
+    const std::string& v = parts[size_t(i)];
+    char* end = nullptr;
+    p[i] = std::strtod(v.c_str(), &end);
+    while (end && *end == ' ') ++end;
+    if (v.empty() || end != v.c_str() + v.size() || !std::isfinite(p[i]))
+      throw lmm::InputError(
+          fmt::format("--origin {}: '{}' is not a finite number; give X,Y,Z", text, v));
+    if (std::fabs(p[i]) > lmm::kMaxCoordinate)
+      throw lmm::InputError(
+          fmt::format("--origin {}: {:g} is beyond the largest coordinate lmm traces (|x| <= {:g}, "
+                      "docs/input-limits.md); move the grid closer to the scene's origin",
+                      text, p[i], lmm::kMaxCoordinate));
+  }
+  return p;
+}
+
 // `lmm render MODEL --print-scene FILE`: the whitted-scene-1 document that
 // `lmm render MODEL` renders, naming the model relative to FILE's folder.
 int write_model_scene(const RenderArgs& a) {
@@ -284,6 +319,8 @@ int run_render(const RenderArgs& a, lmm::Peers* peers) {
   if (a.aa_threshold) scene.render.aa_threshold = *a.aa_threshold;
   if (a.h) scene.render.lightmesh.h = *a.h;
   if (a.r_over_h) scene.render.lightmesh.r_over_h = *a.r_over_h;
+  if (!a.origin.empty()) scene.render.lightmesh.origin = parse_origin(a.origin);
+  if (!a.secondary.empty()) scene.render.lightmesh.secondary = a.secondary == "true";
   if (!a.visibility.empty()) scene.render.visibility = a.visibility;
   if (!a.camera_depth.empty()) scene.render.camera_depth = a.camera_depth;
   if (lead && !a.quiet && scene.dropped_degenerate)
@@ -382,6 +419,14 @@ int main(int argc, char** argv) {
       ->check(lmm::kPositiveNumber);
   render->add_option("--r-over-h", ra.r_over_h, "lmm: interpolation radius over h (default 2.1)")
       ->check(lmm::kPositiveNumber);
+  render->add_option("--origin", ra.origin,
+                     "lmm: a light-mesh node's position X,Y,Z; the grid is the lattice of step "
+                     "h through it (render.lightmesh.origin; default: chosen by the renderer)");
+  render
+      ->add_option("--secondary", ra.secondary,
+                   "lmm: true (the default) or false: whether reflection and refraction hits "
+                   "use the light mesh too, or a shadow ray (render.lightmesh.secondary)")
+      ->check(CLI::IsMember({"true", "false"}));
   render
       ->add_option("--penumbra", ra.penumbra,
                    "lmm: fixed (one radius r = r_over_h * h, the paper's method; default) or "
@@ -452,8 +497,9 @@ int main(int argc, char** argv) {
       "modules", "List the visibility modules found and whether they can run here");
   bool modules_json = false;
   modules->add_flag("--json", modules_json,
-                    "One JSON object: search_path, modules (name, version, abi, usable, disabled, "
-                    "reason, description, capabilities, path) and failures (path, reason)");
+                    "One JSON object: search_path, modules (name, alias, version, abi, usable, "
+                    "disabled, reason, description, capabilities, declares_options, options, "
+                    "path) and failures (path, reason)");
 
   lmm::bench::Options bo;
   CLI::App* bench = lmm::bench::add_subcommand(app, bo);
