@@ -343,8 +343,12 @@ Image decode_exr(const std::vector<unsigned char>& data, const fs::path& file) {
 
   ExrImageGuard image;
   if (LoadEXRImageFromMemory(&image.im, &header.h, data.data(), data.size(), &err) !=
-      TINYEXR_SUCCESS)
+      TINYEXR_SUCCESS) {
+    // tinyexr has freed what it decoded (FreeEXRImage) without clearing the
+    // pointers: cleared here, or the guard frees them a second time.
+    InitEXRImage(&image.im);
     throw bad("invalid OpenEXR data: " + take_exr_error(err));
+  }
   if (!image.im.images || image.im.width <= 0 || image.im.height <= 0)
     throw bad("OpenEXR file has no pixels");
 

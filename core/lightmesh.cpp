@@ -8,6 +8,7 @@
 #include <cstring>
 
 #include "core/error.h"
+#include "core/input_limits.h"
 
 namespace lmm {
 
@@ -54,6 +55,19 @@ LightMeshGrid LightMeshGrid::make(glm::dvec3 lo, glm::dvec3 hi, double h, double
     g.dims[a] = int(std::min(n, 2e9));
     nodes *= n;
   }
+  // Node rays start at nodes: a huge h puts them where float rays are not
+  // finite any more (Embree asserts). The scene lies within kMaxCoordinate;
+  // its nodes, r and a step or two beyond it, may reach twice as far.
+  double reach = 0.0;
+  for (int a = 0; a < 3; ++a)
+    reach = std::max({reach, std::fabs(g.origin[a]),
+                      std::fabs(g.origin[a] + double(g.dims[a] - 1) * h)});
+  if (!(reach <= 2.0 * kMaxCoordinate))
+    throw InputError(fmt::format(
+        "{} = {:g}: the light mesh's nodes would lie up to {:.3g} units from the origin, beyond "
+        "what lmm traces (2e12: the scene's coordinates, at most 1e12, plus the mesh's reach; "
+        "docs/input-limits.md); use a smaller h (at most {:.3g})",
+        what, h, reach, kMaxCoordinate / (r / h + 2.0)));
   // Bricks as NodeStore lays them out (4 x 2 x 4 nodes), cells of 2 bytes.
   const double bricks =
       std::ceil(g.dims.x / 4.0) * std::ceil(g.dims.y / 2.0) * std::ceil(g.dims.z / 4.0);

@@ -10,6 +10,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <fmt/format.h>
 #include <glm/geometric.hpp>
 #include <limits>
 #include <tuple>
@@ -28,7 +29,7 @@ constexpr size_t kBatch = 4096;
 
 }  // namespace
 
-LightMeshGrid lightmesh_grid_for(const Scene& scene, double h, double r) {
+LightMeshGrid lightmesh_grid_for(const Scene& scene, double h, double r, const char* step) {
   glm::dvec3 lo(std::numeric_limits<double>::infinity()), hi(-lo);
   for (const Object& o : scene.objects) {
     if (scene.materials[o.material].kd == glm::vec3(0.0f)) continue;  // never needs S_l
@@ -36,7 +37,9 @@ LightMeshGrid lightmesh_grid_for(const Scene& scene, double h, double r) {
       lo = glm::min(lo, glm::dvec3(p)), hi = glm::max(hi, glm::dvec3(p));
   }
   if (!(lo.x <= hi.x)) lo = hi = glm::dvec3(0.0);  // nothing is shaded with a light term
-  return LightMeshGrid::make(lo, hi, h, r, scene.render.lightmesh.origin, "render.lightmesh.h");
+  const std::string what =
+      scene.file.empty() ? std::string(step) : fmt::format("{}: {}", scene.file.string(), step);
+  return LightMeshGrid::make(lo, hi, h, r, scene.render.lightmesh.origin, what.c_str());
 }
 
 LightMeshMethod::LightMeshMethod(const Scene& scene, const Tracer& tracer, VisibilityModule& module,

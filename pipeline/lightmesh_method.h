@@ -262,6 +262,8 @@ class LightMeshMethod final : public LightVisibility {
 };
 
 // The lattice for a scene: over the bounds of the objects with kd != 0.
-LightMeshGrid lightmesh_grid_for(const Scene& scene, double h, double r);
+// `step` names h in errors, after the scene file (default: render.lightmesh.h).
+LightMeshGrid lightmesh_grid_for(const Scene& scene, double h, double r,
+                                 const char* step = "render.lightmesh.h");
 
 }  // namespace lmm

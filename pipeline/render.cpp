@@ -199,7 +199,8 @@ RenderResult render(const Scene& scene, const RenderOptions& opt) {
           scene.file.string(), q, kMaxROverH, std::pow(std::floor(2 * q) + 1, 3.0), q));
     // --penumbra light: the module's grid is the finest level's (h / 4):
     // narrow penumbrae need finer nodes than h (PenumbraMesh::kFinerLevels).
-    grid = sized ? lightmesh_grid_for(scene, h / PenumbraMesh::kFinest, h * q)
+    grid = sized ? lightmesh_grid_for(scene, h / PenumbraMesh::kFinest, h * q,
+                                      "render.lightmesh.h / 4 (--penumbra light's finest level)")
                  : lightmesh_grid_for(scene, h, h * q);
     module_info = registry().select(scene.render.visibility, "--visibility");
   }

@@ -480,3 +480,37 @@ TEST_CASE("image: garbage and missing files throw InputError naming the file") {
   CHECK_THROWS_WITH(lmm::read_image(dir.path / "a.tiff"),
                     Contains("unsupported image format '.tiff'"));
 }
+
+TEST_CASE("image: corrupt EXR pixel data throws InputError, never a crash", "[image][errors]") {
+  // tinyexr frees a half-decoded image itself when a chunk fails; freeing it
+  // again was a double free (abort) for a cut or flipped compressed chunk.
+  TempDir dir;
+  Image img(64, 64);
+  for (size_t i = 0; i < img.rgb.size(); ++i) img.rgb[i] = float((i * 7919) % 1000) / 999.0f;
+  const fs::path good = dir.path / "good.exr";
+  lmm::write_image(img, good, Encoding::Linear);
+  const std::vector<unsigned char> bytes = file_bytes(good);
+  REQUIRE(bytes.size() > 4000);
+  const fs::path bad = dir.path / "bad.exr";
+  int refused = 0, read = 0;
+  auto attempt = [&](const std::vector<unsigned char>& b) {
+    put_bytes(bad, b);
+    try {
+      const Image r = lmm::read_image(bad);
+      CHECK(r.width == 64);
+      ++read;
+    } catch (const lmm::InputError& e) {
+      CHECK_THAT(e.what(), Contains(bad.string()));
+      ++refused;
+    }
+  };
+  for (size_t cut = bytes.size() / 2; cut < bytes.size(); cut += bytes.size() / 40)
+    attempt(std::vector<unsigned char>(bytes.begin(), bytes.begin() + std::ptrdiff_t(cut)));
+  for (size_t at = bytes.size() / 2; at < bytes.size(); at += bytes.size() / 60) {
+    std::vector<unsigned char> b = bytes;
+    b[at] ^= 0x5a;
+    attempt(b);
+  }
+  INFO("refused " << refused << ", read " << read);
+  CHECK(refused >= 40);  // every cut file, and most flips
+}

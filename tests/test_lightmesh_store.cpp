@@ -97,6 +97,24 @@ TEST_CASE("lightmesh: a grid that would not fit is refused with its memory",
   }
 }
 
+TEST_CASE("lightmesh: a step whose nodes would lie beyond 2e12 is refused", "[lightmesh][errors]") {
+  // Node rays start at the nodes; at h = 1e20 Embree's assertions aborted.
+  for (double h : {1e20, 1e13}) {
+    INFO(h);
+    REQUIRE_THROWS_WITH(
+        LightMeshGrid::make({0, 0, 0}, {10, 2, 10}, h, 2.1 * h, std::nullopt, "render.lightmesh.h"),
+        Contains("render.lightmesh.h = ") && Contains("beyond what lmm traces") &&
+            Contains("at most 2.44e+11"));
+  }
+  // The largest step suggested is accepted, and a scene near the coordinate
+  // bound keeps its ordinary steps.
+  const LightMeshGrid g =
+      LightMeshGrid::make({0, 0, 0}, {10, 2, 10}, 2.44e11, 2.1 * 2.44e11, std::nullopt, "h");
+  REQUIRE(g.dims.x >= 1);
+  REQUIRE_NOTHROW(LightMeshGrid::make({-1e12, 0, -1e12}, {-1e12 + 10, 2, -1e12 + 10}, 0.5, 1.05,
+                                      std::nullopt, "h"));
+}
+
 // The per-thread cube cache of the averaging (pipeline/cube_cache.h): an entry
 // holds what was noted for its own key or nothing, never another key's masks.
 TEST_CASE("lightmesh: the cube cache never answers for another key", "[lightmesh]") {
