@@ -112,7 +112,9 @@ void JsonObject::finish() const {
 
 namespace {
 
-void expand_dotted(Json& v, const JsonAt& at, int depth) {
+// keys_are_names: the object's keys are names, not paths (the scene's
+// `materials`: "Material.001" is Blender's and glTF exporters' usual name).
+void expand_dotted(Json& v, const JsonAt& at, int depth, bool keys_are_names = false) {
   // A dotted key adds one level per dot, past the text's own nesting bound.
   if (depth > kMaxJsonDepth && (v.is_array() || v.is_object()))
     at.fail(fmt::format(
@@ -125,7 +127,7 @@ void expand_dotted(Json& v, const JsonAt& at, int depth) {
   }
   if (!v.is_object()) return;
   std::vector<std::string> dotted;
-  for (auto it = v.begin(); it != v.end(); ++it)
+  for (auto it = v.begin(); it != v.end() && !keys_are_names; ++it)
     if (it.key().find('.') != std::string::npos) dotted.push_back(it.key());
   for (const std::string& key : dotted) {
     size_t dot = key.find('.');
@@ -144,7 +146,8 @@ void expand_dotted(Json& v, const JsonAt& at, int depth) {
       at.child(key).fail(fmt::format("given twice: as \"{}\" and inside \"{}\"", key, head));
     parent[rest] = std::move(value);
   }
-  for (auto it = v.begin(); it != v.end(); ++it) expand_dotted(*it, at.child(it.key()), depth + 1);
+  for (auto it = v.begin(); it != v.end(); ++it)
+    expand_dotted(*it, at.child(it.key()), depth + 1, depth == 1 && it.key() == "materials");
 }
 
 }  // namespace

@@ -60,8 +60,8 @@ LightMeshGrid LightMeshGrid::make(glm::dvec3 lo, glm::dvec3 hi, double h, double
   // its nodes, r and a step or two beyond it, may reach twice as far.
   double reach = 0.0;
   for (int a = 0; a < 3; ++a)
-    reach = std::max({reach, std::fabs(g.origin[a]),
-                      std::fabs(g.origin[a] + double(g.dims[a] - 1) * h)});
+    reach = std::max(
+        {reach, std::fabs(g.origin[a]), std::fabs(g.origin[a] + double(g.dims[a] - 1) * h)});
   if (!(reach <= 2.0 * kMaxCoordinate))
     throw InputError(fmt::format(
         "{} = {:g}: the light mesh's nodes would lie up to {:.3g} units from the origin, beyond "

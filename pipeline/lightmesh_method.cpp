@@ -2,6 +2,7 @@
 // S_l (see lightmesh_method.h).
 #include "pipeline/lightmesh_method.h"
 
+#include <fmt/format.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
@@ -10,7 +11,6 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
-#include <fmt/format.h>
 #include <glm/geometric.hpp>
 #include <limits>
 #include <tuple>

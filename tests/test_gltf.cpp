@@ -421,3 +421,17 @@ TEST_CASE("mesh_io: an OBJ face of more than 255 vertices gives its own fan", "[
     CHECK(m.triangles[size_t(k - 1)] == glm::u32vec3(0, uint32_t(k), uint32_t(k + 1)));
   CHECK(m.triangles.back() == glm::u32vec3(0, 1, 2));
 }
+
+TEST_CASE("gltf: a model whose material names hold dots loads", "[gltf]") {
+  // Blender names materials "Grey.003": the scene's dotted-key expansion
+  // used to split them and refuse the file.
+  const fs::path file = corpus("BLEND/4Cubes4Mats_248.blend");
+  nlohmann::ordered_json doc;
+  const Scene s = load_model_scene(file, &doc, file.parent_path());
+  int dotted = 0;
+  for (const auto& [name, material] : doc["materials"].items())
+    dotted += name.find('.') != std::string::npos;
+  REQUIRE(s.objects.size() >= 4);
+  REQUIRE(s.materials.size() >= 4);
+  REQUIRE(dotted >= 1);
+}

@@ -85,6 +85,27 @@ TEST_CASE("scene: nested and dotted keys mean the same", "[scene]") {
   REQUIRE_THAT(fx.error_of(c), Contains("given twice"));
 }
 
+TEST_CASE("scene: material names with dots are names, not dotted keys", "[scene]") {
+  // Blender's and glTF exporters' usual names ("Material.001") were split
+  // into /materials/Material/001 and refused as unknown keys.
+  Fixture fx;
+  Json j = minimal();
+  j["materials"] = {{"Material.001", {{"kd", {0.1, 0.7, 0.2}}}}, {"red.01.b", {{"kd", 0.9}}}};
+  j["objects"][0]["material"] = "Material.001";
+  const Scene s = load_scene(fx.write(j));
+  const Material& m = s.materials[s.objects[0].material];
+  REQUIRE(m.kd == glm::vec3(0.1f, 0.7f, 0.2f));
+  // Dotted keys inside a material and a dotted path to one still work.
+  Json k = minimal();
+  k["materials.Material.001"] = {{"kd", 0.25}};
+  k["objects"][0]["material"] = "Material.001";
+  const Scene t = load_scene(fx.write(k));
+  REQUIRE(t.materials[t.objects[0].material].kd == glm::vec3(0.25f));
+  // An object naming a material that is not there is still an error.
+  j["objects"][0]["material"] = "Material";
+  REQUIRE_THAT(fx.error_of(j), Contains("Material"));
+}
+
 TEST_CASE("scene: transforms apply in order", "[scene]") {
   JsonAt at{nullptr, ""};
   // rotate_deg about y by +90 (counter-clockwise, right-handed): x goes to -z.
