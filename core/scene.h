@@ -90,6 +90,9 @@ struct Scene {
   RenderSettings render;
 
   size_t dropped_degenerate = 0;  // zero-area triangles removed at load
+  // The files it was read from (the scene file, its meshes or the model):
+  // an output that names one of them is refused (tools/lmm_main.cpp).
+  std::vector<std::filesystem::path> inputs;
   // What the mesh readers could not map (textures ignored, ...), once per
   // mesh file: `lmm render` prints them as warnings.
   std::vector<std::string> warnings;

@@ -474,6 +474,8 @@ Scene load_scene_value(const Json& document, const std::filesystem::path& file,
     top.at("objects").fail(
         "the scene has no triangles to render (no objects, or only zero-area triangles); add an "
         "object whose mesh has faces of non-zero area");
+  if (!file.empty()) scene.inputs.push_back(file);
+  for (const auto& [path, mesh] : mesh_cache) scene.inputs.push_back(path);
   return scene;
 }
 

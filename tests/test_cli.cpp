@@ -217,3 +217,36 @@ TEST_CASE("cli: --origin and --secondary override render.lightmesh.origin and .s
     REQUIRE_FALSE(fs::exists(d / "bad.png"));
   }
 }
+
+TEST_CASE("cli: an output that is an input or another output is refused, the files untouched",
+          "[cli][errors]") {
+  TempDir d("clioverwrite");
+  const fs::path scene = write_scene(d);
+  const std::string scene_text = read_text(scene), mesh_text = read_text(d / "box.obj");
+  std::string err;
+  // The scene file, one of its meshes, the model given to --print-scene, and
+  // -o and --stats-json naming one file.
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {fmt::format("render {} -o {} --stats-json {}", scene.string(), (d / "o.png").string(),
+                   scene.string()),
+       "--stats-json"},
+      {fmt::format("render {} -o {} --stats-json {}", scene.string(), (d / "o.png").string(),
+                   (d / "box.obj").string()),
+       "that is an input of this render"},
+      {fmt::format("render {} --print-scene {}", (d / "box.obj").string(),
+                   (d / "box.obj").string()),
+       "--print-scene"},
+      {fmt::format("render {} -o {} --stats-json {}", scene.string(), (d / "same.png").string(),
+                   (d / "same.png").string()),
+       "one file for two outputs"},
+  };
+  for (const auto& [args, message] : cases) {
+    INFO(args);
+    REQUIRE(run_lmm(args, &err) != 0);
+    REQUIRE_THAT(err, Contains(message));
+    REQUIRE(read_text(scene) == scene_text);
+    REQUIRE(read_text(d / "box.obj") == mesh_text);
+    REQUIRE_FALSE(fs::exists(d / "o.png"));
+    REQUIRE_FALSE(fs::exists(d / "same.png"));
+  }
+}

@@ -213,6 +213,29 @@ glm::dvec3 parse_origin(const std::string& text) {
   return p;
 }
 
+// An output that is one of the render's input files would destroy it.
+void check_not_an_input(const std::string& option, const std::string& out, const lmm::Scene& s) {
+  std::error_code ec;
+  for (const std::filesystem::path& in : s.inputs)
+    if (std::filesystem::equivalent(out, in, ec))
+      throw lmm::InputError(fmt::format(
+          "{} {}: that is an input of this render ({}); writing it would destroy it: choose "
+          "another file",
+          option, out, in.string()));
+}
+
+// Two outputs that are one file: the second would overwrite the first.
+void check_distinct_outputs(const std::string& a_option, const std::string& a,
+                            const std::string& b_option, const std::string& b) {
+  std::error_code ec1, ec2;
+  if (a.empty() || b.empty()) return;
+  const auto ca = std::filesystem::weakly_canonical(a, ec1);
+  const auto cb = std::filesystem::weakly_canonical(b, ec2);
+  if (!ec1 && !ec2 && ca == cb)
+    throw lmm::InputError(fmt::format("{} {} and {} {}: one file for two outputs; give two names",
+                                      a_option, a, b_option, b));
+}
+
 // `lmm render MODEL --print-scene FILE`: the whitted-scene-1 document that
 // `lmm render MODEL` renders, naming the model relative to FILE's folder.
 int write_model_scene(const RenderArgs& a) {
@@ -225,6 +248,7 @@ int write_model_scene(const RenderArgs& a) {
   lmm::check_output_file(dest);
   nlohmann::ordered_json doc;
   const lmm::Scene scene = lmm::load_model_scene(a.scene, &doc, dest.parent_path());
+  check_not_an_input("--print-scene", a.print_scene, scene);
   for (const std::string& w : scene.warnings) fmt::print(stderr, "lmm: warning: {}\n", w);
   const std::string text = doc.dump(2) + "\n";
   lmm::write_file_atomic(dest, [&](const std::filesystem::path& tmp) {
@@ -261,6 +285,7 @@ int run_render(const RenderArgs& a, lmm::Peers* peers) {
         fmt::format("-o {}: the directory {} does not exist", a.output, parent.string()));
 
   // Every output is checked before the render, not found unwritable after it.
+  check_distinct_outputs("-o", a.output, "--stats-json", a.stats_json);
   if (lead) lmm::check_output_file(out);
   if (lead && !a.stats_json.empty()) lmm::check_output_file(a.stats_json);
 
@@ -272,6 +297,8 @@ int run_render(const RenderArgs& a, lmm::Peers* peers) {
   if (lead)
     for (const std::string& w : scene.warnings) fmt::print(stderr, "lmm: warning: {}\n", w);
   if (peers) lmm::check_same_scene(*peers, scene);
+  check_not_an_input("-o", a.output, scene);
+  if (!a.stats_json.empty()) check_not_an_input("--stats-json", a.stats_json, scene);
   if (!a.size.empty()) {
     std::smatch m;
     if (!std::regex_match(a.size, m, std::regex(R"((\d+)x(\d+))")))
