@@ -7,7 +7,9 @@
 #include <cmath>
 #include <glm/geometric.hpp>
 #include <map>
+#include <memory>
 #include <optional>
+#include <set>
 
 #include "core/error.h"
 #include "core/input_file.h"
@@ -245,6 +247,53 @@ void compute_vertex_normals(Object& obj) {
   }
 }
 
+// A parser callback that refuses a key given twice in one object: JSON
+// leaves it undefined and nlohmann keeps the last, so a typo'd copy of a key
+// would pass silently, which the strict unknown-key rule exists to prevent.
+Json::parser_callback_t duplicate_key_check(const std::string& fname) {
+  struct Frame {
+    bool array = false;
+    long index = -1;  // arrays: the element being read
+    std::string key;  // objects: the member being read
+    std::set<std::string> keys;
+  };
+  auto stack = std::make_shared<std::vector<Frame>>();
+  return [stack, fname](int, Json::parse_event_t event, Json& parsed) {
+    std::vector<Frame>& st = *stack;
+    const auto element = [&] {
+      if (!st.empty() && st.back().array) ++st.back().index;
+    };
+    switch (event) {
+      case Json::parse_event_t::object_start:
+      case Json::parse_event_t::array_start:
+        element();
+        st.push_back(Frame{event == Json::parse_event_t::array_start});
+        break;
+      case Json::parse_event_t::object_end:
+      case Json::parse_event_t::array_end:
+        if (!st.empty()) st.pop_back();
+        break;
+      case Json::parse_event_t::key: {
+        Frame& f = st.back();
+        f.key = parsed.get<std::string>();
+        if (!f.keys.insert(f.key).second) {
+          std::string path;
+          for (const Frame& g : st) path += "/" + (g.array ? std::to_string(g.index) : g.key);
+          throw InputError(fmt::format(
+              "{}: {}: the key is given twice in one object (JSON keeps only one of them); keep "
+              "one",
+              fname, path));
+        }
+        break;
+      }
+      case Json::parse_event_t::value:
+        element();
+        break;
+    }
+    return true;
+  };
+}
+
 }  // namespace
 
 Scene load_scene(const std::filesystem::path& file) {
@@ -267,7 +316,7 @@ Scene load_scene(const std::filesystem::path& file) {
 
   Json root;
   try {
-    root = Json::parse(text);
+    root = Json::parse(text, duplicate_key_check(fname));
   } catch (const Json::parse_error& e) {
     size_t byte = std::min(e.byte == 0 ? 0 : e.byte - 1, text.size());
     size_t line = 1, col = 1;

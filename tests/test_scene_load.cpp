@@ -106,6 +106,31 @@ TEST_CASE("scene: material names with dots are names, not dotted keys", "[scene]
   REQUIRE_THAT(fx.error_of(j), Contains("Material"));
 }
 
+TEST_CASE("scene: a key given twice in one object is refused with its path", "[scene][errors]") {
+  // nlohmann keeps the last of two equal keys: a second "kd" or "max_depth"
+  // used to win silently.
+  Fixture fx;
+  const std::string base = minimal().dump();
+  const auto with = [&](const std::string& from, const std::string& to) {
+    std::string t = base;
+    const size_t at = t.find(from);
+    REQUIRE(at != std::string::npos);
+    t.replace(at, from.size(), to);
+    write_text(fx.dir / "dup.json", t);
+    return Fixture::error_of_file(fx.dir / "dup.json");
+  };
+  CHECK_THAT(with("\"format\"", "\"max_depth\":5,\"max_depth\":0,\"format\""),
+             Contains("dup.json: /max_depth: the key is given twice"));
+  CHECK_THAT(with("\"fov_y_deg\"", "\"fov_y_deg\":30,\"fov_y_deg\""),
+             Contains("/camera/fov_y_deg: the key is given twice"));
+  CHECK_THAT(with("\"intensity\"", "\"intensity\":2,\"intensity\""),
+             Contains("/lights/0/intensity: the key is given twice"));
+  // The same key in two objects is no duplicate.
+  Json two = minimal();
+  two["objects"].push_back(two["objects"][0]);
+  REQUIRE(load_scene(fx.write(two)).objects.size() == 2);
+}
+
 TEST_CASE("scene: transforms apply in order", "[scene]") {
   JsonAt at{nullptr, ""};
   // rotate_deg about y by +90 (counter-clockwise, right-handed): x goes to -z.
