@@ -345,7 +345,8 @@ Image decode_exr(const std::vector<unsigned char>& data, const fs::path& file) {
   if (LoadEXRImageFromMemory(&image.im, &header.h, data.data(), data.size(), &err) !=
       TINYEXR_SUCCESS) {
     // tinyexr has freed what it decoded (FreeEXRImage) without clearing the
-    // pointers: cleared here, or the guard frees them a second time.
+    // pointers: cleared here, or the guard frees them a second time. (Its
+    // channel buffers leak on that path: tests/asan/lsan.supp says why.)
     InitEXRImage(&image.im);
     throw bad("invalid OpenEXR data: " + take_exr_error(err));
   }
