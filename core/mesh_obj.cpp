@@ -226,6 +226,10 @@ std::string first_line(std::string_view text) {
 }  // namespace
 
 ParsedMesh parse_obj(const std::filesystem::path& file, std::string_view data) {
+  // A UTF-8 byte-order mark (Windows editors write one) would make the first
+  // line's keyword "\xEF\xBB\xBFv", which tinyobjloader skips as unknown: the
+  // first vertex was silently lost and every index shifted.
+  if (data.substr(0, 3) == "\xEF\xBB\xBF") data.remove_prefix(3);
   Prescan scan = prescan(file, data);
   std::string split;
   if (!scan.long_faces.empty()) split = split_long_faces(data, scan);

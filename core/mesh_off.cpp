@@ -237,6 +237,13 @@ ParsedMesh parse_off(const std::filesystem::path& file, std::string_view data) {
     }
     read_face(file, lines.number(), tokens, f, counts.vertices, corners, out.mesh);
   }
+  // Anything after the announced faces means the counts are not the file's:
+  // faces beyond them were dropped without a word.
+  if (next_content(lines, tokens))
+    fail_at_line(file, lines.number(),
+                 fmt::format("more data after the {} vertices and {} faces announced on line {}; "
+                             "make the header's counts match the file",
+                             counts.vertices, counts.faces, counts.line));
   return out;
 }
 

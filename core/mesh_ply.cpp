@@ -545,6 +545,13 @@ class AsciiReader {
       }
       for (std::uint64_t i = 0; i < e.count; ++i) read_line(e, i);
     }
+    // Data after the announced elements means the counts are not the
+    // file's: the elements beyond them were dropped without a word.
+    for (std::string_view line; lines_.next(line);)
+      if (!Tokens(line).at_end())
+        fail_at_line(file_, lines_.number(),
+                     "more data after the elements the header announces; make the header's "
+                     "element counts match the file");
   }
 
  private:

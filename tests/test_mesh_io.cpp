@@ -755,3 +755,36 @@ TEST_CASE("mesh_io: bad binary PLY data names the element, its number and the by
                                                   huge.string(), be_faces + 18)) &&
                                  Contains("inside property 'vertex_indices'"));
 }
+
+TEST_CASE("mesh_io: a UTF-8 byte-order mark before an OBJ's first line is skipped", "[mesh_io]") {
+  // tinyobjloader read "\xEF\xBB\xBFv" as an unknown keyword: the first
+  // vertex was lost and the face used the wrong ones.
+  TempDir dir;
+  const std::string body = "v 0 0 0\nv 2 0 0\nv 0 2 0\nv 2 2 0\nf 1 2 3\n";
+  const lmm::MeshData plain = lmm::load_mesh(dir.write("plain.obj", body));
+  const lmm::MeshData bom = lmm::load_mesh(dir.write("bom.obj", "\xEF\xBB\xBF" + body));
+  REQUIRE(bom.positions == plain.positions);
+  REQUIRE(bom.triangles == plain.triangles);
+  REQUIRE(bom.positions.size() == 4);
+}
+
+TEST_CASE("mesh_io: OFF and ascii PLY data beyond the header's counts is an error", "[mesh_io]") {
+  // The faces after the announced count were dropped without a word.
+  TempDir dir;
+  const auto off = dir.write("extra.off", "OFF\n3 1 0\n0 0 0\n2 0 0\n0 2 0\n3 0 1 2\n3 0 2 1\n");
+  CHECK_THAT(error_of(off), Contains(off.string() + ":7: more data after the 3 vertices and 1 "
+                                                    "faces announced on line 2"));
+  const auto garbage = dir.write("garbage.off", "OFF\n3 1 0\n0 0 0\n2 0 0\n0 2 0\n3 0 1 2\nxyz\n");
+  CHECK_THAT(error_of(garbage), Contains(garbage.string() + ":7: more data after"));
+  // Blank lines and comments after the data are fine.
+  REQUIRE(lmm::load_mesh(dir.write("ok.off", "OFF\n3 1 0\n0 0 0\n2 0 0\n0 2 0\n3 0 1 2\n\n# end\n"))
+              .triangles.size() == 1);
+  const std::string ply =
+      "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+      "property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n"
+      "0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n";
+  const auto extra = dir.write("extra.ply", ply + "3 0 2 1\n");
+  CHECK_THAT(error_of(extra),
+             Contains(extra.string() + ":14: more data after the elements the header announces"));
+  REQUIRE(lmm::load_mesh(dir.write("ok.ply", ply + "\n")).triangles.size() == 1);
+}
