@@ -490,7 +490,9 @@ void read_camera(const std::filesystem::path& file, const aiScene* s, const Flat
           "conventions differ between Assimp's importers); the default camera frames the model");
       return;
     }
-    if (!(c->mHorizontalFOV > 0.0f)) {
+    // Assimp gives an orthographic camera a width and no field of view; a
+    // perspective one with yfov <= 0 has neither, and is an error below.
+    if (!(c->mHorizontalFOV > 0.0f) && c->mOrthographicWidth > 0.0f) {
       out.mesh.notes.push_back(fmt::format(
           "camera {} (node \"{}\") is orthographic; lmm has only pinhole cameras, so the "
           "default camera frames the model",

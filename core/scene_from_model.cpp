@@ -219,6 +219,16 @@ Scene load_model_scene(const std::filesystem::path& file, nlohmann::ordered_json
     model.mesh.material_count = 1;
     model.materials.push_back(Material{});
     model.materials.back().name = "default";
+    // Checked here, before the default camera is derived from the bounds:
+    // else the first complaint was about a camera the user never wrote.
+    for (size_t v = 0; v < model.mesh.positions.size(); ++v)
+      for (int a = 0; a < 3; ++a)
+        if (!(std::fabs(model.mesh.positions[v][a]) <= kMaxCoordinate))
+          throw InputError(fmt::format(
+              "{}: vertex {} (numbered from 0): {} = {:g} is beyond the largest coordinate lmm "
+              "traces (|x| <= {:g}, docs/input-limits.md); scale the model down or move it "
+              "towards the origin",
+              file.string(), v, "xyz"[a], model.mesh.positions[v][a], kMaxCoordinate));
   }
   std::vector<std::string> notes = model.mesh.notes;
   // The loader resolves the mesh relative to the model's own folder and finds

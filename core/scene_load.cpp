@@ -94,6 +94,11 @@ Camera read_camera(JsonObject o) {
     o.where().fail(
         "eye and look_at are the same point; the view direction is undefined: move look_at to "
         "the point the camera should look at");
+  // Only up's direction counts: one whose length squared over- or
+  // underflows double is scaled to a unit-sized one first (ordinary ones
+  // keep their bits).
+  const double up_max = std::max({std::fabs(c.up.x), std::fabs(c.up.y), std::fabs(c.up.z)});
+  if (up_max > 0 && (up_max > 1e150 || up_max < 1e-150)) c.up /= up_max;
   if (glm::length(c.up) == 0)
     o.at("up").fail("up is the zero vector; give the image's up direction, e.g. [0, 1, 0]");
   double s = glm::length(glm::cross(f / fl, glm::normalize(c.up)));

@@ -202,7 +202,7 @@ RenderResult render(const Scene& scene, const RenderOptions& opt) {
     grid = sized ? lightmesh_grid_for(scene, h / PenumbraMesh::kFinest, h * q,
                                       "render.lightmesh.h / 4 (--penumbra light's finest level)")
                  : lightmesh_grid_for(scene, h, h * q);
-    module_info = registry().select(scene.render.visibility, "--visibility");
+    module_info = registry().select(scene.render.visibility, opt.visibility_from);
   }
   if (area && (scene.render.light_samples < 1 || scene.render.light_samples > kMaxLightSamples))
     throw InputError(fmt::format("--light-samples {}: use 1 to {}", scene.render.light_samples,
@@ -227,7 +227,7 @@ RenderResult render(const Scene& scene, const RenderOptions& opt) {
   if (scene.render.camera_depth != "embree") {
     // camera.depth by a module (its name, its alias or a path).
     try {
-      depth_info = registry().select(scene.render.camera_depth, "--camera-depth");
+      depth_info = registry().select(scene.render.camera_depth, opt.camera_depth_from);
     } catch (const InputError& e) {
       throw InputError(fmt::format("{}; or use --camera-depth embree", e.what()));
     }

@@ -250,3 +250,45 @@ TEST_CASE("cli: an output that is an input or another output is refused, the fil
     REQUIRE_FALSE(fs::exists(d / "same.png"));
   }
 }
+
+TEST_CASE("cli: errors name where a value came from: the scene's key or the option",
+          "[cli][errors]") {
+  TempDir d("clisource");
+  const fs::path scene = write_scene(d);
+  Json j = Json::parse(read_text(scene));
+  j["render"] = {{"method", "lmm"}, {"lightmesh", {{"h", 0.5}}}, {"visibility", "nope"}};
+  write_text(d / "vis.json", j.dump());
+  std::string err;
+  REQUIRE(run_lmm(fmt::format("render {} -o {}", (d / "vis.json").string(), (d / "o.png").string()),
+                  &err) != 0);
+  REQUIRE_THAT(err, Contains("vis.json: render.visibility nope: no such module"));
+  REQUIRE(run_lmm(fmt::format("render {} -o {} --visibility nope2", (d / "vis.json").string(),
+                              (d / "o.png").string()),
+                  &err) != 0);
+  REQUIRE_THAT(err, Contains("--visibility nope2: no such module"));
+  // A model's vertex beyond the coordinate bound is named as a vertex, not
+  // as the default camera derived from it.
+  write_text(d / "big.obj", "v 0 0 0\nv 1e13 0 0\nv 0 1 0\nf 1 2 3\n");
+  REQUIRE(run_lmm(fmt::format("render {} -o {}", (d / "big.obj").string(), (d / "o.png").string()),
+                  &err) != 0);
+  REQUIRE_THAT(err, Contains("big.obj: vertex 1 (numbered from 0): x = 1e+13 is beyond"));
+  REQUIRE_FALSE(fs::exists(d / "o.png"));
+}
+
+TEST_CASE("cli: a file that is neither a scene nor a model this build reads says so",
+          "[cli][errors]") {
+  TempDir d("cliformat");
+  write_text(d / "model.xyz", "3D binary junk\n");
+  std::string err;
+  REQUIRE(
+      run_lmm(fmt::format("render {} -o {}", (d / "model.xyz").string(), (d / "o.png").string()),
+              &err) != 0);
+  REQUIRE_THAT(err, Contains("model.xyz") && Contains("malformed JSON") &&
+                        Contains("'.xyz' is not a model format this build reads"));
+  // A .json scene's syntax error stays the plain JSON message.
+  write_text(d / "bad.json", "{ nope");
+  REQUIRE(run_lmm(fmt::format("render {} -o {}", (d / "bad.json").string(), (d / "o.png").string()),
+                  &err) != 0);
+  REQUIRE_THAT(err, Contains("malformed JSON") && !Contains("model format"));
+  REQUIRE_FALSE(fs::exists(d / "o.png"));
+}

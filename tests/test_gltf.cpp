@@ -435,3 +435,26 @@ TEST_CASE("gltf: a model whose material names hold dots loads", "[gltf]") {
   REQUIRE(s.materials.size() >= 4);
   REQUIRE(dotted >= 1);
 }
+
+TEST_CASE("gltf: a perspective camera's yfov <= 0 is an error; an orthographic one a note",
+          "[gltf]") {
+  // yfov 0 and -1 were reported as an orthographic camera and replaced by
+  // the default one, while yfov 4 (rad) was an error.
+  TempDir d("gltfcam");
+  const nlohmann::json base = nlohmann::json::parse(read_text(fixture("lights.gltf")));
+  for (double yfov : {0.0, -1.0}) {
+    INFO(yfov);
+    nlohmann::json j = base;
+    j["cameras"][0]["perspective"]["yfov"] = yfov;
+    write_text(d / "cam.gltf", j.dump());
+    REQUIRE_THAT(model_error(d / "cam.gltf"),
+                 Contains("cam.gltf") && Contains("yfov is") && Contains("it must be in (0, 180)"));
+  }
+  nlohmann::json ortho = base;
+  ortho["cameras"][0] = {
+      {"type", "orthographic"},
+      {"orthographic", {{"xmag", 2}, {"ymag", 2}, {"znear", 0.1}, {"zfar", 100}}}};
+  write_text(d / "ortho.gltf", ortho.dump());
+  const Scene s = load_model_scene(d / "ortho.gltf");
+  REQUIRE(has_warning(s, "is orthographic"));
+}

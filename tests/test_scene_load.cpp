@@ -131,6 +131,21 @@ TEST_CASE("scene: a key given twice in one object is refused with its path", "[s
   REQUIRE(load_scene(fx.write(two)).objects.size() == 2);
 }
 
+TEST_CASE("scene: an up vector whose length overflows is taken by its direction", "[scene]") {
+  // [0, 1e308, 1e308] was refused as "parallel to the view direction": its
+  // length squared overflowed.
+  Fixture fx;
+  Json j = minimal();
+  j["camera"]["up"] = {0, 1e308, 1e308};
+  const Scene a = load_scene(fx.write(j));
+  REQUIRE(glm::length(a.camera.up) == Approx(std::sqrt(2.0)));
+  REQUIRE(a.camera.up.y == a.camera.up.z);
+  j["camera"]["up"] = {0, 1e-320, 0};
+  REQUIRE(load_scene(fx.write(j)).camera.up == glm::dvec3(0, 1, 0));
+  j["camera"]["up"] = {0, 3, 0};  // ordinary ones are kept as given
+  REQUIRE(load_scene(fx.write(j)).camera.up == glm::dvec3(0, 3, 0));
+}
+
 TEST_CASE("scene: transforms apply in order", "[scene]") {
   JsonAt at{nullptr, ""};
   // rotate_deg about y by +90 (counter-clockwise, right-handed): x goes to -z.

@@ -213,6 +213,23 @@ glm::dvec3 parse_origin(const std::string& text) {
   return p;
 }
 
+// A scene file; one that does not parse and whose extension is not .json is
+// most likely a model in a format this build does not read: said so.
+lmm::Scene load_scene_file(const std::string& file) {
+  std::string ext = std::filesystem::path(file).extension().string();
+  for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
+  try {
+    return lmm::load_scene(file);
+  } catch (const lmm::InputError& e) {
+    const std::string what = e.what();
+    if (ext == ".json" || what.find("malformed JSON") == std::string::npos) throw;
+    throw lmm::InputError(fmt::format(
+        "{}\n  (read as a whitted-scene-1 JSON file: '{}' is not a model format this build "
+        "reads, which are .gltf, .glb, .obj, .off, .ply and those this Assimp imports)",
+        what, ext.empty() ? "(no extension)" : ext));
+  }
+}
+
 // An output that is one of the render's input files would destroy it.
 void check_not_an_input(const std::string& option, const std::string& out, const lmm::Scene& s) {
   std::error_code ec;
@@ -291,7 +308,7 @@ int run_render(const RenderArgs& a, lmm::Peers* peers) {
 
   auto t0 = Clock::now();
   lmm::Scene scene =
-      lmm::is_model_file(a.scene) ? lmm::load_model_scene(a.scene) : lmm::load_scene(a.scene);
+      lmm::is_model_file(a.scene) ? lmm::load_model_scene(a.scene) : load_scene_file(a.scene);
   double load_s = seconds_since(t0);
   // Said even with --quiet: they are about the picture, not the statistics.
   if (lead)
@@ -356,6 +373,8 @@ int run_render(const RenderArgs& a, lmm::Peers* peers) {
   lmm::RenderOptions opt;
   opt.threads = a.threads;
   opt.module_options = a.module_options;
+  if (a.visibility.empty()) opt.visibility_from = scene.file.string() + ": render.visibility";
+  if (a.camera_depth.empty()) opt.camera_depth_from = scene.file.string() + ": render.camera_depth";
   if ((a.replay_fill || a.replay_shade) && peers && peers->size() > 1)
     throw lmm::InputError(fmt::format(
         "--replay-fill and --replay-shade time one process's stages: run them without mpirun "
