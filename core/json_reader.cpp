@@ -112,8 +112,11 @@ void JsonObject::finish() const {
 
 namespace {
 
-// keys_are_names: the object's keys are names, not paths (the scene's
-// `materials`: "Material.001" is Blender's and glTF exporters' usual name).
+// keys_are_names: the object's keys are names that may hold dots (the
+// scene's `materials`: "Material.001" is Blender's and glTF exporters' usual
+// name). There a key whose value is an object is a name, kept whole; any
+// other dotted key is a name and one property, split at its last dot
+// ("Material.001.kd", or "red.kd" from a top-level "materials.red.kd").
 void expand_dotted(Json& v, const JsonAt& at, int depth, bool keys_are_names = false) {
   // A dotted key adds one level per dot, past the text's own nesting bound.
   if (depth > kMaxJsonDepth && (v.is_array() || v.is_object()))
@@ -127,10 +130,11 @@ void expand_dotted(Json& v, const JsonAt& at, int depth, bool keys_are_names = f
   }
   if (!v.is_object()) return;
   std::vector<std::string> dotted;
-  for (auto it = v.begin(); it != v.end() && !keys_are_names; ++it)
-    if (it.key().find('.') != std::string::npos) dotted.push_back(it.key());
+  for (auto it = v.begin(); it != v.end(); ++it)
+    if (it.key().find('.') != std::string::npos && !(keys_are_names && it->is_object()))
+      dotted.push_back(it.key());
   for (const std::string& key : dotted) {
-    size_t dot = key.find('.');
+    const size_t dot = keys_are_names ? key.rfind('.') : key.find('.');
     std::string head = key.substr(0, dot), rest = key.substr(dot + 1);
     if (head.empty() || rest.empty())
       at.child(key).fail(

@@ -28,7 +28,8 @@ double index_bytes_for(glm::dvec3 lo, glm::dvec3 hi, double h) {
 }  // namespace
 
 LightMeshGrid LightMeshGrid::make(glm::dvec3 lo, glm::dvec3 hi, double h, double r,
-                                  std::optional<glm::dvec3> lattice_point, const char* what) {
+                                  std::optional<glm::dvec3> lattice_point, const char* what,
+                                  double shown) {
   LightMeshGrid g;
   g.h = h;
   lo -= glm::dvec3(r), hi += glm::dvec3(r);
@@ -67,7 +68,7 @@ LightMeshGrid LightMeshGrid::make(glm::dvec3 lo, glm::dvec3 hi, double h, double
         "{} = {:g}: the light mesh's nodes would lie up to {:.3g} units from the origin, beyond "
         "what lmm traces (2e12: the scene's coordinates, at most 1e12, plus the mesh's reach; "
         "docs/input-limits.md); use a smaller h (at most {:.3g})",
-        what, h, reach, kMaxCoordinate / (r / h + 2.0)));
+        what, h * shown, reach, kMaxCoordinate / (r / h + 2.0) * shown));
   // Bricks as NodeStore lays them out (4 x 2 x 4 nodes), cells of 2 bytes.
   const double bricks =
       std::ceil(g.dims.x / 4.0) * std::ceil(g.dims.y / 2.0) * std::ceil(g.dims.z / 4.0);
@@ -88,13 +89,13 @@ LightMeshGrid LightMeshGrid::make(glm::dvec3 lo, glm::dvec3 hi, double h, double
       const double mid = std::sqrt(h_lo * h_hi);
       (fits(mid) ? h_hi : h_lo) = mid;
     }
-    const double unit = std::pow(10.0, std::floor(std::log10(h_hi * 1.01)) - 2.0);
-    const double h2 = std::ceil(h_hi * 1.01 / unit) * unit;
+    const double unit = std::pow(10.0, std::floor(std::log10(h_hi * shown * 1.01)) - 2.0);
+    const double h2 = std::ceil(h_hi * shown * 1.01 / unit) * unit;
     throw InputError(fmt::format(
         "{} = {}: the light mesh over the shaded surfaces ({:.4g} x {:.4g} x {:.4g} units) would "
         "have {:.3g} nodes; its brick index alone would need {:.3g} GiB per light (and {:.3g} GiB "
         "if every node were used). Use a larger h (e.g. {:.3g}).",
-        what, h, hi.x - lo.x, hi.y - lo.y, hi.z - lo.z, nodes, index_bytes / (1 << 30),
+        what, h * shown, hi.x - lo.x, hi.y - lo.y, hi.z - lo.z, nodes, index_bytes / (1 << 30),
         nodes * 2.0 / (1 << 30), h2));
   }
   return g;

@@ -89,7 +89,9 @@ class VettingIOSystem : public Assimp::DefaultIOSystem {
       const uint64_t limit = std::min<uint64_t>(usable_memory_bytes() / 2, uint64_t(1) << 40);
       const char* what =
           std::filesystem::path(path) == model_ ? "model file" : "file the model refers to";
-      return new StringStream(read_input_file(path, what, limit));
+      auto* stream = new StringStream(read_input_file(path, what, limit));
+      opened.emplace_back(path);
+      return stream;
     } catch (const InputError& e) {
       if (refusal.empty()) refusal = e.what();
       return nullptr;
@@ -97,6 +99,7 @@ class VettingIOSystem : public Assimp::DefaultIOSystem {
   }
   void Close(Assimp::IOStream* stream) override { delete stream; }
   std::string refusal;
+  std::vector<std::filesystem::path> opened;  // every file read, the model too
 
  private:
   std::filesystem::path model_;
@@ -490,9 +493,10 @@ void read_camera(const std::filesystem::path& file, const aiScene* s, const Flat
           "conventions differ between Assimp's importers); the default camera frames the model");
       return;
     }
-    // Assimp gives an orthographic camera a width and no field of view; a
-    // perspective one with yfov <= 0 has neither, and is an error below.
-    if (!(c->mHorizontalFOV > 0.0f) && c->mOrthographicWidth > 0.0f) {
+    // Assimp gives an orthographic camera a width (glTF's xmag: non-zero,
+    // negative allowed) and no field of view; a perspective one with
+    // yfov <= 0 has neither, and is an error below.
+    if (!(c->mHorizontalFOV > 0.0f) && c->mOrthographicWidth != 0.0f) {
       out.mesh.notes.push_back(fmt::format(
           "camera {} (node \"{}\") is orthographic; lmm has only pinhole cameras, so the "
           "default camera frames the model",
@@ -596,6 +600,8 @@ Model load_model(const std::filesystem::path& file) {
                                       : std::string()));
   read_lights(file, s, flat, out);
   read_camera(file, s, flat, out);
+  for (const std::filesystem::path& p : io->opened)
+    if (p != file) out.mesh.other_files.push_back(p);
   return out;
 }
 

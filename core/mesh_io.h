@@ -27,6 +27,9 @@ struct MeshData {
   // What the reader could not map and says once (textures ignored, a header
   // line read as a comment...): printed by `lmm render` as warnings.
   std::vector<std::string> notes;
+  // Model files only: the other files it was read from (a glTF's .bin
+  // buffers), so that no output overwrites them (Scene::inputs).
+  std::vector<std::filesystem::path> other_files;
 };
 
 // Reads a mesh, choosing the format from the extension (.obj, .off, .ply;

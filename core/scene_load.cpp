@@ -529,7 +529,10 @@ Scene load_scene_value(const Json& document, const std::filesystem::path& file,
         "the scene has no triangles to render (no objects, or only zero-area triangles); add an "
         "object whose mesh has faces of non-zero area");
   if (!file.empty()) scene.inputs.push_back(file);
-  for (const auto& [path, mesh] : mesh_cache) scene.inputs.push_back(path);
+  for (const auto& [path, mesh] : mesh_cache) {
+    scene.inputs.push_back(path);
+    scene.inputs.insert(scene.inputs.end(), mesh.other_files.begin(), mesh.other_files.end());
+  }
   return scene;
 }
 

@@ -262,8 +262,10 @@ class LightMeshMethod final : public LightVisibility {
 };
 
 // The lattice for a scene: over the bounds of the objects with kd != 0.
-// `step` names h in errors, after the scene file (default: render.lightmesh.h).
+// `what` names h in errors (the option or the scene's key); the user's h is
+// h * shown (LightMeshGrid::make).
 LightMeshGrid lightmesh_grid_for(const Scene& scene, double h, double r,
-                                 const char* step = "render.lightmesh.h");
+                                 const std::string& what = "render.lightmesh.h",
+                                 double shown = 1.0);
 
 }  // namespace lmm

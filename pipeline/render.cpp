@@ -200,8 +200,9 @@ RenderResult render(const Scene& scene, const RenderOptions& opt) {
     // --penumbra light: the module's grid is the finest level's (h / 4):
     // narrow penumbrae need finer nodes than h (PenumbraMesh::kFinerLevels).
     grid = sized ? lightmesh_grid_for(scene, h / PenumbraMesh::kFinest, h * q,
-                                      "render.lightmesh.h / 4 (--penumbra light's finest level)")
-                 : lightmesh_grid_for(scene, h, h * q);
+                                      opt.h_from + " (--penumbra light: its finest step is h / 4)",
+                                      PenumbraMesh::kFinest)
+                 : lightmesh_grid_for(scene, h, h * q, opt.h_from);
     module_info = registry().select(scene.render.visibility, opt.visibility_from);
   }
   if (area && (scene.render.light_samples < 1 || scene.render.light_samples > kMaxLightSamples))

@@ -50,9 +50,10 @@ struct RenderOptions {
   // Where visibility modules are looked for; empty: ModuleRegistry's default.
   std::vector<std::filesystem::path> module_search;
   std::string module_options;  // passed to the module's create()
-  // Where render.visibility and render.camera_depth came from, for errors:
+  // Where render.visibility, render.camera_depth and render.lightmesh.h came from, for errors:
   // the option, or the scene file's key when the option was not given.
   std::string visibility_from = "--visibility";
+  std::string h_from = "render.lightmesh.h";
   std::string camera_depth_from = "--camera-depth";
   // Called once the image and the render's own statistics are done, inside
   // the render's thread arena, before the ray counters are summed; it may add

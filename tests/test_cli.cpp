@@ -208,7 +208,7 @@ TEST_CASE("cli: --origin and --secondary override render.lightmesh.origin and .s
   CHECK(base.rgb == same.rgb);
   // Bad values: the option, the value and what to give, and no image.
   for (const char* bad : {"--origin 1,2", "--origin 1,nan,0", "--origin 1e13,0,0", "--origin 1,,2",
-                          "--secondary maybe"}) {
+                          "--origin \"\"", "--secondary maybe"}) {
     INFO(bad);
     REQUIRE(run_lmm(fmt::format("render {} -o {} {}", (d / "base.json").string(),
                                 (d / "bad.png").string(), bad),
@@ -248,6 +248,23 @@ TEST_CASE("cli: an output that is an input or another output is refused, the fil
     REQUIRE(read_text(d / "box.obj") == mesh_text);
     REQUIRE_FALSE(fs::exists(d / "o.png"));
     REQUIRE_FALSE(fs::exists(d / "same.png"));
+  }
+  // A glTF's external buffer is an input too.
+  const fs::path corpus = "/usr/share/assimp/models/glTF2/BoxTextured-glTF";
+  REQUIRE(fs::is_regular_file(corpus / "BoxTextured0.bin"));  // assimp-testmodels
+  fs::copy_file(corpus / "BoxTextured.gltf", d / "box.gltf");
+  fs::copy_file(corpus / "BoxTextured0.bin", d / "BoxTextured0.bin");
+  const std::string bin = read_text(d / "BoxTextured0.bin");
+  for (const char* option : {"--print-scene", "--stats-json"}) {
+    INFO(option);
+    const std::string out = std::string(option) == "--stats-json"
+                                ? fmt::format("-o {} ", (d / "o.png").string())
+                                : std::string();
+    REQUIRE(run_lmm(fmt::format("render {} {}{} {}", (d / "box.gltf").string(), out, option,
+                                (d / "BoxTextured0.bin").string()),
+                    &err) != 0);
+    REQUIRE_THAT(err, Contains("that is an input of this render"));
+    REQUIRE(read_text(d / "BoxTextured0.bin") == bin);
   }
 }
 

@@ -455,6 +455,8 @@ TEST_CASE("gltf: a perspective camera's yfov <= 0 is an error; an orthographic o
       {"type", "orthographic"},
       {"orthographic", {{"xmag", 2}, {"ymag", 2}, {"znear", 0.1}, {"zfar", 100}}}};
   write_text(d / "ortho.gltf", ortho.dump());
-  const Scene s = load_model_scene(d / "ortho.gltf");
-  REQUIRE(has_warning(s, "is orthographic"));
+  REQUIRE(has_warning(load_model_scene(d / "ortho.gltf"), "is orthographic"));
+  ortho["cameras"][0]["orthographic"]["xmag"] = -2;  // glTF: non-zero, may be negative
+  write_text(d / "ortho.gltf", ortho.dump());
+  REQUIRE(has_warning(load_model_scene(d / "ortho.gltf"), "is orthographic"));
 }

@@ -115,6 +115,26 @@ TEST_CASE("lightmesh: a step whose nodes would lie beyond 2e12 is refused", "[li
                                       std::nullopt, "h"));
 }
 
+TEST_CASE("lightmesh: errors give and suggest the user's h when the grid is a finer level",
+          "[lightmesh][errors]") {
+  // --penumbra light's grid steps h / 4: its suggestions were for h / 4, so
+  // following one was refused again.
+  const double h = 1e-3, q = 2.1;
+  std::string message;
+  try {
+    LightMeshGrid::make({0, 0, 0}, {1000, 1000, 1000}, h / 4, h * q, std::nullopt, "--h", 4.0);
+  } catch (const InputError& e) {
+    message = e.what();
+  }
+  REQUIRE_THAT(message, Contains("--h = 0.001:") && Contains("Use a larger h (e.g. "));
+  const size_t at = message.find("(e.g. ") + 6;
+  const double suggested = std::stod(message.substr(at));
+  INFO(message);
+  REQUIRE(suggested > 4 * h);
+  REQUIRE_NOTHROW(LightMeshGrid::make({0, 0, 0}, {1000, 1000, 1000}, suggested / 4, suggested * q,
+                                      std::nullopt, "--h", 4.0));
+}
+
 // The per-thread cube cache of the averaging (pipeline/cube_cache.h): an entry
 // holds what was noted for its own key or nothing, never another key's masks.
 TEST_CASE("lightmesh: the cube cache never answers for another key", "[lightmesh]") {

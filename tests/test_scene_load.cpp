@@ -95,12 +95,27 @@ TEST_CASE("scene: material names with dots are names, not dotted keys", "[scene]
   const Scene s = load_scene(fx.write(j));
   const Material& m = s.materials[s.objects[0].material];
   REQUIRE(m.kd == glm::vec3(0.1f, 0.7f, 0.2f));
-  // Dotted keys inside a material and a dotted path to one still work.
+  // A dotted path to a material, and to one of its properties, still works:
+  // a key whose value is no object is a name and a property.
   Json k = minimal();
   k["materials.Material.001"] = {{"kd", 0.25}};
   k["objects"][0]["material"] = "Material.001";
   const Scene t = load_scene(fx.write(k));
   REQUIRE(t.materials[t.objects[0].material].kd == glm::vec3(0.25f));
+  for (const char* form : {"top", "inside"}) {
+    INFO(form);
+    Json p = minimal();
+    if (std::string(form) == "top")
+      p["materials.red.kd"] = 0.5, p["materials.Material.001.ks"] = 0.25;
+    else
+      p["materials"] = {{"red.kd", 0.5}, {"Material.001.ks", 0.25}};
+    p["objects"].push_back(p["objects"][0]);
+    p["objects"][0]["material"] = "red";
+    p["objects"][1]["material"] = "Material.001";
+    const Scene u = load_scene(fx.write(p));
+    REQUIRE(u.materials[u.objects[0].material].kd == glm::vec3(0.5f));
+    REQUIRE(u.materials[u.objects[1].material].ks == glm::vec3(0.25f));
+  }
   // An object naming a material that is not there is still an error.
   j["objects"][0]["material"] = "Material";
   REQUIRE_THAT(fx.error_of(j), Contains("Material"));

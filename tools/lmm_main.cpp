@@ -56,7 +56,8 @@ extern "C" void on_signal(int sig) {
 
 struct RenderArgs {
   std::string scene, output, size, method, stats_json, visibility, camera_depth, module_options;
-  std::string print_scene, penumbra, origin, secondary;
+  std::string print_scene, penumbra, secondary;
+  std::optional<std::string> origin;  // given empty is an error, not absent
   std::optional<double> h, r_over_h, light_radius;
   std::optional<int> light_samples;
   std::optional<int> aa;
@@ -363,7 +364,7 @@ int run_render(const RenderArgs& a, lmm::Peers* peers) {
   if (a.aa_threshold) scene.render.aa_threshold = *a.aa_threshold;
   if (a.h) scene.render.lightmesh.h = *a.h;
   if (a.r_over_h) scene.render.lightmesh.r_over_h = *a.r_over_h;
-  if (!a.origin.empty()) scene.render.lightmesh.origin = parse_origin(a.origin);
+  if (a.origin) scene.render.lightmesh.origin = parse_origin(*a.origin);
   if (!a.secondary.empty()) scene.render.lightmesh.secondary = a.secondary == "true";
   if (!a.visibility.empty()) scene.render.visibility = a.visibility;
   if (!a.camera_depth.empty()) scene.render.camera_depth = a.camera_depth;
@@ -374,6 +375,7 @@ int run_render(const RenderArgs& a, lmm::Peers* peers) {
   opt.threads = a.threads;
   opt.module_options = a.module_options;
   if (a.visibility.empty()) opt.visibility_from = scene.file.string() + ": render.visibility";
+  opt.h_from = a.h ? "--h" : scene.file.string() + ": render.lightmesh.h";
   if (a.camera_depth.empty()) opt.camera_depth_from = scene.file.string() + ": render.camera_depth";
   if ((a.replay_fill || a.replay_shade) && peers && peers->size() > 1)
     throw lmm::InputError(fmt::format(
