@@ -231,6 +231,26 @@ lmm::Scene load_scene_file(const std::string& file) {
   }
 }
 
+// The settings every process of an MPI job must share, one per line (the
+// scene itself is compared by check_same_scene; -o and --threads may differ).
+std::string render_settings(const lmm::Scene& s, const lmm::RenderOptions& o) {
+  const lmm::RenderSettings& r = s.render;
+  std::string out = fmt::format(
+      "--size={}x{}\n--method={}\n--light-samples={}\n--aa={}\n--aa-threshold={}\n--h={}\n"
+      "--r-over-h={}\n--penumbra={}\n--secondary={}\n--visibility={}\n--camera-depth={}\n"
+      "--module-options={}\n--no-fill-streams={}\n--no-one-value={}\n",
+      s.camera.width, s.camera.height, r.method, r.light_samples, r.aa, r.aa_threshold,
+      r.lightmesh.h ? fmt::format("{}", *r.lightmesh.h) : "(none)", r.lightmesh.r_over_h,
+      r.lightmesh.penumbra, r.lightmesh.secondary, r.visibility, r.camera_depth, o.module_options,
+      !o.fill_streams, !o.one_value);
+  out += r.lightmesh.origin ? fmt::format("--origin={},{},{}\n", r.lightmesh.origin->x,
+                                          r.lightmesh.origin->y, r.lightmesh.origin->z)
+                            : "--origin=(none)\n";
+  for (size_t l = 0; l < s.lights.size(); ++l)
+    out += fmt::format("--light-radius (light {})={}\n", l, s.lights[l].radius);
+  return out;
+}
+
 // An output that is one of the render's input files would destroy it.
 void check_not_an_input(const std::string& option, const std::string& out, const lmm::Scene& s) {
   std::error_code ec;
@@ -385,6 +405,7 @@ int run_render(const RenderArgs& a, lmm::Peers* peers) {
   opt.after_render = lmm::bench::replay_stages(a.replay_fill, a.replay_shade);
   opt.fill_streams = !a.no_fill_streams;
   opt.one_value = !a.no_one_value;
+  if (peers) lmm::check_same_settings(*peers, render_settings(scene, opt));
   if (!a.quiet && ::isatty(2) && !peers) opt.progress = progress_bar;
   opt.peers = peers;
   lmm::RenderResult r = lmm::render(scene, opt);
@@ -555,7 +576,15 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    const int code = app.exit(e);
+    // A process of an MPI job whose command line does not parse stops the
+    // whole job: the others would wait for it in their first collective.
+    if (peers && code != 0) {
+      fmt::print(stderr, "lmm: error (rank {} of {}, host {}): the command line does not parse\n",
+                 peers->rank(), peers->size(), peers->host());
+      peers->abort_job(code);
+    }
+    return code;
   }
   // A failing process of an MPI job says why, naming itself, and stops the
   // whole job (the others may wait for it); no output is left behind.

@@ -48,6 +48,17 @@ case $case_ in
     sed 's/"max_depth": *\([0-9]*\)/"max_depth": \1 /' "$scenes/default.json" > bad.json
     cmp -s bad.json "$scenes/default.json" && printf '\n' >> bad.json
     fails "differs from rank 0" "$lmm" render bad.json -o out.png -q ;;
+  fail-options)
+    # Ranks given other options crashed (--h), hung (--aa, --method) or wrote
+    # a mixed image with exit 0 (--size); a command line that does not parse
+    # left the other rank waiting.
+    for opt in "--h 0.5" "--aa 2" "--method rt" "--size 48x48"; do
+      echo "rank 1 with $opt"
+      # shellcheck disable=SC2086
+      fails "differ from rank 0's" timeout 60 "$lmm" render "$scenes/default.json" -o out.png -q \
+        --threads 1 $opt
+    done
+    fails "" timeout 60 "$lmm" render "$scenes/default.json" -o out.png -q --threads 1 --bogus ;;
   *) echo "unknown case $case_"; exit 2 ;;
 esac
 echo PASS

@@ -26,4 +26,11 @@ int announced_processes();
 uint64_t scene_digest(const Scene& scene);
 void check_same_scene(Peers& peers, const Scene& scene);
 
+// Collective: throws InputError on every process when any process's render
+// settings (`settings`: one "key=value" line each, in one order; the scene
+// after the command line's overrides) differ from process 0's, naming the
+// first that differs. Processes given different options rendered different
+// grids or passes and crashed, hung or wrote a mixed image.
+void check_same_settings(Peers& peers, const std::string& settings);
+
 }  // namespace lmm

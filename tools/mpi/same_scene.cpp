@@ -58,4 +58,26 @@ void check_same_scene(Peers& peers, const Scene& scene) {
         scene.file.string(), peers.rank(), peers.size(), peers.host(), mine, first));
 }
 
+void check_same_settings(Peers& peers, const std::string& settings) {
+  const std::vector<std::string> all = peers.all_gather(settings);
+  for (size_t r = 1; r < all.size(); ++r) {
+    if (all[r] == all[0]) continue;
+    // The first line that differs, for the message.
+    const auto lines = [](const std::string& s) {
+      std::vector<std::string> out(1);
+      for (char c : s) c == '\n' ? (void)out.emplace_back() : out.back().push_back(c);
+      return out;
+    };
+    const std::vector<std::string> a = lines(all[0]), b = lines(all[r]);
+    size_t i = 0;
+    while (i < a.size() && i < b.size() && a[i] == b[i]) ++i;
+    throw InputError(fmt::format(
+        "the render settings of rank {} of {} differ from rank 0's ({}: rank 0 {}, rank {} {}): "
+        "give every process the same options",
+        r, peers.size(), i < a.size() ? a[i].substr(0, a[i].find('=')) : "settings",
+        i < a.size() ? a[i].substr(a[i].find('=') + 1) : "(none)", r,
+        i < b.size() ? b[i].substr(b[i].find('=') + 1) : "(none)"));
+  }
+}
+
 }  // namespace lmm
