@@ -208,7 +208,8 @@ nlohmann::ordered_json model_scene_json(const Model& model, const std::string& m
 }
 
 Scene load_model_scene(const std::filesystem::path& file, nlohmann::ordered_json* document,
-                       const std::filesystem::path& document_dir) {
+                       const std::filesystem::path& document_dir,
+                       const std::function<void(nlohmann::ordered_json&)>& edit) {
   Model model;
   if (is_model_extension(file)) {
     model = load_model(file);
@@ -234,7 +235,8 @@ Scene load_model_scene(const std::filesystem::path& file, nlohmann::ordered_json
   // The loader resolves the mesh relative to the model's own folder and finds
   // it in the cache: the model is not read twice.
   const std::filesystem::path key = (file.parent_path() / file.filename()).lexically_normal();
-  const Json doc = model_scene_json(model, file.filename().string(), notes);
+  Json doc = model_scene_json(model, file.filename().string(), notes);
+  if (edit) edit(doc);
   if (document) {
     std::filesystem::path ref = std::filesystem::absolute(file).lexically_normal();
     if (!document_dir.empty()) {

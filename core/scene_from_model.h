@@ -5,6 +5,7 @@
 // scene loader, so `--print-scene` writes exactly the scene that is rendered.
 #pragma once
 #include <filesystem>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <string>
 
@@ -27,9 +28,12 @@ nlohmann::ordered_json model_scene_json(const Model& model, const std::string& m
 // Reads `file` as a model and returns the scene `lmm render` renders, with
 // the reader's and the mapping's notes in Scene::warnings. When `document` is
 // given it receives the equivalent whitted-scene-1 document, naming the model
-// relative to `document_dir`.
+// relative to `document_dir`. `edit`, when given, changes the document before
+// it is read (the command line's settings, for --print-scene), so that the
+// scene returned and the document written stay one.
 Scene load_model_scene(const std::filesystem::path& file,
                        nlohmann::ordered_json* document = nullptr,
-                       const std::filesystem::path& document_dir = {});
+                       const std::filesystem::path& document_dir = {},
+                       const std::function<void(nlohmann::ordered_json&)>& edit = {});
 
 }  // namespace lmm

@@ -115,6 +115,25 @@ TEST_CASE("cli: errors exit non-zero and leave no output file", "[cli][errors]")
                 &err) != 0);
     REQUIRE_FALSE(fs::exists(d / "o.png"));
   }
+  SECTION("an option given empty is refused, not read as absent") {
+    // Each would otherwise fall back to the scene's or the default setting.
+    for (const char* opt : {"--visibility", "--camera-depth", "--size", "--stats-json"}) {
+      INFO(opt);
+      REQUIRE(run_lmm(fmt::format("render {} -o {} --method lmm --h 1 {} ''", scene.string(),
+                                  (d / "o.png").string(), opt),
+                      &err) != 0);
+      REQUIRE_THAT(err, Contains(std::string(opt) + ": is empty; give"));
+      REQUIRE_FALSE(fs::exists(d / "o.png"));
+    }
+    REQUIRE(run_lmm(fmt::format("render {} -o ''", scene.string()), &err) != 0);
+    REQUIRE_THAT(err, Contains("--output: is empty; give a file name"));
+    // An embree option with no value is not "all cores".
+    REQUIRE(run_lmm(fmt::format("render {} -o {} --method lmm --h 1 --module-options threads=",
+                                scene.string(), (d / "o.png").string()),
+                    &err) != 0);
+    REQUIRE_THAT(err, Contains("option threads=: give a whole number of BVH build threads"));
+    REQUIRE_FALSE(fs::exists(d / "o.png"));
+  }
   SECTION("a grid step or radius that is not a positive number") {
     for (const char* bad : {"--h -1", "--h 0", "--h abc", "--r-over-h inf"}) {
       INFO(bad);

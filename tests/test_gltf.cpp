@@ -282,6 +282,30 @@ TEST_CASE("gltf: --print-scene writes the scene that lmm render renders", "[gltf
                               (d / "scene.pfm").string())) == 0);
   // The same bits (tolerance 0).
   CHECK(compare_images(read_image(d / "model.pfm"), read_image(d / "scene.pfm")).max_abs == 0.0);
+  // The scene settings given with --print-scene are written into the scene:
+  // it renders as the model does with them (tolerance 0).
+  const std::string settings =
+      "--size 20x14 --method lmm --h 0.4 --r-over-h 3.1 --origin 0.1,0.2,0.3 --secondary false "
+      "--penumbra light --light-radius 0.25 --aa 2 --aa-threshold 0.2";
+  REQUIRE(run_lmm(fmt::format("render {} --print-scene {} {} -q", model.string(),
+                              (d / "set.json").string(), settings)) == 0);
+  const Json set = Json::parse(read_text(d / "set.json"));
+  CHECK(set["camera"]["width"] == 20);
+  CHECK(set["render"]["lightmesh"]["h"] == 0.4);
+  CHECK(set["render"]["lightmesh"]["penumbra"] == "light");
+  CHECK(set["lights"][0]["radius"] == 0.25);
+  REQUIRE(run_lmm(fmt::format("render {} -o {} {} -q", model.string(),
+                              (d / "model_set.pfm").string(), settings)) == 0);
+  REQUIRE(run_lmm(fmt::format("render {} -o {} -q", (d / "set.json").string(),
+                              (d / "scene_set.pfm").string())) == 0);
+  CHECK(compare_images(read_image(d / "model_set.pfm"), read_image(d / "scene_set.pfm")).max_abs ==
+        0.0);
+  // What a scene file has no key for is refused, and nothing is written.
+  CHECK(run_lmm(fmt::format("render {} --print-scene {} --method area --light-samples 4",
+                            model.string(), (d / "x.json").string()),
+                &err) == 1);
+  CHECK_THAT(err, Contains("--method area, --light-samples have no key in a scene file"));
+  CHECK_FALSE(fs::exists(d / "x.json"));
   // -o and --print-scene together, or --print-scene of a scene: an error.
   CHECK(run_lmm(fmt::format("render {} -o {} --print-scene {}", model.string(),
                             (d / "x.png").string(), (d / "x.json").string()),

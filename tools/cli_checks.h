@@ -67,4 +67,16 @@ inline const CLI::Validator kThreadCount(
     },
     "1..1024");
 
+// A name or a path: given empty, it would read as not given at all and the
+// scene's or the default setting would be used in silence. `advice` says
+// what to give instead.
+inline CLI::Validator non_empty(const std::string& advice) {
+  return CLI::Validator(
+      [advice](std::string& s) -> std::string {
+        if (s.empty()) return "is empty; " + advice;
+        return {};
+      },
+      "");
+}
+
 }  // namespace lmm

@@ -274,18 +274,83 @@ void check_distinct_outputs(const std::string& a_option, const std::string& a,
                                       a_option, a, b_option, b));
 }
 
+// --size WIDTHxHEIGHT: {width, height}, each in 1..65536.
+std::pair<int, int> parse_size(const std::string& size) {
+  std::smatch m;
+  if (!std::regex_match(size, m, std::regex(R"((\d+)x(\d+))")))
+    throw lmm::InputError(fmt::format("--size {}: expected WIDTHxHEIGHT, e.g. 1024x768", size));
+  // More than 9 digits is out of range whatever they say.
+  const auto dim = [](const std::string& d) { return d.size() > 9 ? 1L << 40 : std::stol(d); };
+  const long w = dim(m[1]), h = dim(m[2]);
+  if (w < 1 || w > 65536 || h < 1 || h > 65536)
+    throw lmm::InputError(
+        fmt::format("--size {}: width and height must be in 1..65536 pixels each", size));
+  return {int(w), int(h)};
+}
+
+// --print-scene writes what a scene file can hold; a setting given with it
+// that has no key there is refused rather than dropped.
+void check_print_scene_options(const RenderArgs& a) {
+  std::vector<std::string> no_key;
+  if (!a.stats_json.empty()) no_key.push_back("--stats-json");
+  if (a.method == "area") no_key.push_back("--method area");
+  if (a.light_samples) no_key.push_back("--light-samples");
+  if (!a.module_options.empty()) no_key.push_back("--module-options");
+  if (a.replay_fill) no_key.push_back("--replay-fill");
+  if (a.replay_shade) no_key.push_back("--replay-shade");
+  if (a.no_fill_streams) no_key.push_back("--no-fill-streams");
+  if (a.no_one_value) no_key.push_back("--no-one-value");
+  if (no_key.empty()) return;
+  const bool one = no_key.size() == 1;
+  throw lmm::InputError(fmt::format(
+      "--print-scene {}: {} {} no key in a scene file, so the written scene cannot hold {}; "
+      "leave {} out here and give {} when you render the written file",
+      a.print_scene, fmt::join(no_key, ", "), one ? "has" : "have", one ? "it" : "them",
+      one ? "it" : "them", one ? "it" : "them"));
+}
+
+// The command line's scene settings, written into a model's document under
+// the keys the scene format gives them (docs/scenes-gltf.md).
+void apply_render_args(const RenderArgs& a, nlohmann::ordered_json& doc) {
+  if (!a.size.empty()) {
+    const auto [w, h] = parse_size(a.size);
+    doc["camera"]["width"] = w, doc["camera"]["height"] = h;
+  }
+  nlohmann::ordered_json& render = doc["render"];
+  if (!a.method.empty()) render["method"] = a.method;
+  if (!a.visibility.empty()) render["visibility"] = a.visibility;
+  if (!a.camera_depth.empty()) render["camera_depth"] = a.camera_depth;
+  if (a.aa) render["aa"] = *a.aa;
+  if (a.aa_threshold) render["aa_threshold"] = *a.aa_threshold;
+  nlohmann::ordered_json& lm = render["lightmesh"];
+  if (a.h) lm["h"] = *a.h;
+  if (a.r_over_h) lm["r_over_h"] = *a.r_over_h;
+  if (a.origin) {
+    const glm::dvec3 o = parse_origin(*a.origin);
+    lm["origin"] = {o.x, o.y, o.z};
+  }
+  if (!a.secondary.empty()) lm["secondary"] = a.secondary == "true";
+  if (!a.penumbra.empty()) lm["penumbra"] = a.penumbra;
+  if (a.light_radius)
+    for (nlohmann::ordered_json& l : doc["lights"]) l["radius"] = *a.light_radius;
+}
+
 // `lmm render MODEL --print-scene FILE`: the whitted-scene-1 document that
-// `lmm render MODEL` renders, naming the model relative to FILE's folder.
+// `lmm render MODEL` renders with the same settings, naming the model
+// relative to FILE's folder.
 int write_model_scene(const RenderArgs& a) {
   if (!lmm::is_model_file(a.scene))
     throw lmm::InputError(fmt::format(
         "--print-scene {}: {} is not a model file (.gltf, .glb, .obj, ...); a scene file is "
         "already its own whitted-scene-1 document",
         a.print_scene, a.scene));
+  check_print_scene_options(a);
   const std::filesystem::path dest(a.print_scene);
   lmm::check_output_file(dest);
   nlohmann::ordered_json doc;
-  const lmm::Scene scene = lmm::load_model_scene(a.scene, &doc, dest.parent_path());
+  const lmm::Scene scene =
+      lmm::load_model_scene(a.scene, &doc, dest.parent_path(),
+                            [&](nlohmann::ordered_json& d) { apply_render_args(a, d); });
   check_not_an_input("--print-scene", a.print_scene, scene);
   for (const std::string& w : scene.warnings) fmt::print(stderr, "lmm: warning: {}\n", w);
   const std::string text = doc.dump(2) + "\n";
@@ -337,19 +402,7 @@ int run_render(const RenderArgs& a, lmm::Peers* peers) {
   if (peers) lmm::check_same_scene(*peers, scene);
   check_not_an_input("-o", a.output, scene);
   if (!a.stats_json.empty()) check_not_an_input("--stats-json", a.stats_json, scene);
-  if (!a.size.empty()) {
-    std::smatch m;
-    if (!std::regex_match(a.size, m, std::regex(R"((\d+)x(\d+))")))
-      throw lmm::InputError(fmt::format("--size {}: expected WIDTHxHEIGHT, e.g. 1024x768", a.size));
-    // More than 9 digits is out of range whatever they say.
-    const auto dim = [](const std::string& d) { return d.size() > 9 ? 1L << 40 : std::stol(d); };
-    const long w = dim(m[1]), h = dim(m[2]);
-    if (w < 1 || w > 65536 || h < 1 || h > 65536)
-      throw lmm::InputError(
-          fmt::format("--size {}: width and height must be in 1..65536 pixels each", a.size));
-    scene.camera.width = int(w);
-    scene.camera.height = int(h);
-  }
+  if (!a.size.empty()) std::tie(scene.camera.width, scene.camera.height) = parse_size(a.size);
   if (!a.method.empty()) scene.render.method = a.method;
   if (!a.penumbra.empty()) scene.render.lightmesh.penumbra = a.penumbra;
   const bool sized = scene.render.method == "lmm" && scene.render.lightmesh.penumbra == "light";
@@ -469,11 +522,16 @@ int main(int argc, char** argv) {
                    "Scene file (whitted-scene-1 JSON), or a model: .gltf, .glb, .obj, .off, "
                    ".ply or another format Assimp reads (docs/scenes-gltf.md)")
       ->required();
-  render->add_option("-o,--output", ra.output, "Output image; the format follows the extension");
-  render->add_option("--print-scene", ra.print_scene,
-                     "Model files: write the equivalent whitted-scene-1 JSON to this file (to "
-                     "edit and render later) instead of rendering");
-  render->add_option("--size", ra.size, "Image size WIDTHxHEIGHT (overrides the scene's camera)");
+  render->add_option("-o,--output", ra.output, "Output image; the format follows the extension")
+      ->check(lmm::non_empty("give a file name"));
+  render
+      ->add_option("--print-scene", ra.print_scene,
+                   "Model files: write the equivalent whitted-scene-1 JSON to this file (to "
+                   "edit and render later) instead of rendering; the scene settings given "
+                   "with it (--size, --method, --h, ...) are written into it")
+      ->check(lmm::non_empty("give a file name, or leave the option out"));
+  render->add_option("--size", ra.size, "Image size WIDTHxHEIGHT (overrides the scene's camera)")
+      ->check(lmm::non_empty("give WIDTHxHEIGHT, or leave the option out"));
   render->add_option("--threads", ra.threads, "Worker threads (default: all cores)")
       ->check(lmm::kThreadCount);
   render
@@ -482,8 +540,9 @@ int main(int argc, char** argv) {
                    "sphere of its radius, sampled by shadow rays)")
       ->check(CLI::IsMember({"rt", "lmm", "area"}));
   render->add_flag("-q,--quiet", ra.quiet, "No progress bar and no statistics on stderr");
-  render->add_option("--stats-json", ra.stats_json,
-                     "Also write the statistics as JSON to this file");
+  render
+      ->add_option("--stats-json", ra.stats_json, "Also write the statistics as JSON to this file")
+      ->check(lmm::non_empty("give a file name, or leave the option out"));
   render->add_option("--h", ra.h, "lmm: light-mesh grid step in scene units (render.lightmesh.h)")
       ->check(lmm::kPositiveNumber);
   render->add_option("--r-over-h", ra.r_over_h, "lmm: interpolation radius over h (default 2.1)")
@@ -527,17 +586,22 @@ int main(int argc, char** argv) {
                                "render.aa_threshold)",
                                lmm::kDefaultAaThreshold))
       ->check(lmm::number_in(0.0, 1.0));
-  render->add_option(
-      "--visibility", ra.visibility,
-      "lmm: module that fills node visibility (name or alias from `lmm modules`, or a .so "
-      "path)");
+  render
+      ->add_option("--visibility", ra.visibility,
+                   "lmm: module that fills node visibility (name or alias from `lmm modules`, "
+                   "or a .so path)")
+      ->check(lmm::non_empty(
+          "give a module's name (lmm modules) or a .so path, or leave the option out"));
   render->add_option("--module-options", ra.module_options,
                      "lmm: options for the visibility module, key=value,key=value (`lmm "
                      "modules` lists each module's keys and defaults)");
-  render->add_option("--camera-depth", ra.camera_depth,
-                     "Back end of the camera.depth stage: embree (the host's primary rays), or "
-                     "the name, alias or .so path of a module with the camera-depth capability "
-                     "(gl: the gl-shadowmap module's OpenGL visibility buffer)");
+  render
+      ->add_option("--camera-depth", ra.camera_depth,
+                   "Back end of the camera.depth stage: embree (the host's primary rays), or "
+                   "the name, alias or .so path of a module with the camera-depth capability "
+                   "(gl: the gl-shadowmap module's OpenGL visibility buffer)")
+      ->check(
+          lmm::non_empty("give embree, or a module's name or .so path, or leave the option out"));
   render->add_flag(
       "--replay-shade", ra.replay_shade,
       "Benchmarks: replay the shade stage's Embree queries alone afterwards and report "

@@ -102,8 +102,9 @@ void* create_context(const char* options) {
     if (kv.rfind("threads=", 0) == 0) {
       char* e = nullptr;
       long n = std::strtol(kv.c_str() + 8, &e, 10);
-      if (*e || n < 0 || n > 4096) {
-        g_create_error = "embree: option threads=" + kv.substr(8) + " is not a thread count";
+      if (kv.size() == 8 || *e || n < 0 || n > 4096) {  // "threads=" alone is no count
+        g_create_error = "embree: option " + kv +
+                         ": give a whole number of BVH build threads, 0 (all cores) to 4096";
         return nullptr;
       }
       c->threads = int(n);
