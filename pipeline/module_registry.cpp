@@ -26,6 +26,16 @@ std::vector<std::string> split(const std::string& s, char sep) {
   return out;
 }
 
+constexpr const char* kNoSuchEntry = "no such file or folder (an entry of the module search path)";
+
+// A module file's stem with '_' read as '-': lmm_module_gl_shadowmap.so and
+// the name gl-shadowmap meet as lmm-module-gl-shadowmap.
+std::string module_stem(const fs::path& file) {
+  std::string s = file.stem().string();
+  std::replace(s.begin(), s.end(), '_', '-');
+  return s;
+}
+
 // A string a module declared: NULL reads as "", and it must be one line.
 std::string declared(const std::string& file, const char* s, const std::string& what) {
   const std::string v = s ? s : "";
@@ -182,6 +192,12 @@ const std::vector<ModuleInfo>& ModuleRegistry::modules() const {
   return modules_;
 }
 
+std::vector<std::string> ModuleRegistry::names() const {
+  std::vector<std::string> out;
+  for (const ModuleInfo& m : modules_) out.push_back(m.name);
+  return out;
+}
+
 std::vector<fs::path> ModuleRegistry::default_search_path() {
   std::vector<fs::path> out;
   if (const char* env = std::getenv("LMM_MODULE_PATH"))
@@ -210,6 +226,8 @@ ModuleRegistry::ModuleRegistry(const std::vector<fs::path>& search,
       files.insert(files.end(), in_dir.begin(), in_dir.end());
     } else if (fs::exists(p, ec)) {
       files.push_back(p);
+    } else {
+      failures_.push_back({p, std::string(kNoSuchEntry)});
     }
   }
   for (const fs::path& f : files) {
@@ -231,6 +249,29 @@ ModuleRegistry::ModuleRegistry(const std::vector<fs::path>& search,
       failures_.push_back({f, e.what()});
     }
   }
+  for (const std::string& name : disabled_) {
+    const bool found =
+        std::any_of(modules_.begin(), modules_.end(),
+                    [&](const ModuleInfo& m) { return m.name == name; }) ||
+        std::any_of(failures_.begin(), failures_.end(), [&](const ModuleLoadFailure& f) {
+          return f.reason != kNoSuchEntry &&
+                 module_stem(f.file) == module_stem("lmm_module_" + name);
+        });
+    if (!found && std::find(unknown_disabled_.begin(), unknown_disabled_.end(), name) ==
+                      unknown_disabled_.end())
+      unknown_disabled_.push_back(name);
+  }
+}
+
+std::string unknown_disabled_warning(const ModuleRegistry& registry) {
+  const std::vector<std::string>& unknown = registry.unknown_disabled();
+  if (unknown.empty()) return {};
+  const std::vector<std::string> names = registry.names();
+  return fmt::format(
+      "LMM_DISABLE_MODULES names {}, which no module found is called: {} nothing off (the "
+      "modules found: {}; `lmm modules` lists them)",
+      fmt::join(unknown, ", "), unknown.size() == 1 ? "it switches" : "they switch",
+      names.empty() ? std::string("none") : fmt::format("{}", fmt::join(names, ", ")));
 }
 
 ModuleInfo ModuleRegistry::select(const std::string& name_or_path, const std::string& what) const {
@@ -272,18 +313,19 @@ ModuleInfo ModuleRegistry::select(const std::string& name_or_path, const std::st
     return m;
   }
   // A file named like the module that did not load: its reason, not "no such".
-  // Compared with '_' read as '-': lmm_module_gl_shadowmap.so is gl-shadowmap.
-  std::string want = "lmm_module_" + name_or_path;
-  std::replace(want.begin(), want.end(), '_', '-');
+  const std::string want = module_stem("lmm_module_" + name_or_path);
+  std::string missing;  // search path entries that do not exist: a likely cause
   for (const ModuleLoadFailure& f : failures_) {
-    std::string s = f.file.stem().string();
-    std::replace(s.begin(), s.end(), '_', '-');
-    if (s == want)
+    if (f.reason == kNoSuchEntry) {
+      missing += fmt::format("; the search path entry {} does not exist", f.file.string());
+      continue;
+    }
+    if (module_stem(f.file) == want)
       throw InputError(fmt::format("{} {}: {} was found but did not load: {}; {}", what,
                                    name_or_path, f.file.string(), f.reason, listing_of_usable()));
   }
   throw InputError(
-      fmt::format("{} {}: no such module; {}", what, name_or_path, listing_of_usable()));
+      fmt::format("{} {}: no such module; {}{}", what, name_or_path, listing_of_usable(), missing));
 }
 
 }  // namespace lmm

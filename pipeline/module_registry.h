@@ -76,7 +76,13 @@ class ModuleRegistry {
   // Every module found, each probed (probes run here, once, not at discovery:
   // selecting one module probes only that one).
   const std::vector<ModuleInfo>& modules() const;
+  // The names of the modules found, unprobed.
+  std::vector<std::string> names() const;
+  // Files that did not load, and search path entries that do not exist.
   const std::vector<ModuleLoadFailure>& failures() const { return failures_; }
+  // Names in the disabled list that no module found (loaded or not) has: a
+  // misspelt LMM_DISABLE_MODULES switches nothing off, and callers say so.
+  const std::vector<std::string>& unknown_disabled() const { return unknown_disabled_; }
 
   // A usable module by name or alias (a name first), or a module file by path
   // (a name with a '/'). Throws InputError naming `what` (e.g.
@@ -90,6 +96,10 @@ class ModuleRegistry {
   std::vector<std::string> disabled_;
   mutable std::vector<ModuleInfo> modules_;
   std::vector<ModuleLoadFailure> failures_;
+  std::vector<std::string> unknown_disabled_;
 };
+
+// The warning for a registry's unknown disabled names ("" when none).
+std::string unknown_disabled_warning(const ModuleRegistry& registry);
 
 }  // namespace lmm

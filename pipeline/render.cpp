@@ -180,9 +180,12 @@ RenderResult render(const Scene& scene, const RenderOptions& opt) {
   std::optional<ModuleInfo> module_info, depth_info;
   std::optional<ModuleRegistry> registry_store;
   auto registry = [&]() -> ModuleRegistry& {
-    if (!registry_store)
+    if (!registry_store) {
       registry_store.emplace(opt.module_search.empty() ? ModuleRegistry::default_search_path()
                                                        : opt.module_search);
+      const std::string w = unknown_disabled_warning(*registry_store);
+      if (!w.empty() && opt.warn) opt.warn(w);
+    }
     return *registry_store;
   };
   if (lmm) {

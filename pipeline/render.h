@@ -46,6 +46,9 @@ struct RenderOptions {
   const std::atomic<bool>* cancel = nullptr;  // set (e.g. by SIGINT) to stop early
   // Called now and then with the fraction done (0..1) of the stage `stage`.
   std::function<void(const char* stage, double fraction)> progress;
+  // Called with what the user should know but that stops nothing (a
+  // misspelt LMM_DISABLE_MODULES), as soon as it is found; unset: dropped.
+  std::function<void(const std::string& warning)> warn;
   bool reverse_tile_order = false;  // tests: results must not depend on order
   // Where visibility modules are looked for; empty: ModuleRegistry's default.
   std::vector<std::filesystem::path> module_search;

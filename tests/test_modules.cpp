@@ -213,6 +213,40 @@ TEST_CASE("modules: LMM_DISABLE_MODULES switches a module off", "[modules]") {
                       Contains("disabled by LMM_DISABLE_MODULES"));
 }
 
+TEST_CASE("modules: a misspelt LMM_DISABLE_MODULES or a missing LMM_MODULE_PATH entry is said",
+          "[modules][errors]") {
+  TempDir d("mod_typo");
+  small_scene(d);
+  // "embre" switches nothing off: the render goes on, and says so. The
+  // environment's own list is kept (CI's leak pass keeps the GPU modules off).
+  const char* env = std::getenv("LMM_DISABLE_MODULES");
+  const std::string prior = env ? env : "";
+  ::setenv("LMM_DISABLE_MODULES", (prior.empty() ? "" : prior + ",").append("embre").c_str(), 1);
+  std::string err;
+  const int rc = run_lmm(fmt::format("render {} -o {} --method lmm --h 0.5 --size 16x12 -q",
+                                     (d / "scene.json").string(), (d / "o.png").string()),
+                         &err);
+  if (env)
+    ::setenv("LMM_DISABLE_MODULES", prior.c_str(), 1);
+  else
+    ::unsetenv("LMM_DISABLE_MODULES");
+  REQUIRE(rc == 0);
+  CHECK_THAT(err, Contains("LMM_DISABLE_MODULES names embre, which no module found is called") &&
+                      Contains("the modules found: embree"));
+  // A name that a module has is not warned about.
+  ModuleRegistry named({LMM_MODULE_DIR}, {"reference", "nosuch"});
+  CHECK(named.unknown_disabled() == std::vector<std::string>{"nosuch"});
+  // A search path entry that does not exist is a failure, and named where a
+  // module is then not found.
+  const fs::path gone = d / "no-such-folder";
+  ModuleRegistry reg({gone, LMM_MODULE_DIR}, {});
+  REQUIRE(reg.failures().size() >= 1);
+  CHECK(reg.failures()[0].file == gone);
+  CHECK_THROWS_WITH(reg.select("mymod", "--visibility"),
+                    Contains("no such module") &&
+                        Contains("the search path entry " + gone.string() + " does not exist"));
+}
+
 TEST_CASE("modules: a registry given its own disabled list uses it, not the environment",
           "[modules]") {
   // The environment's list is kept in the explicit one (see above), so the

@@ -136,9 +136,11 @@ int run_modules_json(const lmm::ModuleRegistry& reg) {
     fails.push_back({{"path", f.file.string()}, {"reason", f.reason}});
   nlohmann::json search = nlohmann::json::array();
   for (const auto& p : lmm::ModuleRegistry::default_search_path()) search.push_back(p.string());
-  fmt::print(
-      "{}\n",
-      nlohmann::json{{"search_path", search}, {"modules", mods}, {"failures", fails}}.dump(2));
+  fmt::print("{}\n", nlohmann::json{{"search_path", search},
+                                    {"modules", mods},
+                                    {"failures", fails},
+                                    {"unknown_disabled", reg.unknown_disabled()}}
+                         .dump(2));
   return 0;
 }
 
@@ -170,6 +172,8 @@ int run_modules(bool json) {
   if (reg.modules().empty()) fmt::print("(no modules found)\n");
   for (const lmm::ModuleLoadFailure& f : reg.failures())
     fmt::print("\nnot loaded: {}\n  {}\n", f.file.string(), f.reason);
+  const std::string w = lmm::unknown_disabled_warning(reg);
+  if (!w.empty()) fmt::print(stderr, "lmm: warning: {}\n", w);
   return 0;
 }
 
@@ -460,6 +464,8 @@ int run_render(const RenderArgs& a, lmm::Peers* peers) {
   opt.one_value = !a.no_one_value;
   if (peers) lmm::check_same_settings(*peers, render_settings(scene, opt));
   if (!a.quiet && ::isatty(2) && !peers) opt.progress = progress_bar;
+  // Said even with --quiet, as the scene's warnings are.
+  if (lead) opt.warn = [](const std::string& w) { fmt::print(stderr, "lmm: warning: {}\n", w); };
   opt.peers = peers;
   lmm::RenderResult r = lmm::render(scene, opt);
   if (!lead) return 0;  // process 0 has the image

@@ -84,6 +84,8 @@ MethodPlan plan_methods(const Options& o, const ModuleRegistry& reg) {
   }
   for (const ModuleLoadFailure& f : reg.failures())
     plan.notes.push_back(fmt::format("skipped {}: not loaded: {}", f.file.string(), f.reason));
+  if (const std::string w = unknown_disabled_warning(reg); !w.empty())
+    plan.notes.push_back("warning: " + w);
 
   // rt and lmm+embree first: every other run is measured against them.
   plan.methods.push_back({"rt", "", {}});
