@@ -29,7 +29,7 @@ double index_bytes_for(glm::dvec3 lo, glm::dvec3 hi, double h) {
 
 LightMeshGrid LightMeshGrid::make(glm::dvec3 lo, glm::dvec3 hi, double h, double r,
                                   std::optional<glm::dvec3> lattice_point, const char* what,
-                                  double shown) {
+                                  double shown, const char* origin_what) {
   LightMeshGrid g;
   g.h = h;
   lo -= glm::dvec3(r), hi += glm::dvec3(r);
@@ -41,11 +41,12 @@ LightMeshGrid LightMeshGrid::make(glm::dvec3 lo, glm::dvec3 hi, double h, double
     const double spacing = std::nextafter(far, INFINITY) - far;
     if (spacing > h * 1e-6)
       throw InputError(fmt::format(
-          "render.lightmesh.origin [{:g}, {:g}, {:g}]: too far from the origin for h = {:g} "
-          "(double's spacing there, {:.2g}, exceeds h/1e6, so the lattice through it is "
-          "undefined); give a node within {:.3g} units of the origin (the lattice repeats every "
-          "h), or leave origin out",
-          phase.x, phase.y, phase.z, h, spacing, h * 1e-6 * std::ldexp(1.0, 52)));
+          "{} [{:g}, {:g}, {:g}]: too far from the origin for h = {:g}{} (double's spacing "
+          "there, {:.2g}, exceeds {:g}/1e6, so the lattice through it is undefined); give a node "
+          "within {:.3g} units of the origin (the lattice repeats every h), or leave it out",
+          origin_what, phase.x, phase.y, phase.z, h * shown,
+          shown == 1.0 ? "" : fmt::format(" (--penumbra light: its finest step is {:g})", h),
+          spacing, h, h * 1e-6 * std::ldexp(1.0, 52)));
   }
   double nodes = 1.0;
   for (int a = 0; a < 3; ++a) {

@@ -37,11 +37,13 @@ struct LightMeshGrid {
   // position (the lattice passes through it). Throws InputError (naming
   // `what`, e.g. "render.lightmesh.h") with the memory it would need when the
   // grid's index would not fit, or when its nodes would lie beyond what the
-  // kernels trace. The user's h is h * shown (--penumbra light's finest level
-  // is h / 4): messages give and suggest values of it.
+  // kernels trace, and (naming `origin_what`) when the lattice point is too far
+  // out for h. The user's h is h * shown (--penumbra light's finest level is
+  // h / 4): messages give and suggest values of it.
   static LightMeshGrid make(glm::dvec3 lo, glm::dvec3 hi, double h, double r,
                             std::optional<glm::dvec3> lattice_point, const char* what,
-                            double shown = 1.0);
+                            double shown = 1.0,
+                            const char* origin_what = "render.lightmesh.origin");
 };
 
 // Per-light node values, sparse, 2 bytes a node. A cell holds a code: 0 =

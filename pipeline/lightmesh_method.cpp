@@ -30,7 +30,7 @@ constexpr size_t kBatch = 4096;
 }  // namespace
 
 LightMeshGrid lightmesh_grid_for(const Scene& scene, double h, double r, const std::string& what,
-                                 double shown) {
+                                 double shown, const std::string& origin_what) {
   glm::dvec3 lo(std::numeric_limits<double>::infinity()), hi(-lo);
   for (const Object& o : scene.objects) {
     if (scene.materials[o.material].kd == glm::vec3(0.0f)) continue;  // never needs S_l
@@ -38,7 +38,8 @@ LightMeshGrid lightmesh_grid_for(const Scene& scene, double h, double r, const s
       lo = glm::min(lo, glm::dvec3(p)), hi = glm::max(hi, glm::dvec3(p));
   }
   if (!(lo.x <= hi.x)) lo = hi = glm::dvec3(0.0);  // nothing is shaded with a light term
-  return LightMeshGrid::make(lo, hi, h, r, scene.render.lightmesh.origin, what.c_str(), shown);
+  return LightMeshGrid::make(lo, hi, h, r, scene.render.lightmesh.origin, what.c_str(), shown,
+                             origin_what.c_str());
 }
 
 LightMeshMethod::LightMeshMethod(const Scene& scene, const Tracer& tracer, VisibilityModule& module,

@@ -262,10 +262,10 @@ class LightMeshMethod final : public LightVisibility {
 };
 
 // The lattice for a scene: over the bounds of the objects with kd != 0.
-// `what` names h in errors (the option or the scene's key); the user's h is
-// h * shown (LightMeshGrid::make).
+// `what` and `origin_what` name h and the origin in errors (the option or the
+// scene's key); the user's h is h * shown (LightMeshGrid::make).
 LightMeshGrid lightmesh_grid_for(const Scene& scene, double h, double r,
-                                 const std::string& what = "render.lightmesh.h",
-                                 double shown = 1.0);
+                                 const std::string& what = "render.lightmesh.h", double shown = 1.0,
+                                 const std::string& origin_what = "render.lightmesh.origin");
 
 }  // namespace lmm

@@ -204,8 +204,8 @@ RenderResult render(const Scene& scene, const RenderOptions& opt) {
     // narrow penumbrae need finer nodes than h (PenumbraMesh::kFinerLevels).
     grid = sized ? lightmesh_grid_for(scene, h / PenumbraMesh::kFinest, h * q,
                                       opt.h_from + " (--penumbra light: its finest step is h / 4)",
-                                      PenumbraMesh::kFinest)
-                 : lightmesh_grid_for(scene, h, h * q, opt.h_from);
+                                      PenumbraMesh::kFinest, opt.origin_from)
+                 : lightmesh_grid_for(scene, h, h * q, opt.h_from, 1.0, opt.origin_from);
     module_info = registry().select(scene.render.visibility, opt.visibility_from);
   }
   if (area && (scene.render.light_samples < 1 || scene.render.light_samples > kMaxLightSamples))

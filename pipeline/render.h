@@ -57,6 +57,7 @@ struct RenderOptions {
   // the option, or the scene file's key when the option was not given.
   std::string visibility_from = "--visibility";
   std::string h_from = "render.lightmesh.h";
+  std::string origin_from = "render.lightmesh.origin";
   std::string camera_depth_from = "--camera-depth";
   // Called once the image and the render's own statistics are done, inside
   // the render's thread arena, before the ray counters are summed; it may add

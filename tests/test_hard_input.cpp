@@ -280,9 +280,17 @@ TEST_CASE("hard.input: no silent wrong answers from NaN, infinite or far values"
   CHECK_THAT(load_error(d, j), Contains("/render/lightmesh/origin/0: 1e+30 is beyond"));
   j["render"]["lightmesh"]["origin"] = {1e11, 0, 0};
   CHECK(render_cli(d, j, "--method lmm", &err) == 1);
-  CHECK_THAT(err, Contains("render.lightmesh.origin [1e+11, 0, 0]: too far from the origin for "
+  CHECK_THAT(err, Contains((d / "scene.json").string() +
+                           ": render.lightmesh.origin [1e+11, 0, 0]: too far from the origin for "
                            "h = 0.25") &&
                       Contains("give a node within 1.13e+09 units"));
+  // Given on the command line, the option is named; with --penumbra light the
+  // user's h is given, and the finer step the check is about beside it.
+  j["render"]["lightmesh"].erase("origin");
+  CHECK(render_cli(d, j, "--method lmm --penumbra light --origin 1e11,0,0", &err) == 1);
+  CHECK_THAT(err, Contains("--origin [1e+11, 0, 0]: too far from the origin for h = 0.25 "
+                           "(--penumbra light: its finest step is 0.0625)") &&
+                      Contains("give a node within 2.81e+08 units"));
   j["render"]["lightmesh"]["origin"] = {1e9 + 0.125, 0, 0};  // on the lattice through 0.125
   CHECK(render_cli(d, j, "--method lmm", &err) == 0);
 }

@@ -453,6 +453,7 @@ int run_render(const RenderArgs& a, lmm::Peers* peers) {
   opt.module_options = a.module_options;
   if (a.visibility.empty()) opt.visibility_from = scene.file.string() + ": render.visibility";
   opt.h_from = a.h ? "--h" : scene.file.string() + ": render.lightmesh.h";
+  opt.origin_from = a.origin ? "--origin" : scene.file.string() + ": render.lightmesh.origin";
   if (a.camera_depth.empty()) opt.camera_depth_from = scene.file.string() + ": render.camera_depth";
   if ((a.replay_fill || a.replay_shade) && peers && peers->size() > 1)
     throw lmm::InputError(fmt::format(
