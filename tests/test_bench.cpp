@@ -255,6 +255,33 @@ TEST_CASE("cli: lmm bench refuses a missing module or scene by name", "[bench][c
   REQUIRE_THAT(err, Contains("nowhere.json") && Contains("does not exist"));
 }
 
+TEST_CASE("cli: lmm bench with a cache folder it cannot use stops before the first render",
+          "[bench][cli][errors]") {
+  TempDir d("benchcache");
+  write_text(d / "file", "not a folder");
+  const fs::path bad = d / "file" / "cache";
+  std::string err;
+  REQUIRE(run_lmm(fmt::format("bench --quick --out {} --cache-dir {}", (d / "out").string(),
+                              bad.string()),
+                  &err) == 1);
+  CHECK_THAT(err,
+             Contains("--cache-dir " + bad.string() + ": cannot keep the area references in") &&
+                 Contains("give a writable folder with --cache-dir"));
+  CHECK_FALSE(fs::exists(d / "out"));  // no image of the rt row was written first
+  // The variable it came from is named when no option was given.
+  const char* prior = std::getenv("LMM_CACHE_DIR");
+  const std::string keep = prior ? prior : "";
+  ::setenv("LMM_CACHE_DIR", bad.c_str(), 1);
+  const int rc = run_lmm(fmt::format("bench --quick --out {}", (d / "out").string()), &err);
+  if (prior)
+    ::setenv("LMM_CACHE_DIR", keep.c_str(), 1);
+  else
+    ::unsetenv("LMM_CACHE_DIR");
+  REQUIRE(rc == 1);
+  CHECK_THAT(err, Contains("LMM_CACHE_DIR=" + bad.string() + ": cannot keep the area references"));
+  CHECK_FALSE(fs::exists(d / "out"));
+}
+
 TEST_CASE("bench: the area reference is cached by scene content, size, radii and samples",
           "[bench][cli][area]") {
   Scene s = load_scene(fs::path(LMM_SCENES_DIR) / "default.json");

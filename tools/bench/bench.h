@@ -184,8 +184,14 @@ struct Reference {
   bool from_cache = false;
   double seconds = 0;  // the render's time when made here
 };
-// $LMM_CACHE_DIR, else $XDG_CACHE_HOME/lmm, else $HOME/.cache/lmm.
+// $LMM_CACHE_DIR, else $XDG_CACHE_HOME/lmm, else $HOME/.cache/lmm, else the
+// temporary folder's lmm-cache.
 std::filesystem::path default_cache_dir();
+// Where the cache folder comes from, for messages: the option or the variable.
+std::string cache_dir_named(const Options& o);
+// The references folder made and a file written in it, before any render:
+// InputError naming cache_dir_named(o) where it cannot be.
+void check_cache_dir(const Options& o);
 // A digest of everything a render of method area depends on.
 std::string reference_key(const Scene& scene, int samples);
 Reference area_reference(const Scene& scene, const std::string& scene_name, int samples,
@@ -198,7 +204,7 @@ std::filesystem::path reference_file(const Scene& scene, const std::string& scen
 std::optional<Image> cached_reference(const Scene& scene, const std::filesystem::path& file,
                                       const Options& o);
 Image render_reference(const Scene& scene, int samples, int threads, double* seconds);
-void store_reference(const Image& img, const std::filesystem::path& file);
+void store_reference(const Image& img, const std::filesystem::path& file, const Options& o);
 
 // Reports (report_*.cpp). Writers throw IoError when a file cannot be
 // written; write_plot returns false when gnuplot did not make the PNG (its

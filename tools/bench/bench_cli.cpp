@@ -44,7 +44,7 @@ CLI::App* add_subcommand(CLI::App& app, Options& o) {
                             kDefaultReferenceSamples));
   b->add_option("--cache-dir", o.cache_dir,
                 "Where references are cached (default: $LMM_CACHE_DIR, else "
-                "$XDG_CACHE_HOME/lmm, else ~/.cache/lmm)");
+                "$XDG_CACHE_HOME/lmm, else ~/.cache/lmm, else $TMPDIR/lmm-cache)");
   b->add_flag("--no-cache", o.no_cache,
               "Render the references again (and replace the cached ones)");
   b->add_flag("--check-reference", o.check_reference,

@@ -398,7 +398,7 @@ class Fetched final : public Renders {
     ref.seconds = in.pod<double>();
     ref.image = get_image(in);
     ref.file = reference_file(scene, scene_name, samples, o);
-    store_reference(ref.image, ref.file);  // rank 0 alone writes the cache
+    store_reference(ref.image, ref.file, o);  // rank 0 alone writes the cache
     return ref;
   }
 
@@ -486,6 +486,7 @@ int run_mpi(const Options& o) {
   // a job that fails later leaves nothing), and which references are cached.
   std::string cached_text;
   if (lead) {
+    check_cache_dir(o);  // rank 0 alone writes the cache
     const bool had_out = fs::exists(o.out);
     std::error_code ec;
     fs::create_directories(o.out, ec);

@@ -4,10 +4,12 @@
 // as loaded (camera and size, lights with their radii, materials, every
 // vertex and triangle), the sample count and the sampling's version.
 #include <fmt/format.h>
+#include <unistd.h>
 
 #include <chrono>
 #include <cstdlib>
 #include <cstring>
+#include <fstream>
 
 #include "core/error.h"
 #include "pipeline/render.h"
@@ -50,6 +52,35 @@ fs::path default_cache_dir() {
   if (const char* d = std::getenv("XDG_CACHE_HOME"); d && *d) return fs::path(d) / "lmm";
   if (const char* d = std::getenv("HOME"); d && *d) return fs::path(d) / ".cache" / "lmm";
   return fs::temp_directory_path() / "lmm-cache";
+}
+
+std::string cache_dir_named(const Options& o) {
+  if (!o.cache_dir.empty()) return "--cache-dir " + o.cache_dir.string();
+  if (const char* d = std::getenv("LMM_CACHE_DIR"); d && *d)
+    return fmt::format("LMM_CACHE_DIR={}", d);
+  if (const char* d = std::getenv("XDG_CACHE_HOME"); d && *d)
+    return fmt::format("XDG_CACHE_HOME={} (the cache is its lmm folder)", d);
+  if (const char* d = std::getenv("HOME"); d && *d)
+    return fmt::format("HOME={} (the cache is ~/.cache/lmm)", d);
+  return fmt::format("the temporary folder's lmm-cache ({})", default_cache_dir().string());
+}
+
+void check_cache_dir(const Options& o) {
+  const fs::path dir = (o.cache_dir.empty() ? default_cache_dir() : o.cache_dir) / "references";
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  std::string why = ec ? ec.message() : "";
+  if (!ec) {
+    // Made or there, it must also take a file: the first reference is
+    // written only after its render, which can take minutes.
+    const fs::path probe = dir / fmt::format(".write-test-{}", ::getpid());
+    if (!std::ofstream(probe)) why = "a file cannot be written there";
+    fs::remove(probe, ec);
+  }
+  if (!why.empty())
+    throw InputError(fmt::format(
+        "{}: cannot keep the area references in {}: {}; give a writable folder with --cache-dir",
+        cache_dir_named(o), dir.string(), why));
 }
 
 std::string reference_key(const Scene& s, int samples) {
@@ -100,13 +131,14 @@ Image render_reference(const Scene& scene, int samples, int threads, double* sec
   return img;
 }
 
-void store_reference(const Image& img, const fs::path& file) {
+void store_reference(const Image& img, const fs::path& file, const Options& o) {
   const fs::path dir = file.parent_path();
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (ec)
-    throw InputError(fmt::format("--cache-dir {}: cannot create {}: {}", dir.parent_path().string(),
-                                 dir.string(), ec.message()));
+    throw InputError(
+        fmt::format("{}: cannot create {}: {}; give a writable folder with --cache-dir",
+                    cache_dir_named(o), dir.string(), ec.message()));
   write_image(img, file, Encoding::Linear);
 }
 
@@ -120,7 +152,7 @@ Reference area_reference(const Scene& scene, const std::string& scene_name, int 
     return ref;
   }
   ref.image = render_reference(scene, samples, o.threads, &ref.seconds);
-  store_reference(ref.image, ref.file);
+  store_reference(ref.image, ref.file, o);
   return ref;
 }
 

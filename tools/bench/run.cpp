@@ -269,6 +269,7 @@ int run_in_out(const Options& o, Renders* from) {
           "--scenes {}: {} does not exist; build first (the benchmark scenes are generated at "
           "build time) or pass --scenes-dir",
           s, (dir / (s + ".json")).string()));
+  check_cache_dir(o);  // before --out gets its first image
   std::error_code ec;
   fs::create_directories(o.out / "images", ec);
   if (ec)
