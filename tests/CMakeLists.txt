@@ -105,7 +105,7 @@ foreach(case same-rt same-lmm-embree same-lmm-gl same-aa fail-missing fail-modul
   set_tests_properties(mpi.${case} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 endforeach()
 # lmm bench on 2 ranks against one process, and failing ranks (mpi_bench.sh).
-foreach(case bench-same bench-fail-module bench-fail-mismatch bench-fail-dies)
+foreach(case bench-same bench-fail-module bench-fail-mismatch bench-fail-options bench-fail-dies)
   add_test(NAME mpi.${case}
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi/mpi_bench.sh ${case} $<TARGET_FILE:lmm>
                    "${LMM_MPIEXEC}" "${LMM_MPI_TESTS}" ${CMAKE_SOURCE_DIR}/scenes

@@ -11,9 +11,10 @@
 #   repeats and equal_time_of are compared) must have 0 differing lines, the
 #   pictures under images/ 0 differing files, the cached references 0
 #   differing files; and both ranks must have rendered cells.
-# CASE bench-fail-module, bench-fail-mismatch, bench-fail-dies: rank 1 cannot
-#   run gl-shadowmap, loads a different park.json, or is killed (SIGKILL)
-#   after its first cell: the job must exit != 0, name rank 1, and leave no report, no
+# CASE bench-fail-module, bench-fail-mismatch, bench-fail-options,
+#   bench-fail-dies: rank 1 cannot run gl-shadowmap, loads a different
+#   park.json, is given other options, or is killed (SIGKILL) after its first
+#   cell: the job must exit != 0, name rank 1, and leave no report, no
 #   --out folder and no cache entry.
 # Exit 77 (CTest: skipped, with the reason) when mpirun or MPI is absent.
 set -uo pipefail
@@ -40,8 +41,8 @@ strip() {
 fails() {  # fails EXPECTED-MESSAGE RANK1-PREFIX...: rank 0 normal, rank 1 run through the prefix
   local expect=$1; shift
   "${mpi[@]}" -np 1 "$lmm" bench --scenes-dir "$scenes" "${args[@]}" --cache-dir cache --out out : \
-    -np 1 "$@" "$lmm" bench --scenes-dir "${rank1_scenes:-$scenes}" "${args[@]}" --cache-dir cache \
-    --out out >log.txt 2>&1 &
+    -np 1 "$@" "$lmm" bench --scenes-dir "${rank1_scenes:-$scenes}" "${args[@]}" ${rank1_args:-} \
+    --cache-dir cache --out out >log.txt 2>&1 &
   local job=$!
   if [ -n "${kill_after_first_cell:-}" ]; then  # rank 1 wrote its pid; kill it after its first cell
     for _ in $(seq 600); do grep -q "^bench: rank 1/2:" log.txt && break; sleep 0.1; done
@@ -88,6 +89,12 @@ case $case_ in
     sed 's/"max_depth": *\([0-9]*\)/"max_depth": \1 /' "$scenes/park.json" >scenes1/park.json
     cmp -s scenes1/park.json "$scenes/park.json" && printf '\n' >>scenes1/park.json
     rank1_scenes=$PWD/scenes1 fails "differs from rank 0" env ;;
+  bench-fail-options)  # rank 1 given other options rendered other cells into the report
+    for opt in "--aa 2" "--no-rt-beside" "--sizes 32"; do
+      echo "rank 1 with $opt"
+      rank1_args=$opt fails "differ from rank 0's" env
+      rm -f log.txt
+    done ;;
   bench-fail-dies)  # mpirun's own message: "process rank 1 ... exited on signal 9"
     kill_after_first_cell=1 fails "signal 9" sh -c 'echo $$ >rank1.pid; exec "$@"' sh ;;
   *) echo "unknown case $case_"; exit 2 ;;

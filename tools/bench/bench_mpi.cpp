@@ -439,11 +439,28 @@ std::vector<std::string> lines(const std::string& s) {
   return v;
 }
 
+// What every rank must agree on, a line each: the matrix and how each cell
+// is rendered and measured (not where the report and the cache go, nor how
+// the report looks: rank 0 alone writes them).
+std::string bench_settings(const Options& o) {
+  return fmt::format(
+      "--scenes={}\n--sizes={}\n--h={}\n--r-over-h={}\n--methods={}\n--reference=area:{}\n"
+      "--no-cache={}\n--no-equal-time={}\n--check-reference={}\n--repeat={}\n"
+      "--no-rt-beside={}\n--threads={}\n--node-samples={}\n--aa={}\n--aa-threshold={}\n"
+      "--quick={}\n",
+      fmt::join(o.scenes, ","), fmt::join(o.sizes, ","), fmt::join(o.h, ","),
+      fmt::join(o.r_over_h, ","), fmt::join(o.methods, ","), o.reference_samples, o.no_cache,
+      !o.equal_time, o.check_reference, o.repeat, !o.rt_beside, o.threads, o.node_samples, o.aa,
+      o.aa_threshold, o.quick);
+}
+
 }  // namespace
 
 int run_mpi(const Options& o) {
   Peers& peers = *o.peers;
   const bool lead = peers.rank() == 0;
+  // Ranks given other options would render other cells into one report.
+  check_same_settings(peers, bench_settings(o));
 
   // Every rank plans as rank 0 does (the same options, its own modules) and
   // must get rank 0's methods: a module unusable on a rank stops the job

@@ -67,7 +67,14 @@ std::string cache_dir_named(const Options& o) {
 
 void check_cache_dir(const Options& o) {
   const fs::path dir = (o.cache_dir.empty() ? default_cache_dir() : o.cache_dir) / "references";
+  // The folders this makes are removed again: a bench that fails later
+  // leaves the file system as it was (the first reference makes them).
+  std::vector<fs::path> made;
   std::error_code ec;
+  for (fs::path p = dir; !p.empty() && !fs::exists(p, ec); p = p.parent_path()) {
+    made.push_back(p);
+    if (p == p.parent_path()) break;
+  }
   fs::create_directories(dir, ec);
   std::string why = ec ? ec.message() : "";
   if (!ec) {
@@ -77,6 +84,7 @@ void check_cache_dir(const Options& o) {
     if (!std::ofstream(probe)) why = "a file cannot be written there";
     fs::remove(probe, ec);
   }
+  for (const fs::path& p : made) fs::remove(p, ec);  // deepest first; only if empty
   if (!why.empty())
     throw InputError(fmt::format(
         "{}: cannot keep the area references in {}: {}; give a writable folder with --cache-dir",

@@ -72,7 +72,7 @@ void check_same_settings(Peers& peers, const std::string& settings) {
     size_t i = 0;
     while (i < a.size() && i < b.size() && a[i] == b[i]) ++i;
     throw InputError(fmt::format(
-        "the render settings of rank {} of {} differ from rank 0's ({}: rank 0 {}, rank {} {}): "
+        "the settings of rank {} of {} differ from rank 0's ({}: rank 0 {}, rank {} {}): "
         "give every process the same options",
         r, peers.size(), i < a.size() ? a[i].substr(0, a[i].find('=')) : "settings",
         i < a.size() ? a[i].substr(a[i].find('=') + 1) : "(none)", r,
