@@ -253,6 +253,13 @@ TEST_CASE("cli: lmm bench refuses a missing module or scene by name", "[bench][c
   REQUIRE(run_lmm(fmt::format("bench --quick --scenes nowhere --out {}", d.path.string()), &err) ==
           1);
   REQUIRE_THAT(err, Contains("nowhere.json") && Contains("does not exist"));
+  // A folder or reference given empty is refused, not read as the current
+  // folder (--out "" wrote the report there) or the default.
+  for (const char* opt : {"--out", "--cache-dir", "--scenes-dir", "--reference"}) {
+    INFO(opt);
+    REQUIRE(run_lmm(fmt::format("bench --quick {} ''", opt), &err) != 0);
+    REQUIRE_THAT(err, Contains(std::string(opt) + ": is empty; give"));
+  }
 }
 
 TEST_CASE("cli: lmm bench with a cache folder it cannot use stops before the first render",

@@ -13,10 +13,14 @@ CLI::App* add_subcommand(CLI::App& app, Options& o) {
       "The paper's experiment: times and errors of rt and of lmm with every usable visibility "
       "module over scene x size x h x r/h; writes bench.csv, results.md, speed_vs_error.png "
       "and index.html to --out");
-  b->add_option("--out", o.out, "Output folder (created)")->capture_default_str();
+  // Given empty, a folder would read as the current one or the default.
+  b->add_option("--out", o.out, "Output folder (created)")
+      ->capture_default_str()
+      ->check(non_empty("give a folder, or leave the option out (default bench-out)"));
   b->add_option("--scenes-dir", o.scenes_dir,
                 "Folder of the scenes (default: ./scenes if it has gazebo.json, else the source "
-                "tree's scenes/)");
+                "tree's scenes/)")
+      ->check(non_empty("give a folder, or leave the option out"));
   b->add_option("--scenes", o.scenes, "Scene names (files NAME.json), comma-separated")
       ->delimiter(',')
       ->capture_default_str();
@@ -41,10 +45,13 @@ CLI::App* add_subcommand(CLI::App& app, Options& o) {
   b->add_option("--reference", o.reference,
                 fmt::format("The soft-shadow reference every run is measured against: area:N, "
                             "method area with N light samples (default area:{}); cached",
-                            kDefaultReferenceSamples));
+                            kDefaultReferenceSamples))
+      ->check(non_empty(
+          fmt::format("give area:N, or leave the option out (area:{})", kDefaultReferenceSamples)));
   b->add_option("--cache-dir", o.cache_dir,
                 "Where references are cached (default: $LMM_CACHE_DIR, else "
-                "$XDG_CACHE_HOME/lmm, else ~/.cache/lmm, else $TMPDIR/lmm-cache)");
+                "$XDG_CACHE_HOME/lmm, else ~/.cache/lmm, else $TMPDIR/lmm-cache)")
+      ->check(non_empty("give a folder, or leave the option out"));
   b->add_flag("--no-cache", o.no_cache,
               "Render the references again (and replace the cached ones)");
   b->add_flag("--check-reference", o.check_reference,
