@@ -127,6 +127,12 @@ TEST_CASE("cli: errors exit non-zero and leave no output file", "[cli][errors]")
     }
     REQUIRE(run_lmm(fmt::format("render {} -o ''", scene.string()), &err) != 0);
     REQUIRE_THAT(err, Contains("--output: is empty; give a file name"));
+    REQUIRE(run_lmm(fmt::format("render {} -o {} --method rt -q", scene.string(),
+                                (d / "a.pfm").string())) == 0);
+    REQUIRE(run_lmm(fmt::format("compare {} {} --heatmap ''", (d / "a.pfm").string(),
+                                (d / "a.pfm").string()),
+                    &err) != 0);
+    REQUIRE_THAT(err, Contains("--heatmap: is empty; give a file name"));
     // An embree option with no value is not "all cores".
     REQUIRE(run_lmm(fmt::format("render {} -o {} --method lmm --h 1 --module-options threads=",
                                 scene.string(), (d / "o.png").string()),

@@ -628,8 +628,10 @@ int main(int argc, char** argv) {
       "compare", "Error metrics between two images (.png, .pfm, .exr), on the 0-1 scale");
   compare->add_option("a", ca.a, "First image")->required();
   compare->add_option("b", ca.b, "Second image")->required();
-  compare->add_option("--heatmap", ca.heatmap,
-                      "Write the per-pixel error (largest channel) as a picture: black to white");
+  compare
+      ->add_option("--heatmap", ca.heatmap,
+                   "Write the per-pixel error (largest channel) as a picture: black to white")
+      ->check(lmm::non_empty("give a file name, or leave the option out"));
   compare->add_flag("--json", ca.json,
                     "Print one JSON object: rmse, psnr, max_abs, frac_over_1_255");
 
