@@ -4,6 +4,8 @@
 
 #include <fmt/format.h>
 #include <tbb/combinable.h>
+#include <tbb/global_control.h>
+#include <tbb/info.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
@@ -250,6 +252,11 @@ RenderResult render(const Scene& scene, const RenderOptions& opt) {
   // order it got them, and the fill stage's part.
   std::vector<int> mine;
   FillShare share;
+  // More threads than cores are honoured (TBB's pool is otherwise capped
+  // at the core count and the arena would run on fewer than asked for).
+  std::optional<tbb::global_control> pool;
+  if (threads > tbb::info::default_concurrency())
+    pool.emplace(tbb::global_control::max_allowed_parallelism, size_t(threads));
   tbb::task_arena arena(threads);
   arena.execute([&] {
     auto t0 = Clock::now();

@@ -2,7 +2,9 @@
 // statistics JSON, exit codes, and no output file after a failure.
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <catch2/catch.hpp>
+#include <thread>
 
 #include "core/image.h"
 #include "core/metrics.h"
@@ -162,6 +164,25 @@ TEST_CASE("cli: errors exit non-zero and leave no output file", "[cli][errors]")
                     &err) != 0);
     REQUIRE_THAT(err, Contains("does not exist"));
   }
+}
+
+TEST_CASE("cli: --threads above the core count runs that many, the image unchanged",
+          "[cli][threads]") {
+  TempDir d("cli_threads");
+  const fs::path scene = write_scene(d);
+  // Twice the cores: TBB's pool was capped at the core count, the arena ran
+  // on fewer threads than the statistics said, and TBB warned on stderr.
+  const int many = std::min(1024, 2 * int(std::max(1u, std::thread::hardware_concurrency())));
+  std::string err;
+  REQUIRE(run_lmm(fmt::format(
+                      "render {} -o {} --method lmm --h 0.5 --threads {} -q --stats-json {}",
+                      scene.string(), (d / "many.pfm").string(), many, (d / "many.json").string()),
+                  &err) == 0);
+  CHECK(err.find("TBB Warning") == std::string::npos);
+  CHECK(Json::parse(read_text(d / "many.json"))["threads"] == many);
+  REQUIRE(run_lmm(fmt::format("render {} -o {} --method lmm --h 0.5 --threads 1 -q", scene.string(),
+                              (d / "one.pfm").string())) == 0);
+  CHECK(compare_images(read_image(d / "one.pfm"), read_image(d / "many.pfm")).max_abs == 0.0);
 }
 
 TEST_CASE("cli: the light mesh's benchmark switches with a method that has none are refused",
