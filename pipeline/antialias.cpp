@@ -9,6 +9,7 @@
 #include <cmath>
 
 #include "pipeline/shade_points.h"
+#include "pipeline/tiles.h"
 
 namespace lmm {
 
@@ -19,6 +20,31 @@ float channel_gap(const float* a, const float* b) {
   for (int c = 0; c < 3; ++c)
     g = std::max(g, std::fabs(std::clamp(a[c], 0.0f, 1.0f) - std::clamp(b[c], 0.0f, 1.0f)));
   return g;
+}
+
+constexpr size_t kChunk = 16;
+
+// Sorts `list` (ascending pixel indices) tile by tile, keeping each tile's
+// pixels in order, and cuts it into chunks of up to kChunk pixels that never
+// span two tiles: [begin, end) into `list`. A chunk's points share packets,
+// and --penumbra light's blocker searches and segment rays, so its make-up
+// is part of the image; tiles are what the processes of an MPI render own,
+// so each of them forms exactly the chunks one process does.
+std::vector<std::pair<size_t, size_t>> aa_chunks(std::vector<uint32_t>& list, int W) {
+  const int tx = (W + kTileSize - 1) / kTileSize;
+  auto tile_of = [&](uint32_t p) {
+    return (int(p / uint32_t(W)) / kTileSize) * tx + int(p % uint32_t(W)) / kTileSize;
+  };
+  std::stable_sort(list.begin(), list.end(),
+                   [&](uint32_t a, uint32_t b) { return tile_of(a) < tile_of(b); });
+  std::vector<std::pair<size_t, size_t>> out;
+  size_t begin = 0;
+  for (size_t i = 1; i <= list.size(); ++i)
+    if (i == list.size() || i - begin == kChunk || tile_of(list[i]) != tile_of(list[i - 1])) {
+      out.emplace_back(begin, i);
+      begin = i;
+    }
+  return out;
 }
 
 }  // namespace
@@ -67,16 +93,18 @@ uint64_t supersample(const Tracer& shader, const LightMeshMethod* lmm, const Cam
   const bool two_steps = per_pixel > 4 && threshold > 0.0;
   std::atomic<uint64_t> traced{0}, full{0};
   tbb::combinable<RayCounters> counters;
-  // A chunk is up to 16 pixels in list order (neighbours along rows); its
+  // A chunk is up to 16 pixels of one image tile (aa_chunks); its
   // sub-samples are traced 16 to a packet whichever pixel they belong to, so
   // that the packets (primary rays, then rule (2)'s segment rays or the
   // shadow rays) are full: the corners of four pixels, or the rest of one
   // and a part of the next. simple_partitioner: the same chunks for any
   // thread count.
-  constexpr size_t kChunk = 16;
+  std::vector<uint32_t> list(pixels);
+  const std::vector<std::pair<size_t, size_t>> chunks = aa_chunks(list, W);
   tbb::parallel_for(
-      tbb::blocked_range<size_t>(0, pixels.size(), kChunk),
-      [&](const tbb::blocked_range<size_t>& r) {
+      tbb::blocked_range<size_t>(0, chunks.size(), 1),
+      [&](const tbb::blocked_range<size_t>& cr) {
+        const tbb::blocked_range<size_t> r(chunks[cr.begin()].first, chunks[cr.begin()].second);
         RayCounters& c = counters.local();
         std::vector<uint8_t> need(16 * nl);
         // sample[i * per_pixel + s]: sub-sample s of the chunk's pixel i.
@@ -92,7 +120,7 @@ uint64_t supersample(const Tracer& shader, const LightMeshMethod* lmm, const Cam
         int px[kChunk], py[kChunk];
         glm::vec3 centre[kChunk];
         for (int i = 0; i < np; ++i) {
-          const uint32_t p = pixels[r.begin() + size_t(i)];
+          const uint32_t p = list[r.begin() + size_t(i)];
           px[i] = int(p % uint32_t(W)), py[i] = int(p / uint32_t(W));
           centre[i] = img.at(px[i], py[i]);
         }

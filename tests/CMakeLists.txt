@@ -96,8 +96,8 @@ set(LMM_MPI_TESTS "${LMM_HAVE_MPI}")
 if(LMM_SANITIZE)
   set(LMM_MPI_TESTS "SANITIZE")
 endif()
-foreach(case same-rt same-lmm-embree same-lmm-gl same-aa fail-missing fail-module fail-mismatch
-             fail-options)
+foreach(case same-rt same-lmm-embree same-lmm-gl same-aa same-aa-light fail-missing fail-module
+             fail-mismatch fail-options)
   add_test(NAME mpi.${case}
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi/mpi_render.sh ${case} $<TARGET_FILE:lmm>
                    "${LMM_MPIEXEC}" "${LMM_MPI_TESTS}" ${CMAKE_SOURCE_DIR}/scenes

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # CTest: `mpirun -np 2 lmm render` against one process (docs/mpi.md).
 #   usage: mpi_render.sh CASE LMM MPIEXEC HAVE_MPI SCENES_DIR WORK_DIR
-# CASE same-rt, same-lmm-embree, same-lmm-gl, same-aa: the 2-rank image must
+# CASE same-rt, same-lmm-embree, same-lmm-gl, same-aa, same-aa-light: the 2-rank image must
 #   equal the 1-process image bit for bit (tolerance: 0 differing bytes of
 #   the .pfm files, i.e. 0 differing pixels);
 # CASE fail-missing, fail-module, fail-mismatch: one rank cannot start (a
@@ -40,6 +40,10 @@ case $case_ in
     "$lmm" modules | grep -q '^gl-shadowmap .* yes' || { echo "SKIP: gl-shadowmap is not usable here"; exit 77; }
     same "$scenes/default.json" --method lmm --visibility gl-shadowmap ;;
   same-aa) same "$scenes/default.json" --method lmm --aa 4 ;;
+  # The light's sub-samples share blocker searches within a chunk of pixels:
+  # the chunks must not depend on which pixels a rank owns (they differed,
+  # 67 dB, when chunks ran along the rank's rows).
+  same-aa-light) same "$scenes/default.json" --method lmm --penumbra light --aa 3 --size 128x96 ;;
   fail-missing) fails "no-such-scene.json" "$lmm" render "$work/no-such-scene.json" -o out.png -q ;;
   fail-module)
     fails "embree" env LMM_DISABLE_MODULES=embree "$lmm" render "$scenes/default.json" -o out.png -q ;;
