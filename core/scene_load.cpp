@@ -147,7 +147,14 @@ void read_render(JsonObject o, RenderSettings& r) {
     if (r.method != "rt" && r.method != "lmm")
       o.at("method").fail(fmt::format("unknown method \"{}\"; use \"rt\" or \"lmm\"", r.method));
   }
-  if (const Json* v = o.find("visibility")) r.visibility = read_string(*v, o.at("visibility"));
+  if (const Json* v = o.find("visibility")) {
+    r.visibility = read_string(*v, o.at("visibility"));
+    if (r.visibility.empty())
+      o.at("visibility")
+          .fail(
+              "is empty; name a module (lmm modules lists them) or a .so path, or leave the "
+              "key out (embree)");
+  }
   if (const Json* v = o.find("aa")) {
     r.aa = read_int(*v, o.at("aa"));
     if (r.aa < 1 || r.aa > kMaxAa)
@@ -161,8 +168,14 @@ void read_render(JsonObject o, RenderSettings& r) {
           .fail(fmt::format("use 0 (every pixel) to 1 (a difference on the 0-1 scale), got {:g}",
                             r.aa_threshold));
   }
-  if (const Json* v = o.find("camera_depth"))
+  if (const Json* v = o.find("camera_depth")) {
     r.camera_depth = read_string(*v, o.at("camera_depth"));
+    if (r.camera_depth.empty())
+      o.at("camera_depth")
+          .fail(
+              "is empty; use \"embree\" or a module with the camera-depth capability, or "
+              "leave the key out (embree)");
+  }
   if (const Json* v = o.find("lightmesh")) {
     JsonObject lm(*v, o.at("lightmesh"));
     if (const Json* h = lm.find("h")) {

@@ -284,6 +284,10 @@ ModuleInfo ModuleRegistry::select(const std::string& name_or_path, const std::st
                           : fmt::format("usable modules: {}", fmt::join(usable, ", "));
   };
 
+  // An empty name would match a module without an alias.
+  if (name_or_path.empty())
+    throw InputError(
+        fmt::format("{}: no module named (the name is empty); {}", what, listing_of_usable()));
   if (name_or_path.find('/') != std::string::npos) {
     ModuleInfo m;
     try {
@@ -302,8 +306,9 @@ ModuleInfo ModuleRegistry::select(const std::string& name_or_path, const std::st
   auto named = std::find_if(modules_.begin(), modules_.end(),
                             [&](const ModuleInfo& m) { return m.name == name_or_path; });
   if (named == modules_.end())
-    named = std::find_if(modules_.begin(), modules_.end(),
-                         [&](const ModuleInfo& m) { return m.alias == name_or_path; });
+    named = std::find_if(modules_.begin(), modules_.end(), [&](const ModuleInfo& m) {
+      return !m.alias.empty() && m.alias == name_or_path;
+    });
   if (named != modules_.end()) {
     ModuleInfo& m = *named;
     probe_module(m);

@@ -238,10 +238,10 @@ RenderResult render(const Scene& scene, const RenderOptions& opt) {
       throw InputError(fmt::format("{}; or use --camera-depth embree", e.what()));
     }
     if (!(depth_info->capabilities & LMM_CAP_CAMERA_DEPTH))
-      throw InputError(fmt::format(
-          "--camera-depth {}: module {} has no camera-depth stage; use --camera-depth embree "
-          "or a module whose capabilities list camera-depth (lmm modules)",
-          scene.render.camera_depth, depth_info->name));
+      throw InputError(
+          fmt::format("{} {}: module {} has no camera-depth stage; use --camera-depth embree "
+                      "or a module whose capabilities list camera-depth (lmm modules)",
+                      opt.camera_depth_from, scene.render.camera_depth, depth_info->name));
   }
 
   Peers* const peers = opt.peers;

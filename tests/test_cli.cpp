@@ -329,6 +329,28 @@ TEST_CASE("cli: errors name where a value came from: the scene's key or the opti
                               (d / "o.png").string()),
                   &err) != 0);
   REQUIRE_THAT(err, Contains("--visibility nope2: no such module"));
+  // A scene key given empty is refused (it matched a module without an
+  // alias: embree, in silence), and a camera-depth module that has no such
+  // stage is named by the key it came from.
+  for (const char* key : {"visibility", "camera_depth"}) {
+    INFO(key);
+    Json e = j;
+    e["render"]["visibility"] = "embree";
+    e["render"][key] = "";
+    write_text(d / "empty.json", e.dump());
+    REQUIRE(
+        run_lmm(fmt::format("render {} -o {}", (d / "empty.json").string(), (d / "o.png").string()),
+                &err) != 0);
+    REQUIRE_THAT(err, Contains(fmt::format("empty.json: /render/{}: is empty", key)));
+  }
+  j["render"]["visibility"] = "embree";
+  j["render"]["camera_depth"] = "reference";
+  write_text(d / "depth.json", j.dump());
+  REQUIRE(
+      run_lmm(fmt::format("render {} -o {}", (d / "depth.json").string(), (d / "o.png").string()),
+              &err) != 0);
+  REQUIRE_THAT(err, Contains("depth.json: render.camera_depth reference: module reference has no "
+                             "camera-depth stage"));
   // A model's vertex beyond the coordinate bound is named as a vertex, not
   // as the default camera derived from it.
   write_text(d / "big.obj", "v 0 0 0\nv 1e13 0 0\nv 0 1 0\nf 1 2 3\n");

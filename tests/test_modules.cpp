@@ -242,6 +242,9 @@ TEST_CASE("modules: a misspelt LMM_DISABLE_MODULES or a missing LMM_MODULE_PATH 
   ModuleRegistry reg({gone, LMM_MODULE_DIR}, {});
   REQUIRE(reg.failures().size() >= 1);
   CHECK(reg.failures()[0].file == gone);
+  // An empty name is no module's, not the first one without an alias.
+  CHECK_THROWS_WITH(reg.select("", "--visibility"),
+                    Contains("--visibility: no module named (the name is empty)"));
   CHECK_THROWS_WITH(reg.select("mymod", "--visibility"),
                     Contains("no such module") &&
                         Contains("the search path entry " + gone.string() + " does not exist"));
