@@ -439,6 +439,8 @@ Scene load_scene_value(const Json& document, const std::filesystem::path& file,
     obj.name = fmt::format("objects[{}]", i);
     if (const Json* v = o.find("name")) obj.name = read_string(*v, o.at("name"));
     std::string mesh = read_string(o.require("mesh"), o.at("mesh"));
+    if (mesh.empty())
+      o.at("mesh").fail("is empty; name a mesh file (relative to the scene file's folder)");
     if (const Json* v = o.find("material")) {
       if (v->is_string()) {
         std::string m = v->get<std::string>();

@@ -343,6 +343,13 @@ TEST_CASE("cli: errors name where a value came from: the scene's key or the opti
                 &err) != 0);
     REQUIRE_THAT(err, Contains(fmt::format("empty.json: /render/{}: is empty", key)));
   }
+  Json m = j;
+  m["objects"][0]["mesh"] = "";
+  write_text(d / "mesh.json", m.dump());
+  REQUIRE(
+      run_lmm(fmt::format("render {} -o {}", (d / "mesh.json").string(), (d / "o.png").string()),
+              &err) != 0);
+  REQUIRE_THAT(err, Contains("mesh.json: /objects/0/mesh: is empty; name a mesh file"));
   j["render"]["visibility"] = "embree";
   j["render"]["camera_depth"] = "reference";
   write_text(d / "depth.json", j.dump());
