@@ -214,7 +214,7 @@ TEST_CASE("modules: LMM_DISABLE_MODULES switches a module off", "[modules]") {
 }
 
 TEST_CASE("modules: a misspelt LMM_DISABLE_MODULES or a missing LMM_MODULE_PATH entry is said",
-          "[modules][errors]") {
+          "[modules][cli][errors]") {
   TempDir d("mod_typo");
   small_scene(d);
   // "embre" switches nothing off: the render goes on, and says so. The
