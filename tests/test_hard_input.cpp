@@ -377,6 +377,23 @@ TEST_CASE("hard.input: SIGHUP and SIGQUIT clean up like SIGINT and SIGTERM", "[h
   }
 }
 
+TEST_CASE("hard.input: an interrupted bench says its report is not complete", "[hard][input]") {
+  TempDir d("bench_signal");
+  // lmm bench --quick takes seconds; interrupted while its cells run it
+  // must not claim, as lmm render does, that nothing was written.
+  const std::string cmd = fmt::format(
+      "cd {} && ({} bench --quick --repeat 3 --threads 1 --out b --cache-dir cache 2>err.txt & "
+      "pid=$!; sleep 1.5; kill -INT $pid; wait $pid; echo $? > rc.txt)",
+      d.path.string(), LMM_BINARY);
+  REQUIRE(std::system(cmd.c_str()) == 0);
+  const std::string err = read_text(d / "err.txt");
+  INFO(err);
+  REQUIRE(std::stoi(read_text(d / "rc.txt")) == 128 + SIGINT);
+  CHECK_THAT(err, Contains("lmm: interrupted; no file was left half-written, but the report is "
+                           "not: --out holds only the pictures made so far"));
+  CHECK_FALSE(fs::exists(d / "b" / "results.md"));
+}
+
 TEST_CASE("hard.input: messages name the real problem", "[hard][input][errors]") {
   TempDir d("msgs");
   std::string err;

@@ -18,6 +18,7 @@
 #include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <optional>
 #include <regex>
@@ -43,13 +44,16 @@ double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
+// What the signal handler says: true of `lmm render` (one output, renamed
+// into place only when complete); `lmm bench` writes pictures as it goes.
+const char* g_interrupted = "\nlmm: interrupted; no output file was written\n";
+
 // SIGINT, SIGTERM, SIGHUP (terminal closed), SIGQUIT (Ctrl-\): delete any
 // temporary output in flight and leave at once.
 // Nothing has been renamed into place unless it was complete.
 extern "C" void on_signal(int sig) {
   lmm::remove_pending_temporaries();
-  const char msg[] = "\nlmm: interrupted; no output file was written\n";
-  ssize_t ignored = ::write(2, msg, sizeof msg - 1);
+  ssize_t ignored = ::write(2, g_interrupted, std::strlen(g_interrupted));
   (void)ignored;
   _exit(128 + sig);
 }
@@ -682,6 +686,9 @@ int main(int argc, char** argv) {
     if (*modules) return run_modules(modules_json);
     if (*compare) return run_compare(ca);
     if (*bench) {
+      g_interrupted =
+          "\nlmm: interrupted; no file was left half-written, but the report is not: --out "
+          "holds only the pictures made so far\n";
       bo.peers = peers.get();  // under mpirun the ranks share the cells (bench_mpi.h)
       return lmm::bench::run_subcommand(*bench, bo, argc, argv);
     }
