@@ -60,6 +60,12 @@ std::string read_string(const Json& v, const JsonAt& at) {
   return v.get<std::string>();
 }
 
+std::string read_name(const Json& v, const JsonAt& at, const std::string& advice) {
+  std::string s = read_string(v, at);
+  if (s.empty()) at.fail("is empty; " + advice);
+  return s;
+}
+
 const Json& read_array(const Json& v, const JsonAt& at) {
   if (!v.is_array()) at.fail("expected an array, got " + json_type_name(v));
   return v;

@@ -28,6 +28,9 @@ double read_number(const Json& v, const JsonAt& at);  // finite only
 int read_int(const Json& v, const JsonAt& at);        // integral, fits int
 bool read_bool(const Json& v, const JsonAt& at);
 std::string read_string(const Json& v, const JsonAt& at);
+// A string that names something (a module, a file): empty fails with
+// "is empty; " + advice, since "" would read as the key left out.
+std::string read_name(const Json& v, const JsonAt& at, const std::string& advice);
 glm::dvec3 read_vec3(const Json& v, const JsonAt& at);  // [x,y,z]
 glm::dvec3 read_rgb(const Json& v, const JsonAt& at);   // [r,g,b] or one number
 const Json& read_array(const Json& v, const JsonAt& at);

@@ -147,14 +147,10 @@ void read_render(JsonObject o, RenderSettings& r) {
     if (r.method != "rt" && r.method != "lmm")
       o.at("method").fail(fmt::format("unknown method \"{}\"; use \"rt\" or \"lmm\"", r.method));
   }
-  if (const Json* v = o.find("visibility")) {
-    r.visibility = read_string(*v, o.at("visibility"));
-    if (r.visibility.empty())
-      o.at("visibility")
-          .fail(
-              "is empty; name a module (lmm modules lists them) or a .so path, or leave the "
-              "key out (embree)");
-  }
+  if (const Json* v = o.find("visibility"))
+    r.visibility = read_name(*v, o.at("visibility"),
+                             "name a module (lmm modules lists them) or a .so path, or leave the "
+                             "key out (embree)");
   if (const Json* v = o.find("aa")) {
     r.aa = read_int(*v, o.at("aa"));
     if (r.aa < 1 || r.aa > kMaxAa)
@@ -168,14 +164,10 @@ void read_render(JsonObject o, RenderSettings& r) {
           .fail(fmt::format("use 0 (every pixel) to 1 (a difference on the 0-1 scale), got {:g}",
                             r.aa_threshold));
   }
-  if (const Json* v = o.find("camera_depth")) {
-    r.camera_depth = read_string(*v, o.at("camera_depth"));
-    if (r.camera_depth.empty())
-      o.at("camera_depth")
-          .fail(
-              "is empty; use \"embree\" or a module with the camera-depth capability, or "
-              "leave the key out (embree)");
-  }
+  if (const Json* v = o.find("camera_depth"))
+    r.camera_depth = read_name(*v, o.at("camera_depth"),
+                               "use \"embree\" or a module with the camera-depth capability, or "
+                               "leave the key out (embree)");
   if (const Json* v = o.find("lightmesh")) {
     JsonObject lm(*v, o.at("lightmesh"));
     if (const Json* h = lm.find("h")) {
@@ -438,9 +430,8 @@ Scene load_scene_value(const Json& document, const std::filesystem::path& file,
     Object obj;
     obj.name = fmt::format("objects[{}]", i);
     if (const Json* v = o.find("name")) obj.name = read_string(*v, o.at("name"));
-    std::string mesh = read_string(o.require("mesh"), o.at("mesh"));
-    if (mesh.empty())
-      o.at("mesh").fail("is empty; name a mesh file (relative to the scene file's folder)");
+    std::string mesh = read_name(o.require("mesh"), o.at("mesh"),
+                                 "name a mesh file (relative to the scene file's folder)");
     if (const Json* v = o.find("material")) {
       if (v->is_string()) {
         std::string m = v->get<std::string>();
