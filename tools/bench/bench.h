@@ -54,10 +54,10 @@ struct Options {
                                      // area:4, area:16, area:64
   std::string reference;             // --reference area:N as given
   int reference_samples = kDefaultReferenceSamples;  // its N
-  std::filesystem::path cache_dir;                   // empty: default_cache_dir()
-  bool no_cache = false;                             // render the references even when cached
-  bool equal_time = true;                            // an area run at each LMM row's cost
-  bool check_reference = false;  // also render area:4N and report the reference's error
+  std::filesystem::path cache_dir;  // empty: $LMM_CACHE_DIR, ... (reference.cpp's cache_dir)
+  bool no_cache = false;            // render the references even when cached
+  bool equal_time = true;           // an area run at each LMM row's cost
+  bool check_reference = false;     // also render area:4N and report the reference's error
   int repeat = 1;
   // Each repetition of a row other than rt renders rt just before it, so that
   // the row's time / RT is a ratio of two times taken a moment apart (the
@@ -184,13 +184,9 @@ struct Reference {
   bool from_cache = false;
   double seconds = 0;  // the render's time when made here
 };
-// $LMM_CACHE_DIR, else $XDG_CACHE_HOME/lmm, else $HOME/.cache/lmm, else the
-// temporary folder's lmm-cache.
-std::filesystem::path default_cache_dir();
-// Where the cache folder comes from, for messages: the option or the variable.
-std::string cache_dir_named(const Options& o);
 // The references folder made and a file written in it, before any render:
-// InputError naming cache_dir_named(o) where it cannot be.
+// InputError naming where the cache folder came from (--cache-dir or the
+// variable) where it cannot be.
 void check_cache_dir(const Options& o);
 // A digest of everything a render of method area depends on.
 std::string reference_key(const Scene& scene, int samples);

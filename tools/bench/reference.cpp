@@ -45,28 +45,30 @@ struct Digest {
   }
 };
 
+// The cache folder: --cache-dir, else $LMM_CACHE_DIR, else
+// $XDG_CACHE_HOME/lmm, else $HOME/.cache/lmm, else the temporary folder's
+// lmm-cache; with where it came from, for messages.
+struct CacheDir {
+  fs::path path;
+  std::string named;
+};
+CacheDir cache_dir(const Options& o) {
+  if (!o.cache_dir.empty()) return {o.cache_dir, "--cache-dir " + o.cache_dir.string()};
+  if (const char* d = std::getenv("LMM_CACHE_DIR"); d && *d)
+    return {d, fmt::format("LMM_CACHE_DIR={}", d)};
+  if (const char* d = std::getenv("XDG_CACHE_HOME"); d && *d)
+    return {fs::path(d) / "lmm", fmt::format("XDG_CACHE_HOME={} (the cache is its lmm folder)", d)};
+  if (const char* d = std::getenv("HOME"); d && *d)
+    return {fs::path(d) / ".cache" / "lmm", fmt::format("HOME={} (the cache is ~/.cache/lmm)", d)};
+  const fs::path tmp = fs::temp_directory_path() / "lmm-cache";
+  return {tmp, fmt::format("the temporary folder's lmm-cache ({})", tmp.string())};
+}
+
 }  // namespace
 
-fs::path default_cache_dir() {
-  if (const char* d = std::getenv("LMM_CACHE_DIR"); d && *d) return d;
-  if (const char* d = std::getenv("XDG_CACHE_HOME"); d && *d) return fs::path(d) / "lmm";
-  if (const char* d = std::getenv("HOME"); d && *d) return fs::path(d) / ".cache" / "lmm";
-  return fs::temp_directory_path() / "lmm-cache";
-}
-
-std::string cache_dir_named(const Options& o) {
-  if (!o.cache_dir.empty()) return "--cache-dir " + o.cache_dir.string();
-  if (const char* d = std::getenv("LMM_CACHE_DIR"); d && *d)
-    return fmt::format("LMM_CACHE_DIR={}", d);
-  if (const char* d = std::getenv("XDG_CACHE_HOME"); d && *d)
-    return fmt::format("XDG_CACHE_HOME={} (the cache is its lmm folder)", d);
-  if (const char* d = std::getenv("HOME"); d && *d)
-    return fmt::format("HOME={} (the cache is ~/.cache/lmm)", d);
-  return fmt::format("the temporary folder's lmm-cache ({})", default_cache_dir().string());
-}
-
 void check_cache_dir(const Options& o) {
-  const fs::path dir = (o.cache_dir.empty() ? default_cache_dir() : o.cache_dir) / "references";
+  const CacheDir cache = cache_dir(o);
+  const fs::path dir = cache.path / "references";
   // The folders this makes are removed again: a bench that fails later
   // leaves the file system as it was (the first reference makes them).
   std::vector<fs::path> made;
@@ -88,7 +90,7 @@ void check_cache_dir(const Options& o) {
   if (!why.empty())
     throw InputError(fmt::format(
         "{}: cannot keep the area references in {}: {}; give a writable folder with --cache-dir",
-        cache_dir_named(o), dir.string(), why));
+        cache.named, dir.string(), why));
 }
 
 std::string reference_key(const Scene& s, int samples) {
@@ -110,7 +112,7 @@ std::string reference_key(const Scene& s, int samples) {
 
 fs::path reference_file(const Scene& scene, const std::string& scene_name, int samples,
                         const Options& o) {
-  const fs::path dir = (o.cache_dir.empty() ? default_cache_dir() : o.cache_dir) / "references";
+  const fs::path dir = cache_dir(o).path / "references";
   return dir / fmt::format("{}_{}x{}_area{}_{}.pfm", scene_name, scene.camera.width,
                            scene.camera.height, samples, reference_key(scene, samples));
 }
@@ -146,7 +148,7 @@ void store_reference(const Image& img, const fs::path& file, const Options& o) {
   if (ec)
     throw InputError(
         fmt::format("{}: cannot create {}: {}; give a writable folder with --cache-dir",
-                    cache_dir_named(o), dir.string(), ec.message()));
+                    cache_dir(o).named, dir.string(), ec.message()));
   write_image(img, file, Encoding::Linear);
 }
 
