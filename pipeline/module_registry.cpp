@@ -26,8 +26,6 @@ std::vector<std::string> split(const std::string& s, char sep) {
   return out;
 }
 
-constexpr const char* kNoSuchEntry = "no such file or folder (an entry of the module search path)";
-
 // A module file's stem with '_' read as '-': lmm_module_gl_shadowmap.so and
 // the name gl-shadowmap meet as lmm-module-gl-shadowmap.
 std::string module_stem(const fs::path& file) {
@@ -227,7 +225,7 @@ ModuleRegistry::ModuleRegistry(const std::vector<fs::path>& search,
     } else if (fs::exists(p, ec)) {
       files.push_back(p);
     } else {
-      failures_.push_back({p, std::string(kNoSuchEntry)});
+      failures_.push_back({p, "no such file or folder (an entry of the module search path)", true});
     }
   }
   for (const fs::path& f : files) {
@@ -254,8 +252,7 @@ ModuleRegistry::ModuleRegistry(const std::vector<fs::path>& search,
         std::any_of(modules_.begin(), modules_.end(),
                     [&](const ModuleInfo& m) { return m.name == name; }) ||
         std::any_of(failures_.begin(), failures_.end(), [&](const ModuleLoadFailure& f) {
-          return f.reason != kNoSuchEntry &&
-                 module_stem(f.file) == module_stem("lmm_module_" + name);
+          return !f.missing && module_stem(f.file) == module_stem("lmm_module_" + name);
         });
     if (!found && std::find(unknown_disabled_.begin(), unknown_disabled_.end(), name) ==
                       unknown_disabled_.end())
@@ -321,7 +318,7 @@ ModuleInfo ModuleRegistry::select(const std::string& name_or_path, const std::st
   const std::string want = module_stem("lmm_module_" + name_or_path);
   std::string missing;  // search path entries that do not exist: a likely cause
   for (const ModuleLoadFailure& f : failures_) {
-    if (f.reason == kNoSuchEntry) {
+    if (f.missing) {
       missing += fmt::format("; the search path entry {} does not exist", f.file.string());
       continue;
     }

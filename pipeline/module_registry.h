@@ -39,6 +39,7 @@ struct ModuleInfo {
 struct ModuleLoadFailure {
   std::filesystem::path file;
   std::string reason;
+  bool missing = false;  // a search path entry that does not exist
 };
 
 // Opens one module file and (unless `probe` is false) probes it. Throws
